@@ -63,3 +63,33 @@ def test_uav_tube_sound_under_monte_carlo() -> None:
     # the metric's condition number (sqrt ~ 18) makes the box tube conservative but bounded
     assert tube.radius[-1].max() < 0.05
     assert 1.0 <= check.median_tightness < 50.0
+
+
+def test_validate_tube_over_the_whole_reference_finds_none_outside() -> None:
+    """Over t in [0, 10] the RK4 used to accumulate stage times and evaluate the last stage at
+    t = 10.000000000000002, past the reference's end (where y' and y'' are zero): all 2016 samples were
+    reported outside (max excess ~100). Stage times now come from the grid."""
+    system, ref, ctrl, x0 = _setup()
+    res = certify_closed_loop(system, ctrl, ref, x0, T)
+    field = res.field
+    tube = reachable_tube(
+        field.f, field.jac, T, res.x[0] - 1e-3, res.x[0] + 1e-3, method="matrix-measure",
+        metric=res.certificate.metric, rng=0,
+    )
+    check = validate_tube(tube, field.f, n_trajectories=2000, rng=1)
+    assert check.n_trajectories == 2016 and check.n_outside == 0 and check.max_excess <= 1.0 + 1e-6
+
+
+def test_integrator_never_evaluates_past_the_grid() -> None:
+    from aeroprim.analysis import simulate_batch
+
+    seen: list[float] = []
+
+    def f(x: np.ndarray, t: float) -> np.ndarray:
+        seen.append(t)
+        return -x
+
+    grid = np.linspace(0.0, 10.0, 100)
+    out = simulate_batch(f, grid, np.ones(1), substeps=7)
+    assert max(seen) == grid[-1] and min(seen) == grid[0]
+    assert abs(out[-1, 0] - np.exp(-10.0)) < 1e-8

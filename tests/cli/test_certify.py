@@ -30,7 +30,8 @@ def _dmp():
 def test_dmp_target_analytic_rate() -> None:
     out = _run("dmp", "--scale", "100")
     assert out["contracting"] is True and out["method"] == "dmp-jordan"
-    assert out["rate"] == pytest.approx(12.5 - 157.25 / 200.0)
+    assert out["rate"] == pytest.approx(12.5 * (1.0 - 1.0 / 100.0))
+    assert out["rigorous"] is True and out["subject"] == "transformation_system"
     failing = _run("dmp", "--metric", "identity")
     assert failing["contracting"] is False and failing["rate"] < 0
     assert _run("dmp", "--tau", "2", "--scale", "1e6")["rate"] == pytest.approx(6.25, abs=1e-3)

@@ -6,6 +6,7 @@
 * :func:`find_metric` (SDP, cvxpy + Clarabel) and :func:`jordan_metric` (Appendix B.3).
 * :func:`certify_linear`, :func:`certify_trajectory`, :func:`certify_box`, :func:`certify_dmp`,
   :func:`combine_certificates` (Appendix B.4) -> :class:`ContractionCertificate`.
+* :func:`verify_metric` — re-checks a certificate's metric and rate independently (rigorous only if it passes).
 * :func:`certify_closed_loop` — a model + controller + reference closed loop along its trajectory.
 * :func:`reachable_tube` (growth bound, as TIRA) -> :class:`ReachableTube`, checked against
   :class:`StateBox` constraints; :func:`validate_tube` and :func:`pairwise_convergence` measure soundness.
@@ -28,9 +29,11 @@ from aeroprim.analysis._metric_search import MetricSearchResult, find_metric, sp
 from aeroprim.analysis._rates import BoxMeasure, TrajectoryMeasure, measure_along, measure_over_box
 from aeroprim.analysis._tube import TUBE_METHODS, ReachableTube, reachable_tube
 from aeroprim.analysis._validate import PairConvergence, TubeValidation, pairwise_convergence, validate_tube
+from aeroprim.analysis._verify import MAX_CONDITION, MetricVerification, verify_metric
 
 __all__ = [
     "CERTIFICATE_SCHEMA",
+    "MAX_CONDITION",
     "REGION_KINDS",
     "TUBE_METHODS",
     "BoxMeasure",
@@ -40,6 +43,7 @@ __all__ = [
     "ContractionCertificate",
     "JordanMetric",
     "MetricSearchResult",
+    "MetricVerification",
     "PairConvergence",
     "ReachableTube",
     "StateBox",
@@ -67,5 +71,6 @@ __all__ = [
     "simulate_batch",
     "spectral_rate_bound",
     "validate_tube",
+    "verify_metric",
     "weighted_norm",
 ]

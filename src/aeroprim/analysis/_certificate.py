@@ -18,7 +18,7 @@ from numpy.typing import NDArray
 from aeroprim._checks import check_array, check_choice
 from aeroprim._errors import DataError, ShapeError, ValidationError
 
-__all__ = ["CERTIFICATE_SCHEMA", "REGION_KINDS", "ContractionCertificate"]
+__all__ = ["CERTIFICATE_SCHEMA", "REGION_KINDS", "SUBJECTS", "ContractionCertificate"]
 
 FloatArray = NDArray[np.float64]
 
@@ -26,6 +26,14 @@ FloatArray = NDArray[np.float64]
 CERTIFICATE_SCHEMA = 1
 #: Where a certificate holds: at one point (a linearization), along a sampled trajectory, over a box, everywhere.
 REGION_KINDS = ("point", "trajectory", "box", "global")
+#: What a certificate is about: a given system, a DMP's transformation system alone (not what flies), or the
+#: closed loop vehicle + controller tracking a primitive's rollout (what flies).
+SUBJECTS = ("system", "transformation_system", "closed_loop")
+
+
+def _subject_of(method: str) -> str:
+    """The subject of a certificate stored before subjects were recorded (schema 1 without the field)."""
+    return "transformation_system" if method.startswith("dmp-") else "system"
 
 
 def _float_or_none(value: float | None) -> float | None:
@@ -65,18 +73,26 @@ class ContractionCertificate:
         What was subtracted from ``sampled_rate`` for the points between samples (``rate =
         sampled_rate - interpolation_bound``); 0 for exact methods.
     rigorous : bool
-        True when the bound between samples is sound (interval enclosure, a given Lipschitz constant, an
-        analytic result); False when it rests on a Lipschitz constant estimated from the samples.
+        True only when the bound between samples is sound (interval enclosure, a given Lipschitz constant, an
+        analytic result) *and* the numbers survived :func:`~aeroprim.analysis.verify_metric`: ``cond(M) <= 1e8``,
+        the rate re-verified from ``M`` alone to 1e-6 (relative) and larger than the rounding margin.
     required_rate : float
         The rate that was asked for; ``margin = rate - required_rate``.
     condition_number : float
-        ``cond(M)``: the overshoot factor ``sqrt(cond(M))`` between Euclidean and metric distances.
+        ``cond(M)``: Euclidean distances are guaranteed to shrink like ``sqrt(cond M) exp(-rate t)``
+        (:attr:`overshoot`, the amplification the certificate allows before the decay).
     n_samples : int
         Number of Jacobians evaluated.
     state_names : tuple of str
     system : str
         What was certified (a name, for people).
     notes : str
+    verified_rate : float
+        The sampled rate re-computed from ``M`` alone (generalized symmetric eigenproblem); NaN if not checked.
+    rounding_margin : float
+        Bound on the rounding error of the rate (1/s).
+    subject : str
+        One of :data:`SUBJECTS`.
     """
 
     contracting: bool
@@ -98,6 +114,9 @@ class ContractionCertificate:
     state_names: tuple[str, ...] = field(default_factory=tuple)
     system: str = ""
     notes: str = ""
+    verified_rate: float = math.nan
+    rounding_margin: float = 0.0
+    subject: str = "system"
 
     def __post_init__(self) -> None:
         metric = check_array(self.metric, "metric", ndim=2)
@@ -111,6 +130,7 @@ class ContractionCertificate:
         object.__setattr__(self, "transform", transform)
         check_choice(self.norm, "norm", ("1", "2", "inf"))
         check_choice(self.region, "region", REGION_KINDS)
+        check_choice(self.subject, "subject", SUBJECTS)
         for name in ("region_low", "region_high"):
             value = getattr(self, name)
             if value is not None:
@@ -155,7 +175,10 @@ class ContractionCertificate:
             "sampled_rate": _float_or_none(self.sampled_rate),
             "interpolation_bound": self.interpolation_bound,
             "condition_number": self.condition_number,
+            "overshoot": self.overshoot,
+            "verified_rate": _float_or_none(self.verified_rate),
             "n_samples": self.n_samples,
+            "subject": self.subject,
             "system": self.system,
         }
 
@@ -186,6 +209,9 @@ class ContractionCertificate:
             "state_names": list(self.state_names),
             "system": self.system,
             "notes": self.notes,
+            "verified_rate": _float_or_none(self.verified_rate),
+            "rounding_margin": _float_or_none(self.rounding_margin),
+            "subject": self.subject,
         }
 
     @classmethod
@@ -236,6 +262,9 @@ class ContractionCertificate:
                 state_names=tuple(str(s) for s in data.get("state_names", ())),
                 system=str(data.get("system", "")),
                 notes=str(data.get("notes", "")),
+                verified_rate=num("verified_rate", math.nan),
+                rounding_margin=num("rounding_margin", 0.0),
+                subject=str(data.get("subject") or _subject_of(str(data.get("method", "")))),
             )
         except (TypeError, ValueError) as exc:
             if isinstance(exc, DataError):

@@ -29,6 +29,7 @@ from aeroprim.analysis._rates import (
     measure_along,
     measure_over_box,
 )
+from aeroprim.analysis._verify import verify_metric
 
 __all__ = ["MetricChoice", "certify_box", "certify_linear", "certify_trajectory", "finalize"]
 
@@ -62,6 +63,7 @@ def finalize(cert: ContractionCertificate, *, require: bool) -> ContractionCerti
 def _issue(
     chosen: tuple[FloatArray, FloatArray, str, str],
     *,
+    jacobians: FloatArray,
     rate: float,
     sampled_rate: float,
     rigorous: bool,
@@ -75,13 +77,20 @@ def _issue(
     region_low: FloatArray | None = None,
     region_high: FloatArray | None = None,
     t_span: tuple[float, float] | None = None,
+    subject: str = "system",
 ) -> ContractionCertificate:
     """The certificate of ``rate`` measured in the metric ``chosen`` = (M, Theta, method, notes), finalized.
 
     What every ``certify_*`` derives the same way is derived here: ``contracting`` (rate > 0), the
-    interpolation bound (``sampled_rate - rate``) and ``cond(M)``.
+    interpolation bound (``sampled_rate - rate``), ``cond(M)`` and the verification of ``sampled_rate`` at
+    ``jacobians`` (K, n, n) from ``M`` alone (:func:`~aeroprim.analysis.verify_metric`): a certificate that
+    fails it is not rigorous, and the reason is in ``notes``.
     """
     m, theta, method, notes = chosen
+    check = verify_metric(jacobians, m, sampled_rate)
+    if not check.passed:
+        notes = (notes + "; " if notes else "") + f"not rigorous: {check.reason}"
+        logger.info("%s: certificate not rigorous: %s", system, check.reason)
     return finalize(
         ContractionCertificate(
             contracting=rate > 0.0,
@@ -96,13 +105,16 @@ def _issue(
             t_span=t_span,
             sampled_rate=sampled_rate,
             interpolation_bound=sampled_rate - rate,
-            rigorous=rigorous,
+            rigorous=bool(rigorous and check.passed),
             required_rate=required,
-            condition_number=float(np.linalg.cond(m)),
+            condition_number=check.condition_number,
             n_samples=n_samples,
             state_names=tuple(state_names),
             system=system,
             notes=notes,
+            verified_rate=check.rate,
+            rounding_margin=check.rounding_margin,
+            subject=subject,
         ),
         require=require,
     )
@@ -190,6 +202,7 @@ def certify_linear(
     rate = float(-matrix_measure(arr, norm_key, transform=theta))
     return _issue(
         (m, theta, method, notes),
+        jacobians=arr[None],
         rate=rate,
         sampled_rate=rate,
         rigorous=True,
@@ -254,6 +267,7 @@ def certify_trajectory(
         notes = (notes + "; " if notes else "") + "bound between samples from an estimated Lipschitz constant"
     return _issue(
         (m, theta, method, notes),
+        jacobians=jacs,
         rate=prof.rate,
         sampled_rate=prof.sampled_rate,
         rigorous=prof.rigorous,
@@ -339,6 +353,7 @@ def certify_box(
     notes = (notes + "; " if notes else "") + f"bound between samples: {box.method}"
     return _issue(
         (m, theta, method, notes),
+        jacobians=box.jacobians,
         rate=box.rate,
         sampled_rate=box.sampled_rate,
         rigorous=box.rigorous,

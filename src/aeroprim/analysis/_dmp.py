@@ -2,15 +2,27 @@
 
 For a fixed phase the transformation system of one dimension, state ``(y, z)``, is linear with
 
-    A = [[0, 1/tau], [-alpha_z beta_z / tau, -alpha_z / tau]]
+    A = B / tau,   B = [[0, 1], [-k, -d]],   k = alpha_z beta_z,  d = alpha_z
 
 in both formulations (the forcing term depends on the phase only). With ``beta_z = alpha_z / 4`` it is
 critically damped: a double eigenvalue ``-alpha_z / (2 tau)`` with one Jordan block. The identity metric fails
-(``mu_2(A) > 0``: the symmetric part is indefinite) although every solution converges; the scaled Jordan
-metric of Appendix B.3 certifies rate ``alpha_z / (2 tau) - |b| / (2 s)`` at scale ``s`` (``|b|`` the
-off-diagonal Schur entry, ``1 + alpha_z beta_z`` for ``tau = 1``), tending to ``alpha_z / (2 tau)`` (12.5 for
-``alpha_z = 25``, ``tau = 1``). The phase enters as a decaying input (a hierarchy), so the canonical system's
-own rate (``alpha_x / tau``, or ``alpha_x / (2 tau)`` for the paper's second-order phase) is reported with it.
+(``mu_2(A) > 0``: the symmetric part is indefinite) although every solution converges.
+
+The metric comes from the known Jordan structure, in closed form, never from a numerical Schur or Jordan
+decomposition (LAPACK turns the defective double eigenvalue into a spurious 2x2 "complex" block at rounding
+level, whose balancing then scales by ~1e9). ``v1 = (1, -d/2)`` is an eigenvector of ``B + (d/2) I`` when
+critically damped, ``v2 = (0, 1)`` completes the chain, and with ``V = [v1, c v2]``, ``Theta = V^-1``:
+
+    Theta B Theta^-1 = [[-d/2, c], [D/c, -d/2]],   D = d^2/4 - k,
+    mu_2 = -d/2 + |c + D/c| / 2.
+
+Because ``A = B / tau``, the metric does not depend on tau and the rate is ``-mu_2 / tau``. Critically damped
+(``D = 0``) and with ``c = d / s`` (the scale ``s``): rate ``(alpha_z / (2 tau)) (1 - 1/s)``, tending to
+``alpha_z / (2 tau)`` (12.5 for ``alpha_z = 25``, ``tau = 1``) as ``s -> inf`` while ``cond(M)`` grows like
+``s^2``. Over- or under-damped, ``c = sqrt(|D|)`` attains the limit ``-max Re eig`` exactly. Every
+certificate is re-verified from ``M`` alone (:func:`~aeroprim.analysis.verify_metric`) and is rigorous only if
+``cond(M) <= 1e8``. The phase enters as a decaying input (a hierarchy), so the canonical system's own rate
+(``alpha_x / tau``, or ``alpha_x / (2 tau)`` for the paper's second-order phase) is reported with it.
 
 Combination (B.4): the measure is sub-additive and positively homogeneous, so for weights ``alpha_i > 0`` that
 sum to 1 (constant or time-varying) ``mu_M(sum alpha_i J_i) <= max_i mu_M(J_i)``: primitives certified in a
@@ -30,10 +42,9 @@ from aeroprim._checks import check_int, check_positive, check_probability_simple
 from aeroprim._errors import IncompatibleError, ValidationError
 from aeroprim.analysis._certificate import ContractionCertificate
 from aeroprim.analysis._certify import certify_linear, finalize
-from aeroprim.analysis._jordan import jordan_metric
 from aeroprim.analysis._measures import matrix_measure
 
-__all__ = ["certify_dmp", "combine_certificates", "dmp_jacobian", "dmp_phase_rate"]
+__all__ = ["certify_dmp", "combine_certificates", "dmp_chain_transform", "dmp_jacobian", "dmp_phase_rate"]
 
 FloatArray = NDArray[np.float64]
 
@@ -72,6 +83,48 @@ def dmp_phase_rate(alpha_x: float, tau: float = 1.0, formulation: str = "ijspeer
     ax = check_positive(alpha_x, "alpha_x")
     t = check_positive(tau, "tau")
     return ax / t if formulation == "ijspeert2013" else ax / (2.0 * t)
+
+
+def dmp_chain_transform(
+    alpha_z: float = 25.0,
+    beta_z: float | None = None,
+    *,
+    scale: float | None = None,
+    target_fraction: float = 0.99,
+) -> tuple[FloatArray, float, float]:
+    """The closed-form Jordan-chain transform of the transformation system (independent of tau).
+
+    Parameters
+    ----------
+    alpha_z : float
+    beta_z : float, optional
+        Defaults to ``alpha_z / 4`` (critical damping).
+    scale : float, optional
+        ``s >= 1``: chain length ``c = alpha_z / s``. If omitted, ``c = max(sqrt(|D|), (1 - f) alpha_z)`` with
+        ``f = target_fraction``: the smallest distortion that reaches the fraction ``f`` of the limit rate.
+    target_fraction : float
+        In (0, 1); only used when ``scale`` is omitted.
+
+    Returns
+    -------
+    theta : ndarray, shape (2, 2)
+        ``Theta = V^-1``; the metric is ``Theta^T Theta``.
+    scale : float
+        ``alpha_z / c``.
+    limit_rate : float
+        ``-max Re eig(B)`` (rate at tau = 1 that no constant metric exceeds).
+    """
+    d = check_positive(alpha_z, "alpha_z")
+    k = d * d / 4.0 if beta_z is None else d * check_positive(beta_z, "beta_z")
+    disc = d * d / 4.0 - k
+    limit = d / 2.0 - (np.sqrt(disc) if disc > 0 else 0.0)
+    if scale is not None:
+        c = d / check_range(scale, "scale", 1.0, None)
+    else:
+        frac = check_range(target_fraction, "target_fraction", 0.0, 1.0)
+        c = max(float(np.sqrt(abs(disc))), (1.0 - frac) * d)
+    theta = np.array([[1.0, 0.0], [d / (2.0 * c), 1.0 / c]])
+    return theta, d / c, float(limit)
 
 
 def certify_dmp(
@@ -118,11 +171,14 @@ def certify_dmp(
         raise ValidationError(f"metric: expected 'jordan', 'identity' or 'search', got {metric!r}")
     a = dmp_jacobian(az, bz, tt)
     if metric == "jordan":
-        check_range(target_fraction, "target_fraction", 0.0, 1.0)
-        jm = jordan_metric(a, scale=scale, target_fraction=target_fraction, max_scale=1e12)
-        one = certify_linear(a, metric=jm.metric, system="dmp")
-        block_theta, block_m = jm.transform, jm.metric
-        notes = f"scaled Jordan metric, scale {jm.scale:g}; limit rate {jm.limit_rate:.6g} as scale -> inf"
+        block_theta, used, limit = dmp_chain_transform(az, bz, scale=scale, target_fraction=target_fraction)
+        one = certify_linear(a, metric=block_theta.T @ block_theta, system="dmp")
+        block_m = one.metric
+        notes = (
+            f"closed-form Jordan-chain metric, scale {used:.6g}; limit rate {limit / float(tt):.6g} as scale -> inf"
+        )
+        if "not rigorous" in one.notes:
+            notes += "; " + one.notes[one.notes.index("not rigorous") :]
     else:
         one = certify_linear(a, metric=metric, kappa=1e6, system="dmp")
         block_theta, block_m = one.transform, one.metric
@@ -148,12 +204,15 @@ def certify_dmp(
         method=f"dmp-{metric}",
         region="global",
         sampled_rate=one.rate,
-        rigorous=True,
-        condition_number=float(np.linalg.cond(m)),
+        rigorous=one.rigorous,
+        condition_number=one.condition_number,
+        verified_rate=one.verified_rate,
+        rounding_margin=one.rounding_margin,
+        subject="transformation_system",
         n_samples=1,
         state_names=state_names,
-        system=f"DMP transformation system (alpha_z={float(az):g}, beta_z={float(a[1, 0] * -tt / az):g}, "
-        f"tau={float(tt):g})",
+        system=f"DMP transformation system only, not the vehicle (alpha_z={float(az):g}, "
+        f"beta_z={float(a[1, 0] * -tt / az):g}, tau={float(tt):g})",
         notes=notes,
     )
     return finalize(cert, require=require)

@@ -70,16 +70,18 @@ def simulate_batch(
     out = np.empty((*x.shape[:-1], tt.size, x.shape[-1]))
     out[..., 0, :] = x
     for k in range(n_int):
-        h = (tt[k + 1] - tt[k]) / substeps
+        # stage times from the grid itself, never accumulated: the last stage is exactly t[k + 1] (a
+        # reference evaluated past its end, at t[-1] + 2e-15, returns zero velocity and acceleration)
+        sub = np.linspace(tt[k], tt[k + 1], substeps + 1)
         wk = 0.0 if w_arr is None else w_arr[..., k, :]
-        s = tt[k]
-        for _ in range(substeps):
+        for j in range(substeps):
+            s, s_end = float(sub[j]), float(sub[j + 1])
+            h, s_mid = s_end - s, 0.5 * (s + s_end)
             k1 = np.asarray(f(x, s)) + wk
-            k2 = np.asarray(f(x + 0.5 * h * k1, s + 0.5 * h)) + wk
-            k3 = np.asarray(f(x + 0.5 * h * k2, s + 0.5 * h)) + wk
-            k4 = np.asarray(f(x + h * k3, s + h)) + wk
+            k2 = np.asarray(f(x + 0.5 * h * k1, s_mid)) + wk
+            k3 = np.asarray(f(x + 0.5 * h * k2, s_mid)) + wk
+            k4 = np.asarray(f(x + h * k3, s_end)) + wk
             x = x + (h / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
-            s += h
         if not np.all(np.isfinite(x)):
             raise DivergenceError("simulate_batch: state left the finite numbers", time=float(tt[k + 1]))
         out[..., k + 1, :] = x

@@ -74,10 +74,36 @@ def _blocks(t: FloatArray, tol: float) -> list[tuple[int, int]]:
     return out
 
 
+def _split_spurious(t: FloatArray, q: FloatArray, tol: float) -> tuple[FloatArray, FloatArray]:
+    """Undo 2x2 Schur blocks that rounding made from a defective real eigenvalue.
+
+    LAPACK may return ``[[a, 4e-16], [-425, a]]`` for a double real eigenvalue with one Jordan block: a
+    "complex pair" ``a +- i sqrt(|bc|)`` with an imaginary part at rounding level. Balancing it would scale by
+    ``sqrt(|c/b|) ~ 1e9``. Swapping the two Schur vectors (an orthogonal permutation) puts the large entry
+    above the diagonal and leaves a rounding-level entry below it, which is then treated as zero (the rate is
+    always measured on the original matrix, so nothing is hidden).
+    """
+    t, q = t.copy(), q.copy()
+    norm = max(1.0, float(np.max(np.abs(t))))
+    for i, size in _blocks(t, tol):
+        if size != 2:
+            continue
+        b, c = t[i, i + 1], t[i + 1, i]
+        if np.sqrt(abs(b * c)) > 1e-7 * norm:
+            continue  # a genuine complex pair
+        if abs(c) > abs(b):
+            perm = np.arange(t.shape[0])
+            perm[[i, i + 1]] = perm[[i + 1, i]]
+            t, q = t[np.ix_(perm, perm)], q[:, perm]
+        t[i + 1, i] = 0.0
+    return t, q
+
+
 def _transform(a: FloatArray, scale: float) -> FloatArray:
     t, q = scipy.linalg.schur(a, output="real")
     n = a.shape[0]
     tol = 1e-12 * max(1.0, float(np.max(np.abs(t))))
+    t, q = _split_spurious(t, q, tol)
     s_diag = np.ones(n)
     d_diag = np.ones(n)
     for k, (i, size) in enumerate(_blocks(t, tol)):
