@@ -45,7 +45,7 @@ def test_goal_outside_bounds_is_one_line_and_exit_2() -> None:
 
 
 def test_infeasible_setup_reports_ipopt_status() -> None:
-    res = runner.invoke(app, ["mpc", "stabilize", "--terminal-constraint", "--json"])
+    res = runner.invoke(app, ["mpc", "stabilize", "--preset", "paper", "--terminal-constraint", "--json"])
     assert res.exit_code == 2
     assert "SolverError" in res.stderr and "Infeasible_Problem_Detected" in res.stderr
 
@@ -72,3 +72,24 @@ def test_track_refuses_files_that_are_not_trajectories(tmp_path: Path) -> None:
     assert res.exit_code == 2 and "uav2d" in res.stderr
     res = runner.invoke(app, ["mpc", "track", str(tmp_path / "missing.npz")])
     assert res.exit_code == 2
+
+
+def test_paper_preset_reproduces_ref43_from_the_cli() -> None:
+    res = runner.invoke(app, ["mpc", "stabilize", "--preset", "paper", "--json"])
+    assert res.exit_code == 0, res.output
+    data = json.loads(res.stdout)
+    assert data["steps"] == 35 and data["reached"] is True and data["preset"] == "paper"
+    np.testing.assert_allclose(data["final_state"], (1.5003, 1.4917, 0.0052), atol=1e-3)
+    assert data["settings"]["integrator"] == "euler" and data["settings"]["plant_integrator"] == "euler"
+
+
+def test_default_reaches_a_goal_the_paper_misses_and_a_miss_is_said_on_stderr(tmp_path: Path) -> None:
+    res = runner.invoke(app, ["mpc", "stabilize", "--goal", "1,1,0", "--json"])
+    assert res.exit_code == 0 and json.loads(res.stdout)["reached"] is True and res.stderr == ""
+    out = tmp_path / "miss.npz"
+    res = runner.invoke(app, ["mpc", "stabilize", "--preset", "paper", "--goal", "1,1,0", "--out", str(out),
+                              "--json"])
+    assert res.exit_code == 0 and json.loads(res.stdout)["reached"] is False
+    assert "not reached" in res.stderr and "--max-time" in res.stderr and "--preset default" in res.stderr
+    with np.load(out, allow_pickle=False) as d:
+        assert json.loads(str(d["metadata_json"]))["reached"] is False

@@ -11,12 +11,13 @@ import typer
 
 from aeroprim._checks import check_choice
 from aeroprim._errors import DataError
-from aeroprim.cli._output import emit_json, parse_vector, print_mapping
+from aeroprim.cli._output import emit_json, option_names, parse_vector, print_mapping
 from aeroprim.control.mpc import (
-    MPCSettings,
+    StabilizationResult,
     TrackingSettings,
     save_demonstration,
     stabilize,
+    stabilize_preset,
     track_reference,
 )
 
@@ -25,63 +26,109 @@ __all__ = ["register"]
 mpc_app = typer.Typer(help="Model predictive control of the 2D UAV (CasADi + IPOPT, multiple shooting).",
                       no_args_is_help=True)
 
-_DT = typer.Option(0.2, "--dt", help="Sample time in s.")
-_HORIZON = typer.Option(10, "--horizon", help="Prediction horizon in samples.")
-_V_MAX = typer.Option(0.6, "--v-max", help="Airspeed bound |v| <= v_max in m/s.")
-_W_MAX = typer.Option(math.pi / 4, "--w-max", help="Turn-rate bound |w| <= w_max in rad/s.")
-_BOUND = typer.Option(2.0, "--bound", help="Position bound |x|, |y| <= bound in m.")
-_INTEGRATOR = typer.Option("rk4", "--integrator", help="Prediction model: rk4 or euler.")
+_DT = typer.Option(None, "--dt", help="Sample time in s (preset: 0.2).", show_default=False)
+_HORIZON = typer.Option(None, "--horizon", help="Prediction horizon in samples (preset default 30, paper 10).",
+                        show_default=False)
+_V_MAX = typer.Option(None, "--v-max", help="Airspeed bound |v| <= v_max in m/s (preset: 0.6).",
+                      show_default=False)
+_W_MAX = typer.Option(None, "--w-max", help="Turn-rate bound |w| <= w_max in rad/s (preset: pi/4).",
+                      show_default=False)
+_BOUND = typer.Option(None, "--bound", help="Position bound |x|, |y| <= bound in m (preset: 2).",
+                      show_default=False)
+_INTEGRATOR = typer.Option(None, "--integrator", help="Prediction model: rk4 or euler (preset default rk4, "
+                           "paper euler); the plant stays the preset's.", show_default=False)
 _JSON = typer.Option(False, "--json", help="Print one JSON object.")
 _RESOLUTIONS = ("plant", "mpc")
 _RESOLUTION = typer.Option("plant", "--resolution", help="Samples of the saved file: plant (fine) or mpc.")
 
 
-def _common(dt: float, horizon: int, v_max: float, w_max: float, bound: float, integrator: str) -> dict[str, Any]:
-    return {
-        "dt": dt,
-        "horizon": horizon,
-        "v_limits": (-v_max, v_max),
-        "w_limits": (-w_max, w_max),
-        "state_lower": (-bound, -bound, -math.inf),
-        "state_upper": (bound, bound, math.inf),
-        "integrator": integrator,
-    }
+def _common(dt: float | None, horizon: int | None, v_max: float | None, w_max: float | None,
+            bound: float | None, integrator: str | None) -> dict[str, Any]:
+    """The settings fields that the given (not None) common options replace."""
+    fields: dict[str, Any] = {}
+    if dt is not None:
+        fields["dt"] = dt
+    if horizon is not None:
+        fields["horizon"] = horizon
+    if v_max is not None:
+        fields["v_limits"] = (-v_max, v_max)
+    if w_max is not None:
+        fields["w_limits"] = (-w_max, w_max)
+    if bound is not None:
+        fields.update(state_lower=(-bound, -bound, -math.inf), state_upper=(bound, bound, math.inf))
+    if integrator is not None:
+        fields["integrator"] = integrator
+    return fields
+
+
+_OPTION_NAMES = {
+    "dt": "--dt", "horizon": "--horizon", "v_limits": "--v-max", "w_limits": "--w-max",
+    "state_lower/state_upper": "--bound", "integrator": "--integrator", "q": "--q", "r": "--r",
+    "q_terminal": "--q-terminal", "goal_tolerance": "--goal-tolerance", "max_time": "--max-time",
+    "goal": "--goal", "start": "--start", "preset": "--preset",
+}
+
+
+def _warn_not_reached(result: StabilizationResult) -> None:
+    err = result.final_state - result.goal
+    typer.echo(
+        f"aeroprim: warning: goal not reached in {result.t[-1]:.4g} s: remaining error {result.final_error:.4g} "
+        f"(x {err[0]:+.3g} m, y {err[1]:+.3g} m, beta {err[2]:+.3g} rad) > --goal-tolerance "
+        f"{result.settings.goal_tolerance:.4g}; the demonstration is marked reached=false. Try --preset default, "
+        "a longer --max-time or a looser --goal-tolerance.",
+        err=True,
+    )
 
 
 @mpc_app.command("stabilize")
 def stabilize_cmd(
     start: str = typer.Option("0,0,0", "--start", help="Start state x,y,beta (m, m, rad)."),
     goal: str = typer.Option("1.5,1.5,0", "--goal", help="Goal state x,y,beta (m, m, rad)."),
-    dt: float = _DT,
-    horizon: int = _HORIZON,
-    v_max: float = _V_MAX,
-    w_max: float = _W_MAX,
-    bound: float = _BOUND,
-    q: str = typer.Option("1,5,0.1", "--q", help="Diagonal state weight Q."),
-    r: str = typer.Option("0.5,0.05", "--r", help="Diagonal input weight R."),
-    q_terminal: str = typer.Option("0,0,0", "--q-terminal", help="Diagonal terminal weight."),
-    integrator: str = _INTEGRATOR,
-    terminal_constraint: bool = typer.Option(False, "--terminal-constraint", help="Require x_N = goal."),
-    goal_tolerance: float = typer.Option(1e-2, "--goal-tolerance", help="Stop when ||x - goal|| <= this."),
-    max_time: float = typer.Option(20.0, "--max-time", help="Stop after this many seconds."),
+    preset: str = typer.Option("default", "--preset", help="Setup: default (reaches goals over the whole box: "
+                               "horizon 30, terminal constraint) or paper (ref. [43]: horizon 10, Euler)."),
+    dt: float | None = _DT,
+    horizon: int | None = _HORIZON,
+    v_max: float | None = _V_MAX,
+    w_max: float | None = _W_MAX,
+    bound: float | None = _BOUND,
+    q: str | None = typer.Option(None, "--q", help="Diagonal state weight Q (preset: 1,5,0.1).",
+                                 show_default=False),
+    r: str | None = typer.Option(None, "--r", help="Diagonal input weight R (preset: 0.5,0.05).",
+                                 show_default=False),
+    q_terminal: str | None = typer.Option(None, "--q-terminal", show_default=False,
+                                          help="Diagonal terminal weight (preset default 50,50,5; paper 0)."),
+    integrator: str | None = _INTEGRATOR,
+    terminal_constraint: bool | None = typer.Option(None, "--terminal-constraint/--no-terminal-constraint",
+                                                    help="Require x_N = goal (preset default on, paper off).",
+                                                    show_default=False),
+    goal_tolerance: float | None = typer.Option(None, "--goal-tolerance",
+                                                help="Stop when ||x - goal|| <= this (preset: 0.01).",
+                                                show_default=False),
+    max_time: float | None = typer.Option(None, "--max-time", help="Stop after this many seconds (preset: 20).",
+                                          show_default=False),
     out: Path | None = typer.Option(None, "--out", help="Save the run as an NPZ demonstration."),
     resolution: str = _RESOLUTION,
     json_out: bool = _JSON,
 ) -> None:
     """Drive the UAV from START to GOAL (point stabilization, the paper's Figure 6)."""
     check_choice(resolution, "--resolution", _RESOLUTIONS)
-    settings = MPCSettings(
-        **_common(dt, horizon, v_max, w_max, bound, integrator),
-        q=tuple(parse_vector(q, "--q", size=3)),
-        r=tuple(parse_vector(r, "--r", size=2)),
-        q_terminal=tuple(parse_vector(q_terminal, "--q-terminal", size=3)),
-        terminal_constraint=terminal_constraint,
-        goal_tolerance=goal_tolerance,
-        max_time=max_time,
-    )
-    result = stabilize(parse_vector(start, "--start", size=3), parse_vector(goal, "--goal", size=3), settings)
+    fields = _common(dt, horizon, v_max, w_max, bound, integrator)
+    for value, key, size, name in ((q, "q", 3, "--q"), (r, "r", 2, "--r"), (q_terminal, "q_terminal", 3,
+                                                                            "--q-terminal")):
+        if value is not None:
+            fields[key] = tuple(parse_vector(value, name, size=size))
+    for key, given in (("terminal_constraint", terminal_constraint), ("goal_tolerance", goal_tolerance),
+                       ("max_time", max_time)):
+        if given is not None:
+            fields[key] = given
+    with option_names(_OPTION_NAMES):
+        settings = stabilize_preset(preset, **fields)
+        result = stabilize(parse_vector(start, "--start", size=3), parse_vector(goal, "--goal", size=3), settings)
     path = save_demonstration(out, result, resolution=resolution) if out is not None else None
+    if not result.reached:
+        _warn_not_reached(result)
     summary = {
+        "preset": preset,
         "steps": result.steps,
         "reached": result.reached,
         "time": float(result.t[-1]),
@@ -141,7 +188,8 @@ def track_cmd(
     """Follow the trajectory in REFERENCE with tracking MPC (the paper's Figure 9)."""
     check_choice(resolution, "--resolution", _RESOLUTIONS)
     t, y, yd = _load_reference(reference)
-    settings = TrackingSettings(**_common(dt, horizon, v_max, w_max, bound, integrator), extra_time=extra_time)
+    with option_names(_OPTION_NAMES):
+        settings = TrackingSettings(**_common(dt, horizon, v_max, w_max, bound, integrator), extra_time=extra_time)
     x0 = parse_vector(start, "--start", size=3) if start is not None else None
     result = track_reference(t, y, yd, settings, start=x0)
     path = save_demonstration(out, result, resolution=resolution) if out is not None else None

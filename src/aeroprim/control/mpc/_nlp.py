@@ -21,6 +21,7 @@ from numpy.typing import ArrayLike
 from aeroprim._checks import check_array
 from aeroprim._errors import ShapeError, SolverError
 from aeroprim.control.mpc._dynamics import discrete_model
+from aeroprim.control.mpc._guess import turn_drive_turn
 from aeroprim.control.mpc._settings import MPCSettings, TrackingSettings
 
 __all__ = ["MPCStep", "MultipleShootingMPC"]
@@ -154,11 +155,20 @@ class MultipleShootingMPC:
         self._lam_x: np.ndarray | None = None
         self._lam_g: np.ndarray | None = None
 
-    def _initial_guess(self, x0: np.ndarray, r_u: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    def _cold_guess(self, x0: np.ndarray, goal: np.ndarray, r_u: np.ndarray) -> np.ndarray:
+        cfg = self.settings
+        if cfg.cold_start == "path":
+            xs, us = turn_drive_turn(x0, goal, self._n, cfg.dt, cfg.v_limits, cfg.w_limits)
+        else:
+            xs, us = np.tile(x0, (self._n + 1, 1)), np.clip(r_u, cfg.input_lower, cfg.input_upper)
+        return np.concatenate([xs.ravel(), us.ravel()])
+
+    def _initial_guess(
+        self, x0: np.ndarray, goal: np.ndarray, r_u: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         n, ns = self._n, self._n_states
         if self._w is None or self._lam_x is None or self._lam_g is None or not self.settings.warm_start:
-            w = np.concatenate([np.tile(x0, n + 1), np.clip(r_u, self.settings.input_lower, self.settings.input_upper)
-                                .ravel()])
+            w = self._cold_guess(x0, goal, r_u)
             return w, np.zeros(self._lbx.size), np.zeros(self._n_g)
         xs = self._w[:ns].reshape(n + 1, _NX)
         us = self._w[ns:].reshape(n, _NU)
@@ -206,7 +216,7 @@ class MultipleShootingMPC:
         ru = _block(u_ref, "u_ref", n, _NU)
         up = np.zeros(_NU) if u_prev is None else check_array(u_prev, "u_prev", shape=(_NU,))
         solver = self._cold if self._w is None else self._warm
-        w0, lam_x0, lam_g0 = self._initial_guess(x, ru)
+        w0, lam_x0, lam_g0 = self._initial_guess(x, rx[-1], ru)
         p = np.concatenate([x, up, rx.ravel(), ru.ravel()])
         t0 = time.perf_counter()
         sol = solver(x0=w0, p=p, lbx=self._lbx, ubx=self._ubx, lbg=0.0, ubg=0.0, lam_x0=lam_x0, lam_g0=lam_g0)

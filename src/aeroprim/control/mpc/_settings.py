@@ -7,8 +7,9 @@ stop when ||x - x_goal|| <= 1e-2 or after 20 s.
 
 Like ref. [43] (a quadratic cost without terminal ingredients), the stabilizer reaches the reference goal
 but may stall a few centimetres short of other goals (a nonholonomic vehicle has to manoeuvre to correct a
-lateral offset, which the short horizon does not pay for); a longer horizon and a terminal weight help
-(e.g. ``horizon=20, q_terminal=(50, 50, 5)`` reaches (1, 1, 0)).
+lateral offset, which the short horizon does not pay for). The command line and library builds use the
+named preset ``stabilize_preset("default")`` (:mod:`aeroprim.control.mpc._presets`: a terminal constraint over
+30 samples, which reaches every goal of a grid over the box) and offer ref. [43] as ``"paper"``.
 """
 
 from __future__ import annotations
@@ -23,10 +24,14 @@ import numpy as np
 from aeroprim._checks import check_array, check_choice, check_int, check_positive, check_scalar
 from aeroprim._errors import UnknownNameError, ValidationError
 
-__all__ = ["INTEGRATORS", "MPCSettings", "TrackingSettings", "settings_from_dict"]
+__all__ = ["COLD_STARTS", "INTEGRATORS", "MPCSettings", "TrackingSettings", "settings_from_dict"]
 
 #: Prediction models inside the NLP: explicit Euler (as in ref. [43]) or classical Runge-Kutta 4.
 INTEGRATORS: tuple[str, ...] = ("euler", "rk4")
+
+#: First guesses of a cold solve: the vehicle at rest, or a turn-drive-turn path to the goal
+#: (:func:`aeroprim.control.mpc._guess.turn_drive_turn`).
+COLD_STARTS: tuple[str, ...] = ("rest", "path")
 
 _INF = math.inf
 
@@ -79,6 +84,7 @@ class _CommonSettings:
     max_iter: int = 100
     plant_substeps: int = 10
     plant_integrator: str = "rk4"
+    cold_start: str = "rest"
 
     def __post_init__(self) -> None:
         set_ = object.__setattr__
@@ -101,6 +107,7 @@ class _CommonSettings:
         set_(self, "max_iter", check_int(self.max_iter, "max_iter", minimum=1))
         set_(self, "plant_substeps", check_int(self.plant_substeps, "plant_substeps", minimum=1))
         set_(self, "plant_integrator", check_choice(self.plant_integrator, "plant_integrator", INTEGRATORS))
+        set_(self, "cold_start", check_choice(self.cold_start, "cold_start", COLD_STARTS))
         if sum(self.q) + sum(self.r) + sum(self.r_delta) + sum(self.q_terminal) == 0:
             raise ValidationError("q, r, r_delta, q_terminal: expected at least one positive weight, got all zero")
 
@@ -165,17 +172,28 @@ class MPCSettings(_CommonSettings):
     plant_integrator : {"rk4", "euler"}
         How the plant is integrated: RK4 (close to the exact solution; default) or explicit Euler (ref. [43]
         moves its simulated vehicle by one Euler step per sample: ``plant_substeps=1``).
+    cold_start : {"rest", "path"}
+        First guess of a cold solve (the first sample, or after a failure): the vehicle held at rest
+        (default, ref. [43]), or a feasible turn-drive-turn path to the goal (escapes the saddle point of
+        a vehicle at rest with a purely lateral goal; meets a terminal constraint when the horizon is long).
     goal_tolerance : float
         Stop when the Euclidean norm of ``x - x_goal`` (all three states) is at most this. Default 1e-2.
     max_time : float
         Stop after this many seconds of simulated time. Default 20.
+    relax_terminal : bool
+        With ``terminal_constraint``: a sample whose constrained problem IPOPT cannot solve (the goal is
+        beyond what the horizon can reach) is solved without the constraint, with the terminal weight
+        ``q_terminal`` instead. Default False (such a sample raises :class:`SolverError`).
     """
 
     goal_tolerance: float = 1e-2
     max_time: float = 20.0
+    relax_terminal: bool = False
 
     def __post_init__(self) -> None:
         super().__post_init__()
+        if not isinstance(self.relax_terminal, bool):
+            raise ValidationError(f"relax_terminal: expected True or False, got {self.relax_terminal!r}")
         object.__setattr__(self, "goal_tolerance", check_positive(self.goal_tolerance, "goal_tolerance"))
         object.__setattr__(self, "max_time", check_positive(self.max_time, "max_time"))
 

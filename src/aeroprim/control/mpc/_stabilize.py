@@ -3,13 +3,13 @@
 from __future__ import annotations
 
 import logging
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 from numpy.typing import ArrayLike
 
 from aeroprim._checks import check_array
-from aeroprim._errors import ValidationError
+from aeroprim._errors import SolverError, ValidationError
 from aeroprim.control.mpc._loop import LoopRecorder, SolveStats
 from aeroprim.control.mpc._nlp import MultipleShootingMPC
 from aeroprim.control.mpc._plant import Plant, check_in_bounds
@@ -108,7 +108,7 @@ def stabilize(
         ``start`` or ``goal`` outside the state bounds (the problem could not be feasible).
     SolverError
         IPOPT failed at some sample (e.g. ``Infeasible_Problem_Detected`` with a terminal constraint that
-        the horizon cannot reach); carries IPOPT's status.
+        the horizon cannot reach, unless ``settings.relax_terminal``); carries IPOPT's status.
     """
     cfg = MPCSettings() if settings is None else settings
     if not isinstance(cfg, MPCSettings):
@@ -118,12 +118,23 @@ def stabilize(
     check_in_bounds(g, "goal", cfg)
     check_in_bounds(x, "start", cfg)
     mpc = MultipleShootingMPC(cfg)
+    relaxed: MultipleShootingMPC | None = None
     loop = LoopRecorder(Plant(cfg, system), x)
     u_prev = np.zeros(2)
     for _ in range(cfg.max_steps):
         if np.linalg.norm(loop.x - g) <= cfg.goal_tolerance:
             break
-        u_prev = loop.apply(mpc.solve(loop.x, g, u_prev=u_prev))
+        try:
+            sol = mpc.solve(loop.x, g, u_prev=u_prev)
+        except SolverError as exc:
+            if not (cfg.terminal_constraint and cfg.relax_terminal):
+                raise
+            if relaxed is None:
+                relaxed = MultipleShootingMPC(replace(cfg, terminal_constraint=False))
+            logger.info("terminal constraint not met from %s (%s); this sample uses the terminal weight",
+                        np.round(loop.x, 4).tolist(), exc.status)
+            sol = relaxed.solve(loop.x, g, u_prev=u_prev)
+        u_prev = loop.apply(sol)
     n, x = loop.n, loop.x
     reached = bool(np.linalg.norm(x - g) <= cfg.goal_tolerance)
     logger.info("MPC stabilization: %d samples, reached=%s, final error %.3g", n, reached, np.linalg.norm(x - g))

@@ -1,0 +1,55 @@
+"""Which goals each point-stabilization preset reaches: the 7 x 7 x 4 grid of issue 15, from (0, 0, 0).
+
+Goals: x, y in {-1.8, -1.2, ..., 1.8} m (within 0.9 of the 2 m bound), headings -pi, -pi/2, 0, pi/2.
+A goal counts as reached when the closed loop ends within the preset's ``goal_tolerance`` (0.01, Euclidean
+over x, y, beta) before its ``max_time`` (20 s). Also prints the wall time of the whole grid per preset.
+``python -m benchmarks mpc_presets``.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+
+import numpy as np
+
+from aeroprim._errors import SolverError
+from aeroprim.control.mpc import STABILIZE_PRESETS, MPCSettings, stabilize
+from benchmarks._timing import fmt_time
+
+_XS = np.linspace(-1.8, 1.8, 7)
+_HEADINGS = -math.pi + 2 * math.pi * np.arange(4) / 4
+GRID = [(float(x), float(y), float(h)) for x in _XS for y in _XS for h in _HEADINGS]
+
+
+def reach_rate(settings: MPCSettings) -> tuple[int, list[tuple[tuple[float, float, float], str]], float]:
+    """Goals reached, the misses with their final error (or solver status), and the wall time in s."""
+    reached, misses = 0, []
+    t0 = time.perf_counter()
+    for goal in GRID:
+        try:
+            run = stabilize((0.0, 0.0, 0.0), goal, settings)
+        except SolverError as exc:
+            misses.append((goal, f"solver: {exc.status}"))
+            continue
+        if run.reached:
+            reached += 1
+        else:
+            misses.append((goal, f"error {run.final_error:.3g}"))
+    return reached, misses, time.perf_counter() - t0
+
+
+def main() -> None:
+    rows = {"MPCSettings() (RK4, ref. [43] weights)": MPCSettings(), **STABILIZE_PRESETS}
+    print(f"{'setup':<40} {'reached':>9} {'grid time':>10}")
+    for name, settings in rows.items():
+        reached, misses, wall = reach_rate(settings)
+        print(f"{name:<40} {reached:>4}/{len(GRID):<4} {fmt_time(wall):>10}")
+        for goal, why in misses[:5]:
+            print(f"    missed ({goal[0]:+.1f}, {goal[1]:+.1f}, {goal[2]:+.3f}): {why}")
+        if len(misses) > 5:
+            print(f"    ... and {len(misses) - 5} more")
+
+
+if __name__ == "__main__":
+    main()
