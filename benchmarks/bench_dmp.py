@@ -10,7 +10,7 @@ from __future__ import annotations
 import numpy as np
 
 from aeroprim.primitives import DMPParams, fit_dmp, rollout_batch
-from aeroprim.primitives._operator import _cached_uniform
+from aeroprim.primitives import clear_operator_cache
 from benchmarks._timing import fmt_time, median_seconds
 
 N_SAMPLES, N_BASIS, DURATION = 1000, 50, 1.0
@@ -36,7 +36,7 @@ def bench_aeroprim(t: np.ndarray, y: np.ndarray) -> dict[str, float]:
     out["rollout (positions)"] = median_seconds(lambda: rollout_batch(dmp, dt=dt, derivatives=False))
 
     def cold() -> None:
-        _cached_uniform.cache_clear()
+        clear_operator_cache()
         dmp.rollout(dt=dt)
 
     out["rollout, operator rebuilt"] = median_seconds(cold, repeat=7)

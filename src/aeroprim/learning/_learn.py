@@ -17,6 +17,7 @@ from numpy.typing import NDArray
 
 from aeroprim._checks import check_int, check_rng
 from aeroprim._errors import ShapeError, ValidationError
+from aeroprim._threads import single_threaded
 from aeroprim.learning._costs import CallableCost, Cost, CostTerms, Trajectories, as_cost, as_terms
 from aeroprim.learning._kernel import UpdateKernel
 from aeroprim.learning._pi2 import probabilities
@@ -90,6 +91,7 @@ def _initial_noise(dmp: DMP, settings: PI2Settings) -> FloatArray:
     return std
 
 
+@single_threaded  # small products: one BLAS thread (aeroprim._threads); the caller's setting comes back
 def learn(
     dmp: DMP,
     cost: Cost | Callable[[Trajectories], Any],

@@ -7,10 +7,10 @@ from aeroprim.primitives._basis import Features, basis_centres, features, normal
 from aeroprim.primitives._combine import check_compatible, combine_parallel, common_duration
 from aeroprim.primitives._dmp import DMP
 from aeroprim.primitives._fit import FitResult, fit_dmp
-from aeroprim.primitives._operator import RolloutOperator, rollout_operator, system_matrix
+from aeroprim.primitives._operator import RolloutOperator, clear_operator_cache, rollout_operator, system_matrix
 from aeroprim.primitives._params import FORMULATIONS, DMPParams, Formulation
 from aeroprim.primitives._reference import integrate_reference
-from aeroprim.primitives._rollout import Rollout, rollout_batch
+from aeroprim.primitives._rollout import Rollout, iter_rollouts, rollout_batch, rollout_buffer
 from aeroprim.primitives._serial import SerialResult, serial_combine, smoothstep
 from aeroprim.primitives._serialize import dmp_from_record, dmp_to_record, load_dmp, save_dmp
 
@@ -27,6 +27,7 @@ __all__ = [
     "SerialResult",
     "basis_centres",
     "check_compatible",
+    "clear_operator_cache",
     "combine_parallel",
     "common_duration",
     "dmp_from_record",
@@ -34,11 +35,13 @@ __all__ = [
     "features",
     "fit_dmp",
     "integrate_reference",
+    "iter_rollouts",
     "load_dmp",
     "normalized_basis",
     "optimize_alpha",
     "phase",
     "rollout_batch",
+    "rollout_buffer",
     "rollout_operator",
     "save_dmp",
     "serial_combine",

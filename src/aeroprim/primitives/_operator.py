@@ -15,16 +15,17 @@ weights, goal and start is then one matrix product: no loop per step, batched ov
 from __future__ import annotations
 
 from dataclasses import dataclass
-from functools import lru_cache
+from functools import cached_property
 
 import numpy as np
-from numpy.typing import NDArray
+from numpy.typing import DTypeLike, NDArray
 
 from aeroprim.primitives._basis import Features, features
+from aeroprim.primitives._cache import ByteLRU
 from aeroprim.primitives._linear import expm2, linear_recurrence
 from aeroprim.primitives._params import DMPParams
 
-__all__ = ["RolloutOperator", "rollout_operator", "system_matrix"]
+__all__ = ["RolloutOperator", "clear_operator_cache", "operator_nbytes", "rollout_operator", "system_matrix"]
 
 FloatArray = NDArray[np.float64]
 
@@ -42,7 +43,7 @@ def system_matrix(tau: float, params: DMPParams) -> FloatArray:
     return np.array([[0.0, 1.0 / tau], [-az * bz / tau, -az / tau]])
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class RolloutOperator:
     """Everything a rollout on grid ``t`` needs, independent of weights, goal and start.
 
@@ -69,6 +70,36 @@ class RolloutOperator:
     gain: FloatArray
     feats: Features
     stacked: FloatArray
+
+    @cached_property
+    def _stacked32(self) -> NDArray[np.float32]:
+        s32 = self.stacked.astype(np.float32)
+        s32.setflags(write=False)
+        return s32
+
+    def stacked_as(self, dtype: DTypeLike) -> NDArray[np.floating]:
+        """``stacked`` in float64 or float32 (the float32 copy is made once per operator)."""
+        return self._stacked32 if np.dtype(dtype) == np.float32 else self.stacked
+
+    @property
+    def nbytes(self) -> int:
+        """Bytes held by the operator's arrays (a float32 copy of ``stacked`` counted whether made or not)."""
+        f = self.feats
+        arrays = [self.t, self.free, self.gain, self.stacked, f.values, f.basis, f.phase]
+        if f.rates is not None:
+            arrays.append(f.rates)
+        return sum(int(a.nbytes) for a in arrays) + self.stacked.nbytes // 2
+
+
+def operator_nbytes(n_steps: int, params: DMPParams) -> int:
+    """Peak bytes of building the operator on ``n_steps`` times (kept arrays and the quadrature's temporaries).
+
+    Known before anything is built, so callers can refuse a grid that would not fit.
+    """
+    b = params.n_basis
+    kept = 4 * (b + 3) * 1.5 + 4 + 2 * b + 3 * b + 2  # stacked (+ float32 copy), free, gain, features, t, phase
+    build = 4 * (b + 3) + 5 * b  # hstack/vstack temporaries and the quadrature features (>= 4 nodes)
+    return int(8 * n_steps * (kept + build))
 
 
 def _gauss_legendre(n: int) -> tuple[FloatArray, FloatArray]:
@@ -136,24 +167,42 @@ def _stack(free: FloatArray, gain: FloatArray, feats: Features, tau: float, p: D
     return stacked
 
 
-@lru_cache(maxsize=64)
+_MAX_CACHE_BYTES = 512 * 2**20
+_uniform_cache: ByteLRU[RolloutOperator] = ByteLRU(_MAX_CACHE_BYTES, 64, lambda op: op.nbytes)
+_grid_cache: ByteLRU[RolloutOperator] = ByteLRU(_MAX_CACHE_BYTES // 4, 16, lambda op: op.nbytes)
+
+
 def _cached_uniform(dt: float, n_steps: int, tau: float, params: DMPParams) -> RolloutOperator:
-    t = dt * np.arange(n_steps, dtype=np.float64)
-    t.setflags(write=False)
-    return _build(t, tau, params)
+    def build() -> RolloutOperator:
+        t = dt * np.arange(n_steps, dtype=np.float64)
+        t.setflags(write=False)
+        return _build(t, tau, params)
+
+    return _uniform_cache.get((dt, n_steps, tau, params), build)
 
 
-@lru_cache(maxsize=16)
 def _cached_grid(t_bytes: bytes, tau: float, params: DMPParams) -> RolloutOperator:
-    t = np.frombuffer(t_bytes, dtype=np.float64).copy()
-    t.setflags(write=False)
-    return _build(t, tau, params)
+    def build() -> RolloutOperator:
+        t = np.frombuffer(t_bytes, dtype=np.float64).copy()
+        t.setflags(write=False)
+        return _build(t, tau, params)
+
+    return _grid_cache.get((t_bytes, tau, params), build)
+
+
+def clear_operator_cache() -> None:
+    """Forget every cached operator (the next rollout on each grid builds its operator again)."""
+    _uniform_cache.clear()
+    _grid_cache.clear()
 
 
 def rollout_operator(
     tau: float, params: DMPParams, *, dt: float | None = None, n_steps: int | None = None, t: FloatArray | None = None
 ) -> RolloutOperator:
     """The (cached) rollout operator on a uniform grid ``dt * arange(n_steps)`` or on given times ``t``.
+
+    Operators are kept in a least-recently-used cache of at most 64 uniform grids and 16 explicit ones, and
+    512 MiB and 128 MiB; one larger than that is built for the call and not kept.
 
     ``t`` must start at 0 and increase strictly (checked by the callers).
 

@@ -2,22 +2,26 @@
 
 from __future__ import annotations
 
+from collections.abc import Iterator
 from dataclasses import dataclass, replace
 from typing import Any
 
 import numpy as np
-from numpy.typing import ArrayLike, NDArray
+from numpy.typing import ArrayLike, DTypeLike, NDArray
 
-from aeroprim._checks import check_array, check_increasing, check_positive
+from aeroprim._checks import check_array, check_increasing, check_int, check_positive
 from aeroprim._errors import ShapeError, ValidationError
+from aeroprim._threads import n_cores, parallel_map, single_threaded_blas
 from aeroprim.primitives._dmp import DMP
-from aeroprim.primitives._operator import rollout_operator
+from aeroprim.primitives._operator import operator_nbytes, rollout_operator
 
-__all__ = ["Rollout", "rollout_batch"]
+__all__ = ["Rollout", "iter_rollouts", "rollout_batch", "rollout_buffer"]
 
 FloatArray = NDArray[np.float64]
 _MAX_STEPS = 10_000_000
-_MAX_VALUES = 200_000_000  # 1.6 GB of float64 output per call
+_MAX_BYTES = 1_600_000_000  # per call: the output it allocates, and the operator it builds
+_PARALLEL_FLOPS = 5e7  # products smaller than this run on the calling thread alone
+_BLOCK_BYTES = 16 * 2**20  # output bytes per block of a parallel product at most (load balancing)
 
 
 @dataclass(frozen=True, eq=False)
@@ -91,6 +95,93 @@ def _grid(dt: float, t: ArrayLike | None, t_end: float | None, tau: float) -> di
     return {"dt": dt, "n_steps": n_steps}
 
 
+def _n_outputs(derivatives: bool, forcing: bool) -> int:
+    return 1 if not derivatives else (4 if forcing else 3)
+
+
+def _check_dtype(dtype: DTypeLike | None, out: NDArray[Any] | None) -> np.dtype[Any]:
+    if dtype is None:
+        return np.dtype(np.float64) if out is None else np.dtype(out.dtype)
+    try:
+        dt = np.dtype(dtype)
+    except TypeError as exc:
+        raise ValidationError(f"dtype: expected float64 or float32, got {dtype!r}") from exc
+    if dt not in (np.dtype(np.float64), np.dtype(np.float32)):
+        raise ValidationError(f"dtype: expected float64 or float32, got {dt}")
+    return dt
+
+
+def _check_out(out: Any, n_out: int, n_roll: int, n: int, n_dims: int, dtype: np.dtype[Any]) -> NDArray[Any]:
+    """The caller's buffer as the (n_out * n, n_roll * n_dims) matrix the product writes into."""
+    want = (n_roll, n, n_dims) if n_out == 1 else (n_out, n_roll, n, n_dims)
+    if not isinstance(out, np.ndarray):
+        raise ValidationError(f"out: expected a numpy array of shape {want}, got {type(out).__name__}")
+    if out.shape != want:
+        raise ShapeError(f"out: expected shape {want} (n_outputs = {n_out}), got {out.shape}")
+    if out.dtype != dtype:
+        raise ValidationError(f"out: expected dtype {dtype} (the dtype asked for), got {out.dtype}")
+    if not out.flags.writeable:
+        raise ValidationError("out: expected a writable array, got a read-only one")
+    flat = np.swapaxes(out, -3, -2)
+    if not flat.flags.c_contiguous:
+        raise ValidationError(
+            "out: expected the time-major layout of rollout_buffer() (or the y of an earlier rollout_batch), "
+            "got another memory layout"
+        )
+    return flat.reshape(n_out * n, n_roll * n_dims)
+
+
+def rollout_buffer(n_rollouts: int, n_steps: int, n_dims: int, *, n_outputs: int = 1,
+                   dtype: DTypeLike = np.float64) -> NDArray[Any]:
+    """An empty buffer for ``rollout_batch(..., out=...)``, laid out as the product writes it.
+
+    Parameters
+    ----------
+    n_rollouts, n_steps, n_dims : int
+    n_outputs : int
+        1 (positions, ``derivatives=False``), 3 (y, yd, ydd) or 4 (and the forcing term).
+    dtype : float64 or float32
+
+    Returns
+    -------
+    ndarray, shape (n_rollouts, n_steps, n_dims), or (n_outputs, n_rollouts, n_steps, n_dims)
+        Time-major in memory (a view with the first two (or middle two) axes swapped).
+    """
+    r = check_int(n_rollouts, "n_rollouts", minimum=1)
+    n = check_int(n_steps, "n_steps", minimum=1)
+    d = check_int(n_dims, "n_dims", minimum=1)
+    k = check_int(n_outputs, "n_outputs", minimum=1)
+    if k not in (1, 3, 4):
+        raise ValidationError(f"n_outputs: expected 1, 3 or 4, got {k}")
+    dt = _check_dtype(dtype, None)
+    buf = np.empty((k, n, r, d), dtype=dt)
+    view = np.swapaxes(buf, 1, 2)
+    return view[0] if k == 1 else view
+
+
+def _product(stacked: NDArray[Any], cols: NDArray[Any], flat: NDArray[Any]) -> None:
+    """``flat = stacked @ cols``, in column blocks over the cores when the product is large.
+
+    A column block reads only its own parameters and the (small, cache-resident) operator, and writes its own
+    columns of every output row; blocks are taken one at a time, so a core that another process holds slows
+    the blocks it happens to run, not the whole product.
+    """
+    rows, k = stacked.shape
+    n_cols = cols.shape[1]
+    flops = 2.0 * rows * k * n_cols
+    workers = n_cores() if flops >= _PARALLEL_FLOPS else 1
+    if workers == 1:
+        np.matmul(stacked, cols, out=flat)
+        return
+    n_blocks = max(4 * workers, -(-flat.nbytes // _BLOCK_BYTES))
+    step = max(64, -(-n_cols // n_blocks))
+
+    def block(j: int) -> None:
+        np.matmul(stacked, cols[:, j:j + step], out=flat[:, j:j + step])
+
+    parallel_map(block, range(0, n_cols, step), workers=workers)
+
+
 def rollout_batch(
     dmp: DMP,
     *,
@@ -104,6 +195,8 @@ def rollout_batch(
     duration: float | None = None,
     derivatives: bool = True,
     forcing: bool = False,
+    out: NDArray[Any] | None = None,
+    dtype: DTypeLike | None = None,
 ) -> Rollout:
     """Roll out many variants of one primitive at once, exactly (no loop over time steps).
 
@@ -126,11 +219,27 @@ def rollout_batch(
         Also compute ``yd`` and ``ydd`` (three times the work of positions alone).
     forcing : bool
         Also return the forcing term ``f`` (with ``derivatives``).
+    out : ndarray, optional
+        A buffer to write the result into instead of new memory (rewriting pages already touched is faster
+        than writing fresh ones): from :func:`rollout_buffer`, or the ``y`` of an earlier positions-only call of
+        the same size. Shape (n_rollouts, n_steps, n_dims) for positions only, else
+        (n_outputs, n_rollouts, n_steps, n_dims) with n_outputs 3 (y, yd, ydd) or 4 (and f).
+    dtype : float64 or float32, optional
+        Precision of the product and of the outputs (default: ``out``'s, else float64). In float32 every value
+        differs from float64 by at most ``(n_basis + 5) * 2**-24`` times the sum of the absolute values of
+        its terms (rounding of the operator, of the parameters and of the ``n_basis + 3`` products and sums);
+        for typical primitives about 1e-7 to 1e-6 of the trajectory's scale.
 
     Returns
     -------
     Rollout
-        Arrays of shape (n_rollouts, n_steps, n_dims).
+        Arrays of shape (n_rollouts, n_steps, n_dims), time-major in memory (views of one buffer, or of ``out``).
+        ``t``, ``phase``, ``basis``, ``goal`` and ``start`` stay float64.
+
+    Notes
+    -----
+    The product runs on one BLAS thread per core in use (:mod:`aeroprim._threads`): a large batch is split into
+    row blocks over the cores, so another process holding a core slows one block rather than stalling all.
     """
     tau = dmp.duration if duration is None else check_positive(duration, "duration")
     n_dims, n_basis = dmp.n_dims, dmp.n_basis
@@ -142,8 +251,25 @@ def rollout_batch(
     if len(sizes) > 1:
         raise ShapeError(f"weights, goals, starts, start_velocities: n_rollouts disagree ({sorted(sizes)})")
     n_roll = sizes.pop() if sizes else 1
-    op = rollout_operator(tau, dmp.params, **_grid(dt, t, t_end, tau))
-    n = op.t.size
+    fdtype = _check_dtype(dtype, out)
+    grid = _grid(dt, t, t_end, tau)
+    n = int(grid["n_steps"]) if "n_steps" in grid else int(grid["t"].size)
+    n_out = _n_outputs(derivatives, forcing)
+    values = n_out * n * n_roll * n_dims
+    if out is None and values * fdtype.itemsize > _MAX_BYTES:
+        raise ValidationError(
+            f"dt, n_rollouts: {n_roll} rollout(s) x {n} steps x {n_dims} dims x {n_out} outputs would need "
+            f"{values * fdtype.itemsize / 1e9:.1f} GB; at most {_MAX_BYTES / 1e9:.1f} GB per call "
+            "(use a larger dt, fewer rollouts per call (iter_rollouts), derivatives=False or dtype=float32)"
+        )
+    flat = None if out is None else _check_out(out, n_out, n_roll, n, n_dims, fdtype)
+    if operator_nbytes(n, dmp.params) > _MAX_BYTES:
+        raise ValidationError(
+            f"dt: a grid of {n} steps with {n_basis} basis functions needs "
+            f"{operator_nbytes(n, dmp.params) / 1e9:.1f} GB for its rollout operator; at most "
+            f"{_MAX_BYTES / 1e9:.1f} GB (use a larger dt)"
+        )
+    op = rollout_operator(tau, dmp.params, **grid)
 
     def full(a: FloatArray) -> FloatArray:  # (1 or R, ...) -> (R, ...); no copy when already full
         return a if a.shape[0] == n_roll else np.broadcast_to(a, (n_roll, *a.shape[1:]))
@@ -157,20 +283,78 @@ def rollout_batch(
     rows[:, :, n_basis + 1] = v0 * tau
     rows[:, :, n_basis + 2] = g
     cols = rows.reshape(n_roll * n_dims, n_basis + 3).T
+    if fdtype != np.float64:
+        cols = cols.astype(fdtype)
     if cols.shape[1] < 64:  # a few columns: BLAS is twice as fast on a row-major copy (cheap at this size)
         cols = np.ascontiguousarray(cols)
-    n_out = 1 if not derivatives else (4 if forcing else 3)
-    if n_out * n * n_roll * n_dims > _MAX_VALUES:
-        raise ValidationError(
-            f"dt, n_rollouts: {n_roll} rollout(s) x {n} steps x {n_dims} dims x {n_out} outputs would need "
-            f"{n_out * n * n_roll * n_dims * 8 / 1e9:.1f} GB; at most {_MAX_VALUES * 8 / 1e9:.1f} GB per call "
-            "(use a larger dt, fewer rollouts per call, or derivatives=False)"
-        )
-    out = op.stacked[: n_out * n] @ cols  # (n_out * n, R * D): final values, no further arithmetic
+    if flat is None:
+        flat = np.empty((n_out * n, n_roll * n_dims), dtype=fdtype)
+    with single_threaded_blas():
+        _product(op.stacked_as(fdtype)[: n_out * n], cols, flat)  # final values, no further arithmetic
 
-    def part(i: int) -> FloatArray:
-        return np.swapaxes(out[i * n:(i + 1) * n].reshape(n, n_roll, n_dims), 0, 1)
+    def part(i: int) -> NDArray[Any]:
+        return np.swapaxes(flat[i * n:(i + 1) * n].reshape(n, n_roll, n_dims), 0, 1)
 
     return Rollout(t=op.t, y=part(0), yd=part(1) if derivatives else None, ydd=part(2) if derivatives else None,
                    forcing=part(3) if n_out == 4 else None, phase=op.feats.phase, basis=op.feats.basis,
                    goal=np.array(g), start=np.array(y0))
+
+
+def _n_batched(value: Any, trailing: int) -> int | None:
+    if value is None:
+        return None
+    shape = np.shape(value)
+    return int(shape[0]) if len(shape) == trailing + 1 else None
+
+
+def iter_rollouts(
+    dmp: DMP,
+    *,
+    chunk: int = 1000,
+    weights: ArrayLike | None = None,
+    goals: ArrayLike | None = None,
+    starts: ArrayLike | None = None,
+    start_velocities: ArrayLike | None = None,
+    **kwargs: Any,
+) -> Iterator[tuple[int, Rollout]]:
+    """Stream a batch too large for memory: rollouts ``[i, i + chunk)`` one chunk at a time, in one buffer.
+
+    The batched arguments are sliced per chunk before anything is read from them, so they may be memory maps
+    (``numpy.load(..., mmap_mode="r")``) larger than memory; memory use is one chunk's output and parameters.
+
+    Parameters
+    ----------
+    dmp : DMP
+    chunk : int
+        Rollouts per chunk.
+    weights, goals, starts, start_velocities : array_like, optional
+        As for :func:`rollout_batch`; batched ones must agree on ``n_rollouts``.
+    **kwargs
+        Any other argument of :func:`rollout_batch` (``dt``, ``t``, ``derivatives``, ``dtype``, ...; not ``out``).
+
+    Yields
+    ------
+    start : int
+        Index of the chunk's first rollout.
+    rollout : Rollout
+        Arrays of shape (chunk or fewer, n_steps, n_dims). They live in a buffer that the next chunk
+        overwrites: copy what must outlive the iteration step.
+    """
+    chunk = check_int(chunk, "chunk", minimum=1)
+    if "out" in kwargs:
+        raise ValidationError("out: iter_rollouts keeps its own buffer per chunk; pass out to rollout_batch")
+    batched = {"weights": (weights, 2), "goals": (goals, 1), "starts": (starts, 1),
+               "start_velocities": (start_velocities, 1)}
+    sizes = {k: n for k, (v, d) in batched.items() if (n := _n_batched(v, d)) is not None}
+    if len(set(sizes.values())) > 1:
+        raise ShapeError(f"{', '.join(sizes)}: n_rollouts disagree ({sorted(set(sizes.values()))})")
+    total = next(iter(sizes.values())) if sizes else 1
+    buf: NDArray[Any] | None = None
+    for i in range(0, total, chunk):
+        j = min(i + chunk, total)
+        args: dict[str, Any] = {k: (v[i:j] if k in sizes else v) for k, (v, _) in batched.items()}  # type: ignore[index]
+        res = rollout_batch(dmp, **args, **kwargs, out=buf if j - i == chunk else None)
+        if buf is None and j < total:  # more full chunks follow: one buffer for all of them
+            n_out = sum(a is not None for a in (res.y, res.yd, res.ydd, res.forcing))
+            buf = rollout_buffer(chunk, res.n_steps, dmp.n_dims, n_outputs=n_out, dtype=res.y.dtype)
+        yield i, res

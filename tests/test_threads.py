@@ -1,0 +1,92 @@
+"""BLAS threads: aeroprim's calls run on one BLAS thread, and the caller's setting is unchanged afterwards."""
+
+from __future__ import annotations
+
+import threading
+
+import numpy as np
+import pytest
+from threadpoolctl import threadpool_limits
+
+from aeroprim._threads import blas_thread_counts, parallel_map, single_threaded_blas
+from aeroprim.learning import PI2Settings, learn
+from aeroprim.primitives import DMP, DMPParams, rollout_batch
+
+
+def _dmp() -> DMP:
+    rng = np.random.default_rng(0)
+    return DMP(weights=rng.normal(size=(2, 10)), start=np.zeros(2), goal=np.ones(2), duration=1.0,
+               params=DMPParams(n_basis=10))
+
+
+@pytest.mark.parametrize("caller", [1, 2, 3])
+def test_the_callers_thread_setting_is_unchanged_after_a_rollout(caller: int) -> None:
+    with threadpool_limits(limits=caller, user_api="blas"):
+        before = blas_thread_counts()
+        assert caller in before.values()
+        rollout_batch(_dmp(), weights=np.zeros((2000, 2, 10)), dt=0.001, derivatives=False)  # parallel blocks
+        rollout_batch(_dmp(), dt=0.01)
+        assert blas_thread_counts() == before
+
+
+def test_learning_runs_single_threaded_and_restores_the_setting() -> None:
+    seen: list[set[int]] = []
+
+    def cost(traj: object) -> np.ndarray:
+        seen.append(set(blas_thread_counts().values()))
+        y = np.asarray(traj.y)  # type: ignore[attr-defined]
+        return np.asarray(((y - 1.0) ** 2).sum(axis=(1, 2)))
+
+    with threadpool_limits(limits=2, user_api="blas"):
+        before = blas_thread_counts()
+        learn(_dmp(), cost, PI2Settings(n_updates=3, n_rollouts=4, n_reuse=1, dt=0.05), rng=0)
+        assert blas_thread_counts() == before
+    assert seen and all(s == {1} for s in seen)
+
+
+def test_scopes_nest_and_an_error_still_restores() -> None:
+    with threadpool_limits(limits=2, user_api="blas"):
+        before = blas_thread_counts()
+        with pytest.raises(ZeroDivisionError), single_threaded_blas():
+            with single_threaded_blas():
+                assert set(blas_thread_counts().values()) == {1}
+            assert set(blas_thread_counts().values()) == {1}  # the outer scope still holds
+            _ = 1 / 0
+        assert blas_thread_counts() == before
+
+
+def test_concurrent_scopes_restore_the_setting_once_all_have_left() -> None:
+    barrier = threading.Barrier(4)
+
+    def work() -> None:
+        with single_threaded_blas():
+            barrier.wait()  # all four inside at once
+            barrier.wait()
+
+    with threadpool_limits(limits=2, user_api="blas"):
+        before = blas_thread_counts()
+        threads = [threading.Thread(target=work) for _ in range(4)]
+        for th in threads:
+            th.start()
+        for th in threads:
+            th.join()
+        assert blas_thread_counts() == before
+
+
+def test_parallel_map_calls_every_item_once_and_reraises() -> None:
+    seen: list[int] = []
+    lock = threading.Lock()
+
+    def add(i: int) -> None:
+        with lock:
+            seen.append(i)
+
+    parallel_map(add, range(50), workers=2)
+    assert sorted(seen) == list(range(50))
+
+    def boom(i: int) -> None:
+        if i == 7:
+            raise ValueError("block 7")
+
+    with pytest.raises(ValueError, match="block 7"):
+        parallel_map(boom, range(20), workers=2)
