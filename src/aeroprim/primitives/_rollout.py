@@ -20,6 +20,7 @@ __all__ = ["Rollout", "iter_rollouts", "rollout_batch", "rollout_buffer"]
 FloatArray = NDArray[np.float64]
 _MAX_STEPS = 10_000_000
 _MAX_BYTES = 1_600_000_000  # per call: the output it allocates, and the operator it builds
+_BLAS_ONE_THREAD_MNK = 65536 * 4  # OpenBLAS multiplies m n k <= this on one thread (interface/gemm.c)
 _PARALLEL_FLOPS = 5e7  # products smaller than this run on the calling thread alone
 _BLOCK_BYTES = 16 * 2**20  # output bytes per block of a parallel product at most (load balancing)
 
@@ -289,8 +290,12 @@ def rollout_batch(
         cols = np.ascontiguousarray(cols)
     if flat is None:
         flat = np.empty((n_out * n, n_roll * n_dims), dtype=fdtype)
-    with single_threaded_blas():
-        _product(op.stacked_as(fdtype)[: n_out * n], cols, flat)  # final values, no further arithmetic
+    stacked = op.stacked_as(fdtype)[: n_out * n]
+    if stacked.shape[0] * stacked.shape[1] * cols.shape[1] <= _BLAS_ONE_THREAD_MNK:
+        np.matmul(stacked, cols, out=flat)  # BLAS runs this on one thread anyway; skip the scope's cost
+    else:
+        with single_threaded_blas():
+            _product(stacked, cols, flat)  # final values, no further arithmetic
 
     def part(i: int) -> NDArray[Any]:
         return np.swapaxes(flat[i * n:(i + 1) * n].reshape(n, n_roll, n_dims), 0, 1)
