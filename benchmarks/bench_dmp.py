@@ -9,8 +9,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from aeroprim.primitives import DMPParams, fit_dmp, rollout_batch
-from aeroprim.primitives import clear_operator_cache
+from aeroprim.primitives import DMPParams, clear_operator_cache, fit_dmp, rollout_batch
 from benchmarks._timing import fmt_time, median_seconds
 
 N_SAMPLES, N_BASIS, DURATION = 1000, 50, 1.0
