@@ -31,7 +31,7 @@ def test_reproduce_only_json_writes_figures_results_and_report(tmp_path: Path) -
 def test_reproduce_prints_a_summary_table(tmp_path: Path) -> None:
     res = runner.invoke(app, ["reproduce", "--out", str(tmp_path), "--only", "fig6", "--reduced"])
     assert res.exit_code == 0, res.output
-    assert "stated numbers agree" in res.stdout and "fig6" in res.stdout
+    assert "measured claims agree" in res.stdout and "fig6" in res.stdout
     assert (tmp_path / "fig6.png").is_file() and (tmp_path / "report.html").is_file()
 
 

@@ -55,7 +55,7 @@ def test_figure4_rows_match_the_helicopter_result(run: ReproduceResult) -> None:
         assert row.agrees == (abs(row.measured - paper) <= row.tolerance) and row.agrees
     peak = rows["combined reference pitch reaches 16.7 deg"]
     assert peak.measured == pytest.approx(math.degrees(float(r.reference.y[:, 0].max())))
-    assert peak.agrees and "by construction" in peak.note
+    assert peak.agrees and peak.kind == "by_construction" and "target-peak" in peak.reason
     flown = rows["helicopter follows the combined reference to 16.7 deg"]
     assert flown.measured == pytest.approx(math.degrees(float(r.closed_loop.x[:, 0].max())))
     assert flown.agrees
@@ -102,7 +102,12 @@ def test_to_dict_is_strict_json_and_two_runs_with_one_seed_agree(run: ReproduceR
     data = run.to_dict()
     text = json.dumps(data, allow_nan=False)
     assert data["seed"] == 3 and data["reduced"] is True
-    assert data["n_claims"] == len(run.agreement) and data["n_agree"] == run.n_agree
+    assert data["n_claims"] == len(run.measured) and data["n_agree"] == run.n_agree
+    kinds = [row["kind"] for row in data["agreement"]]
+    assert set(kinds) <= {"setting", "by_construction", "measured"}
+    assert data["n_claims"] + data["n_settings"] + data["n_by_construction"] == len(kinds)
+    assert data["headline"].startswith(f"{data['n_agree']} of {data['n_claims']} measured claims agree")
+    assert all(row["reason"] for row in data["agreement"] if row["kind"] == "by_construction")
     again = reproduce(reduced=True, seed=3)
     assert _strip_seconds(json.loads(text)) == _strip_seconds(json.loads(json.dumps(again.to_dict())))
 

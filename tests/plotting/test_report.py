@@ -63,3 +63,28 @@ def test_format_value() -> None:
     assert format_value([1.0, 2.0]) == "(1, 2)"
     assert format_value(list(range(10))) == "[10 values]"
     assert format_value(True) == "True"
+
+
+def test_headline_counts_measured_rows_and_the_summary_lists_failures(run: ReproduceResult) -> None:
+    """results.json rows each have a kind; the headline counts measured rows only; every failed certificate
+    or tube is named at the top with its reason."""
+    from aeroprim.plotting import failures
+
+    data = run.to_dict()
+    page = render_report(data, {})
+    measured = [r for r in data["agreement"] if r["kind"] == "measured"]
+    agree = sum(r["agrees"] for r in measured)
+    n_set = sum(r["kind"] == "setting" for r in data["agreement"])
+    n_con = sum(r["kind"] == "by_construction" for r in data["agreement"])
+    headline = f"{agree} of {len(measured)} measured claims agree; {n_set} settings; {n_con} by construction"
+    assert data["headline"] == headline and html.escape(headline) in page
+    assert n_set > 0 and n_con > 0  # e.g. the MPC sample time (setting) and Figure 4's solved-for 16.7 deg peak
+    summary = page[page.index("<h2>Summary</h2>"): page.index("<h2>Paper says")]
+    for name, reason in failures(data):
+        assert html.escape(name) in summary and html.escape(reason) in summary
+    for c in data["certificates"]:
+        s = c["summary"]
+        failed = (s.get("contracting") is False or s.get("rigorous") is False or s.get("computed") is False
+                  or s.get("sound") is False)
+        assert failed == any(n == c["name"] for n, _ in failures(data))
+    assert "final/initial" not in page and "&lt; paper −" not in page

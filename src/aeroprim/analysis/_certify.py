@@ -230,6 +230,7 @@ def certify_trajectory(
     require: bool = False,
     state_names: Sequence[str] = (),
     system: str = "system",
+    subject: str = "system",
 ) -> ContractionCertificate:
     """Certificate along a sampled trajectory: ``mu(Theta J(x(t), t) Theta^-1) <= -rate`` for t in the span.
 
@@ -247,6 +248,8 @@ def certify_trajectory(
         See :func:`certify_linear`.
     lipschitz, safety
         See :func:`~aeroprim.analysis.measure_along`.
+    subject : str
+        What is certified (:data:`~aeroprim.analysis.SUBJECTS`), e.g. ``"closed_loop"``.
 
     Returns
     -------
@@ -281,6 +284,7 @@ def certify_trajectory(
         require=require,
         state_names=state_names,
         system=system,
+        subject=subject,
     )
 
 

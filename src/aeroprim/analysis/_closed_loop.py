@@ -9,7 +9,7 @@ perturbation directions; step ``h`` relative to ``1 + |x|``, error ``O(h^2)``.
 from __future__ import annotations
 
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Any
 
 import numpy as np
@@ -17,7 +17,8 @@ from numpy.typing import ArrayLike, NDArray
 
 from aeroprim._checks import check_array, check_positive
 from aeroprim.analysis._certificate import ContractionCertificate
-from aeroprim.analysis._certify import MetricChoice, certify_trajectory
+from aeroprim.analysis._certify import MetricChoice, certify_trajectory, finalize
+from aeroprim.analysis._diagnose import ClosedLoopDiagnosis, diagnose_closed_loop
 from aeroprim.analysis._integrate import simulate_batch
 
 __all__ = ["ClosedLoopCertificate", "ClosedLoopField", "certify_closed_loop", "closed_loop_field"]
@@ -116,12 +117,21 @@ class ClosedLoopCertificate:
     x : ndarray, shape (N, n)
         Nominal plant trajectory.
     field : ClosedLoopField
+    diagnosis : ClosedLoopDiagnosis
+        The measure, spectrum and input saturation at every sample; ``why_not`` says where and why the loop
+        is not contracting (also in the certificate's ``notes``).
     """
 
     certificate: ContractionCertificate
     t: FloatArray
     x: FloatArray
     field: ClosedLoopField
+    diagnosis: ClosedLoopDiagnosis
+
+    @property
+    def why_not(self) -> str:
+        """Empty when contracting, else where (times) and why (saturation, spectrum) not."""
+        return self.diagnosis.why_not
 
 
 def certify_closed_loop(
@@ -171,8 +181,13 @@ def certify_closed_loop(
         metric=metric,
         kappa=kappa,
         required_rate=required_rate,
-        require=require,
+        require=False,
         state_names=tuple(state_names) if state_names is not None else field.state_names,
         system=f"{getattr(system, 'name', 'system')} + {type(controller).__name__}",
+        subject="closed_loop",
     )
-    return ClosedLoopCertificate(certificate=cert, t=tt, x=xs, field=field)
+    diagnosis = diagnose_closed_loop(field, tt, xs, cert)
+    if diagnosis.why_not:
+        cert = replace(cert, notes=(cert.notes + "; " if cert.notes else "") + diagnosis.why_not)
+    finalize(cert, require=require)
+    return ClosedLoopCertificate(certificate=cert, t=tt, x=xs, field=field, diagnosis=diagnosis)

@@ -295,5 +295,8 @@ def combine_certificates(
         n_samples=sum(c.n_samples for c in certs),
         state_names=first.state_names,
         system=f"parallel combination of {len(certs)} primitives",
+        subject=first.subject if all(c.subject == first.subject for c in certs) else "system",
+        verified_rate=min(c.verified_rate for c in certs),
+        rounding_margin=max(c.rounding_margin for c in certs),
         notes=f"B.4: mu_M(sum alpha_i J_i) <= max_i mu_M(J_i); minimum rate from certificates[{idx}]",
     )

@@ -19,7 +19,7 @@ __all__ = ["register"]
 
 
 def _summary_table(result: ReproduceResult, written: dict[str, Path]) -> Table:
-    table = Table(title=f"aeroprim reproduce: {result.n_agree} of {len(result.agreement)} stated numbers agree "
+    table = Table(title=f"aeroprim reproduce: {result.headline} "
                         f"({result.seconds:.1f} s, seed {result.seed}{', reduced' if result.reduced else ''})")
     table.add_column("figure", style="bold")
     table.add_column("status")
@@ -28,12 +28,12 @@ def _summary_table(result: ReproduceResult, written: dict[str, Path]) -> Table:
         if not outcome.available:
             table.add_row(key, "[yellow]not available[/yellow]", outcome.reason)
             continue
-        rows = [r for r in result.agreement if r.figure == key]
+        rows = [r for r in result.measured if r.figure == key]
         agree = sum(r.agrees for r in rows)
         lines = [f"{'[green]ok[/green]' if r.agrees else '[red]differs[/red]'} {r.claim}: "
                  f"{format_value(r.measured)} {r.unit}" for r in rows]
         status = f"{written[key].name}" if key in written else "computed"
-        table.add_row(key, f"{status}, {agree}/{len(rows)} agree", "\n".join(lines) or "-")
+        table.add_row(key, f"{status}, {agree}/{len(rows)} measured agree", "\n".join(lines) or "-")
     return table
 
 

@@ -81,9 +81,24 @@ class ReproduceResult:
         return tuple(k for k, o in self.figures.items() if o.available)
 
     @property
+    def measured(self) -> tuple[AgreementRow, ...]:
+        """The agreement rows of ``kind == "measured"`` (the claims the run can confirm or refute)."""
+        return tuple(r for r in self.agreement if r.kind == "measured")
+
+    @property
     def n_agree(self) -> int:
-        """Number of agreement rows that agree."""
-        return sum(r.agrees for r in self.agreement)
+        """Number of measured rows that agree (settings and by-construction rows are not counted)."""
+        return sum(r.agrees for r in self.measured)
+
+    def count(self, kind: str) -> int:
+        """Number of agreement rows of ``kind`` (``"setting"``, ``"by_construction"``, ``"measured"``)."""
+        return sum(r.kind == kind for r in self.agreement)
+
+    @property
+    def headline(self) -> str:
+        """``"N of M measured claims agree; K settings; J by construction"``."""
+        return (f"{self.n_agree} of {len(self.measured)} measured claims agree; {self.count('setting')} settings; "
+                f"{self.count('by_construction')} by construction")
 
     def to_dict(self) -> dict[str, Any]:
         """JSON-safe mapping (strict JSON: non-finite numbers become None). Timings are under ``seconds`` keys."""
@@ -98,7 +113,10 @@ class ReproduceResult:
             "figures": {k: o.to_dict() for k, o in self.figures.items()},
             "agreement": [r.to_dict() for r in self.agreement],
             "n_agree": self.n_agree,
-            "n_claims": len(self.agreement),
+            "n_claims": len(self.measured),
+            "n_settings": self.count("setting"),
+            "n_by_construction": self.count("by_construction"),
+            "headline": self.headline,
             "certificates": [c.to_dict() for c in self.certificates],
             "library": {"path": self.library_path, "entries": list(self.library_entries)},
             "seconds": self.seconds,

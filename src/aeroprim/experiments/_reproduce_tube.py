@@ -58,6 +58,8 @@ def helicopter_closed_loop_entries(result: Any, settings: ReproduceSettings, see
     summary["times_not_strictly_stable_s"] = (
         [float(neutral.min()), float(neutral.max())] if neutral.size else None
     )
+    if cl.why_not:
+        summary["why_not"] = cl.why_not
     name = "fig4/closed loop (helicopter + feedback linearization)"
     out = [CertificateEntry("fig4", name, "closed-loop", summary, certificate=cert)]
     lo, hi = x0 - INITIAL_BOX_HALF_WIDTH, x0 + INITIAL_BOX_HALF_WIDTH

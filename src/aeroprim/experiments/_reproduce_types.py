@@ -11,9 +11,9 @@ from typing import Any
 import numpy as np
 
 from aeroprim._checks import check_choice
-from aeroprim._errors import ShapeError
+from aeroprim._errors import ShapeError, ValidationError
 
-__all__ = ["FIGURE_KEYS", "FIGURE_TITLES", "AgreementRow", "CertificateEntry", "FigureOutcome", "jsonable"]
+__all__ = ["FIGURE_KEYS", "FIGURE_TITLES", "ROW_KINDS", "AgreementRow", "CertificateEntry", "FigureOutcome", "jsonable"]
 
 #: The paper's figures that ``reproduce`` runs, in the paper's order.
 FIGURE_KEYS: tuple[str, ...] = ("fig4", "fig6", "fig7", "fig8", "fig9", "fig10", "fig11", "fig12")
@@ -30,6 +30,9 @@ FIGURE_TITLES: dict[str, str] = {
 }
 
 _COMPARISONS = ("equal", "at_most", "below")
+#: What an agreement row is: an input copied from the paper (``setting``), true because of how it was computed
+#: (``by_construction``, with the reason), or a result of the run (``measured``). Only measured rows count.
+ROW_KINDS = ("setting", "by_construction", "measured")
 
 
 def jsonable(value: Any) -> Any:
@@ -111,7 +114,11 @@ class AgreementRow:
     comparison : {"equal", "at_most", "below"}
     unit : str
     note : str
-        How the measured value was obtained (e.g. "by construction" when the experiment solves for it).
+        How the measured value was obtained, and every way the run's setting differs from the paper's.
+    kind : {"setting", "by_construction", "measured"}
+        See :data:`ROW_KINDS`; only ``measured`` rows are claims the run can confirm or refute.
+    reason : str
+        For ``by_construction``: why it holds whatever the run does (required, non-empty).
     """
 
     figure: str
@@ -122,9 +129,14 @@ class AgreementRow:
     comparison: str = "equal"
     unit: str = ""
     note: str = ""
+    kind: str = "measured"
+    reason: str = ""
 
     def __post_init__(self) -> None:
         check_choice(self.comparison, "comparison", _COMPARISONS)
+        check_choice(self.kind, "kind", ROW_KINDS)
+        if self.kind == "by_construction" and not self.reason:
+            raise ValidationError(f"reason: expected why {self.claim!r} holds by construction, got nothing")
         p, m = np.atleast_1d(np.asarray(self.paper, float)), np.atleast_1d(np.asarray(self.measured, float))
         if p.shape != m.shape:
             raise ShapeError(f"measured: expected the paper's shape {p.shape}, got {m.shape} ({self.claim})")
@@ -153,6 +165,8 @@ class AgreementRow:
             "comparison": self.comparison,
             "unit": self.unit,
             "note": self.note,
+            "kind": self.kind,
+            "reason": self.reason,
             "agrees": self.agrees,
         }
 

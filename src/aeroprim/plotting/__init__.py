@@ -18,10 +18,11 @@ from aeroprim.plotting._fig10 import plot_figure10
 from aeroprim.plotting._fig11 import plot_figure11
 from aeroprim.plotting._fig12 import plot_figure12
 from aeroprim.plotting._figures import PLOTTERS, save_figures
-from aeroprim.plotting._report import format_value, render_report, write_report
+from aeroprim.plotting._report import failures, format_value, render_report, write_report
 
 __all__ = [
     "PLOTTERS",
+    "failures",
     "format_value",
     "new_figure",
     "plot_figure4",

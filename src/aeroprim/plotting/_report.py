@@ -9,7 +9,7 @@ from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
 
-__all__ = ["format_value", "render_report", "write_report"]
+__all__ = ["failures", "format_value", "render_report", "write_report"]
 
 _CSS = """
 body { font-family: system-ui, sans-serif; max-width: 1150px; margin: 2em auto; color: #222; line-height: 1.4; }
@@ -49,17 +49,43 @@ def _td(text: str, cls: str = "") -> str:
     return f'<td class="{cls}">{text}</td>' if cls else f"<td>{text}</td>"
 
 
+_KIND_LABEL = {"measured": "measured", "setting": "setting (input)", "by_construction": "by construction"}
+
+
+def _paper_cell(r: Mapping[str, Any]) -> str:
+    unit = html.escape(r["unit"])
+    if r["comparison"] == "below":
+        return f"{unit} &lt; {_esc(r['paper'])}"
+    if r["comparison"] == "at_most":
+        return f"at most {_esc(r['paper'])} {unit}"
+    return f"{_esc(r['paper'])} {unit}"
+
+
+def _tolerance_cell(r: Mapping[str, Any]) -> str:
+    tol = float(r["tolerance"])
+    if r["comparison"] == "below":
+        return "strictly below" if tol == 0 else f"below by more than {tol:g}"
+    if r["comparison"] == "at_most":
+        return "no slack" if tol == 0 else f"+ {tol:g}"
+    return "exact" if tol == 0 else f"± {tol:g}"
+
+
 def _agreement(data: Mapping[str, Any]) -> str:
     rows = []
     for r in data["agreement"]:
-        cmp = {"equal": "±", "at_most": "≤ paper +", "below": "< paper −"}[r["comparison"]]
+        kind = str(r.get("kind", "measured"))
+        how = html.escape(r["note"])
+        if r.get("reason"):
+            how = f"<b>why it holds:</b> {html.escape(r['reason'])}" + (f"; {how}" if how else "")
+        counted = kind == "measured"
+        verdict = ("yes" if r["agrees"] else "no") if counted else ("(yes)" if r["agrees"] else "(no)")
         rows.append([
-            _td(html.escape(r["figure"])), _td(html.escape(r["claim"])),
-            _td(_esc(r["paper"]) + " " + html.escape(r["unit"])), _td(_esc(r["measured"])),
-            _td(f"{cmp} {r['tolerance']:g}"), _td("yes" if r["agrees"] else "no", "ok" if r["agrees"] else "bad"),
-            _td(html.escape(r["note"])),
+            _td(html.escape(r["figure"])), _td(html.escape(r["claim"])), _td(_KIND_LABEL.get(kind, kind)),
+            _td(_paper_cell(r)), _td(_esc(r["measured"])), _td(_tolerance_cell(r)),
+            _td(verdict, ("ok" if r["agrees"] else "bad") if counted else ""), _td(how),
         ])
-    return _table(["figure", "paper says", "paper value", "measured", "tolerance", "agrees?", "how measured"], rows)
+    return _table(["figure", "paper says", "kind", "paper value", "measured", "tolerance", "agrees?",
+                   "how measured"], rows)
 
 
 def _numbers(numbers: Mapping[str, Any]) -> str:
@@ -67,19 +93,110 @@ def _numbers(numbers: Mapping[str, Any]) -> str:
     return _table(["quantity", "measured"], rows) if rows else ""
 
 
+def _num(value: Any, digits: int = 3) -> str:
+    if value is None:
+        return "n/a"
+    if isinstance(value, bool):
+        return "yes" if value else "no"
+    if isinstance(value, (int, float)):
+        return f"{value:.{digits}g}"
+    if isinstance(value, (list, tuple)):
+        return "(" + ", ".join(_num(v, digits) for v in value) + ")"
+    return str(value)
+
+
+def failures(data: Mapping[str, Any]) -> list[tuple[str, str]]:
+    """Every certificate or tube of the run that failed, with its reason: ``[(name, reason), ...]``.
+
+    A certificate fails when it is not contracting or not rigorous; a tube when it could not be computed or
+    a Monte-Carlo sample left it.
+    """
+    out: list[tuple[str, str]] = []
+    for c in data.get("certificates", []):
+        s = c.get("summary", {})
+        cert = c.get("certificate") or {}
+        notes = str(cert.get("notes", ""))
+        if c.get("kind") == "tube":
+            if not s.get("computed", True):
+                out.append((c["name"], f"no tube: {s.get('reason', 'not computed')}"))
+            elif s.get("sound") is False:
+                out.append((c["name"], f"{s.get('n_outside')} of {s.get('n_trajectories')} Monte-Carlo "
+                                       "trajectories left the tube"))
+            continue
+        if s.get("contracting") is False:
+            why = str(s.get("why_not") or notes or "rate <= 0").removeprefix("not contracting: ")
+            out.append((c["name"], f"not contracting: rate {_num(s.get('rate'))} 1/s; {why}"))
+        elif s.get("rigorous") is False:
+            why = notes[notes.index("not rigorous"):] if "not rigorous" in notes else (notes or "not rigorous")
+            out.append((c["name"], f"contracting at rate {_num(s.get('rate'))} 1/s but {why}"))
+    return out
+
+
+def _details(c: Mapping[str, Any]) -> str:
+    s = c["summary"]
+    if c.get("kind") == "tube":
+        if not s.get("computed", True):
+            return f"not computed: {s.get('reason', '')}"
+        parts = [f"method {s.get('method', '')}", f"t in [0, {_num(s.get('t_end_s'))}] s"]
+        if s.get("initial_half_width_deg") is not None:
+            parts.append(f"initial box ± {_num(s['initial_half_width_deg'], 2)} deg (rates deg/s)")
+        if s.get("n_trajectories") is not None:
+            parts.append(f"{s['n_trajectories']} Monte-Carlo trajectories, {s.get('n_outside')} outside")
+        if s.get("median_tightness") is not None:
+            parts.append(f"median width / sampled hull {_num(s['median_tightness'])}")
+        if s.get("final_half_width_deg") is not None:
+            parts.append(f"final half-width {_num(s['final_half_width_deg'], 2)} deg")
+        return "; ".join(parts)
+    subject = {"transformation_system": "DMP transformation system only (not the vehicle)",
+               "closed_loop": "closed loop: vehicle + controller + primitive"}.get(str(s.get("subject")), "system")
+    parts = [subject, f"method {s.get('method', '')}",
+             f"region {s.get('region', '')}"]
+    if s.get("verified_rate") is not None:
+        parts.append(f"re-verified rate {_num(s['verified_rate'], 6)} 1/s")
+    if s.get("interpolation_bound"):
+        parts.append(f"between-sample bound {_num(s['interpolation_bound'])} 1/s")
+    if s.get("rate_of_combined_primitive") is not None:
+        parts.append(f"combined primitive's own rate {_num(s['rate_of_combined_primitive'], 4)} 1/s")
+    if s.get("times_not_strictly_stable_s"):
+        lo, hi = s["times_not_strictly_stable_s"]
+        parts.append(f"not strictly stable for t in [{_num(lo)}, {_num(hi)}] s")
+    if s.get("why_not"):
+        parts.append(str(s["why_not"]))
+    return "; ".join(parts)
+
+
 def _certificates(data: Mapping[str, Any]) -> str:
     rows = []
     for c in data["certificates"]:
         s = c["summary"]
         ok = s.get("contracting", s.get("sound"))
+        rig = s.get("rigorous")
         rows.append([
             _td(html.escape(c["name"])), _td(html.escape(c["kind"])),
-            _td(_esc(ok), "ok" if ok else "bad"),
-            _td(_esc(s.get("rate"))), _td(html.escape(str(s.get("method", "")))),
-            _td(_esc(s.get("condition_number"))),
-            _td(html.escape(", ".join(f"{k} = {format_value(v)}" for k, v in s.items()
-                                      if k not in ("contracting", "rate", "method", "condition_number"))))])
-    return _table(["what", "kind", "contracting / sound", "rate [1/s]", "method", "cond(M)", "details"], rows)
+            _td(_num(ok), "ok" if ok else "bad"),
+            _td(_num(rig), "" if rig is None else ("ok" if rig else "bad")),
+            _td(_num(s.get("rate"), 4)), _td(_num(s.get("condition_number"))), _td(_num(s.get("overshoot"))),
+            _td(html.escape(_details(c)))])
+    return _table(["what", "kind", "contracting / sound", "rigorous", "rate [1/s]", "cond(M)",
+                   "overshoot sqrt(cond M)", "details"], rows)
+
+
+def _summary(data: Mapping[str, Any]) -> str:
+    headline = data.get("headline") or f"{data['n_agree']} of {data['n_claims']} measured claims agree"
+    failed = failures(data)
+    disagree = [r for r in data["agreement"] if r.get("kind", "measured") == "measured" and not r["agrees"]]
+    parts = [f"<h2>Summary</h2><p><b>{html.escape(headline)}</b> (settings and by-construction rows are not "
+             "counted as agreement).</p>"]
+    if disagree:
+        items = "".join(f"<li>{html.escape(r['figure'])}: {html.escape(r['claim'])} — measured "
+                        f"{_esc(r['measured'])} {html.escape(r['unit'])}</li>" for r in disagree)
+        parts.append(f"<p>Measured claims that disagree:</p><ul>{items}</ul>")
+    if failed:
+        items = "".join(f"<li><b>{html.escape(n)}</b>: {html.escape(why)}</li>" for n, why in failed)
+        parts.append(f"<p>Certificates and tubes that failed:</p><ul class='failed'>{items}</ul>")
+    else:
+        parts.append("<p>Every certificate is contracting and rigorous and every tube is sound.</p>")
+    return "".join(parts)
 
 
 def render_report(data: Mapping[str, Any], pngs: Mapping[str, str | Path]) -> str:
@@ -100,8 +217,10 @@ def render_report(data: Mapping[str, Any], pngs: Mapping[str, str | Path]) -> st
         f"<p>{html.escape(data['paper'])}. aeroprim {html.escape(str(data['aeroprim_version']))}, "
         f"seed {data['seed']}, {'<b>reduced sizes</b> (not the paper protocol)' if data['reduced'] else 'full sizes'}"
         f", run time {data['seconds']:.1f} s.</p>",
-        f"<h2>Paper says / measured / agrees?</h2><p>{data['n_agree']} of {data['n_claims']} "
-        "stated numbers agree within the stated tolerance.</p>",
+        _summary(data),
+        "<h2>Paper says / measured / agrees?</h2><p>Only <i>measured</i> rows are claims this run could "
+        "refute; a <i>setting</i> is an input copied from the paper and a <i>by construction</i> row holds "
+        "because of how it was computed (the reason is given).</p>",
         _agreement(data),
         "<h2>Figures</h2>",
     ]
