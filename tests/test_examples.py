@@ -26,7 +26,9 @@ def test_every_example_is_tested() -> None:
 
 def test_imitate_and_retarget(capsys: pytest.CaptureFixture[str]) -> None:
     out = load("imitate_and_retarget").main()
-    assert out["rmse"] < 1e-4 and out["miss"] < 1e-3 and out["exact_vs_ref"] < 1e-6
+    # The demonstration's y starts at 0.47 m/s; the primitive starts from rest (as it is always used), which costs
+    # 0.27 mm RMSE in y (10.7 mm with the classic forcing-term fit).
+    assert out["rmse"] < 5e-4 and out["miss"] < 1e-3 and out["exact_vs_ref"] < 1e-6
     assert "1,000 goals at once" in capsys.readouterr().out
 
 

@@ -23,9 +23,16 @@ def test_figure7_internals_of_the_x_axis(formulation: str) -> None:
     # The demonstration goes from 0 to 1.5 m in x; ten bases imitate it to well under 1 % of that.
     assert abs(r.demo[-1] - 1.5) < 2e-2
     assert r.rmse < 0.01 * 1.5
-    # The fitted forcing is the least-squares projection of the target onto the bases: it explains most of it.
-    resid = r.forcing_target - r.forcing_fit
-    assert np.sum(resid**2) < 0.2 * np.sum((r.forcing_target - r.forcing_target.mean()) ** 2)
+    # The reported error is the stored primitive's, rolled out from rest on the demonstration's times.
+    again = r.fit.dmp.rollout(t=r.t)
+    assert r.rmse == pytest.approx(float(np.sqrt(np.mean((again.y[:, 0] - r.demo) ** 2))), rel=1e-9)
+    # The classic forcing regression is the least-squares projection of the target onto the bases: it explains
+    # most of it; but from rest (where every consumer starts) the trajectory-space fit imitates better.
+    classic = figure7_dmp_internals(run.plant_t, run.plant_states, n_basis=10, formulation=formulation,
+                                    method="forcing")
+    resid = classic.forcing_target - classic.forcing_fit
+    assert np.sum(resid**2) < 0.2 * np.sum((classic.forcing_target - classic.forcing_target.mean()) ** 2)
+    assert r.rmse < 0.5 * classic.rmse
     # More bases imitate better.
     more = figure7_dmp_internals(run.plant_t, run.plant_states, n_basis=30, formulation=formulation)
     assert more.rmse < r.rmse

@@ -12,17 +12,37 @@ import typer
 from aeroprim._checks import check_choice
 from aeroprim._errors import ValidationError
 from aeroprim.cli._output import emit_json, parse_vector, print_mapping
-from aeroprim.primitives import FORMULATIONS, DMPParams, fit_dmp, load_dmp, save_dmp
+from aeroprim.primitives import FIT_METHODS, FORMULATIONS, DMPParams, FitResult, fit_dmp, load_dmp, save_dmp
 
 __all__ = ["register"]
 
 log = logging.getLogger(__name__)
 
 
+def imitation_summary(fit: FitResult) -> dict[str, Any]:
+    """The imitation error of the stored primitive as plain data (also kept in the library's provenance)."""
+    assert fit.rmse is not None and fit.max_error is not None and fit.relative_rmse is not None
+    return {
+        "fit": fit.method,
+        "rmse": fit.rmse.tolist(),
+        "max_error": fit.max_error.tolist(),
+        "relative_rmse": fit.relative_rmse.tolist(),
+        "error_of": "the stored primitive rolled out from its start at rest on the demonstration's times",
+        "demo_start_velocity": None if fit.demo_start_velocity is None else fit.demo_start_velocity.tolist(),
+        "forcing_rmse": None if fit.forcing_rmse is None else fit.forcing_rmse.tolist(),
+    }
+
+
 def imitate(
     path: Path = typer.Argument(..., help="Demonstration: a PX4 ULog (.ulg), CSV or NPZ file."),
     n_basis: int = typer.Option(30, "--n-basis", help="Number of basis functions."),
     formulation: str = typer.Option("ijspeert2013", help=f"DMP formulation: {', '.join(FORMULATIONS)}."),
+    fit_method: str = typer.Option(
+        "trajectory", "--fit", help="Fit the rollout from rest (trajectory) or the forcing term (forcing)."
+    ),
+    velocity_weight: float = typer.Option(
+        0.0, "--velocity-weight", help="trajectory fit: weight (s) of velocity errors beside position errors."
+    ),
     topic: str | None = typer.Option(None, help="ULog topic, e.g. vehicle_local_position."),
     fields: str | None = typer.Option(None, help="Comma-separated fields/columns to imitate (default: all)."),
     window: str | None = typer.Option(None, help="Time window start:end in seconds of the file's clock."),
@@ -41,18 +61,22 @@ def imitate(
     from aeroprim.io import load_demonstration
 
     check_choice(formulation, "formulation", FORMULATIONS)
+    check_choice(fit_method, "--fit", FIT_METHODS)
     field_list = [f.strip() for f in fields.split(",") if f.strip()] if fields else None
     demo = load_demonstration(path, topic=topic, fields=field_list, window=window, resample_hz=resample_hz,
                               nan_policy=nan_policy, instance=instance)
     params = DMPParams(n_basis=n_basis, formulation=formulation)  # type: ignore[arg-type]
-    fit = fit_dmp(demo.t, demo.y, demo.yd, demo.ydd, params=params, state_names=demo.state_names, units=demo.units)
+    fit = fit_dmp(demo.t, demo.y, demo.yd, demo.ydd, params=params, method=fit_method,  # type: ignore[arg-type]
+                  velocity_weight=velocity_weight, state_names=demo.state_names, units=demo.units)
     assert fit.rmse is not None and fit.max_error is not None and fit.relative_rmse is not None
     stored_system = system or demo.system or "unknown"
+    imitation = imitation_summary(fit)
     if name is not None:
         from aeroprim.library import open_library
 
         provenance: dict[str, Any] = {"source": str(path), "sha256": demo.sha256, "metadata": demo.metadata,
-                                      "defects": [d.detail or d.kind for d in demo.report]}
+                                      "defects": [d.detail or d.kind for d in demo.report],
+                                      "imitation": imitation}
         with open_library(library) as lib:
             lib.add(name, fit.dmp, system=stored_system, provenance=provenance)
         log.info("stored %s in the library", name)
@@ -71,9 +95,7 @@ def imitate(
         "units": list(fit.dmp.units),
         "start": fit.dmp.start,
         "goal": fit.dmp.goal,
-        "rmse": fit.rmse,
-        "max_error": fit.max_error,
-        "relative_rmse": fit.relative_rmse,
+        **imitation,
         "defects": len(demo.report),
         "out": str(out) if out is not None else None,
     }

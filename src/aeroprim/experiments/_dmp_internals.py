@@ -8,7 +8,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from aeroprim._checks import check_choice, check_int
-from aeroprim.primitives import FORMULATIONS, DMPParams, FitResult, fit_dmp
+from aeroprim.primitives import FIT_METHODS, FORMULATIONS, DMPParams, FitResult, fit_dmp
 
 __all__ = ["Figure7Result", "figure7_dmp_internals"]
 
@@ -31,10 +31,12 @@ class Figure7Result:
     basis : ndarray, shape (n, n_basis)
         Normalized basis activations.
     forcing_target, forcing_fit : ndarray, shape (n,)
-        The forcing term the demonstration needs and the one the fitted weights give.
+        The forcing term the demonstration needs (from its own initial velocity) and the one the fitted weights
+        give. With the default trajectory-space fit they differ where the demonstration starts moving: the
+        primitive starts from rest and its forcing is chosen to catch up with the demonstration.
     weights : ndarray, shape (n_basis,)
     rmse : float
-        Imitation error, m.
+        Imitation error of the stored primitive (rolled out from rest, as every consumer does), m.
     fit : FitResult
         The full fit (all axes).
     """
@@ -59,6 +61,7 @@ def figure7_dmp_internals(
     axis: int = 0,
     state_names: tuple[str, ...] = ("x", "y", "beta"),
     formulation: str = "perk2022",
+    method: str = "trajectory",
 ) -> Figure7Result:
     """Imitate a UAV demonstration and return the internals of one axis (x by default).
 
@@ -76,6 +79,8 @@ def figure7_dmp_internals(
     formulation : {"perk2022", "ijspeert2013"}
         The DMP form; the paper's own (Appendix A: second-order phase rising to 1, forcing gated by its velocity)
         by default.
+    method : {"trajectory", "forcing"}
+        How the weights are fitted (see :func:`aeroprim.primitives.fit_dmp`).
     """
     check_int(axis, "axis", minimum=0, maximum=np.shape(states)[1] - 1 if np.ndim(states) == 2 else 0)
     names = state_names if len(state_names) == np.shape(states)[1] else ()
@@ -85,6 +90,7 @@ def figure7_dmp_internals(
         params=DMPParams(n_basis=n_basis, formulation=check_choice(formulation, "formulation", FORMULATIONS)),  # type: ignore[arg-type]
         state_names=names,
         units=("m", "m", "rad")[: np.shape(states)[1]] if names else (),
+        method=check_choice(method, "method", FIT_METHODS),  # type: ignore[arg-type]
     )
     rep = fit.reproduction
     assert rep is not None and rep.forcing is not None and fit.rmse is not None

@@ -93,6 +93,7 @@ class UAVCombinationResult:
     weighted_sum_error : float
         ``max |combined_rollout.y - sum alpha_i retimed_rollouts[i].y|`` (rounding for a shared start).
     imitation_rmse : ndarray, shape (2, 3)
+        Each stored primitive rolled out from rest against its demonstration, per dimension.
     feasibility : tuple of Feasibility
         Of the two primitives' rollouts and of the combination, in that order.
     provenance : tuple of dict
@@ -210,10 +211,14 @@ def uav_combination(
     params = DMPParams(n_basis=n_basis, formulation=formulation)  # type: ignore[arg-type]
     prims, rmse = [], []
     for (t, y), target in zip(demos, targets, strict=True):
-        fit = fit_dmp(t, y, params=params, state_names=STATE_NAMES, units=UNITS)
+        # Fitted for the goal it is stored with, so that the error reported is the stored primitive's.
+        # The MPC stops within 1 cm of its target: the primitive is asked to arrive there at its duration.
+        to_target = goal_from == "target"
+        fit = fit_dmp(t, y, params=params, goal=target if to_target else None,
+                      terminal_weight=1.0 if to_target else 0.0, state_names=STATE_NAMES, units=UNITS)
         assert fit.rmse is not None
         rmse.append(fit.rmse)
-        prims.append(fit.dmp.with_(goal=target) if goal_from == "target" else fit.dmp)
+        prims.append(fit.dmp)
     same = all(p.duration == prims[0].duration for p in prims)
     combined = combine_parallel(prims, a, duration=None if same else duration)
     rollouts = tuple(p.rollout(dt) for p in prims)

@@ -6,7 +6,7 @@ from aeroprim.primitives._alpha import AlphaResult, optimize_alpha, terminal_cos
 from aeroprim.primitives._basis import Features, basis_centres, features, normalized_basis, phase
 from aeroprim.primitives._combine import check_compatible, combine_parallel, common_duration
 from aeroprim.primitives._dmp import DMP
-from aeroprim.primitives._fit import FitResult, fit_dmp
+from aeroprim.primitives._fit import FIT_METHODS, FitMethod, FitResult, fit_dmp
 from aeroprim.primitives._operator import RolloutOperator, clear_operator_cache, rollout_operator, system_matrix
 from aeroprim.primitives._params import FORMULATIONS, DMPParams, Formulation
 from aeroprim.primitives._reference import integrate_reference
@@ -16,10 +16,12 @@ from aeroprim.primitives._serialize import dmp_from_record, dmp_to_record, load_
 
 __all__ = [
     "DMP",
+    "FIT_METHODS",
     "FORMULATIONS",
     "AlphaResult",
     "DMPParams",
     "Features",
+    "FitMethod",
     "FitResult",
     "Formulation",
     "Rollout",

@@ -1,24 +1,45 @@
-"""Imitation: fit a DMP's weights to a demonstration ``(t, y)`` by regularized least squares."""
+"""Imitation: fit a DMP's weights to a demonstration ``(t, y)`` by regularized least squares.
+
+Two formulations of the same least-squares problem:
+
+- ``"trajectory"`` (default): the exact rollout is affine in the weights,
+  ``y(t_k) = exp(A t_k) (s_0 - (g, 0)) + g + G_k (s w)`` (see :mod:`aeroprim.primitives._operator`), so ``w``
+  minimizes ``||y_rollout - y_demo||^2 (+ velocity_weight^2 ||yd_rollout - yd_demo||^2) + lambda ||w||^2`` for the
+  rollout from the start the primitive is used with: its stored start, **at rest** (every consumer -- rollout,
+  combination, synthesis, PI^2, the controllers -- starts a primitive from rest), optionally with a terminal
+  condition (arrive at the goal, at rest, at ``tau``). This is the best the stored primitive can do on the
+  demonstration in the least-squares sense, also when the demonstration starts moving.
+- ``"forcing"``: the classic regression of the forcing term the demonstration needs (Ijspeert et al. 2013; for
+  ``perk2022`` the z-filtered form). It matches the demonstration only from the demonstration's own initial
+  velocity, which no consumer uses.
+
+Whatever the method, the reported imitation error is that of the stored primitive rolled out exactly as
+downstream code rolls it out (stored start and goal, zero start velocity, the demonstration's times).
+"""
 
 from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass
+from typing import Literal
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from scipy.signal import lfilter
 
-from aeroprim._checks import check_array, check_increasing
+from aeroprim._checks import check_array, check_choice, check_increasing, check_positive
 from aeroprim._errors import ShapeError, ValidationError
 from aeroprim.primitives._basis import features
 from aeroprim.primitives._dmp import DMP
+from aeroprim.primitives._operator import rollout_operator
 from aeroprim.primitives._params import DMPParams
 from aeroprim.primitives._rollout import Rollout
 
-__all__ = ["FitResult", "fit_dmp"]
+__all__ = ["FIT_METHODS", "FitMethod", "FitResult", "fit_dmp"]
 
 FloatArray = NDArray[np.float64]
+FitMethod = Literal["trajectory", "forcing"]
+FIT_METHODS: tuple[str, ...] = ("trajectory", "forcing")
 
 
 @dataclass(frozen=True, eq=False)
@@ -33,12 +54,23 @@ class FitResult:
     y : ndarray, shape (n, n_dims)
         The demonstration.
     forcing_target : ndarray, shape (n, n_dims)
-        The forcing term the demonstration needs; the fitted forcing is ``reproduction.forcing``.
+        The forcing term the demonstration needs (from its own initial velocity); the fitted forcing is
+        ``reproduction.forcing``.
     rmse, max_error : ndarray, shape (n_dims,) or None
-        Imitation error of the exact rollout on the demonstration's times (None when not evaluated).
+        Imitation error: the stored primitive (``dmp``) rolled out exactly from its start at rest, as every
+        consumer rolls it out, on the demonstration's times, against the demonstration (None when not evaluated).
     relative_rmse : ndarray, shape (n_dims,) or None
         ``rmse`` over the demonstration's range per dimension.
     reproduction : Rollout or None
+        That rollout.
+    method : {"trajectory", "forcing"}
+        How the weights were fitted.
+    forcing_rmse : ndarray, shape (n_dims,) or None
+        RMS of the fitted forcing term against ``forcing_target``: a regression residual, not an imitation error.
+    start_velocity : ndarray, shape (n_dims,)
+        Velocity the error's rollout starts from (zeros: primitives are always started from rest).
+    demo_start_velocity : ndarray, shape (n_dims,)
+        The demonstration's own initial velocity (which the primitive does not reproduce when it is not zero).
     """
 
     dmp: DMP
@@ -49,6 +81,10 @@ class FitResult:
     max_error: FloatArray | None
     relative_rmse: FloatArray | None
     reproduction: Rollout | None
+    method: str = "trajectory"
+    forcing_rmse: FloatArray | None = None
+    start_velocity: FloatArray | None = None
+    demo_start_velocity: FloatArray | None = None
 
     @property
     def n_samples(self) -> int:
@@ -88,6 +124,43 @@ def _filter_z(tt: FloatArray, y: FloatArray, g: FloatArray, z0: FloatArray, tau:
     return z
 
 
+def _solve(design: FloatArray, target: FloatArray, ridge: float, what: str) -> FloatArray:
+    """``argmin ||design w - target||^2 + lambda ||w||^2`` per column of ``target``, ``lambda`` relative to the
+    mean squared column of ``design``. Returns shape (n_dims, n_basis)."""
+    b = design.shape[1]
+    gram = design.T @ design
+    lam = ridge * max(float(np.trace(gram)) / b, 1e-300)
+    gram[np.diag_indices(b)] += lam
+    try:
+        return np.asarray(np.linalg.solve(gram, design.T @ target).T)
+    except np.linalg.LinAlgError:
+        raise ValidationError(f"y: the {what} regression is singular for n_basis = {b}; use fewer basis functions "
+                              "or a positive ridge") from None
+
+
+def _trajectory_weights(tt: FloatArray, ya: FloatArray, yda: FloatArray, y0: FloatArray, g: FloatArray, tau: float,
+                        p: DMPParams, velocity_weight: float, terminal_weight: float) -> FloatArray:
+    """Weights of the rollout from ``y0`` at rest that best matches the demonstration (spatial scale 1 on the
+    primitive's own start and goal)."""
+    op = rollout_operator(tau, p, t=tt)
+    n, b = tt.size, p.n_basis
+    # Columns [y0 - g, z0 = 0, g] of the stacked operator give the weight-free part of each row.
+    fixed = np.stack([y0 - g, np.zeros_like(g), g])  # (3, D)
+    design = op.stacked[:n, :b]
+    target = ya - op.stacked[:n, b:] @ fixed
+    if velocity_weight > 0:
+        design = np.vstack([design, velocity_weight * op.stacked[n:2 * n, :b]])
+        target = np.vstack([target, velocity_weight * (yda - op.stacked[n:2 * n, b:] @ fixed)])
+    if terminal_weight > 0:
+        # Arrive: y(tau) = g and yd(tau) = 0 (times tau, in m), weighted like sqrt(n) samples.
+        k = np.sqrt(n) * terminal_weight
+        rows = np.vstack([op.stacked[n - 1, :b], tau * op.stacked[2 * n - 1, :b]])
+        fixed_end = np.vstack([op.stacked[n - 1, b:], tau * op.stacked[2 * n - 1, b:]]) @ fixed
+        design = np.vstack([design, k * rows])
+        target = np.vstack([target, k * (np.stack([g, np.zeros_like(g)]) - fixed_end)])
+    return _solve(np.ascontiguousarray(design), target, p.ridge, "trajectory")
+
+
 def fit_dmp(
     t: ArrayLike,
     y: ArrayLike,
@@ -95,6 +168,10 @@ def fit_dmp(
     ydd: ArrayLike | None = None,
     *,
     params: DMPParams | None = None,
+    goal: ArrayLike | None = None,
+    method: FitMethod = "trajectory",
+    velocity_weight: float = 0.0,
+    terminal_weight: float = 0.0,
     state_names: Sequence[str] | None = None,
     units: Sequence[str] | None = None,
     evaluate: bool = True,
@@ -110,6 +187,18 @@ def fit_dmp(
     yd, ydd : array_like, same shape as ``y``, optional
         Velocities and accelerations; estimated by second-order finite differences when not given.
     params : DMPParams, optional
+    goal : array_like, shape (n_dims,), optional
+        The primitive's goal (e.g. the target an MPC flew to); the demonstration's last sample by default.
+        The weights are fitted for this goal, so the stored primitive is the one scored.
+    method : {"trajectory", "forcing"}
+        ``"trajectory"``: least squares of the exact rollout from rest to the demonstration (default);
+        ``"forcing"``: the classic forcing-term regression. See the module docstring.
+    velocity_weight : float
+        ``"trajectory"`` only: weight (s) of the velocity residual beside the position residual (0: positions only).
+    terminal_weight : float
+        ``"trajectory"`` only: weight of arriving, ``y(tau) = goal`` and ``yd(tau) = 0``, relative to the whole
+        demonstration (1: the end counts as much as all samples together; 0: none, the default). Worth setting
+        when ``goal`` is not the demonstration's last sample (e.g. an MPC's target that it stopped short of).
     state_names, units : sequence of str, optional
     evaluate : bool
         Roll the fitted primitive out on the demonstration's times and report the imitation error.
@@ -119,6 +208,9 @@ def fit_dmp(
     FitResult
     """
     p = DMPParams() if params is None else params
+    check_choice(method, "method", FIT_METHODS)
+    velocity_weight = check_positive(velocity_weight, "velocity_weight", allow_zero=True)
+    terminal_weight = check_positive(terminal_weight, "terminal_weight", allow_zero=True)
     tt = check_increasing(t, "t", min_size=2)
     ya = check_array(y, "y", ndim=(1, 2))
     ya = ya[:, None] if ya.ndim == 1 else ya
@@ -142,31 +234,31 @@ def fit_dmp(
     else:
         ydda = check_array(ydd, "ydd", shape=ya.shape if np.ndim(ydd) == 2 else (n,)).reshape(n, n_dims)
 
-    y0, g = ya[0].copy(), ya[-1].copy()
+    y0 = ya[0].copy()
+    g = ya[-1].copy() if goal is None else check_array(goal, "goal", shape=(n_dims,)).copy()
     feats = features(tt, tau, p).values  # (n, B)
     if p.formulation == "ijspeert2013":
         target = tau**2 * ydda - p.alpha_z * (p.beta * (g[None, :] - ya) - tau * yda)
     else:
         z = _filter_z(tt, ya, g, tau * yda[0], tau, p)
         target = tau * yda - z
-    b = p.n_basis
-    gram = feats.T @ feats
-    lam = p.ridge * max(float(np.trace(gram)) / b, 1e-300)
-    gram[np.diag_indices(b)] += lam
-    try:
-        weights = np.linalg.solve(gram, feats.T @ target).T  # (D, B)
-    except np.linalg.LinAlgError:
-        raise ValidationError(f"y: the forcing regression is singular for n_basis = {b}; use fewer basis functions "
-                              "or a positive ridge") from None
+    if method == "forcing":
+        weights = _solve(feats, target, p.ridge, "forcing")
+    else:
+        weights = _trajectory_weights(tt, ya, yda, y0, g, tau, p, velocity_weight, terminal_weight)
 
     dmp = DMP(weights=weights, start=y0, goal=g, duration=tau, params=p, demo_amplitude=g - y0,
               demo_range=np.ptp(ya, axis=0), state_names=tuple(state_names or ()), units=tuple(units or ()))
+    rest = np.zeros(n_dims)
+    forcing_rmse = np.sqrt(np.mean((feats @ weights.T - target) ** 2, axis=0))
+    common = {"dmp": dmp, "t": tt, "y": ya, "forcing_target": target, "method": method,
+              "forcing_rmse": forcing_rmse, "start_velocity": rest, "demo_start_velocity": yda[0].copy()}
     if not evaluate:
-        return FitResult(dmp=dmp, t=tt, y=ya, forcing_target=target, rmse=None, max_error=None,
-                         relative_rmse=None, reproduction=None)
-    rep = dmp.rollout(t=tt, start_velocity=yda[0])
+        return FitResult(rmse=None, max_error=None, relative_rmse=None, reproduction=None, **common)
+    # Exactly what consumers do: the stored primitive from its start, at rest, on the demonstration's times.
+    rep = dmp.rollout(t=tt)
     err = rep.y - ya
     rmse = np.sqrt(np.mean(err**2, axis=0))
     scale = np.maximum(np.ptp(ya, axis=0), 1e-12)
-    return FitResult(dmp=dmp, t=tt, y=ya, forcing_target=target, rmse=rmse, max_error=np.max(np.abs(err), axis=0),
-                     relative_rmse=rmse / scale, reproduction=rep)
+    return FitResult(rmse=rmse, max_error=np.max(np.abs(err), axis=0), relative_rmse=rmse / scale,
+                     reproduction=rep, **common)
