@@ -6,6 +6,7 @@ from aeroprim.primitives._alpha import AlphaResult, optimize_alpha, terminal_cos
 from aeroprim.primitives._basis import Features, basis_centres, features, normalized_basis, phase
 from aeroprim.primitives._combine import check_compatible, combine_parallel, common_duration
 from aeroprim.primitives._dmp import DMP
+from aeroprim.primitives._feasibility import primitive_feasibility, rollout_feasibility
 from aeroprim.primitives._fit import FIT_METHODS, FitMethod, FitResult, fit_dmp
 from aeroprim.primitives._operator import RolloutOperator, clear_operator_cache, rollout_operator, system_matrix
 from aeroprim.primitives._params import FORMULATIONS, DMPParams, Formulation
@@ -42,8 +43,10 @@ __all__ = [
     "normalized_basis",
     "optimize_alpha",
     "phase",
+    "primitive_feasibility",
     "rollout_batch",
     "rollout_buffer",
+    "rollout_feasibility",
     "rollout_operator",
     "save_dmp",
     "serial_combine",

@@ -5,25 +5,38 @@
 - :class:`Unicycle2D` (``"uav2d"``): the 2D UAV of eq. 34.
 - :func:`simulate`: fixed-step RK4 or adaptive ``solve_ivp`` with a policy or sampled inputs.
 - :func:`get_system`: models by name.
+- :func:`check_feasibility` -> :class:`Feasibility`: a trajectory against a vehicle's limits.
 """
 
 from __future__ import annotations
 
 from aeroprim.systems._base import System
+from aeroprim.systems._feasibility import (
+    FEASIBILITY_SYSTEMS,
+    Feasibility,
+    LimitCheck,
+    check_feasibility,
+    limit_quantities,
+)
 from aeroprim.systems._helicopter import Helicopter3DOF, HelicopterParams
 from aeroprim.systems._registry import SYSTEM_NAMES, get_system
 from aeroprim.systems._simulate import Policy, Trajectory, simulate
 from aeroprim.systems._unicycle import Unicycle2D, UnicycleParams
 
 __all__ = [
+    "FEASIBILITY_SYSTEMS",
     "SYSTEM_NAMES",
+    "Feasibility",
     "Helicopter3DOF",
     "HelicopterParams",
+    "LimitCheck",
     "Policy",
     "System",
     "Trajectory",
     "Unicycle2D",
     "UnicycleParams",
+    "check_feasibility",
     "get_system",
+    "limit_quantities",
     "simulate",
 ]
