@@ -11,6 +11,7 @@ import typer
 
 from aeroprim._checks import check_choice
 from aeroprim._errors import ValidationError
+from aeroprim.cli._feasibility import feasibility_entry
 from aeroprim.cli._output import emit_json, parse_vector, print_mapping
 from aeroprim.primitives import FIT_METHODS, FORMULATIONS, DMPParams, FitResult, fit_dmp, load_dmp, save_dmp
 
@@ -71,6 +72,7 @@ def imitate(
     assert fit.rmse is not None and fit.max_error is not None and fit.relative_rmse is not None
     stored_system = system or demo.system or "unknown"
     imitation = imitation_summary(fit)
+    feasibility = feasibility_entry(fit.dmp, stored_system)
     if name is not None:
         from aeroprim.library import open_library
 
@@ -96,13 +98,14 @@ def imitate(
         "start": fit.dmp.start,
         "goal": fit.dmp.goal,
         **imitation,
+        "feasibility": feasibility,
         "defects": len(demo.report),
         "out": str(out) if out is not None else None,
     }
     if json_out:
         emit_json(result)
     else:
-        print_mapping(f"imitation of {path.name}", result)
+        print_mapping(f"imitation of {path.name}", {**result, "feasibility": feasibility["summary"]})
 
 
 def rollout(
@@ -118,6 +121,9 @@ def rollout(
     library: Path | None = typer.Option(
         None, "--library", help="Library path (else $AEROPRIM_LIBRARY, else user dir)."
     ),
+    system: str | None = typer.Option(
+        None, help="Vehicle whose limits the rollout is checked against (default: the library's record)."
+    ),
     json_out: bool = typer.Option(False, "--json", help="Print one JSON object."),
 ) -> None:
     """Roll a stored primitive out (optionally to a new goal, start or duration)."""
@@ -127,7 +133,9 @@ def rollout(
         from aeroprim.library import open_library
 
         with open_library(library) as lib:
-            dmp = lib.get(primitive).dmp
+            rec = lib.get(primitive)
+            dmp = rec.dmp
+            system = system or rec.system
     g = None if goal is None else parse_vector(goal, "goal", size=dmp.n_dims)
     y0 = None if start is None else parse_vector(start, "start", size=dmp.n_dims)
     r = dmp.rollout(dt=dt, goal=g, start=y0, duration=duration, t_end=t_end)
@@ -152,11 +160,13 @@ def rollout(
         "peak": r.y.max(axis=0),
         "trough": r.y.min(axis=0),
         "out": str(out) if out is not None else None,
+        "feasibility": feasibility_entry(dmp, system, r),
     }
     if json_out:
         emit_json(result)
     else:
-        print_mapping(f"rollout of {Path(primitive).name}", result)
+        print_mapping(f"rollout of {Path(primitive).name}",
+                      {**result, "feasibility": result["feasibility"]["summary"]})
 
 
 def register(app: typer.Typer) -> None:

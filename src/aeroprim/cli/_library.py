@@ -12,6 +12,7 @@ from rich.table import Table
 
 from aeroprim._checks import check_positive
 from aeroprim._errors import IncompatibleError, ValidationError
+from aeroprim.cli._feasibility import feasibility_entry
 from aeroprim.cli._output import console, emit_json, parse_vector, print_mapping
 
 __all__ = ["register"]
@@ -86,14 +87,16 @@ def show_cmd(
             info: dict[str, Any] = lib.get_sequence(name).summary()
         else:
             rec = lib.get(name, revision)
-            info = {**rec.summary(), "learning": rec.learning, "certificate": rec.certificate}
+            info = {**rec.summary(), "learning": rec.learning, "certificate": rec.certificate,
+                    "feasibility": feasibility_entry(rec.dmp, rec.system)}
             if history:
                 info["history"] = [{"revision": r.revision, "created": r.summary()["created"],
                                     "has_learning": r.learning is not None} for r in lib.history(name)]
     if json_out:
         emit_json(info)
     else:
-        print_mapping(f"{name}", info)
+        print_mapping(f"{name}", {**info, "feasibility": info["feasibility"]["summary"]} if "feasibility" in info
+                      else info)
 
 
 @library_app.command("remove")
@@ -183,12 +186,13 @@ def combine(
         prov = {"combined_from": [{"name": r.name, "revision": r.revision} for r in recs], "alpha": a,
                 "method": "parallel (eq. 25)"}
         stored = lib.add(name, dmp, system=systems[0], provenance=prov)
+    feasibility = feasibility_entry(dmp, stored.system)
     result = {"name": stored.name, "system": stored.system, "parts": names, "alpha": a, "goal": dmp.goal,
-              "start": dmp.start, "duration": dmp.duration}
+              "start": dmp.start, "duration": dmp.duration, "feasibility": feasibility}
     if json_out:
         emit_json(result)
     else:
-        print_mapping(f"combined {' + '.join(names)} -> {name}", result)
+        print_mapping(f"combined {' + '.join(names)} -> {name}", {**result, "feasibility": feasibility["summary"]})
 
 
 def synthesize_cmd(
@@ -215,11 +219,13 @@ def synthesize_cmd(
     assert res.rollout is not None
     result = {"name": name, "system": system, "goal": g, "parts": list(res.names), "alpha": res.alpha,
               "combined_goal": res.combined_goal, "residual": res.residual, "extrapolated": res.extrapolated,
-              "n_candidates": res.n_candidates, "duration": res.dmp.duration, "final": res.rollout.y[-1]}
+              "n_candidates": res.n_candidates, "duration": res.dmp.duration, "final": res.rollout.y[-1],
+              "feasibility": feasibility_entry(res.dmp, system, res.rollout)}
     if json_out:
         emit_json(result)
     else:
-        print_mapping(f"synthesized maneuver to {g.tolist()}", result)
+        print_mapping(f"synthesized maneuver to {g.tolist()}",
+                      {**result, "feasibility": result["feasibility"]["summary"]})
 
 
 def sequence(
