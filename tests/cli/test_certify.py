@@ -68,3 +68,32 @@ def test_errors_are_one_line_exit_2(tmp_path: Path) -> None:
     assert res.exit_code == 2 and "metric" in res.output
     res = runner.invoke(app, ["certify", "dmp", "--store"])
     assert res.exit_code == 2 and "--library" in res.output
+
+
+def test_certify_what_flies(tmp_path: Path) -> None:
+    """--system certifies the closed loop (vehicle + controller + primitive) and says why not; the library
+    keeps which of the two certificates it stores."""
+    t = np.linspace(0.0, 8.0, 401)
+    s = t / 4.0
+    shape = np.where(s < 1.0, 10 * s**3 - 15 * s**4 + 6 * s**5, 1.0)
+    y = np.radians(np.stack([2.0 * shape, 2.0 * shape], 1))
+    dmp = fit_dmp(t, y, params=DMPParams(n_basis=20), state_names=["alpha", "gamma"], units=["rad", "rad"]).dmp
+    path = tmp_path / "pitch.npz"
+    save_dmp(path, dmp)
+    flown = _run(str(path), "--system", "helicopter")
+    assert flown["subject"] == "closed_loop" and flown["contracting"] is True and flown["why_not"] == ""
+    assert flown["target"].endswith("flown on helicopter") and len(flown["state_names"]) == 6
+    alone = _run(str(path))
+    assert alone["subject"] == "transformation_system"
+    from aeroprim.library import open_library
+
+    lib_path = tmp_path / "lib.sqlite"
+    with open_library(lib_path) as lib:
+        lib.add("pitch", dmp, system="helicopter")
+    _run("pitch", "--library", str(lib_path), "--store", "--system", "helicopter")
+    with open_library(lib_path) as lib:
+        assert ContractionCertificate.from_dict(lib.get("pitch").certificate).subject == "closed_loop"
+    bad = runner.invoke(app, ["certify", str(path), "--system", "helicopter", "--controller", "iol", "--json"])
+    assert bad.exit_code != 0 and "--controller" in bad.output
+    lonely = runner.invoke(app, ["certify", str(path), "--controller", "fl", "--json"])
+    assert lonely.exit_code != 0 and "--system" in lonely.output

@@ -7,6 +7,8 @@
 * :func:`certify_linear`, :func:`certify_trajectory`, :func:`certify_box`, :func:`certify_dmp`,
   :func:`combine_certificates` (Appendix B.4) -> :class:`ContractionCertificate`.
 * :func:`verify_metric` — re-checks a certificate's metric and rate independently (rigorous only if it passes).
+* :func:`certify_flight` — what flies: vehicle + controller tracking a primitive's rollout, with
+  :func:`diagnose_closed_loop` saying where and why it is not contracting.
 * :func:`certify_closed_loop` — a model + controller + reference closed loop along its trajectory.
 * :func:`reachable_tube` (growth bound, as TIRA) -> :class:`ReachableTube`, checked against
   :class:`StateBox` constraints; :func:`validate_tube` and :func:`pairwise_convergence` measure soundness.
@@ -21,7 +23,9 @@ from aeroprim.analysis._closed_loop import (
     closed_loop_field,
 )
 from aeroprim.analysis._constraints import ConstraintCheck, StateBox, check_boxes
+from aeroprim.analysis._diagnose import ClosedLoopDiagnosis, diagnose_closed_loop
 from aeroprim.analysis._dmp import certify_dmp, combine_certificates, dmp_jacobian, dmp_phase_rate
+from aeroprim.analysis._flight import FLIGHT_CONTROLLERS, certify_flight
 from aeroprim.analysis._integrate import simulate_batch
 from aeroprim.analysis._jordan import JordanMetric, jordan_metric
 from aeroprim.analysis._measures import matrix_measure, metric_transform, normalize_norm, weighted_norm
@@ -33,11 +37,13 @@ from aeroprim.analysis._verify import MAX_CONDITION, MetricVerification, verify_
 
 __all__ = [
     "CERTIFICATE_SCHEMA",
+    "FLIGHT_CONTROLLERS",
     "MAX_CONDITION",
     "REGION_KINDS",
     "TUBE_METHODS",
     "BoxMeasure",
     "ClosedLoopCertificate",
+    "ClosedLoopDiagnosis",
     "ClosedLoopField",
     "ConstraintCheck",
     "ContractionCertificate",
@@ -52,11 +58,13 @@ __all__ = [
     "certify_box",
     "certify_closed_loop",
     "certify_dmp",
+    "certify_flight",
     "certify_linear",
     "certify_trajectory",
     "check_boxes",
     "closed_loop_field",
     "combine_certificates",
+    "diagnose_closed_loop",
     "dmp_jacobian",
     "dmp_phase_rate",
     "find_metric",

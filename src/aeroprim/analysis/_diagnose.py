@@ -57,7 +57,7 @@ def _spans(t: FloatArray, mask: BoolArray) -> str:
     breaks = np.flatnonzero(np.diff(idx) > 1)
     starts = np.concatenate([[idx[0]], idx[breaks + 1]])
     ends = np.concatenate([idx[breaks], [idx[-1]]])
-    parts = [f"[{t[a]:.3g}, {t[b]:.3g}]" for a, b in zip(starts, ends, strict=True)]
+    parts = [f"[{t[a]:.3g}, {t[b]:.3g}]" if b > a else f"{{{t[a]:.3g}}}" for a, b in zip(starts, ends, strict=True)]
     more = f" and {len(parts) - 3} more" if len(parts) > 3 else ""
     return ", ".join(parts[:3]) + more + " s"
 

@@ -33,6 +33,12 @@ def _uav_certificate(kappa: float, metric: str) -> Any:
     return certify_closed_loop(get_system("uav2d"), ctrl, ref, x0, t, metric=metric, kappa=kappa).certificate
 
 
+def _flight_certificate(dmp: Any, system: str, controller: str | None, dt: float, kappa: float, metric: str) -> Any:
+    from aeroprim.analysis._flight import certify_flight
+
+    return certify_flight(dmp, system, controller, dt=dt, kappa=kappa, metric=metric)
+
+
 def register(app: typer.Typer) -> None:
     """Add the ``certify`` command to ``app``."""
 
@@ -53,6 +59,14 @@ def register(app: typer.Typer) -> None:
         kappa: float = typer.Option(1e3, help="Condition-number bound of an SDP metric."),
         alpha_z: float = typer.Option(25.0, "--alpha-z", help="alpha_z of the 'dmp' target."),
         tau: float = typer.Option(1.0, help="tau (s) of the 'dmp' target."),
+        system: str | None = typer.Option(
+            None, "--system", help="Certify what flies: the closed loop of this vehicle (uav2d | helicopter) and "
+            "--controller tracking the primitive's rollout. Without it, only the DMP transformation system."
+        ),
+        controller: str | None = typer.Option(
+            None, "--controller", help="With --system: uav2d: iol (default) | feedforward; helicopter: fl."
+        ),
+        dt: float = typer.Option(0.05, "--dt", help="With --system: grid of the rollout and certificate, s."),
         as_json: bool = typer.Option(False, "--json", help="Print one JSON object."),
     ) -> None:
         """Certify contraction: rate, metric, method, region and margins, or why there is none."""
@@ -61,14 +75,34 @@ def register(app: typer.Typer) -> None:
         check_choice(metric, "metric", ("auto", "jordan", "identity", "search"))
         if store and library is None:
             raise ValidationError("--store: expected --library as well (the certificate is kept with the primitive)")
+        if system is not None:
+            from aeroprim.analysis._flight import FLIGHT_CONTROLLERS
+
+            check_choice(system, "--system", tuple(FLIGHT_CONTROLLERS))
+            if controller is not None:
+                check_choice(controller, "--controller", FLIGHT_CONTROLLERS[system])
+            if metric == "jordan":
+                raise ValidationError("--metric: 'jordan' applies to the DMP alone, not to a closed loop (--system)")
+        elif controller is not None:
+            raise ValidationError("--controller: expected --system as well (the controller flies a vehicle)")
         dmp_metric = "jordan" if metric == "auto" else metric
+        why_not = ""
+
+        def certify_primitive(dmp: Any) -> Any:
+            nonlocal why_not
+            if system is None:
+                return certify_dmp(dmp, metric=dmp_metric, scale=scale)
+            flown = _flight_certificate(dmp, system, controller, dt, kappa, metric)
+            why_not = flown.why_not
+            return flown.certificate
+
         source: str
         if library is not None:
             from aeroprim.library import open_library
 
             with open_library(library) as lib:
                 record = lib.get(target)
-                cert = certify_dmp(record.dmp, metric=dmp_metric, scale=scale)
+                cert = certify_primitive(record.dmp)
                 if store:
                     lib.update(target, certificate=cert.to_dict())
                     log.info("stored the certificate of %s in %s", target, library)
@@ -76,8 +110,13 @@ def register(app: typer.Typer) -> None:
         elif Path(target).is_file():
             from aeroprim.primitives import load_dmp
 
-            cert = certify_dmp(load_dmp(target), metric=dmp_metric, scale=scale)
+            cert = certify_primitive(load_dmp(target))
             source = str(target)
+        elif system is not None:
+            raise UnknownNameError(
+                f"target: expected a primitive file or a library name (with --library) to fly with --system, "
+                f"got {target!r}"
+            )
         elif target == "dmp":
             cert = certify_dmp(alpha_z=alpha_z, tau=tau, metric=dmp_metric, scale=scale)
             source = "dmp"
@@ -91,8 +130,11 @@ def register(app: typer.Typer) -> None:
                 f"target: expected a primitive file, a library name (with --library) or one of "
                 f"{', '.join(SYSTEM_TARGETS)}, got {target!r}"
             )
-        payload = {**cert.to_dict(), "margin": cert.margin, "target": source}
+        if system is not None:
+            source += f" flown on {system}"
+        payload = {**cert.to_dict(), "margin": cert.margin, "target": source, "why_not": why_not}
         if as_json:
             emit_json(payload)
         else:
-            print_mapping(f"contraction certificate: {source}", {**cert.summary(), "notes": cert.notes})
+            print_mapping(f"contraction certificate: {source}",
+                          {**cert.summary(), "why_not": why_not or None, "notes": cert.notes})
