@@ -117,7 +117,7 @@ def test_synthesize_the_paper_goal_and_refuse_outside_the_hull(lib_path: Path) -
     before = _rows(lib_path)
     res = runner.invoke(app, ["synthesize", "--system", "uav2d", "--goal", "2,2,0", "--name", "D",
                               "--library", str(lib_path)])
-    assert res.exit_code == 2 and "OutsideHullError" in res.output and "hull vertices" in res.output
+    assert res.exit_code == 2 and "OutsideHullError" in res.output and "spanned by" in res.output
     assert _rows(lib_path) == before
     out = _run("synthesize", "--system", "uav2d", "--goal", "2,2,0", "--name", "D", "--extrapolate",
                "--library", str(lib_path))

@@ -11,8 +11,8 @@ from _libhelpers import make_dmp
 from hypothesis import given
 from hypothesis import strategies as st
 
-from aeroprim._errors import NotFoundError
-from aeroprim.library import Library, OutsideHullError, hull_vertices, open_library, synthesize
+from aeroprim._errors import NotFoundError, ValidationError
+from aeroprim.library import Library, OutsideHullError, hull_dims, hull_vertices, open_library, synthesize
 from aeroprim.primitives import DMPParams, combine_parallel
 
 _RNG = np.random.default_rng(42)
@@ -77,11 +77,43 @@ def test_outside_the_hull_is_a_typed_error_naming_the_hull(uav_lib: Library) -> 
     err = info.value
     assert "outside the convex hull" in str(err) and "extrapolate" in str(err) and "1 other group" in str(err)
     assert sorted(err.names) == ["g056", "g057", "g058", "g059"]  # the square's corners span it
-    np.testing.assert_allclose(err.low, [0.5, 0.5, 0.0])
-    np.testing.assert_allclose(err.high, [2.0, 2.0, 0.0])
-    # a heading nobody flew is outside too (the hull is flat in that dimension)
-    with pytest.raises(OutsideHullError):
-        synthesize(uav_lib, (1.0, 1.0, 0.3), system="uav2d")
+    # the hull of a uav2d library is over the positions by default; the nearest goal inside is on its edge
+    assert err.dims == (0, 1)
+    np.testing.assert_allclose(err.low, [0.5, 0.5])
+    np.testing.assert_allclose(err.high, [2.0, 2.0])
+    np.testing.assert_allclose(err.nearest, [2.0, 1.0, 0.0], atol=1e-6)
+    assert "nearest goal inside is [2.0, 1.0, 0.0]" in str(err)
+    # a heading nobody flew is outside when the hull is asked to include it (flat in that dimension)
+    with pytest.raises(OutsideHullError) as info:
+        synthesize(uav_lib, (1.0, 1.0, 0.3), system="uav2d", dims=(0, 1, 2))
+    np.testing.assert_allclose(info.value.nearest, [1.0, 1.0, 0.0], atol=1e-6)
+
+
+def test_heading_outside_the_hull_dims_is_reached_by_a_goal_change(uav_lib: Library) -> None:
+    res = synthesize(uav_lib, (1.0, 1.0, 0.3), system="uav2d", rollout=False)
+    assert not res.extrapolated and res.residual < 1e-9 and res.dims == (0, 1)
+    np.testing.assert_allclose(res.combined_goal[:2], [1.0, 1.0], atol=1e-9)
+    np.testing.assert_allclose(res.dmp.goal, [1.0, 1.0, 0.3], atol=1e-12)
+
+
+def test_headings_wrap_around(tmp_path: Path) -> None:
+    """Stored headings 3.0 and 3.4 rad (past pi): a request at -3.0832 rad is the heading 3.2 between them."""
+    with open_library(tmp_path / "l.sqlite") as lib:
+        lib.add("a", make_dmp((1.0, 1.0, 3.0), seed=1), system="uav2d")
+        lib.add("b", make_dmp((1.5, 1.5, 3.4), seed=2), system="uav2d")
+        res = synthesize(lib, (1.25, 1.25, 3.2 - 2 * np.pi), system="uav2d", dims=(0, 1, 2), rollout=False)
+        np.testing.assert_allclose(res.alpha, [0.5, 0.5], atol=1e-9)
+        np.testing.assert_allclose(res.dmp.goal, [1.25, 1.25, 3.2], atol=1e-9)
+        # without wrap-around the request is 2 pi away from the stored headings
+        with pytest.raises(OutsideHullError):
+            synthesize(lib, (1.25, 1.25, 3.2 - 2 * np.pi), system="uav2d", dims=(0, 1, 2), angles=())
+
+
+def test_hull_dims_are_validated(uav_lib: Library) -> None:
+    for bad in ([3], [0, 0], [], [True]):
+        with pytest.raises(ValidationError, match="dims"):
+            synthesize(uav_lib, (1.0, 1.0, 0.0), system="uav2d", dims=bad, rollout=False)
+    assert hull_dims("uav2d", 3) == ((0, 1), (2,)) and hull_dims("helicopter", 2) == ((0, 1), ())
 
 
 def test_extrapolation_projects_onto_the_hull_and_changes_the_goal(uav_lib: Library) -> None:

@@ -13,11 +13,23 @@ from aeroprim._checks import check_choice
 from aeroprim._errors import ValidationError
 from aeroprim.cli._feasibility import feasibility_entry
 from aeroprim.cli._output import emit_json, parse_vector, print_mapping
-from aeroprim.primitives import FIT_METHODS, FORMULATIONS, DMPParams, FitResult, fit_dmp, load_dmp, save_dmp
+from aeroprim.primitives import (
+    FIT_METHODS,
+    FORMULATIONS,
+    DMPParams,
+    FitResult,
+    aim_at,
+    fit_dmp,
+    load_dmp,
+    save_dmp,
+)
 
 __all__ = ["register"]
 
 log = logging.getLogger(__name__)
+
+#: ``imitate`` warns when the relative imitation error of some dimension is above this (10%).
+RELATIVE_RMSE_WARNING = 0.10
 
 
 def imitation_summary(fit: FitResult) -> dict[str, Any]:
@@ -59,7 +71,7 @@ def imitate(
     json_out: bool = typer.Option(False, "--json", help="Print one JSON object."),
 ) -> None:
     """Imitate a demonstration with a DMP and report the imitation error."""
-    from aeroprim.io import load_demonstration
+    from aeroprim.io import intended_goal, load_demonstration
 
     check_choice(formulation, "formulation", FORMULATIONS)
     check_choice(fit_method, "--fit", FIT_METHODS)
@@ -69,7 +81,20 @@ def imitate(
     params = DMPParams(n_basis=n_basis, formulation=formulation)  # type: ignore[arg-type]
     fit = fit_dmp(demo.t, demo.y, demo.yd, demo.ydd, params=params, method=fit_method,  # type: ignore[arg-type]
                   velocity_weight=velocity_weight, state_names=demo.state_names, units=demo.units)
+    intent = intended_goal(demo)
+    if intent is not None and intent.reached:
+        fit = aim_at(fit, intent.goal)
+    elif intent is not None:
+        typer.echo(f"aeroprim: warning: {path.name} did not reach its intended goal {intent.goal.tolist()} "
+                   f"(ended {intent.miss:.4g} from it, tolerance {intent.tolerance:.4g}); the primitive ends where "
+                   "the demonstration ended. Fly it again with `aeroprim mpc stabilize` (--preset default).",
+                   err=True)
     assert fit.rmse is not None and fit.max_error is not None and fit.relative_rmse is not None
+    worst = float(np.max(fit.relative_rmse))
+    if worst > RELATIVE_RMSE_WARNING:
+        typer.echo(f"aeroprim: warning: the imitation error is {100 * worst:.3g}% of the demonstration's range "
+                   f"(above {100 * RELATIVE_RMSE_WARNING:.3g}%); try more basis functions (--n-basis) or a "
+                   "shorter --window.", err=True)
     stored_system = system or demo.system or "unknown"
     imitation = imitation_summary(fit)
     feasibility = feasibility_entry(fit.dmp, stored_system)
@@ -79,6 +104,9 @@ def imitate(
         provenance: dict[str, Any] = {"source": str(path), "sha256": demo.sha256, "metadata": demo.metadata,
                                       "defects": [d.detail or d.kind for d in demo.report],
                                       "imitation": imitation}
+        if intent is not None:
+            provenance["intended_goal"] = {"goal": intent.goal.tolist(), "miss": intent.miss,
+                                           "tolerance": intent.tolerance, "used": intent.reached}
         with open_library(library) as lib:
             lib.add(name, fit.dmp, system=stored_system, provenance=provenance)
         log.info("stored %s in the library", name)
@@ -97,6 +125,8 @@ def imitate(
         "units": list(fit.dmp.units),
         "start": fit.dmp.start,
         "goal": fit.dmp.goal,
+        "intended_goal": None if intent is None else intent.goal,
+        "end_point_miss": None if intent is None else intent.miss,
         **imitation,
         "feasibility": feasibility,
         "defects": len(demo.report),

@@ -195,21 +195,66 @@ def combine(
         print_mapping(f"combined {' + '.join(names)} -> {name}", {**result, "feasibility": feasibility["summary"]})
 
 
+def _state_names(lib: Any, system: str, n_dims: int) -> tuple[str, ...]:
+    """State names of the system's primitives (from one of them), or s0, s1, ... when there are none."""
+    table = lib.goal_table(system, n_dims=n_dims)
+    names = tuple(lib.get(table.names[0]).dmp.state_names) if table.names else ()
+    return names if len(names) == n_dims else tuple(f"s{i}" for i in range(n_dims))
+
+
+def _hull_dims(text: str, state_names: tuple[str, ...]) -> list[int]:
+    dims = []
+    for part in (p.strip() for p in text.split(",") if p.strip()):
+        if part in state_names:
+            dims.append(state_names.index(part))
+        elif part.isdigit() and int(part) < len(state_names):
+            dims.append(int(part))
+        else:
+            raise ValidationError(f"--hull: expected state names among {', '.join(state_names)} (or indices "
+                                  f"0..{len(state_names) - 1}), got {part!r}")
+    if not dims:
+        raise ValidationError(f"--hull: expected at least one state name, got {text!r}")
+    return dims
+
+
+def _cli_hull_error(exc: Any, state_names: tuple[str, ...]) -> Exception:
+    """The library's :class:`OutsideHullError` in the command line's terms (options, state names)."""
+    over = ",".join(state_names[d] for d in exc.dims)
+    vertices = ", ".join(f"{n} ({', '.join(f'{v:.4g}' for v in vtx)})"
+                         for n, vtx in zip(exc.names[:6], exc.vertices[:6], strict=False))
+    more = f" and {len(exc.names) - 6} more" if len(exc.names) > 6 else ""
+    nearest = ",".join(f"{v:.4g}" for v in exc.nearest)
+    return type(exc)(
+        f"--goal {','.join(f'{v:.4g}' for v in exc.goal)}: outside the convex hull over {over} of the library's "
+        f"goals (spanned by {vertices}{more}). The nearest goal inside is --goal {nearest}; or pass "
+        f"--extrapolate to go to the requested goal by goal scaling, or choose the dimensions with --hull.",
+        goal=exc.goal, low=exc.low, high=exc.high, vertices=exc.vertices, names=exc.names, nearest=exc.nearest,
+        dims=exc.dims,
+    )
+
+
 def synthesize_cmd(
     system: str = typer.Option(..., help="System of the primitives to combine, e.g. uav2d."),
     goal: str = typer.Option(..., help="Requested goal, comma-separated (SI units, radians)."),
     name: str | None = typer.Option(None, help="Store the new maneuver under this name."),
     extrapolate: bool = typer.Option(False, "--extrapolate", help="Allow a goal outside the library's hull."),
+    hull: str | None = typer.Option(None, "--hull", help="State names (or indices) the hull test runs over, "
+                                    "e.g. x,y,beta (default: x,y for uav2d, all others).", show_default=False),
     dt: float = typer.Option(0.01, help="Step of the reported rollout, s."),
     library: Path | None = _lib_opt(),
     json_out: bool = _json_opt(),
 ) -> None:
     """Synthesize a maneuver to a new goal from the library (convex combination by LP)."""
-    from aeroprim.library import open_library, synthesize
+    from aeroprim.library import OutsideHullError, open_library, synthesize
 
     g = parse_vector(goal, "--goal")
     with open_library(library) as lib:
-        res = synthesize(lib, g, system=system, extrapolate=extrapolate, dt=dt)
+        names_of = _state_names(lib, system, g.size)
+        dims = None if hull is None else _hull_dims(hull, names_of)
+        try:
+            res = synthesize(lib, g, system=system, extrapolate=extrapolate, dt=dt, dims=dims)
+        except OutsideHullError as exc:
+            raise _cli_hull_error(exc, names_of) from None
         if name is not None:
             prov = {"synthesized_from": [{"name": n, "revision": r} for n, r in zip(res.names, res.revisions,
                                                                                      strict=True)],
@@ -219,6 +264,7 @@ def synthesize_cmd(
     assert res.rollout is not None
     result = {"name": name, "system": system, "goal": g, "parts": list(res.names), "alpha": res.alpha,
               "combined_goal": res.combined_goal, "residual": res.residual, "extrapolated": res.extrapolated,
+              "hull": [names_of[d] for d in res.dims],
               "n_candidates": res.n_candidates, "duration": res.dmp.duration, "final": res.rollout.y[-1],
               "feasibility": feasibility_entry(res.dmp, system, res.rollout)}
     if json_out:

@@ -8,6 +8,7 @@ recording; :func:`summarize_ulog` tells what a ULog file holds.
 from aeroprim.io._clean import NAN_POLICIES, nonfinite_runs
 from aeroprim.io._csv import load_csv
 from aeroprim.io._demonstration import Defect, Demonstration
+from aeroprim.io._intended import IntendedGoal, intended_goal
 from aeroprim.io._load import detect_format, load_demonstration
 from aeroprim.io._npz import load_npz, save_npz
 from aeroprim.io._quaternion import euler_to_quaternion, quaternion_to_euler
@@ -24,12 +25,14 @@ __all__ = [
     "Defect",
     "Demonstration",
     "FieldInfo",
+    "IntendedGoal",
     "Segment",
     "TopicInfo",
     "ULogSummary",
     "detect_format",
     "euler_to_quaternion",
     "find_maneuvers",
+    "intended_goal",
     "is_ulog",
     "load_csv",
     "load_demonstration",

@@ -18,7 +18,7 @@ from aeroprim.library._library import ENV_VAR, KEEP, Library, default_library_pa
 from aeroprim.library._queries import GoalTable
 from aeroprim.library._records import PrimitiveRecord, SequencePart, SequenceRecord
 from aeroprim.library._schema import APPLICATION_ID, SCHEMA_VERSION
-from aeroprim.library._synthesis import OutsideHullError, SynthesisResult, hull_vertices, synthesize
+from aeroprim.library._synthesis import OutsideHullError, SynthesisResult, hull_dims, hull_vertices, synthesize
 
 __all__ = [
     "APPLICATION_ID",
@@ -36,6 +36,7 @@ __all__ = [
     "SynthesisResult",
     "default_library_path",
     "export_primitive",
+    "hull_dims",
     "hull_vertices",
     "import_primitive",
     "open_library",

@@ -15,6 +15,12 @@ outside the convex hull of every group, :class:`OutsideHullError` names the hull
 ``extrapolate=True``: then alpha projects ``g`` onto that hull (the same NNLS, in the metric of ``scale``) and
 the combined primitive is sent to ``g`` by the DMP's own goal change (spatial scaling).
 
+The hull test runs over the dimensions ``dims`` (default :func:`hull_dims`: the positions x, y of a
+``uav2d`` primitive, every dimension otherwise); the other dimensions of the request are reached by the DMP's
+goal change. Angle dimensions (``angles``, default the heading of ``uav2d``) wrap around: the requested angle
+is taken on the branch ``angle + 2 pi k`` nearest to the candidates' goals, so pi and -pi are the same heading.
+Outside the hull the error carries the nearest goal inside it (:attr:`OutsideHullError.nearest`).
+
 When the chosen primitives' durations differ they are retimed onto a common duration (alpha-weighted by
 default), rounded to a multiple of the rollout step so that the maneuver ends on a sample.
 """
@@ -22,6 +28,8 @@ default), rounded to a multiple of the rollout step so that the maneuver ends on
 from __future__ import annotations
 
 import logging
+import math
+from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Literal
 
@@ -36,12 +44,48 @@ from aeroprim.primitives import DMP, Rollout, combine_parallel, common_duration
 if TYPE_CHECKING:
     from aeroprim.library._library import Library
 
-__all__ = ["OutsideHullError", "SynthesisResult", "hull_vertices", "synthesize"]
+__all__ = ["OutsideHullError", "SynthesisResult", "hull_dims", "hull_vertices", "synthesize"]
 
 logger = logging.getLogger(__name__)
 
 FloatArray = NDArray[np.float64]
 _DROP = 1e-10
+
+#: Per system and dimension count: (the dimensions the hull test runs over by default, the angle dimensions).
+_SYSTEM_DIMS: dict[tuple[str, int], tuple[tuple[int, ...], tuple[int, ...]]] = {("uav2d", 3): ((0, 1), (2,))}
+
+
+def hull_dims(system: str, n_dims: int) -> tuple[tuple[int, ...], tuple[int, ...]]:
+    """Default ``(dims, angles)`` of :func:`synthesize` for ``system``.
+
+    ``uav2d`` (x, y, beta): the hull over the positions ``(0, 1)``, the heading ``2`` an angle; any other
+    system: every dimension, none an angle.
+    """
+    return _SYSTEM_DIMS.get((system, n_dims), (tuple(range(n_dims)), ()))
+
+
+def _check_dims(value: Sequence[int] | None, name: str, n_dims: int, default: tuple[int, ...],
+                allow_empty: bool) -> tuple[int, ...]:
+    if value is None:
+        return default
+    out = []
+    for v in value:
+        if isinstance(v, bool) or not isinstance(v, (int, np.integer)) or not 0 <= int(v) < n_dims:
+            raise ValidationError(f"{name}: expected dimension indices in [0, {n_dims}), got {list(value)!r}")
+        out.append(int(v))
+    if len(set(out)) != len(out) or (not out and not allow_empty):
+        raise ValidationError(f"{name}: expected distinct dimension indices{'' if allow_empty else ', at least one'}"
+                              f", got {list(value)!r}")
+    return tuple(sorted(out))
+
+
+def _nearest_branch(angle: float, values: FloatArray) -> float:
+    """``angle + 2 pi k`` closest to the interval spanned by ``values``."""
+    lo, hi = float(values.min()), float(values.max())
+    mid = 0.5 * (lo + hi)
+    best = angle + 2.0 * math.pi * round((mid - angle) / (2.0 * math.pi))
+    candidates = [best - 2.0 * math.pi, best, best + 2.0 * math.pi]
+    return min(candidates, key=lambda a: max(lo - a, a - hi, 0.0) + 1e-12 * abs(a - mid))
 
 
 class OutsideHullError(ValidationError):
@@ -50,18 +94,25 @@ class OutsideHullError(ValidationError):
     Attributes
     ----------
     goal : ndarray, shape (n_dims,)
-    low, high : ndarray, shape (n_dims,)
-        Bounding box of the candidates' goals.
-    vertices : ndarray, shape (n_vertices, n_dims)
-        Goals of the primitives that span the hull.
+    low, high : ndarray, shape (len(dims),)
+        Bounding box of the candidates' goals over ``dims``.
+    vertices : ndarray, shape (n_vertices, len(dims))
+        Goals (over ``dims``) of the primitives that span the hull.
     names : tuple of str
         Their names.
+    nearest : ndarray, shape (n_dims,)
+        The goal inside the hull closest to ``goal`` (the request with its hull dimensions projected).
+    dims : tuple of int
+        The dimensions the hull test ran over (``low``, ``high``, ``vertices`` are in these).
     """
 
     def __init__(self, message: str, *, goal: FloatArray, low: FloatArray, high: FloatArray,
-                 vertices: FloatArray, names: tuple[str, ...]) -> None:
+                 vertices: FloatArray, names: tuple[str, ...], nearest: FloatArray | None = None,
+                 dims: tuple[int, ...] | None = None) -> None:
         super().__init__(message)
         self.goal, self.low, self.high, self.vertices, self.names = goal, low, high, vertices, names
+        self.nearest = goal if nearest is None else nearest
+        self.dims = tuple(range(goal.size)) if dims is None else dims
 
 
 @dataclass(frozen=True, eq=False)
@@ -72,23 +123,27 @@ class SynthesisResult:
     ----------
     dmp : DMP
         The combined primitive (eq. 25), goal ``combined_goal`` (= ``goal`` to rounding); when extrapolating,
-        the combination sent to ``goal`` by a goal change.
+        or where ``combined_goal`` differs from ``goal`` outside ``dims``, the combination sent to ``goal`` by
+        a goal change.
     names : tuple of str
         The primitives combined, by decreasing weight.
     revisions : tuple of int
     alpha : ndarray, shape (n_used,)
         Their weights (> 0, sum 1).
     goal : ndarray, shape (n_dims,)
-        Requested goal.
+        Requested goal (its angles on the branch ``+ 2 pi k`` of the stored goals).
     combined_goal : ndarray, shape (n_dims,)
         ``sum alpha_i g_i``.
     residual : float
-        ``||combined_goal - goal||``: rounding inside the hull, the distance to the hull when extrapolating.
+        ``||combined_goal - goal||`` over ``dims``: rounding inside the hull, the distance to the hull when
+        extrapolating.
     extrapolated : bool
     n_candidates : int
         Compatible primitives considered.
     rollout : Rollout or None
         The combined primitive rolled out (when asked for).
+    dims : tuple of int
+        The dimensions the hull test ran over.
     """
 
     dmp: DMP
@@ -101,6 +156,7 @@ class SynthesisResult:
     extrapolated: bool
     n_candidates: int
     rollout: Rollout | None
+    dims: tuple[int, ...] = ()
 
 
 def hull_vertices(points: ArrayLike) -> NDArray[np.intp]:
@@ -167,18 +223,21 @@ def _convex_weights(goals: FloatArray, g: FloatArray) -> FloatArray | None:
 
 
 def _hull_error(goal: FloatArray, goals: FloatArray, names: tuple[str, ...], system: str,
-                n_other_groups: int) -> OutsideHullError:
+                n_other_groups: int, dims: tuple[int, ...], nearest: FloatArray) -> OutsideHullError:
     idx = hull_vertices(goals)
     low, high = goals.min(axis=0), goals.max(axis=0)
     shown = ", ".join(f"{names[i]} {np.round(goals[i], 6).tolist()}" for i in idx[:8])
     more = f" and {idx.size - 8} more" if idx.size > 8 else ""
+    over = "" if dims == tuple(range(goal.size)) else f" over dimensions {list(dims)}"
     return OutsideHullError(
-        f"goal: {goal.tolist()} lies outside the convex hull of the goals of {goals.shape[0]} compatible "
+        f"goal: {goal.tolist()} lies outside the convex hull{over} of the goals of {goals.shape[0]} compatible "
         f"{system!r} primitive(s): bounds low {low.tolist()}, high {high.tolist()}; hull vertices {shown}{more}"
         + (f" ({n_other_groups} other group(s) of primitives with other DMP parameters do not contain it "
            "either)" if n_other_groups else "")
-        + ". Pass extrapolate=True (--extrapolate) to go there by goal scaling anyway",
-        goal=goal, low=low, high=high, vertices=goals[idx], names=tuple(names[i] for i in idx),
+        + f". The nearest goal inside is {np.round(nearest, 6).tolist()}; extrapolate=True goes to the "
+        "requested one by goal scaling anyway",
+        goal=goal, low=low, high=high, vertices=goals[idx], names=tuple(names[i] for i in idx), nearest=nearest,
+        dims=dims,
     )
 
 
@@ -194,6 +253,8 @@ def synthesize(
     start: ArrayLike | None = None,
     start_velocity: ArrayLike | None = None,
     duration: float | Literal["max", "min", "weighted"] = "weighted",
+    dims: Sequence[int] | None = None,
+    angles: Sequence[int] | None = None,
 ) -> SynthesisResult:
     """Make a primitive to ``goal`` from the library's primitives of ``system`` by convex combination.
 
@@ -211,6 +272,11 @@ def synthesize(
     duration : float or {"max", "min", "weighted"}
         Common duration when the chosen primitives' durations differ (each is retimed onto it first, see
         :func:`combine_parallel`; the named ones are rounded to a multiple of ``dt``); unused when they agree.
+    dims : sequence of int, optional
+        Dimensions the hull test and the weights use (default :func:`hull_dims`: x, y for ``uav2d``, else
+        all); the others are reached by a goal change of the combination.
+    angles : sequence of int, optional
+        Angle dimensions (radians) that wrap around (default :func:`hull_dims`: the heading of ``uav2d``).
 
     Returns
     -------
@@ -221,10 +287,19 @@ def synthesize(
     s = np.ones_like(g) if scale is None else check_array(scale, "scale", shape=g.shape)
     for i, si in enumerate(s):
         check_positive(si, f"scale[{i}]")
+    default_dims, default_angles = hull_dims(system, g.size)
+    hd = _check_dims(dims, "dims", g.size, default_dims, allow_empty=False)
+    ang = _check_dims(angles, "angles", g.size, default_angles, allow_empty=True)
     table = library.goal_table(system, n_dims=g.size)
     if not table.names:
         raise NotFoundError(f"system: no {g.size}-dimensional primitives of {system!r} in {library.path}")
-    dist2 = np.sum(((table.goals - g) / s) ** 2, axis=1)
+    requested = g
+    g = g.copy()
+    for a in ang:  # the request's angles on the branch of the stored goals
+        g[a] = _nearest_branch(float(g[a]), table.goals[:, a])
+    sel = np.asarray(hd, dtype=np.intp)
+    gs, ss = g[sel], s[sel]
+    dist2 = np.sum(((table.goals[:, sel] - gs) / ss) ** 2, axis=1)
     # groups of mutually combinable primitives (same DMP parameters), the one with the nearest goal first
     groups: dict[str, list[int]] = {}
     for i in np.argsort(dist2, kind="stable"):
@@ -233,17 +308,20 @@ def synthesize(
     cand = np.asarray(max(groups.values(), key=len), dtype=np.intp)  # if none contains g: the largest
     for members in groups.values():  # each sorted by distance
         idx = np.asarray(members, dtype=np.intp)
-        alpha_c = _convex_weights(table.goals[idx], g)
+        alpha_c = _convex_weights(table.goals[np.ix_(idx, sel)], gs)
         if alpha_c is not None:
             cand = idx
             break
-    goals = table.goals[cand]
+    goals = table.goals[np.ix_(cand, sel)]
     extrapolated = alpha_c is None
     if alpha_c is None:
         names_c = tuple(table.names[i] for i in cand)
+        alpha_p = _projection(goals, gs, ss)
         if not extrapolate:
-            raise _hull_error(g, goals, names_c, system, len(groups) - 1)
-        alpha_c = _projection(goals, g, s)
+            nearest = requested.copy()
+            nearest[sel] = alpha_p @ goals
+            raise _hull_error(requested, goals, names_c, system, len(groups) - 1, hd, nearest)
+        alpha_c = alpha_p
         logger.info("synthesis: goal %s outside the hull; extrapolating from its projection", g.tolist())
     used = np.flatnonzero(alpha_c > _DROP)
     used = used[np.argsort(-alpha_c[used], kind="stable")]
@@ -258,11 +336,15 @@ def synthesize(
             tau = max(1, round(tau / dt)) * dt
     combined = combine_parallel(dmps, alpha, duration=tau)
     combined_goal = np.asarray(combined.goal)
-    residual = float(np.linalg.norm(combined_goal - g))
-    dmp = combined.with_(goal=g) if extrapolated else combined
+    residual = float(np.linalg.norm(combined_goal[sel] - gs))
+    for a in ang:  # angles outside the hull test: the branch nearest the combination's
+        if a not in hd:
+            g[a] = _nearest_branch(float(requested[a]), combined_goal[a : a + 1])
+    tol = 1e-9 * max(1.0, float(np.max(np.abs(g))))
+    dmp = combined.with_(goal=g) if np.max(np.abs(combined_goal - g)) > tol else combined
     ro = dmp.rollout(dt, start=start, start_velocity=start_velocity) if rollout else None
     return SynthesisResult(
         dmp=dmp, names=tuple(r.name for r in records), revisions=tuple(r.revision for r in records), alpha=alpha,
         goal=g, combined_goal=combined_goal, residual=residual, extrapolated=extrapolated,
-        n_candidates=int(cand.size), rollout=ro,
+        n_candidates=int(cand.size), rollout=ro, dims=hd,
     )

@@ -11,6 +11,7 @@ from aeroprim.primitives._fit import FIT_METHODS, FitMethod, FitResult, fit_dmp
 from aeroprim.primitives._operator import RolloutOperator, clear_operator_cache, rollout_operator, system_matrix
 from aeroprim.primitives._params import FORMULATIONS, DMPParams, Formulation
 from aeroprim.primitives._reference import integrate_reference
+from aeroprim.primitives._retarget import aim_at
 from aeroprim.primitives._rollout import Rollout, iter_rollouts, rollout_batch, rollout_buffer
 from aeroprim.primitives._serial import SerialResult, serial_combine, smoothstep
 from aeroprim.primitives._serialize import dmp_from_record, dmp_to_record, load_dmp, save_dmp
@@ -28,6 +29,7 @@ __all__ = [
     "Rollout",
     "RolloutOperator",
     "SerialResult",
+    "aim_at",
     "basis_centres",
     "check_compatible",
     "clear_operator_cache",
