@@ -60,6 +60,16 @@ def hull_dims(system: str, n_dims: int) -> tuple[tuple[int, ...], tuple[int, ...
 
     ``uav2d`` (x, y, beta): the hull over the positions ``(0, 1)``, the heading ``2`` an angle; any other
     system: every dimension, none an angle.
+
+    Parameters
+    ----------
+    system : str
+    n_dims : int
+        Dimension of the primitives.
+
+    Returns
+    -------
+    dims, angles : tuple of int
     """
     return _SYSTEM_DIMS.get((system, n_dims), (tuple(range(n_dims)), ()))
 
