@@ -51,8 +51,10 @@ def test_same_seed_same_costs_and_history_chains(library: Path) -> None:
     a = _learn(library, "--updates", "5", "--seed", "3", "--dry-run")
     b = _learn(library, "--updates", "5", "--seed", "3")
     assert a["costs"] == b["costs"] and a["stored"] is False and b["revision"] == 2
-    c = _learn(library, "--updates", "5", "--seed", "3")
-    assert c["initial_cost"] == pytest.approx(b["final_cost"], rel=1e-12)
+    # Every revision is scored by the same cost (scaled by the first revision), so the next run starts where
+    # this one ended; --force stores it whether or not it improves further.
+    c = _learn(library, "--updates", "5", "--seed", "3", "--force")
+    assert c["initial_cost"] == pytest.approx(b["final_cost"], rel=1e-12) and c["stored"] is True
     with open_library(library) as lib:
         hist = lib.get("reach").learning
     assert hist is not None and hist["from_revision"] == 2 and len(hist["previous_runs"]) == 1
@@ -65,3 +67,59 @@ def test_errors_are_one_line(library: Path) -> None:
     assert res.exit_code == 2 and "n_reuse" in res.output
     res = runner.invoke(app, ["learn", "reach", "--library", str(library), "--cost", "via"])
     assert res.exit_code == 2 and "--via" in res.output
+
+
+def test_a_worse_result_is_not_stored_unless_forced(library: Path) -> None:
+    # Constant, huge exploration noise over two updates ruins the movement: the cost goes up.
+    args = ("--updates", "2", "--seed", "0", "--noise", "1e4", "--annealing", "constant")
+    out = _learn(library, *args)
+    assert out["final_cost"] > out["initial_cost"]
+    assert out["stored"] is False and out["revision"] == 1 and "the cost did not go down" in out["reason"]
+    with open_library(library) as lib:
+        assert len(lib.history("reach")) == 1
+    forced = _learn(library, *args, "--force")
+    assert forced["stored"] is True and forced["revision"] == 2 and "--force" in forced["reason"]
+
+
+def test_defaults_improve_an_imitation_and_store_it_with_its_reason(library: Path) -> None:
+    out = _learn(library)
+    assert out["final_cost"] < out["initial_cost"] and out["stored"] is True and out["revision"] == 2
+    assert out["reason"].startswith("stored: the cost went down")
+    assert out["feasibility"]["feasible"] is None  # system "test": no limits known
+    # eq. 47 scaled by the primitive: for this one-dimensional minimum-jerk reach the velocity term of the
+    # imitation is 0.5 Q x 1.43 (mean of (yd / V)^2 for minimum jerk) = 714 and the control term 0.5 R = 0.5.
+    assert out["initial_cost"] == pytest.approx(0.5 * 1000 * 900 / 630 + 0.5, rel=0.02)
+
+
+def _uav(path: Path, duration: float) -> None:
+    t = np.linspace(0.0, duration, 201)
+    s = t / duration
+    ramp = 10 * s**3 - 15 * s**4 + 6 * s**5
+    y = np.stack([ramp, ramp, np.full_like(t, np.pi / 4)], axis=1)
+    with open_library(path) as lib:
+        lib.add("fly", fit_dmp(t, y, params=DMPParams(n_basis=10), state_names=("x", "y", "beta")).dmp,
+                system="uav2d")
+
+
+def test_an_infeasible_result_is_not_stored(tmp_path: Path) -> None:
+    # sqrt(2) m in 2 s along the heading: peak speed 1.875 * 1.41 / 2 = 1.33 m/s, over the uav2d's 0.6 m/s.
+    path = tmp_path / "uav.sqlite"
+    _uav(path, 2.0)
+    res = runner.invoke(app, ["learn", "fly", "--library", str(path), "--json", "--updates", "10"])
+    assert res.exit_code == 0, res.output
+    out = json.loads(res.stdout)
+    assert out["initial_feasibility"]["feasible"] is False and out["feasibility"]["feasible"] is False
+    assert out["stored"] is False and "infeasible for uav2d: speed" in out["reason"]
+    assert out["feasibility"]["violations"][0]["kind"] == "speed"
+
+
+def test_the_limits_penalty_pulls_a_too_fast_maneuver_towards_the_limits(tmp_path: Path) -> None:
+    path = tmp_path / "uav.sqlite"
+    _uav(path, 2.0)
+    peak = {}
+    for weight in ("0", "1e6"):
+        res = runner.invoke(app, ["learn", "fly", "--library", str(path), "--json", "--updates", "30",
+                                  "--limit-weight", weight, "--dry-run"])
+        assert res.exit_code == 0, res.output
+        peak[weight] = json.loads(res.stdout)["feasibility"]["checks"][0]["maximum"]
+    assert peak["1e6"] < peak["0"]

@@ -16,7 +16,7 @@ __all__ = ["register"]
 
 log = logging.getLogger(__name__)
 
-_COSTS = ("eq47", "via")
+_COSTS = ("eq47", "eq47-raw", "via")
 
 
 def learn_command(
@@ -25,37 +25,66 @@ def learn_command(
     rollouts: int = typer.Option(10, "--rollouts", help="Rollouts per update."),
     reuse: int = typer.Option(5, "--reuse", help="Best rollouts of an update evaluated again in the next."),
     seed: int = typer.Option(0, "--seed", help="Seed of the exploration noise (same seed, same result)."),
-    noise: float | None = typer.Option(None, "--noise", help="Initial noise std on the weights (default: 0.1 max|w|)."),
+    noise: float | None = typer.Option(
+        None, "--noise", help="Initial noise std on the weights (default: --noise-fraction x max|w| per dimension)."
+    ),
+    noise_fraction: float = typer.Option(
+        0.02, "--noise-fraction", help="Initial noise as a fraction of each dimension's largest weight."
+    ),
     annealing: str = typer.Option("linear", "--annealing", help="Noise schedule: linear, exponential or constant."),
     dt: float = typer.Option(0.01, "--dt", help="Rollout step, s."),
-    cost: str = typer.Option("eq47", "--cost", help="Cost: eq47 (the paper's eq. 47) or via (a via point)."),
+    cost: str = typer.Option(
+        "eq47", "--cost",
+        help="Cost: eq47 (the paper's eq. 47, each term scaled by the primitive: costs of order Q), eq47-raw "
+             "(eq. 47 in SI units as printed) or via (a via point).",
+    ),
     q: float = typer.Option(1000.0, "--q", help="eq47: weight Q of the squared velocity."),
     r: float = typer.Option(1.0, "--r", help="Weight R of the squared weights (control cost)."),
     terminal: float = typer.Option(1.0e4, "--terminal", help="eq47: weight of the squared final miss distance."),
     via: str | None = typer.Option(None, "--via", help="via: the point, comma-separated (one value per dim)."),
     via_time: float | None = typer.Option(None, "--via-time", help="via: when to pass the point, s."),
+    limit_weight: float = typer.Option(
+        1.0e4, "--limit-weight", help="Penalty on exceeding the vehicle's limits (0: none; known systems only)."
+    ),
+    force: bool = typer.Option(
+        False, "--force", help="Store the result even if it is infeasible or not better than the stored revision."
+    ),
     dry_run: bool = typer.Option(False, "--dry-run", help="Learn and report, but do not store a new revision."),
     library: Path | None = typer.Option(None, "--library", help="Library (else $AEROPRIM_LIBRARY, else user dir)."),
     json_out: bool = typer.Option(False, "--json", help="Print one JSON object."),
 ) -> None:
     """Improve a stored primitive with PI^2; the new weights become a new revision (the old one is kept)."""
-    from aeroprim.learning import Eq47Cost, PI2Settings, ViaPointCost, learn
+    from aeroprim.cli._feasibility import feasibility_entry
+    from aeroprim.learning import Eq47Cost, PI2Settings, ScaledEq47Cost, ViaPointCost, WithLimits, learn
     from aeroprim.library import open_library
+    from aeroprim.systems import FEASIBILITY_SYSTEMS
 
     check_choice(cost, "--cost", _COSTS)
     settings = PI2Settings(n_updates=updates, n_rollouts=rollouts, n_reuse=reuse, noise_std=noise,
-                           annealing=annealing, dt=dt, control_weight=r)
+                           noise_fraction=noise_fraction, annealing=annealing, dt=dt,
+                           control_weight=None if cost == "eq47" else r)
     with open_library(library) as lib:
         record = lib.get(name)
         dmp = record.dmp
+        known = record.system in FEASIBILITY_SYSTEMS and limit_weight > 0
         fn: Any
         if cost == "eq47":
-            fn = Eq47Cost(q=q, r=r, terminal=terminal)
+            # Scaled by the first revision (the imitation), so that every revision is scored by the same cost.
+            first = lib.history(name)[0].dmp
+            fn = ScaledEq47Cost.for_primitive(dmp, system=record.system if known else None, q=q, r=r,
+                                              terminal=terminal, limit_weight=limit_weight,
+                                              reference=first if first.weights.shape == dmp.weights.shape else None)
         else:
-            if via is None or via_time is None:
-                raise ValidationError("--via/--via-time: the via cost needs both a point and a time")
-            point = parse_vector(via, "--via", size=dmp.n_dims)
-            fn = ViaPointCost(point=tuple(point.tolist()), time=via_time, control_weight=r)
+            if cost == "eq47-raw":
+                fn = Eq47Cost(q=q, r=r, terminal=terminal)
+            else:
+                if via is None or via_time is None:
+                    raise ValidationError("--via/--via-time: the via cost needs both a point and a time")
+                point = parse_vector(via, "--via", size=dmp.n_dims)
+                fn = ViaPointCost(point=tuple(point.tolist()), time=via_time, control_weight=r)
+            if known:
+                fn = WithLimits(fn, system=record.system, duration=dmp.duration, state_names=dmp.state_names,
+                                limit_weight=limit_weight)
         res = learn(dmp, fn, settings, rng=seed)
         history = res.history()
         history["from_revision"] = record.revision
@@ -64,15 +93,36 @@ def learn_command(
             runs = list(previous.get("previous_runs", []))
             runs.append({k: v for k, v in previous.items() if k != "previous_runs"})
             history["previous_runs"] = runs
+        feasibility = feasibility_entry(res.dmp, record.system, dt=dt)
+        before = feasibility_entry(dmp, record.system, dt=dt)
+        problems = []
+        if not res.final_cost < res.initial_cost:  # NaN (diverged) is not lower either
+            problems.append(f"the cost did not go down ({res.initial_cost:.6g} -> {res.final_cost:.6g})")
+        if feasibility["feasible"] is False:
+            problems.append(f"the learned primitive is {feasibility['summary']}")
+        history["feasibility"] = feasibility
         revision = record.revision
-        if not dry_run:
+        stored = not dry_run and (not problems or force)
+        if dry_run:
+            reason = "dry run: nothing stored" + (f" (it would not be: {'; '.join(problems)})" if problems else "")
+        elif problems and not force:
+            reason = "not stored: " + "; ".join(problems) + " (--force stores it anyway)"
+        elif problems:
+            reason = "stored with --force although " + "; ".join(problems)
+        else:
+            reason = f"stored: the cost went down ({res.initial_cost:.6g} -> {res.final_cost:.6g})" + (
+                "" if feasibility["feasible"] is None else " and it is feasible")
+        if stored:
             revision = lib.update(name, res.dmp, learning=history).revision
             log.info("stored %s revision %d", name, revision)
+        else:
+            log.info("%s: %s", name, reason)
     result = {
         "name": name,
         "from_revision": record.revision,
         "revision": revision,
-        "stored": not dry_run,
+        "stored": stored,
+        "reason": reason,
         "cost": history["cost"],
         "seed": seed,
         "n_updates": updates,
@@ -84,11 +134,14 @@ def learn_command(
         "noise_first": res.noise[0] if updates else None,
         "noise_last": res.noise[-1] if updates else None,
         "skipped_updates": history["skipped_updates"],
+        "feasibility": feasibility,
+        "initial_feasibility": before,
     }
     if json_out:
         emit_json(result)
     else:
-        print_mapping(f"PI^2 on {name}", result)
+        print_mapping(f"PI^2 on {name}", {**result, "feasibility": feasibility["summary"],
+                                          "initial_feasibility": before["summary"]})
 
 
 def register(app: typer.Typer) -> None:

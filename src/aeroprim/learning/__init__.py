@@ -18,6 +18,7 @@ from aeroprim.learning._learn import ClosedLoop, learn
 from aeroprim.learning._pi2 import control_costs, cost_to_go, pi2_update, probabilities, time_weights
 from aeroprim.learning._result import LearningResult
 from aeroprim.learning._roller import LinearRoller
+from aeroprim.learning._scaled import ScaledEq47Cost, WithLimits
 from aeroprim.learning._settings import ANNEALING, PI2Settings, noise_schedule
 
 __all__ = [
@@ -32,8 +33,10 @@ __all__ = [
     "LearningResult",
     "LinearRoller",
     "PI2Settings",
+    "ScaledEq47Cost",
     "Trajectories",
     "ViaPointCost",
+    "WithLimits",
     "as_cost",
     "control_costs",
     "cost_to_go",

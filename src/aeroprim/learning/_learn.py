@@ -82,7 +82,7 @@ def _initial_noise(dmp: DMP, settings: PI2Settings) -> FloatArray:
             return np.ones(d)
         # A dimension the demonstration hardly moved (a flat line, weights ~0) explores at the scale of the
         # others: 0.1 x its own tiny weights could never reach a via point off that line.
-        return 0.1 * np.where(peak >= 1e-3 * ref, peak, ref)
+        return settings.noise_fraction * np.where(peak >= 1e-3 * ref, peak, ref)
     std = np.asarray(settings.noise_std, dtype=np.float64).reshape(-1)
     if std.size == 1:
         return np.full(d, float(std[0]))

@@ -36,9 +36,13 @@ class PI2Settings:
         Sharpness of ``exp(-h (S - min S) / (max S - min S))``, the probability of a rollout at a time step.
     noise_std : float, tuple of float or None
         Standard deviation of the exploration noise on the weights at the first update, in weight units, one for
-        all dimensions or one per dimension. ``None``: 0.1 times the largest absolute weight of each dimension;
+        all dimensions or one per dimension. ``None``: ``noise_fraction`` times the largest absolute weight of
+        each dimension;
         a dimension whose largest weight is below 1e-3 of the largest of all (a flat demonstration) uses the
         largest of all instead (1.0 when every weight is zero).
+    noise_fraction : float
+        The fraction of the largest weight that ``noise_std=None`` explores with (0.1; ``aeroprim learn`` uses
+        0.02, which improves imitated maneuvers more reliably under the scaled eq. 47).
     annealing : {"linear", "exponential", "constant"}
         ``"linear"`` (Schaal's reference code): ``max(noise_floor, (n_updates - u) / n_updates)`` at update ``u``;
         ``"exponential"``: ``max(noise_floor, noise_decay ** u)``; ``"constant"``: 1.
@@ -61,6 +65,7 @@ class PI2Settings:
     h: float = 10.0
     noise_std: float | tuple[float, ...] | None = None
     annealing: str = "linear"
+    noise_fraction: float = 0.1
     noise_floor: float = 0.1
     noise_decay: float = 0.97
     dt: float = 0.01
@@ -83,6 +88,7 @@ class PI2Settings:
                 raise ValidationError(f"noise_std: expected values >= 0, got {std.tolist()}")
             set_(self, "noise_std", float(std) if std.ndim == 0 else tuple(float(s) for s in std))
         set_(self, "annealing", check_choice(self.annealing, "annealing", ANNEALING))
+        set_(self, "noise_fraction", check_positive(self.noise_fraction, "noise_fraction"))
         set_(self, "noise_floor", check_range(self.noise_floor, "noise_floor", 0.0, 1.0))
         set_(self, "noise_decay", check_range(self.noise_decay, "noise_decay", 0.0, 1.0))
         if self.noise_decay == 0.0:

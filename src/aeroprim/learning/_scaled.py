@@ -1,0 +1,213 @@
+"""Eq. 47 made dimensionless for one primitive, with the vehicle's limits as a penalty.
+
+The paper's eq. 47, ``J = sum_t 0.5 Q xdot^T xdot dt + 0.5 R w^T w + r_T`` with ``Q = 1000``, ``R = 1``, mixes
+units: ``w`` is in the formulation's forcing units (``ijspeert2013`` weights of an MPC demonstration are ~1e4, so
+``R w^T w`` ~ 1e10 dwarfs everything; ``perk2022`` weights are ~5, so it vanishes), velocities are in m/s or rad/s.
+:class:`ScaledEq47Cost` measures each quantity against the primitive it learns from:
+
+- positions against ``L_d`` = the demonstration's range (or amplitude) per dimension,
+- velocities against ``V_d = L_d / tau``,
+- weights against ``W``, the root-mean-square per dimension of the starting weights (``W^2 = ||w_0||^2 / D``),
+- time against ``tau``,
+
+so ``J = 0.5 Q sum_d int (yd_d / V_d)^2 dt / tau + 0.5 R ||w||^2 / W^2 + terminal * sum_d ((y_d(T) - g_d) / L_d)^2
++ terminal * terminal_velocity * sum_d (yd_d(T) / V_d)^2 + limit_weight * int sum_c e_c^2 dt / tau``.
+For the imitated primitive the velocity term is about ``0.5 Q D`` (1.4 times that for a minimum-jerk profile)
+and the control term exactly ``0.5 R D``: the paper's ``Q = 1000, R = 1`` then weigh speed against weights
+1000 : 1 whatever the formulation or units. ``e_c`` is each vehicle limit's excess relative to the limit
+(``max(0, |v| - v_max) / v_max``, ...; :func:`aeroprim.systems.limit_quantities`), zero inside the limits.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from aeroprim._checks import check_array, check_positive
+from aeroprim._errors import ShapeError, ValidationError
+from aeroprim.learning._costs import CostTerms, Trajectories
+from aeroprim.primitives import DMP
+
+__all__ = ["ScaledEq47Cost", "WithLimits"]
+
+
+@dataclass(frozen=True)
+class ScaledEq47Cost:
+    """Dimensionless eq. 47 plus a penalty on the vehicle's limits (see the module docstring).
+
+    Parameters
+    ----------
+    position_scale : tuple of float
+        ``L_d`` per dimension (> 0).
+    duration : float
+        ``tau``, s.
+    weight_scale : float
+        ``W`` (> 0).
+    q, r, terminal, terminal_velocity : float
+        As in :class:`~aeroprim.learning.Eq47Cost` (1000, 1, 1e4, 1), on the dimensionless quantities.
+    goal : tuple of float or None
+        Where the movement should end; ``None``: the primitive's goal.
+    system : str or None
+        Vehicle whose limits are penalized (``"uav2d"``, ``"helicopter"``); ``None``: no penalty.
+    state_names : tuple of str
+        The primitive's dimension names (which coordinate is which for the limits).
+    limit_weight : float
+        Weight of the squared relative excess over the limits, per unit of ``t / tau``.
+    """
+
+    position_scale: tuple[float, ...]
+    duration: float
+    weight_scale: float
+    q: float = 1000.0
+    r: float = 1.0
+    terminal: float = 1.0e4
+    terminal_velocity: float = 1.0
+    goal: tuple[float, ...] | None = None
+    system: str | None = None
+    state_names: tuple[str, ...] = ()
+    limit_weight: float = 1.0e4
+
+    def __post_init__(self) -> None:
+        scale = check_array(self.position_scale, "position_scale", ndim=1, min_size=1)
+        if np.any(scale <= 0):
+            raise ValidationError(f"position_scale: expected values > 0, got {scale.tolist()}")
+        object.__setattr__(self, "position_scale", tuple(scale.tolist()))
+        object.__setattr__(self, "duration", check_positive(self.duration, "duration"))
+        object.__setattr__(self, "weight_scale", check_positive(self.weight_scale, "weight_scale"))
+        for name in ("q", "r", "terminal", "terminal_velocity", "limit_weight"):
+            object.__setattr__(self, name, check_positive(getattr(self, name), name, allow_zero=True))
+        if self.goal is not None:
+            object.__setattr__(self, "goal", tuple(check_array(self.goal, "goal", ndim=1, min_size=1).tolist()))
+        if self.system is not None:
+            from aeroprim.systems import FEASIBILITY_SYSTEMS
+
+            if self.system not in FEASIBILITY_SYSTEMS:
+                raise ValidationError(f"system: expected one of {list(FEASIBILITY_SYSTEMS)} or None, "
+                                      f"got {self.system!r}")
+        object.__setattr__(self, "state_names", tuple(str(s) for s in self.state_names))
+
+    @classmethod
+    def for_primitive(cls, dmp: DMP, *, system: str | None = None, q: float = 1000.0, r: float = 1.0,
+                      terminal: float = 1.0e4, terminal_velocity: float = 1.0, limit_weight: float = 1.0e4,
+                      goal: tuple[float, ...] | None = None, reference: DMP | None = None) -> ScaledEq47Cost:
+        """The scales of ``dmp`` (its demonstration's range, duration and weights); limits of ``system`` if known.
+
+        Parameters
+        ----------
+        dmp : DMP
+        reference : DMP, optional
+            Take the weight scale from this primitive instead (e.g. the first revision, the imitation, so that
+            every revision learned from it is scored by the same cost). It must have ``dmp``'s weights' shape.
+        system : str, optional
+            Penalized when it is a vehicle with known limits; any other name (e.g. ``"unknown"``) is not.
+        q, r, terminal, terminal_velocity, limit_weight, goal
+            See the class.
+        """
+        from aeroprim.systems import FEASIBILITY_SYSTEMS
+
+        rng = np.asarray(dmp.demo_range if dmp.demo_range is not None else np.abs(dmp.goal - dmp.start))
+        length = np.maximum(rng, np.abs(np.asarray(dmp.goal) - np.asarray(dmp.start)))
+        fallback = float(length.max()) if float(length.max()) > 1e-9 else 1.0
+        length = np.where(length > 1e-9 * fallback, length, fallback)
+        w = np.asarray(dmp.weights if reference is None else reference.weights)
+        if w.shape != dmp.weights.shape:
+            raise ShapeError(f"reference: expected weights of shape {dmp.weights.shape}, got {w.shape}")
+        w_scale = float(np.sqrt(np.sum(w * w) / dmp.n_dims))
+        return cls(position_scale=tuple(length.tolist()), duration=dmp.duration,
+                   weight_scale=w_scale if w_scale > 0 else 1.0, q=q, r=r, terminal=terminal,
+                   terminal_velocity=terminal_velocity, goal=goal, limit_weight=limit_weight,
+                   system=system if system in FEASIBILITY_SYSTEMS else None, state_names=dmp.state_names)
+
+    @property
+    def control_weight(self) -> float:
+        """``R / (W^2 tau)``: the learner integrates ``0.5 R' ||w||^2`` over the rollout's ``tau`` seconds."""
+        return float(self.r / (self.weight_scale**2 * self.duration))
+
+    def limit_excess(self, traj: Trajectories) -> np.ndarray:
+        """``sum_c e_c^2`` per rollout and step, shape (K, n) (zeros without a system)."""
+        k, n = traj.y.shape[:2]
+        out = np.zeros((k, n))
+        if self.system is None:
+            return out
+        from aeroprim.systems import limit_quantities
+
+        if traj.yd is None:
+            raise ValidationError("traj: the limits penalty needs velocities")
+        for _, values, lo, hi, _ in limit_quantities(self.system, traj.y, traj.yd, traj.ydd,
+                                                     state_names=self.state_names):
+            half = 0.5 * (hi - lo) if lo < 0 < hi else max(abs(hi), abs(lo))
+            over = np.maximum(values - hi, 0.0) + np.maximum(lo - values, 0.0)
+            out += (over / half) ** 2
+        return out
+
+    def __call__(self, traj: Trajectories) -> CostTerms:
+        """Costs of a batch; see the module docstring."""
+        if traj.yd is None:
+            raise ValidationError("traj: ScaledEq47Cost needs velocities, but the trajectories do not carry them")
+        d = traj.y.shape[2]
+        if len(self.position_scale) != d:
+            raise ShapeError(f"position_scale: expected {d} values (one per dimension), got "
+                             f"{len(self.position_scale)}")
+        goal = traj.goal if self.goal is None else np.asarray(self.goal)
+        if goal.shape != (d,):
+            raise ShapeError(f"goal: expected {d} values (one per dimension), got {goal.shape}")
+        length = np.asarray(self.position_scale)
+        speed = length / self.duration
+        v = traj.yd / speed
+        step = traj.dt[None, :] / self.duration
+        running = (0.5 * self.q) * np.einsum("knd,knd->kn", v, v) * step
+        if self.system is not None and self.limit_weight > 0:
+            running = running + self.limit_weight * self.limit_excess(traj) * step
+        miss = (traj.y[:, -1, :] - goal[None, :]) / length
+        vel = v[:, -1, :]
+        terminal = self.terminal * (np.einsum("kd,kd->k", miss, miss)
+                                    + self.terminal_velocity * np.einsum("kd,kd->k", vel, vel))
+        return CostTerms(running=running, terminal=terminal)
+
+
+@dataclass(frozen=True)
+class WithLimits:
+    """Any cost plus the vehicle-limit penalty of :class:`ScaledEq47Cost` (``limit_weight * int sum_c e_c^2 dt/tau``).
+
+    Parameters
+    ----------
+    base : Cost
+        The cost to extend (e.g. a :class:`~aeroprim.learning.ViaPointCost`); its ``control_weight`` is kept.
+    system : str
+        ``"uav2d"`` or ``"helicopter"``.
+    duration : float
+        ``tau``, s (time is measured in units of it).
+    state_names : tuple of str
+    limit_weight : float
+    """
+
+    base: object
+    system: str
+    duration: float
+    state_names: tuple[str, ...] = ()
+    limit_weight: float = 1.0e4
+
+    def __post_init__(self) -> None:
+        if not callable(self.base):
+            raise ValidationError(f"base: expected a cost, got {type(self.base).__name__}")
+        object.__setattr__(self, "duration", check_positive(self.duration, "duration"))
+        object.__setattr__(self, "limit_weight", check_positive(self.limit_weight, "limit_weight", allow_zero=True))
+
+    @property
+    def _penalty(self) -> ScaledEq47Cost:
+        return ScaledEq47Cost(position_scale=(1.0,), duration=self.duration, weight_scale=1.0, system=self.system,
+                              state_names=self.state_names, limit_weight=self.limit_weight)
+
+    @property
+    def control_weight(self) -> float:
+        """The base cost's ``R``."""
+        return float(getattr(self.base, "control_weight", 0.0))
+
+    def __call__(self, traj: Trajectories) -> CostTerms:
+        """The base cost with the penalty added to its running term."""
+        from aeroprim.learning._costs import as_terms
+
+        terms = as_terms(self.base(traj), traj.y.shape[0], traj.y.shape[1])  # type: ignore[operator]
+        extra = self.limit_weight * self._penalty.limit_excess(traj) * (traj.dt[None, :] / self.duration)
+        return CostTerms(running=terms.running + extra, terminal=terms.terminal)
