@@ -2,7 +2,7 @@
 
 * The CLI: argv drawn from the real commands and options plus junk. Exit code 0 or 2 (1 only under ``--debug``,
   which re-raises aeroprim's own errors on purpose), never a Python traceback in the output. The numerical engines
-  behind ``simulate`` and ``mpc`` are replaced by a stub that stops right after the arguments were parsed and
+  behind ``simulate``, ``mpc`` and ``library build`` are replaced by a stub that stops right after the arguments were parsed and
   validated, so that a random ``--max-time 1e308`` cannot make the fuzz slow; the argument handling is all real.
 * The readers (:func:`aeroprim.io.load_demonstration`, :func:`aeroprim.io.summarize_ulog`): random bytes,
   truncations of valid CSV / NPZ files, truncations of the real PX4 logs. Only aeroprim's typed errors come out.
@@ -26,6 +26,7 @@ from typer.testing import CliRunner
 import aeroprim.cli._mpc as cli_mpc
 import aeroprim.cli._simulate as cli_simulate
 import aeroprim.io as aio
+import aeroprim.library._build as library_build
 import aeroprim.primitives as prim
 from aeroprim._errors import AeroprimError
 from aeroprim.cli import app
@@ -39,7 +40,8 @@ def _stop(*args: Any, **kwargs: Any) -> Any:
     raise _Validated
 
 
-_ENGINES = [(cli_mpc, "stabilize"), (cli_mpc, "track_reference"), (cli_simulate, "track")]
+_ENGINES = [(cli_mpc, "stabilize"), (cli_mpc, "track_reference"), (cli_simulate, "track"),
+            (library_build, "_client")]  # a library build stops where it would start its Dask cluster
 
 
 @pytest.fixture(scope="module")

@@ -66,8 +66,26 @@ CREATE TABLE arrays (
 ) WITHOUT ROWID;
 """
 
+# Version 2: the tasks of library builds (aeroprim library build), one row per (system, settings, start, goal)
+# key, stored or failed with its reason; the primitives themselves live in entries/revisions as always.
+_V2 = """
+CREATE TABLE build_tasks (
+    key TEXT PRIMARY KEY NOT NULL,
+    system TEXT NOT NULL,
+    status TEXT NOT NULL CHECK (status IN ('stored', 'failed')),
+    name TEXT,
+    kind TEXT,
+    reason TEXT,
+    start TEXT NOT NULL,
+    goal TEXT NOT NULL,
+    details TEXT NOT NULL,
+    created TEXT NOT NULL
+);
+CREATE INDEX build_tasks_system ON build_tasks (system, status);
+"""
+
 #: ``MIGRATIONS[k]`` takes a database from schema version ``k`` to ``k + 1`` (version 0: empty file).
-MIGRATIONS: list[str] = [_V1]
+MIGRATIONS: list[str] = [_V1, _V2]
 #: The schema version this aeroprim writes.
 SCHEMA_VERSION = len(MIGRATIONS)
 

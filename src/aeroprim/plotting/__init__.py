@@ -3,12 +3,14 @@
 - :func:`save_figures`: every produced figure of a ``ReproduceResult`` as ``<key>.png``.
 - :func:`plot_figure4` ... : one function per figure, each taking that figure's experiment result and
   returning a ``matplotlib.figure.Figure``.
+- :func:`plot_coverage`: a library's goal coverage (stored / failed / hull).
 - :func:`write_report` / :func:`render_report`: one self-contained HTML page.
 """
 
 from __future__ import annotations
 
 from aeroprim.plotting._base import new_figure, save_png
+from aeroprim.plotting._coverage import coverage_figure, plot_coverage
 from aeroprim.plotting._fig4 import plot_figure4
 from aeroprim.plotting._fig6 import plot_figure6
 from aeroprim.plotting._fig7 import plot_figure7
@@ -22,9 +24,11 @@ from aeroprim.plotting._report import failures, format_value, render_report, wri
 
 __all__ = [
     "PLOTTERS",
+    "coverage_figure",
     "failures",
     "format_value",
     "new_figure",
+    "plot_coverage",
     "plot_figure4",
     "plot_figure6",
     "plot_figure7",
