@@ -154,7 +154,16 @@ def test_run_task_is_pure_plain_data_and_feasible() -> None:
 
     assert plain(a)  # nothing of aeroprim's own types crosses the wire
     f = a["feasibility"]
-    assert f["max_speed"] <= f["v_max"] and f["max_turn_rate"] <= f["w_max"] and f["retime_factor"] >= 1.0
+    assert f["feasible"] and f["retime_factor"] >= 1.0
+    assert {c["kind"] for c in f["checks"]} == {"speed", "turn_rate", "lateral_velocity"}
+    # the stored primitive is the retimed one, and it meets every limit of the vehicle
+    from aeroprim.library._codec import decode_array, decode_json
+    from aeroprim.primitives import dmp_from_record, primitive_feasibility
+
+    dmp = dmp_from_record(decode_json(a["dmp_meta"], "dmp"),
+                          {k: decode_array(*v, k) for k, v in a["arrays"].items()})
+    assert primitive_feasibility(dmp, "uav2d").feasible
+    assert not primitive_feasibility(dmp.with_(duration=dmp.duration / f["retime_factor"]), "uav2d").feasible
 
 
 def test_bad_arguments_are_refused_before_any_work(tmp_path: Path) -> None:

@@ -37,10 +37,10 @@ TASK_VERSION = 1
 
 
 def _default_mpc() -> dict[str, Any]:
-    """The MPC preset of ``aeroprim mpc stabilize`` (one place: :class:`MPCSettings` defaults)."""
-    from aeroprim.control.mpc import MPCSettings
+    """The MPC preset of ``aeroprim mpc stabilize`` (:func:`aeroprim.control.mpc.stabilize_preset`)."""
+    from aeroprim.control.mpc import stabilize_preset
 
-    return MPCSettings().to_dict()
+    return stabilize_preset("default").to_dict()
 
 
 @dataclass(frozen=True)
@@ -51,8 +51,8 @@ class BuildSettings:
     ----------
     system : {"uav2d"}
     mpc : dict
-        :meth:`MPCSettings.to_dict` of the point-stabilization MPC that flies each demonstration (default: the
-        preset of ``aeroprim mpc stabilize``).
+        :meth:`MPCSettings.to_dict` of the point-stabilization MPC that flies each demonstration (default:
+        ``stabilize_preset("default")``, what ``aeroprim mpc stabilize`` uses).
     n_basis : int
         Basis functions per primitive. Default 10 (the paper's UAV primitives).
     formulation : {"ijspeert2013", "perk2022"}
@@ -60,12 +60,10 @@ class BuildSettings:
         Also issue each primitive's contraction certificate (:func:`aeroprim.analysis.certify_dmp`).
     dt : float
         Step of the rollout on which feasibility is measured, s.
-    speed_margin : float
-        Relative margin on the limits: a primitive is infeasible when its reference speed exceeds
-        ``v_max * (1 + speed_margin)`` or its turn rate ``w_max * (1 + speed_margin)``. Default 0.
     retime : bool
-        Stretch a primitive whose reference is too fast onto the duration at which it respects the limits
-        (exact temporal scaling of the DMP; the factor is stored in ``feasibility.retime_factor``). Default on.
+        Stretch a primitive whose reference is too fast onto the duration at which it respects the vehicle's
+        limits (:func:`aeroprim.primitives.primitive_feasibility`: speed, turn rate, lateral velocity) by the
+        DMP's exact temporal scaling; the factor is stored in ``feasibility.retime_factor``. Default on.
     """
 
     system: str = "uav2d"
@@ -74,7 +72,6 @@ class BuildSettings:
     formulation: str = "ijspeert2013"
     certify: bool = False
     dt: float = 0.01
-    speed_margin: float = 0.0
     retime: bool = True
 
     def __post_init__(self) -> None:
@@ -88,7 +85,6 @@ class BuildSettings:
             if not isinstance(getattr(self, flag), bool):
                 raise ValidationError(f"{flag}: expected True or False, got {getattr(self, flag)!r}")
         check_positive(self.dt, "dt")
-        check_positive(self.speed_margin, "speed_margin", allow_zero=True)
         settings_from_dict(dict(self.mpc))  # validates; a bad preset fails here, not in every task
 
     def to_dict(self) -> dict[str, Any]:
@@ -133,36 +129,31 @@ def _fail(out: dict[str, Any], kind: str, reason: str) -> dict[str, Any]:
     return out
 
 
-def _feasibility(dmp: Any, dt: float) -> dict[str, float]:
-    """Peak speed, turn rate and sideways slip ``|x' sin(beta) - y' cos(beta)|`` of the primitive's rollout."""
-    ro = dmp.rollout(dt)
-    y, yd = np.asarray(ro.y), np.asarray(ro.yd)
-    speed = np.hypot(yd[:, 0], yd[:, 1])
-    lateral = yd[:, 0] * np.sin(y[:, 2]) - yd[:, 1] * np.cos(y[:, 2])
-    return {"max_speed": float(np.max(speed)), "max_turn_rate": float(np.max(np.abs(yd[:, 2]))),
-            "max_lateral_velocity": float(np.max(np.abs(lateral)))}
-
-
-def _fit_limits(dmp: Any, dt: float, v_max: float, w_max: float, retime: bool) -> tuple[Any, dict[str, Any]]:
-    """Feasibility of ``dmp`` against the limits; with ``retime``, first stretch its duration just enough.
+def _fit_limits(dmp: Any, system: str, dt: float, retime: bool) -> tuple[Any, Any, float]:
+    """Feasibility of ``dmp`` (:func:`aeroprim.primitives.primitive_feasibility`); with ``retime``, first
+    stretch its duration just enough to meet the limits.
 
     A DMP's temporal scaling is exact: with duration ``k * tau`` the path is the same and every velocity is
-    divided by ``k``. The imitation of a demonstration that flies at its speed limit overshoots that limit
-    (the primitive starts at rest, where the vehicle's speed jumps), so ``k = max(1, speed / v_max,
-    turn rate / w_max)`` (rounded up to a multiple of ``dt``) makes it feasible; the factor is reported.
+    divided by ``k``; the uav2d limits (speed, turn rate, lateral velocity) are all on velocities, so
+    ``k = max(1, max_i value_i / limit_i)``, rounded up to a multiple of ``dt`` (and once more by a step if
+    the samples' shift leaves a violation), meets them.
+
+    Returns
+    -------
+    (DMP, Feasibility, float)
+        The (retimed) primitive, its feasibility and the factor ``k``.
     """
-    feas: dict[str, Any] = _feasibility(dmp, dt)
-    factor = 1.0
+    from aeroprim.primitives import primitive_feasibility
+
+    feas = primitive_feasibility(dmp, system, dt=dt)
     tau = dmp.duration
-    for attempt in range(8 if retime else 0):  # the limits are met on the samples; a second pass fixes their shift
-        need = max(feas["max_speed"] / v_max, feas["max_turn_rate"] / w_max)
-        if need <= 1.0:
+    for attempt in range(8 if retime else 0):
+        if feas.feasible or any(c.side != "abs" for c in feas.violations):
             break
+        need = max(c.maximum / c.limit for c in feas.violations)
         dmp = dmp.with_(duration=math.ceil(dmp.duration * need / dt - 1e-9) * dt + (0.0 if attempt == 0 else dt))
-        factor = dmp.duration / tau
-        feas = _feasibility(dmp, dt)
-    feas.update(v_max=v_max, w_max=w_max, retime_factor=factor)
-    return dmp, feas
+        feas = primitive_feasibility(dmp, system, dt=dt)
+    return dmp, feas, dmp.duration / tau
 
 
 def _run(settings: dict[str, Any], start: np.ndarray, goal: np.ndarray, out: dict[str, Any]) -> dict[str, Any]:
@@ -201,14 +192,12 @@ def _run(settings: dict[str, Any], start: np.ndarray, goal: np.ndarray, out: dic
     assert fit.rmse is not None
     out["imitation_rmse"] = [float(v) for v in fit.rmse]
     t0 = time.perf_counter()
-    v_max, w_max = max(abs(v) for v in mpc.v_limits), max(abs(w) for w in mpc.w_limits)
-    dmp, feas = _fit_limits(dmp, float(settings["dt"]), v_max, w_max, bool(settings["retime"]))
+    dmp, feas, factor = _fit_limits(dmp, str(settings["system"]), float(settings["dt"]), bool(settings["retime"]))
     timings["feasibility"] = time.perf_counter() - t0
-    out["feasibility"] = feas
-    margin = 1.0 + float(settings["speed_margin"])
-    if feas["max_speed"] > v_max * margin or feas["max_turn_rate"] > w_max * margin:
-        return _fail(out, "infeasible", f"reference speed {feas['max_speed']:.4g} m/s (limit {v_max:.4g}), "
-                                        f"turn rate {feas['max_turn_rate']:.4g} rad/s (limit {w_max:.4g})")
+    out["feasibility"] = {"feasible": feas.feasible, "retime_factor": factor,
+                          "checks": [c.to_dict() for c in feas.checks]}
+    if not feas.feasible:
+        return _fail(out, "infeasible", "; ".join(c.describe() for c in feas.violations))
     certificate = None
     if settings["certify"]:
         t0 = time.perf_counter()
