@@ -5,6 +5,7 @@ from __future__ import annotations
 from pathlib import Path
 
 import numpy as np
+import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
@@ -40,19 +41,21 @@ def _dmp(goal: tuple[float, ...]) -> DMP:
                state_names=("x", "y", "beta"), units=("m", "m", "rad"))
 
 
-def test_reachable_samples_are_exactly_where_synthesis_succeeds(tmp_path: Path) -> None:
+@pytest.mark.parametrize("system", ["uav2d", "toy"])
+def test_reachable_samples_are_exactly_where_synthesis_succeeds(tmp_path: Path, system: str) -> None:
     with open_library(tmp_path / "lib.sqlite") as lib:
         for i, g in enumerate([(1.0, 0.0, 0.0), (1.0, 1.0, 0.0), (0.0, 1.0, 0.0), (1.0, 1.0, 1.0), (0.0, 0.0, 0.0)]):
-            lib.add(f"p{i}", _dmp(g), system="uav2d")
-        rep = library_coverage(lib, "uav2d", resolution=3)
+            lib.add(f"p{i}", _dmp(g), system=system)
+        rep = library_coverage(lib, system, resolution=3)
         assert rep.samples.shape == (27, 3) and rep.state_names == ("x", "y", "beta")
         for s, ok in zip(rep.samples, rep.reachable, strict=True):
             try:
-                synthesize(lib, s, system="uav2d", rollout=False)
+                synthesize(lib, s, system=system, rollout=False)
                 reached = True
             except ValueError:
                 reached = False
             assert reached == ok, s
-        # the hull is the square pyramid with apex (1, 1, 1): its volume is 1/3 of the box
-        fine = library_coverage(lib, "uav2d", resolution=21)
-        assert abs(fine.fraction - 1 / 3) < 0.06
+        fine = library_coverage(lib, system, resolution=21)
+        # uav2d: the hull over (x, y) is the unit square, the heading comes by goal change: all of the box;
+        # otherwise the hull is the square pyramid with apex (1, 1, 1): a third of the box
+        assert abs(fine.fraction - (1.0 if system == "uav2d" else 1 / 3)) < 0.06

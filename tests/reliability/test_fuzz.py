@@ -2,8 +2,9 @@
 
 * The CLI: argv drawn from the real commands and options plus junk. Exit code 0 or 2 (1 only under ``--debug``,
   which re-raises aeroprim's own errors on purpose), never a Python traceback in the output. The numerical engines
-  behind ``simulate``, ``mpc`` and ``library build`` are replaced by a stub that stops right after the arguments were parsed and
-  validated, so that a random ``--max-time 1e308`` cannot make the fuzz slow; the argument handling is all real.
+  behind ``simulate``, ``mpc`` and ``library build`` are replaced by a stub that stops right after the arguments
+  were parsed and validated, so that a random ``--max-time 1e308`` cannot make the fuzz slow; the argument
+  handling is all real.
 * The readers (:func:`aeroprim.io.load_demonstration`, :func:`aeroprim.io.summarize_ulog`): random bytes,
   truncations of valid CSV / NPZ files, truncations of the real PX4 logs. Only aeroprim's typed errors come out.
 """

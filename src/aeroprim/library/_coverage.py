@@ -1,10 +1,11 @@
 """Coverage of a library: which part of its goal box synthesis can reach (inside a hull of stored goals).
 
 :func:`synthesize` reaches a goal exactly when it lies in the convex hull of the goals of one group of
-combinable primitives (same DMP parameters). :func:`inside_hulls` answers that for many points at once with a
-Delaunay triangulation per group (in the group's affine span: a flat set of goals covers only its own plane);
-:func:`library_coverage` samples the box of the build's goals on a regular grid and reports the fraction that is
-reachable, with the stored and failed goals for the plot.
+combinable primitives (same DMP parameters), over the dimensions of :func:`hull_dims` (x and y for ``uav2d``,
+whose heading is reached by a goal change; every dimension otherwise). :func:`inside_hulls` answers that for
+many points at once with a Delaunay triangulation per group (in the group's affine span: a flat set of goals
+covers only its own plane); :func:`library_coverage` samples the box of the build's goals on a regular grid and
+reports the fraction that is reachable, with the stored and failed goals for the plot.
 """
 
 from __future__ import annotations
@@ -106,7 +107,8 @@ class CoverageReport:
     samples : ndarray, shape (resolution ** n_dims, n_dims)
         Regular grid over the box.
     reachable : ndarray of bool, shape (n_samples,)
-        Inside the hull of a group of combinable stored primitives (what :func:`synthesize` reaches exactly).
+        Inside the hull of a group of combinable stored primitives over :func:`hull_dims` (what
+        :func:`synthesize` reaches without extrapolating).
     """
 
     system: str
@@ -156,6 +158,7 @@ def library_coverage(library: Library, system: str, *, resolution: int = 9,
     """
     from aeroprim._errors import NotFoundError
     from aeroprim.library._build_store import read_tasks
+    from aeroprim.library._synthesis import hull_dims
 
     resolution = check_int(resolution, "resolution", minimum=2, maximum=200)
     table = library.goal_table(system)
@@ -173,7 +176,8 @@ def library_coverage(library: Library, system: str, *, resolution: int = 9,
         high = check_array(box[1], "box[1]", shape=(d,))
     axes = [np.linspace(lo, hi, resolution) if hi > lo else np.array([lo]) for lo, hi in zip(low, high, strict=True)]
     samples = np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1).reshape(-1, d)
-    reachable = inside_hulls(table.goals, table.signatures, samples)
+    dims = list(hull_dims(system, d)[0])  # what synthesis tests (x, y for uav2d: the heading by goal change)
+    reachable = inside_hulls(table.goals[:, dims], table.signatures, samples[:, dims])
     names = next((t.details.get("state_names") for t in tasks if t.details.get("state_names")), None)
     if names is None and table.names:
         names = list(library.get(table.names[0]).dmp.state_names)
