@@ -16,6 +16,7 @@ know aeroprim::
     └── LibraryError                       the maneuver library refused an operation
         ├── DuplicateNameError             a primitive of that name exists already
         ├── NotFoundError (KeyError)       no primitive of that name
+        ├── LibraryBusyError               another process holds the write lock beyond the busy timeout
         └── SchemaError                    the database is corrupt, foreign or of a newer schema
 
 Messages name the argument, what was expected and what came.
@@ -29,6 +30,7 @@ __all__ = [
     "DivergenceError",
     "DuplicateNameError",
     "IncompatibleError",
+    "LibraryBusyError",
     "LibraryError",
     "NotCertifiedError",
     "NotFoundError",
@@ -100,6 +102,10 @@ class NotFoundError(LibraryError, KeyError):
 
     def __str__(self) -> str:
         return str(self.args[0]) if self.args else ""
+
+
+class LibraryBusyError(LibraryError):
+    """Another process held the library's write lock for longer than the busy timeout; nothing changed."""
 
 
 class SchemaError(LibraryError):

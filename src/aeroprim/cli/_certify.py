@@ -11,6 +11,7 @@ import typer
 
 from aeroprim._checks import check_choice
 from aeroprim._errors import UnknownNameError, ValidationError
+from aeroprim.cli._names import library_path, looks_like_path, stored_name
 from aeroprim.cli._output import emit_json, print_mapping
 
 __all__ = ["SYSTEM_TARGETS", "register"]
@@ -73,6 +74,8 @@ def register(app: typer.Typer) -> None:
         from aeroprim.analysis import certify_dmp
 
         check_choice(metric, "metric", ("auto", "jordan", "identity", "search"))
+        if library is None and not looks_like_path(target) and stored_name(target, None):
+            library = library_path(None)  # a name in $AEROPRIM_LIBRARY (or the user's library) comes first
         if store and library is None:
             raise ValidationError("--store: expected --library as well (the certificate is kept with the primitive)")
         if system is not None:

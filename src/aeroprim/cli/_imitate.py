@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import io
 import logging
 from pathlib import Path
 from typing import Any
@@ -9,10 +10,12 @@ from typing import Any
 import numpy as np
 import typer
 
+from aeroprim._atomic import write_npz_atomic
 from aeroprim._checks import check_choice
-from aeroprim._errors import ValidationError
 from aeroprim.cli._feasibility import feasibility_entry
-from aeroprim.cli._output import emit_json, parse_vector, print_mapping
+from aeroprim.cli._names import library_path, preflight_name, resolve_primitive
+from aeroprim.cli._output import check_finite_result, emit_json, parse_vector, print_mapping
+from aeroprim.cli._paths import check_output, staged_output, write_text_atomic
 from aeroprim.primitives import (
     FIT_METHODS,
     FORMULATIONS,
@@ -20,7 +23,6 @@ from aeroprim.primitives import (
     FitResult,
     aim_at,
     fit_dmp,
-    load_dmp,
     save_dmp,
 )
 
@@ -68,6 +70,7 @@ def imitate(
         None, "--library", help="Library path (else $AEROPRIM_LIBRARY, else user dir)."
     ),
     out: Path | None = typer.Option(None, "--out", help="Also write the primitive to this .npz file."),
+    force: bool = typer.Option(False, "--force", help="Let --out replace a file aeroprim did not write."),
     json_out: bool = typer.Option(False, "--json", help="Print one JSON object."),
 ) -> None:
     """Imitate a demonstration with a DMP and report the imitation error."""
@@ -75,6 +78,10 @@ def imitate(
 
     check_choice(formulation, "formulation", FORMULATIONS)
     check_choice(fit_method, "--fit", FIT_METHODS)
+    lib_path = library_path(library)
+    target = None if out is None else check_output(out, "--out", force=force, library=lib_path)
+    if name is not None:
+        preflight_name(name, lib_path)
     field_list = [f.strip() for f in fields.split(",") if f.strip()] if fields else None
     demo = load_demonstration(path, topic=topic, fields=field_list, window=window, resample_hz=resample_hz,
                               nan_policy=nan_policy, instance=instance)
@@ -98,20 +105,21 @@ def imitate(
     stored_system = system or demo.system or "unknown"
     imitation = imitation_summary(fit)
     feasibility = feasibility_entry(fit.dmp, stored_system)
-    if name is not None:
-        from aeroprim.library import open_library
+    with staged_output(target) as staged:  # the file and the library entry: both or neither
+        if staged is not None:
+            save_dmp(staged, fit.dmp)
+        if name is not None:
+            from aeroprim.library import open_library
 
-        provenance: dict[str, Any] = {"source": str(path), "sha256": demo.sha256, "metadata": demo.metadata,
-                                      "defects": [d.detail or d.kind for d in demo.report],
-                                      "imitation": imitation}
-        if intent is not None:
-            provenance["intended_goal"] = {"goal": intent.goal.tolist(), "miss": intent.miss,
-                                           "tolerance": intent.tolerance, "used": intent.reached}
-        with open_library(library) as lib:
-            lib.add(name, fit.dmp, system=stored_system, provenance=provenance)
-        log.info("stored %s in the library", name)
-    if out is not None:
-        save_dmp(out, fit.dmp)
+            provenance: dict[str, Any] = {"source": str(path), "sha256": demo.sha256, "metadata": demo.metadata,
+                                          "defects": [d.detail or d.kind for d in demo.report],
+                                          "imitation": imitation}
+            if intent is not None:
+                provenance["intended_goal"] = {"goal": intent.goal.tolist(), "miss": intent.miss,
+                                               "tolerance": intent.tolerance, "used": intent.reached}
+            with open_library(lib_path) as lib:
+                lib.add(name, fit.dmp, system=stored_system, provenance=provenance)
+            log.info("stored %s in the library", name)
     result = {
         "name": name,
         "system": stored_system,
@@ -154,32 +162,29 @@ def rollout(
     system: str | None = typer.Option(
         None, help="Vehicle whose limits the rollout is checked against (default: the library's record)."
     ),
+    force: bool = typer.Option(False, "--force", help="Let --out replace a file aeroprim did not write."),
     json_out: bool = typer.Option(False, "--json", help="Print one JSON object."),
 ) -> None:
     """Roll a stored primitive out (optionally to a new goal, start or duration)."""
-    if Path(primitive).is_file() or primitive.endswith(".npz") or "/" in primitive:
-        dmp = load_dmp(primitive)  # a path (a missing one is a clear FileNotFoundError, not a library lookup)
-    else:
-        from aeroprim.library import open_library
-
-        with open_library(library) as lib:
-            rec = lib.get(primitive)
-            dmp = rec.dmp
-            system = system or rec.system
-    g = None if goal is None else parse_vector(goal, "goal", size=dmp.n_dims)
-    y0 = None if start is None else parse_vector(start, "start", size=dmp.n_dims)
+    target = None if out is None else check_output(out, "--out", force=force, library=library_path(library),
+                                                   suffixes=(".npz", ".csv"))
+    dmp, _, rec = resolve_primitive(primitive, library)  # a stored name first, then a file
+    if rec is not None:
+        system = system or rec.system
+    g = None if goal is None else parse_vector(goal, "--goal", size=dmp.n_dims)
+    y0 = None if start is None else parse_vector(start, "--start", size=dmp.n_dims)
     r = dmp.rollout(dt=dt, goal=g, start=y0, duration=duration, t_end=t_end)
     assert r.yd is not None and r.ydd is not None
-    if out is not None:
-        if out.suffix == ".npz":
-            np.savez(out, t=r.t, y=r.y, yd=r.yd, ydd=r.ydd, state_names=np.array(dmp.state_names),
-                     units=np.array(dmp.units))
-        elif out.suffix == ".csv":
-            header = ",".join(["t", *dmp.state_names, *(f"{n}_d" for n in dmp.state_names),
-                               *(f"{n}_dd" for n in dmp.state_names)])
-            np.savetxt(out, np.column_stack([r.t, r.y, r.yd, r.ydd]), delimiter=",", header=header, comments="")
-        else:
-            raise ValidationError(f"--out: expected a .npz or .csv path, got {out.name!r}")
+    check_finite_result({"y": r.y, "yd": r.yd, "ydd": r.ydd}, "rollout")
+    if target is not None and out is not None and out.suffix == ".npz":
+        write_npz_atomic(target, {"t": r.t, "y": r.y, "yd": r.yd, "ydd": r.ydd,
+                                  "state_names": np.array(dmp.state_names), "units": np.array(dmp.units)})
+    elif target is not None:
+        header = ",".join(["t", *dmp.state_names, *(f"{n}_d" for n in dmp.state_names),
+                           *(f"{n}_dd" for n in dmp.state_names)])
+        buf = io.StringIO()
+        np.savetxt(buf, np.column_stack([r.t, r.y, r.yd, r.ydd]), delimiter=",", header=header, comments="")
+        write_text_atomic(target, buf.getvalue())
     result = {
         "n_steps": r.n_steps,
         "t_end": float(r.t[-1]),

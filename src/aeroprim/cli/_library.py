@@ -13,7 +13,9 @@ from rich.table import Table
 from aeroprim._checks import check_positive
 from aeroprim._errors import IncompatibleError, ValidationError
 from aeroprim.cli._feasibility import feasibility_entry
+from aeroprim.cli._names import library_path
 from aeroprim.cli._output import console, emit_json, parse_vector, print_mapping
+from aeroprim.cli._paths import check_output
 
 __all__ = ["register"]
 
@@ -51,7 +53,7 @@ def list_cmd(
     """List the primitives (latest revisions) and sequences in the library."""
     from aeroprim.library import open_library
 
-    with open_library(library) as lib:
+    with open_library(library, readonly=True) as lib:
         prims = [r.summary() for r in lib.list(system)]
         seqs = [s.summary() for s in lib.list_sequences(system)]
         path = lib.path
@@ -82,7 +84,7 @@ def show_cmd(
     """Show one primitive (or sequence) with its provenance, learning history and certificate."""
     from aeroprim.library import open_library
 
-    with open_library(library) as lib:
+    with open_library(library, readonly=True) as lib:
         if name in lib and name not in lib.names():
             info: dict[str, Any] = lib.get_sequence(name).summary()
         else:
@@ -123,14 +125,16 @@ def export_cmd(
     out: Path = typer.Argument(..., help="Target .npz file."),
     revision: int | None = typer.Option(None, help="An older revision (default: the latest)."),
     library: Path | None = _lib_opt(),
+    force: bool = typer.Option(False, "--force", help="Replace OUT even if aeroprim did not write it."),
     json_out: bool = _json_opt(),
 ) -> None:
     """Export one primitive to a versioned .npz file for sharing."""
     from aeroprim.library import export_primitive, open_library
 
-    with open_library(library) as lib:
+    target = check_output(out, "OUT", force=force, library=library_path(library))
+    with open_library(library, readonly=True) as lib:
         rec = lib.get(name, revision)
-    path = export_primitive(rec, out)
+    path = export_primitive(rec, target)
     result = {"name": name, "revision": rec.revision, "path": str(path),
               "sha256": hashlib.sha256(path.read_bytes()).hexdigest()}
     if json_out:

@@ -11,7 +11,9 @@ import typer
 
 from aeroprim._checks import check_choice
 from aeroprim._errors import DataError
+from aeroprim.cli._names import library_path
 from aeroprim.cli._output import emit_json, option_names, parse_vector, print_mapping
+from aeroprim.cli._paths import check_output
 from aeroprim.control.mpc import (
     StabilizationResult,
     TrackingSettings,
@@ -61,6 +63,18 @@ def _common(dt: float | None, horizon: int | None, v_max: float | None, w_max: f
     return fields
 
 
+_FORCE = typer.Option(False, "--force", help="Let --out replace a file aeroprim did not write.")
+
+
+def _out_target(out: Path | None, force: bool) -> Path | None:
+    """``--out`` checked before the run (``.npz`` appended when missing, as the file is written)."""
+    if out is None:
+        return None
+    if out.suffix != ".npz":
+        out = out.with_name(out.name + ".npz")
+    return check_output(out, "--out", force=force, library=library_path(None))
+
+
 _OPTION_NAMES = {
     "dt": "--dt", "horizon": "--horizon", "v_limits": "--v-max", "w_limits": "--w-max",
     "state_lower/state_upper": "--bound", "integrator": "--integrator", "q": "--q", "r": "--r",
@@ -108,10 +122,12 @@ def stabilize_cmd(
                                           show_default=False),
     out: Path | None = typer.Option(None, "--out", help="Save the run as an NPZ demonstration."),
     resolution: str = _RESOLUTION,
+    force: bool = _FORCE,
     json_out: bool = _JSON,
 ) -> None:
     """Drive the UAV from START to GOAL (point stabilization, the paper's Figure 6)."""
     check_choice(resolution, "--resolution", _RESOLUTIONS)
+    out = _out_target(out, force)
     fields = _common(dt, horizon, v_max, w_max, bound, integrator)
     for value, key, size, name in ((q, "q", 3, "--q"), (r, "r", 2, "--r"), (q_terminal, "q_terminal", 3,
                                                                             "--q-terminal")):
@@ -183,10 +199,12 @@ def track_cmd(
     extra_time: float = typer.Option(0.0, "--extra-time", help="Seconds to keep flying after the reference ends."),
     out: Path | None = typer.Option(None, "--out", help="Save the flown trajectory as an NPZ demonstration."),
     resolution: str = _RESOLUTION,
+    force: bool = _FORCE,
     json_out: bool = _JSON,
 ) -> None:
     """Follow the trajectory in REFERENCE with tracking MPC (the paper's Figure 9)."""
     check_choice(resolution, "--resolution", _RESOLUTIONS)
+    out = _out_target(out, force)
     t, y, yd = _load_reference(reference)
     with option_names(_OPTION_NAMES):
         settings = TrackingSettings(**_common(dt, horizon, v_max, w_max, bound, integrator), extra_time=extra_time)

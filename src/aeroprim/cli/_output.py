@@ -4,6 +4,9 @@ from __future__ import annotations
 
 import json
 import math
+import os
+import re
+import sys
 from collections.abc import Iterator, Mapping
 from contextlib import contextmanager
 from dataclasses import asdict, is_dataclass
@@ -16,11 +19,28 @@ from rich.console import Console
 from rich.table import Table
 
 from aeroprim._checks import check_array
-from aeroprim._errors import ValidationError
+from aeroprim._errors import DivergenceError, ValidationError
 
-__all__ = ["console", "emit_json", "option_names", "parse_vector", "print_mapping", "to_jsonable"]
+__all__ = ["check_finite_result", "console", "emit_json", "option_names", "parse_vector", "print_mapping",
+           "to_jsonable"]
 
-console = Console()
+class QuietPipeConsole(Console):
+    """A rich console whose output into a closed pipe (``aeroprim ... | head``) ends the command with exit 0.
+
+    (rich's own handling exits with 1, which makes ``set -o pipefail`` scripts fail for an ordinary ``head``.)
+    """
+
+    def on_broken_pipe(self) -> None:
+        self.quiet = True
+        try:
+            devnull = os.open(os.devnull, os.O_WRONLY)
+            os.dup2(devnull, sys.stdout.fileno())
+        except (OSError, ValueError, AttributeError):
+            pass
+        raise SystemExit(0)
+
+
+console = QuietPipeConsole()
 
 
 def to_jsonable(value: Any) -> Any:
@@ -70,17 +90,45 @@ def print_mapping(title: str, obj: Mapping[str, Any]) -> None:
     console.print(table)
 
 
+#: One number of a list: ASCII decimal digits, an optional sign, point and exponent ("1.5", "-2e-3").
+_NUMBER = re.compile(r"[+-]?(?:[0-9]+(?:\.[0-9]*)?|\.[0-9]+)(?:[eE][+-]?[0-9]+)?\Z")
+
+
 def parse_vector(text: str, name: str, *, size: int | None = None) -> np.ndarray:
-    """Parse ``"1.5,1.5,0"`` into a float array; a clear error if it is not a list of numbers."""
-    parts = [p.strip() for p in text.split(",") if p.strip() != ""]
-    try:
-        values = [float(p) for p in parts]
-    except ValueError:
-        raise ValidationError(f"{name}: expected comma-separated numbers such as 1.5,1.5,0, got {text!r}") from None
+    """Parse ``"1.5,1.5,0"`` into a float array: comma-separated ASCII decimal numbers, no empty fields.
+
+    Spaces around a field are allowed; anything else (an empty field, ``1_0``, non-ASCII digits, ``inf``,
+    ``nan``, a number too large for a float) is a :class:`ValidationError` naming ``name`` and the field.
+    """
+    fields = text.split(",")
+    values: list[float] = []
+    for i, raw in enumerate(fields):
+        field = raw.strip(" \t")
+        if field == "":
+            where = "empty field" if len(fields) > 1 else "nothing"
+            raise ValidationError(f"{name}: expected comma-separated numbers such as 1.5,1.5,0, got {where} "
+                                  f"{'at position ' + str(i + 1) + ' ' if len(fields) > 1 else ''}in {text!r}")
+        if not field.isascii() or _NUMBER.match(field) is None:
+            raise ValidationError(f"{name}: field {i + 1} ({field!r}) is not an ASCII decimal number; expected "
+                                  f"comma-separated numbers such as 1.5,1.5,0, got {text!r}")
+        value = float(field)
+        if not math.isfinite(value):
+            raise ValidationError(f"{name}: field {i + 1} ({field!r}) is too large for a floating-point number")
+        values.append(value)
     arr = check_array(values, name, ndim=1, min_size=1)
     if size is not None and arr.size != size:
         raise ValidationError(f"{name}: expected {size} comma-separated numbers, got {arr.size} ({text!r})")
     return arr
+
+
+def check_finite_result(arrays: Mapping[str, Any], what: str) -> None:
+    """:class:`DivergenceError` if any of ``arrays`` holds a non-finite value (a result is never ``null``)."""
+    for key, value in arrays.items():
+        arr = np.asarray(value, dtype=np.float64)
+        bad = ~np.isfinite(arr)
+        if bad.any():
+            raise DivergenceError(f"{what}: the result {key} left the floating-point range ({int(bad.sum())} "
+                                  "non-finite value(s)); use smaller goals, durations or gains")
 
 
 @contextmanager

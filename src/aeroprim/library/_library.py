@@ -44,6 +44,9 @@ __all__ = ["ENV_VAR", "KEEP", "Library", "default_library_path", "open_library"]
 
 logger = logging.getLogger(__name__)
 
+#: The largest revision number SQLite can store (a signed 64-bit integer).
+_MAX_REVISION = 2**63 - 1
+
 #: Environment variable naming the library file when no path is given.
 ENV_VAR = "AEROPRIM_LIBRARY"
 
@@ -71,9 +74,12 @@ class Library:
     write the same file at once.
     """
 
-    def __init__(self, path: str | os.PathLike[str] | None = None) -> None:
+    def __init__(self, path: str | os.PathLike[str] | None = None, *, readonly: bool = False,
+                 busy_timeout: float | None = None) -> None:
         self.path = Path(path).expanduser() if path is not None else default_library_path()
-        self._conn: sqlite3.Connection | None = connect(self.path)
+        self.readonly = bool(readonly)
+        wait = None if busy_timeout is None else check_positive(busy_timeout, "busy_timeout", allow_zero=True)
+        self._conn: sqlite3.Connection | None = connect(self.path, readonly=self.readonly, timeout=wait)
         self._goal_cache: dict[tuple[str | None, int | None], tuple[tuple[int, int], GoalTable]] = {}
 
     # -- plumbing ---------------------------------------------------------------------------------------------
@@ -223,6 +229,8 @@ class Library:
             found = self._primitives("e.name = ? AND r.revision = e.latest", (name,))
         else:
             rev = check_int(revision, "revision", minimum=1)
+            if rev > _MAX_REVISION:
+                raise ValidationError(f"revision: expected an integer in [1, {_MAX_REVISION}], got {revision}")
             found = self._primitives("e.name = ? AND r.revision = ?", (name, rev))
         if not found:
             what = f"no primitive named {name!r}" + ("" if revision is None else f" with revision {revision}")
@@ -337,10 +345,14 @@ class Library:
         return str(self.conn.execute("PRAGMA integrity_check").fetchone()[0])
 
 
-def open_library(path: str | os.PathLike[str] | None = None) -> Library:
+def open_library(path: str | os.PathLike[str] | None = None, *, readonly: bool = False,
+                 busy_timeout: float | None = None) -> Library:
     """Open the library at ``path``, else ``$AEROPRIM_LIBRARY``, else the user data directory.
 
-    The file is created (with its directory) if absent. Foreign, corrupt and newer-schema files raise
-    :class:`SchemaError` and are left unchanged.
+    The file is created (with its directory) if absent, unless ``readonly``: then it must exist and is
+    opened with SQLite's ``mode=ro`` (``immutable=1`` in a read-only directory), so listing a library on a
+    read-only medium works and nothing is ever written. Foreign, corrupt and newer-schema files, devices and
+    FIFOs raise :class:`SchemaError` and are left unchanged. A write waits at most ``busy_timeout`` seconds
+    (default ``$AEROPRIM_BUSY_TIMEOUT``, else 30) for another writer, then :class:`LibraryBusyError`.
     """
-    return Library(path)
+    return Library(path, readonly=readonly, busy_timeout=busy_timeout)

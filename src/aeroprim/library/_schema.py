@@ -7,22 +7,30 @@ newer schema; otherwise :class:`SchemaError` and the file is left byte for byte 
 switched on and older schemas are migrated, each migration in one transaction.
 
 Every write runs in ``BEGIN IMMEDIATE ... COMMIT`` (the write lock is taken up front, so two writers never
-deadlock on a lock upgrade), with ``busy_timeout`` and a bounded retry on ``SQLITE_BUSY``.
+deadlock on a lock upgrade), with a bounded total wait for another writer (``$AEROPRIM_BUSY_TIMEOUT``
+seconds, default 30) and then :class:`~aeroprim.LibraryBusyError`. Readers never wait for writers (WAL);
+read-only commands open the file with ``mode=ro`` (``immutable=1`` in a read-only directory) and never
+write it.
 """
 
 from __future__ import annotations
 
 import logging
+import math
+import os
 import sqlite3
+import stat
 import time
+import urllib.parse
 from collections.abc import Callable
 from pathlib import Path
 from typing import TypeVar
 
 from aeroprim import __version__
-from aeroprim._errors import LibraryError, SchemaError
+from aeroprim._errors import LibraryBusyError, LibraryError, SchemaError, ValidationError
 
-__all__ = ["APPLICATION_ID", "MIGRATIONS", "SCHEMA_VERSION", "connect", "write_transaction"]
+__all__ = ["APPLICATION_ID", "BUSY_ENV_VAR", "MIGRATIONS", "SCHEMA_VERSION", "busy_timeout", "connect",
+           "write_transaction"]
 
 logger = logging.getLogger(__name__)
 
@@ -32,7 +40,8 @@ T = TypeVar("T")
 APPLICATION_ID = 0x41455250
 _SQLITE_HEADER = b"SQLite format 3\x00"
 _BUSY_TIMEOUT_MS = 30_000
-_RETRIES = 20
+#: Environment variable: seconds a write waits for another writer before :class:`LibraryBusyError`.
+BUSY_ENV_VAR = "AEROPRIM_BUSY_TIMEOUT"
 
 _V1 = """
 CREATE TABLE info (key TEXT PRIMARY KEY NOT NULL, value TEXT NOT NULL);
@@ -95,21 +104,49 @@ def _is_busy(exc: sqlite3.OperationalError) -> bool:
     return "locked" in text or "busy" in text
 
 
+def busy_timeout() -> float:
+    """Seconds a write waits for another process's write lock: ``$AEROPRIM_BUSY_TIMEOUT``, else 30 s."""
+    text = os.environ.get(BUSY_ENV_VAR, "").strip()
+    if not text:
+        return _BUSY_TIMEOUT_MS / 1000
+    try:
+        value = float(text)
+    except ValueError:
+        value = math.nan
+    if not (math.isfinite(value) and 0.0 <= value <= 86_400.0):
+        raise ValidationError(f"{BUSY_ENV_VAR}: expected seconds in [0, 86400], got {text!r}")
+    return value
+
+
+def _busy(conn: sqlite3.Connection, waited: float) -> LibraryBusyError:
+    path = next((row[2] for row in conn.execute("PRAGMA database_list") if row[1] == "main"), "") or "the library"
+    return LibraryBusyError(
+        f"library is busy: another aeroprim process is writing {path} (it holds the SQLite write lock of "
+        f"{path}-wal); gave up after {waited:.3g} s; retry (or wait longer with ${BUSY_ENV_VAR}=seconds)"
+    )
+
+
 def write_transaction(conn: sqlite3.Connection, body: Callable[[sqlite3.Connection], T]) -> T:
     """Run ``body(conn)`` inside ``BEGIN IMMEDIATE ... COMMIT``; roll back on any error.
 
-    ``SQLITE_BUSY`` beyond ``busy_timeout`` is retried a bounded number of times with back-off; every other
-    error propagates after the rollback, so a failed write changes nothing.
+    Waiting for another writer is bounded by the connection's ``busy_timeout`` (:func:`busy_timeout`
+    seconds) in total; then :class:`LibraryBusyError`. Every other error propagates after the rollback,
+    so a failed write changes nothing.
     """
+    limit = int(conn.execute("PRAGMA busy_timeout").fetchone()[0]) / 1000
+    started = time.monotonic()
     delay = 0.01
-    for attempt in range(_RETRIES + 1):
+    while True:
         try:
             conn.execute("BEGIN IMMEDIATE")
         except sqlite3.OperationalError as exc:
-            if _is_busy(exc) and attempt < _RETRIES:
-                time.sleep(delay)
-                delay = min(delay * 2, 0.5)
-                continue
+            waited = time.monotonic() - started
+            if _is_busy(exc):
+                if waited + delay < limit:
+                    time.sleep(delay)
+                    delay = min(delay * 2, 0.5)
+                    continue
+                raise _busy(conn, waited) from None
             raise LibraryError(f"could not start a write transaction: {exc}") from None
         try:
             result = body(conn)
@@ -118,16 +155,20 @@ def write_transaction(conn: sqlite3.Connection, body: Callable[[sqlite3.Connecti
         except sqlite3.OperationalError as exc:
             if conn.in_transaction:
                 conn.execute("ROLLBACK")
-            if _is_busy(exc) and attempt < _RETRIES:
-                time.sleep(delay)
-                delay = min(delay * 2, 0.5)
-                continue
+            waited = time.monotonic() - started
+            if _is_busy(exc):
+                if waited + delay < limit:
+                    time.sleep(delay)
+                    delay = min(delay * 2, 0.5)
+                    continue
+                raise _busy(conn, waited) from None
+            if "readonly" in str(exc).lower() or "read-only" in str(exc).lower():
+                raise LibraryError(f"the library is read-only here ({exc}); nothing was written") from None
             raise LibraryError(f"write failed and was rolled back: {exc}") from None
         except BaseException:
             if conn.in_transaction:
                 conn.execute("ROLLBACK")
             raise
-    raise LibraryError("write transaction kept failing with SQLITE_BUSY")  # pragma: no cover
 
 
 def _inspect(conn: sqlite3.Connection, path: Path) -> tuple[int, int, int]:
@@ -177,23 +218,83 @@ def _migrate(conn: sqlite3.Connection, path: Path) -> None:
     write_transaction(conn, body)
 
 
-def connect(path: Path) -> sqlite3.Connection:
-    """Open (creating if absent) the library at ``path``; refuse foreign, corrupt and newer files unchanged."""
-    if path.exists():
-        if path.is_dir():
-            raise SchemaError(f"{path}: is a directory, expected a library file")
-        with path.open("rb") as fh:
-            head = fh.read(len(_SQLITE_HEADER))
-        if head and head != _SQLITE_HEADER:
-            raise SchemaError(f"{path}: not an SQLite database (header {head[:16]!r})")
-    else:
-        path.parent.mkdir(parents=True, exist_ok=True)
+def _check_file(path: Path) -> bool:
+    """Whether ``path`` exists; SchemaError unless it is a regular file starting like an SQLite database."""
     try:
-        conn = sqlite3.connect(str(path), isolation_level=None, timeout=_BUSY_TIMEOUT_MS / 1000)
+        st = path.stat()
+    except FileNotFoundError:
+        return False
+    except OSError as exc:
+        raise SchemaError(f"{path}: cannot open ({exc.strerror or exc})") from None
+    if stat.S_ISDIR(st.st_mode):
+        raise SchemaError(f"{path}: is a directory, expected a library file")
+    if not stat.S_ISREG(st.st_mode):
+        kind = "a FIFO" if stat.S_ISFIFO(st.st_mode) else "a device" if (
+            stat.S_ISCHR(st.st_mode) or stat.S_ISBLK(st.st_mode)) else "not a regular file"
+        raise SchemaError(f"{path}: is {kind}, expected a library file")
+    with path.open("rb") as fh:
+        head = fh.read(len(_SQLITE_HEADER))
+    if head and head != _SQLITE_HEADER:
+        raise SchemaError(f"{path}: not an SQLite database (header {head[:16]!r})")
+    return True
+
+
+def _connect_readonly(path: Path, timeout: float) -> sqlite3.Connection:
+    """Open an existing library for reading only.
+
+    A writable file in a writable directory is opened as usual with ``query_only`` (so the last reader
+    still removes the ``-wal``/``-shm`` files); a read-only file with ``mode=ro``; a file in a read-only
+    directory also with ``immutable=1`` (no ``-shm`` can be created there, and nobody can be writing).
+    """
+    where = path.absolute()
+    uri = "file:" + urllib.parse.quote(str(where))
+    if not os.access(where.parent, os.W_OK | os.X_OK):
+        uri += "?mode=ro&immutable=1"
+    elif not os.access(where, os.W_OK):
+        uri += "?mode=ro"
+    try:
+        conn = sqlite3.connect(uri, uri=True, isolation_level=None, timeout=timeout)
     except sqlite3.Error as exc:
         raise SchemaError(f"{path}: cannot open ({exc})") from None
     try:
-        conn.execute(f"PRAGMA busy_timeout = {_BUSY_TIMEOUT_MS}")
+        conn.execute(f"PRAGMA busy_timeout = {int(timeout * 1000)}")
+        conn.execute("PRAGMA query_only = ON")
+        app_id, version, n_objects = _inspect(conn, path)
+        _check_ours(path, app_id, version, n_objects)
+        if version < SCHEMA_VERSION:
+            raise LibraryError(f"{path}: an empty or older library (schema {version}) cannot be read without "
+                               "writing it; run a command that stores to it first")
+    except BaseException:
+        conn.close()
+        raise
+    return conn
+
+
+def connect(path: Path, *, readonly: bool = False, timeout: float | None = None) -> sqlite3.Connection:
+    """Open the library at ``path``; refuse foreign, corrupt and newer files, devices and FIFOs unchanged.
+
+    With ``readonly`` the file must exist and is never written (not even its WAL mode or schema);
+    otherwise it is created (with its directory) if absent. ``timeout``: seconds a write waits for another
+    writer (default :func:`busy_timeout`).
+    """
+    wait = busy_timeout() if timeout is None else float(timeout)
+    exists = _check_file(path)
+    if readonly:
+        if not exists:
+            raise LibraryError(f"no maneuver library at {path} (a command that stores a primitive creates it, "
+                               "e.g. aeroprim imitate DEMO --name NAME)")
+        return _connect_readonly(path, wait)
+    if not exists:
+        try:
+            path.parent.mkdir(parents=True, exist_ok=True)
+        except OSError as exc:
+            raise LibraryError(f"{path}: cannot create the library's directory ({exc.strerror or exc})") from None
+    try:
+        conn = sqlite3.connect(str(path), isolation_level=None, timeout=wait)
+    except sqlite3.Error as exc:
+        raise SchemaError(f"{path}: cannot open ({exc})") from None
+    try:
+        conn.execute(f"PRAGMA busy_timeout = {int(wait * 1000)}")
         _check_ours(path, *_inspect(conn, path))
         mode = conn.execute("PRAGMA journal_mode = WAL").fetchone()[0]
         if str(mode).lower() != "wal":
@@ -202,6 +303,11 @@ def connect(path: Path) -> sqlite3.Connection:
         conn.execute("PRAGMA foreign_keys = ON")
         if int(conn.execute("PRAGMA user_version").fetchone()[0]) < SCHEMA_VERSION:
             _migrate(conn, path)
+    except sqlite3.OperationalError as exc:
+        conn.close()
+        if _is_busy(exc):
+            raise LibraryBusyError(f"library is busy: another aeroprim process holds {path} ({exc}); retry") from None
+        raise LibraryError(f"{path}: cannot open for writing ({exc}); read-only commands still work") from None
     except BaseException:
         conn.close()
         raise

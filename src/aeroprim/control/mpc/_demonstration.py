@@ -10,6 +10,7 @@ from typing import Any
 import numpy as np
 
 from aeroprim import __version__
+from aeroprim._atomic import write_npz_atomic
 from aeroprim._checks import check_choice
 from aeroprim._errors import ValidationError
 from aeroprim.control.mpc._dynamics import unicycle_rhs_numpy
@@ -117,5 +118,4 @@ def save_demonstration(
         target = target.with_name(target.name + ".npz")
     arrays = demonstration_arrays(result, resolution=resolution)
     target.parent.mkdir(parents=True, exist_ok=True)
-    np.savez(target, **arrays)  # type: ignore[arg-type]
-    return target
+    return write_npz_atomic(target, arrays)

@@ -20,6 +20,7 @@ from numpy.typing import ArrayLike
 
 from aeroprim._checks import check_array
 from aeroprim._errors import ShapeError, SolverError
+from aeroprim._interrupt import raise_if_interrupted
 from aeroprim.control.mpc._dynamics import discrete_model
 from aeroprim.control.mpc._guess import turn_drive_turn
 from aeroprim.control.mpc._settings import MPCSettings, TrackingSettings
@@ -220,6 +221,7 @@ class MultipleShootingMPC:
         p = np.concatenate([x, up, rx.ravel(), ru.ravel()])
         t0 = time.perf_counter()
         sol = solver(x0=w0, p=p, lbx=self._lbx, ubx=self._ubx, lbg=0.0, ubg=0.0, lam_x0=lam_x0, lam_g0=lam_g0)
+        raise_if_interrupted()  # IPOPT turns Ctrl-C into a status of its own; it must end the run
         elapsed = time.perf_counter() - t0
         stats = solver.stats()
         status = str(stats.get("return_status", "unknown"))
