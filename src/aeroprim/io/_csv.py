@@ -21,7 +21,9 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from aeroprim._budget import check_memory, format_bytes, memory_budget
 from aeroprim._errors import DataError, UnknownNameError, ValidationError
+from aeroprim._files import check_input_file
 from aeroprim.io._clean import clean_series
 from aeroprim.io._demonstration import Demonstration
 from aeroprim.io._window import parse_window, window_json, window_offset
@@ -53,7 +55,15 @@ def _numbers(cells: list[str], name: str, lines: list[int], path: str) -> NDArra
     return out
 
 
+#: Bytes of memory that parsing one byte of CSV text takes (measured: 17 for three short columns; doubled).
+_PARSE_BYTES_PER_BYTE = 40
+
+
 def _read_rows(path: str) -> tuple[list[str], list[list[str]], list[int]]:
+    size = check_input_file(path, "a demonstration").stat().st_size
+    largest = memory_budget() // _PARSE_BYTES_PER_BYTE
+    check_memory(float(size) * _PARSE_BYTES_PER_BYTE, f"{path}: a CSV file of {format_bytes(size)}",
+                 f"at most {format_bytes(largest)} of CSV text")
     try:
         text = Path(path).read_text(encoding="utf-8-sig")
     except UnicodeDecodeError as exc:

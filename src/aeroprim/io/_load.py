@@ -8,6 +8,7 @@ from pathlib import Path
 
 from aeroprim._checks import check_choice, check_int
 from aeroprim._errors import DataError, ValidationError
+from aeroprim._files import check_input_file
 from aeroprim.io._clean import NAN_POLICIES
 from aeroprim.io._csv import load_csv
 from aeroprim.io._demonstration import Demonstration
@@ -26,7 +27,7 @@ def detect_format(path: str | Path) -> str:
 
     A ``.ulg`` file without the ULog magic bytes is refused (DataError), not read as CSV.
     """
-    p = Path(path)
+    p = check_input_file(path, "a demonstration")
     with p.open("rb") as fh:
         head = fh.read(8)
     if is_ulog(head):

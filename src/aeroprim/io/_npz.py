@@ -18,6 +18,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from aeroprim._errors import DataError, ShapeError, UnknownNameError
+from aeroprim._files import check_npz_file
 from aeroprim.io._clean import clean_series
 from aeroprim.io._demonstration import Demonstration
 from aeroprim.io._window import parse_window, window_json, window_offset
@@ -28,6 +29,7 @@ _NUMERIC = "biuf"
 
 
 def _read(path: str) -> dict[str, NDArray[Any]]:
+    check_npz_file(path, "a demonstration")
     try:
         archive = np.load(path, allow_pickle=False)
         if isinstance(archive, np.ndarray):

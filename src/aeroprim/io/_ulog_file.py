@@ -23,6 +23,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from aeroprim._errors import DataError, UnknownNameError
+from aeroprim._files import check_input_file
 
 __all__ = ["ULOG_MAGIC", "ULogFile", "is_ulog", "log_times", "open_ulog", "topic_data"]
 
@@ -127,7 +128,7 @@ def open_ulog(path: str | Path, *, topics: Sequence[str] | None = None) -> ULogF
     """
     import pyulog
 
-    path = str(path)
+    path = str(check_input_file(path, "a ULog file"))
     data = Path(path).read_bytes()
     if not is_ulog(data):
         raise DataError(

@@ -99,11 +99,32 @@ def encode_json(value: Any, name: str) -> str | None:
     return json.dumps(jsonable(value, name), allow_nan=False, sort_keys=True, separators=(",", ":"))
 
 
+#: Deepest nesting of lists and objects accepted in stored or imported JSON.
+MAX_JSON_DEPTH = 64
+
+
+def check_depth(value: Any, name: str, limit: int = MAX_JSON_DEPTH) -> Any:
+    """``value`` unchanged if its lists/objects nest at most ``limit`` deep, else :class:`DataError`.
+
+    Iterative, so a hostile document cannot exhaust the Python stack here.
+    """
+    stack: list[tuple[Any, int]] = [(value, 0)]
+    while stack:
+        item, depth = stack.pop()
+        if isinstance(item, (dict, list)):
+            if depth >= limit:
+                raise DataError(f"{name}: JSON nested more than {limit} levels deep")
+            children = item.values() if isinstance(item, dict) else item
+            stack.extend((child, depth + 1) for child in children)
+    return value
+
+
 def decode_json(text: str | None, name: str) -> Any:
-    """Parse stored JSON text (``None`` for SQL NULL); a :class:`DataError` if it is not JSON."""
+    """Parse stored JSON text (``None`` for SQL NULL); a :class:`DataError` if it is not JSON or too deep."""
     if text is None:
         return None
     try:
-        return json.loads(text)
-    except (TypeError, json.JSONDecodeError) as exc:
-        raise DataError(f"{name}: stored value is not valid JSON ({exc})") from None
+        return check_depth(json.loads(text), name)
+    except (TypeError, json.JSONDecodeError, RecursionError) as exc:
+        what = "nested too deeply" if isinstance(exc, RecursionError) else f"not valid JSON ({exc})"
+        raise DataError(f"{name}: stored value is {what}") from None

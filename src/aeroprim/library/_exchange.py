@@ -20,7 +20,8 @@ from numpy.typing import NDArray
 
 from aeroprim._atomic import write_npz_atomic
 from aeroprim._errors import DataError, ValidationError
-from aeroprim.library._codec import jsonable
+from aeroprim._files import check_npz_file
+from aeroprim.library._codec import check_depth, jsonable
 from aeroprim.library._records import PrimitiveRecord
 from aeroprim.library._rows import parse_created
 from aeroprim.primitives import dmp_from_record, dmp_to_record
@@ -79,12 +80,15 @@ def import_primitive(path: str | os.PathLike[str]) -> PrimitiveRecord:
     PrimitiveRecord
         As exported (name, revision and creation time included); store it with :meth:`Library.add`.
     """
+    check_npz_file(path, "the primitive export")
     try:
         with np.load(Path(path), allow_pickle=False) as data:
             if "record" not in data.files:
                 raise DataError(f"{path}: not an aeroprim primitive export (no 'record' entry)")
-            doc = json.loads(str(data["record"]))
+            doc = check_depth(json.loads(str(data["record"])), f"{path}: record")
             arrays = {k: data[k] for k in data.files if k != "record"}
+    except RecursionError:
+        raise DataError(f"{path}: the record's JSON is nested too deeply") from None
     except (zipfile.BadZipFile, ValueError, EOFError, json.JSONDecodeError, KeyError) as exc:
         if isinstance(exc, DataError):
             raise

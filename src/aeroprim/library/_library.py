@@ -354,5 +354,14 @@ def open_library(path: str | os.PathLike[str] | None = None, *, readonly: bool =
     read-only medium works and nothing is ever written. Foreign, corrupt and newer-schema files, devices and
     FIFOs raise :class:`SchemaError` and are left unchanged. A write waits at most ``busy_timeout`` seconds
     (default ``$AEROPRIM_BUSY_TIMEOUT``, else 30) for another writer, then :class:`LibraryBusyError`.
+
+    Parameters
+    ----------
+    path : path-like, optional
+        The library file.
+    readonly : bool
+        Open for reading only (the file must exist; nothing is written).
+    busy_timeout : float, optional
+        Seconds a write waits for another process's write lock.
     """
     return Library(path, readonly=readonly, busy_timeout=busy_timeout)

@@ -18,6 +18,7 @@ from numpy.typing import NDArray
 
 from aeroprim._atomic import write_npz_atomic
 from aeroprim._errors import DataError, ValidationError
+from aeroprim._files import check_npz_file
 from aeroprim.primitives._dmp import DMP
 from aeroprim.primitives._params import DMPParams
 
@@ -94,6 +95,7 @@ def save_dmp(path: str | os.PathLike[str], dmp: DMP) -> Path:
 
 def load_dmp(path: str | os.PathLike[str]) -> DMP:
     """Read a primitive written by :func:`save_dmp`. Never unpickles: a foreign or corrupt file is a DataError."""
+    check_npz_file(path, "a primitive file")
     try:
         with np.load(Path(path), allow_pickle=False) as data:
             if "meta" not in data.files:
