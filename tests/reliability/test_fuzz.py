@@ -145,6 +145,7 @@ def monkeypatch_module() -> Iterator[pytest.MonkeyPatch]:
     mp = pytest.MonkeyPatch()
     library_dir = tempfile.mkdtemp()
     mp.setenv("AEROPRIM_LIBRARY", str(Path(library_dir) / "fuzz-library.sqlite"))  # never the user's library
+    mp.chdir(library_dir)  # a relative path drawn as an argument (--library 1) lands in the temporary folder
     for module, name in _ENGINES:
         mp.setattr(module, name, _stop)
     import aeroprim.experiments._helicopter as heli
