@@ -30,7 +30,7 @@ def test_helicopter_defaults_run_figure_4():
 
 
 def test_helicopter_with_tight_motors_reports_saturation():
-    out = _json(["simulate", "helicopter", "--json", "--v-max", "3.0", "--duration", "6", "--dt", "0.02"])
+    out = _json(["simulate", "helicopter", "--json", "--v-max", "12", "--duration", "6", "--dt", "0.02"])
     assert out["n_saturated"] > 0 and out["saturation_counts"]["T_col"] > 0
 
 

@@ -16,7 +16,7 @@ from aeroprim.control import (
     track,
 )
 from aeroprim.primitives import DMPParams, fit_dmp
-from aeroprim.systems import Helicopter3DOF, Unicycle2D
+from aeroprim.systems import Helicopter3DOF, HelicopterParams, Unicycle2D
 
 
 def _pitch_dmp(tau=2.0):
@@ -39,7 +39,10 @@ def test_closed_loop_is_the_dmp_started_from_the_vehicle_state():
     roll = dmp.rollout(dt=0.001, t_end=3.0)
     ref = Reference.from_rollout(roll, names=("alpha",))
     x0 = np.array([math.radians(-2.0), 0, 0, 0, 0, 0])
-    res = track(Helicopter3DOF(), DMPController.from_dmp(dmp), ref, x0, dt=0.001)
+    # the closed form needs an unsaturated loop: from -2 deg the controller first pulls the arm down, which
+    # needs reverse thrust (a model stated to have it; the default motors cannot push)
+    res = track(Helicopter3DOF(HelicopterParams(v_min=-24.0)), DMPController.from_dmp(dmp), ref, x0, dt=0.001)
+    assert res.n_saturated == 0
     # the DMP's spring-damper in the loop: error decays critically at lambda = alpha_z / (2 tau)
     lam = 25.0 / (2 * dmp.duration)
     e0 = x0[0] - roll.y[0, 0]

@@ -70,12 +70,12 @@ def test_travel_is_followed_through_roll_within_the_roll_limit():
 
 
 def test_saturation_is_reported_not_hidden():
-    sys = Helicopter3DOF(HelicopterParams(v_min=0.0, v_max=2.5))  # each motor 0..1.25 N, trim 0.886 N each
+    sys = Helicopter3DOF(HelicopterParams(v_max=10.5))  # K_f 0.1188 N/V: each motor 0..1.247 N, trim 0.886 N each
     ref = _sine_reference(("alpha",), 0.4, w=3.0)
     res = track(sys, HelicopterFeedbackLinearization(), ref, np.zeros(6), dt=0.01)
     assert res.n_saturated > 0
     assert res.saturation_counts[0] > 0 and res.max_saturation_excess[0] > 0.1
-    assert np.all(res.u[:, 0] <= 2.5 + 1e-12) and np.all(res.u[:, 0] >= -1e-12)
+    assert np.all(res.u[:, 0] <= 2 * 0.1188 * 10.5 + 1e-12) and np.all(res.u[:, 0] >= -1e-12)
     assert 0 < res.saturated_fraction < 1
     np.testing.assert_allclose(res.u, res.u_plant)
 

@@ -76,7 +76,10 @@ def test_a_helicopter_maneuver_flown_by_the_model_is_feasible_and_a_violent_one_
     ydd = np.gradient(yd, t, axis=0)
     ok = check_feasibility("helicopter", t, y, yd, ydd, state_names=("alpha", "gamma"))
     assert ok.feasible, ok.summary()
-    assert ok.check("collective_thrust").maximum == pytest.approx(trim[0] + 0.3, rel=2e-2)
+    # the check reports the side nearest its limit: the least thrust (the trim at rest, 1.77 N) is nearer the
+    # motors' 0 N (no reverse thrust) than the most (trim + 0.3 N) is to their 5.70 N
+    tc = ok.check("collective_thrust")
+    assert tc.side == "lower" and tc.maximum == pytest.approx(trim[0], rel=2e-2)
     # A 1 rad pitch step in 0.2 s needs far more thrust than two 24 V motors give.
     fast = DMP(weights=np.zeros((2, 5)), start=np.zeros(2), goal=np.array([1.0, 0.0]), duration=0.2,
                params=DMPParams(n_basis=5), state_names=("alpha", "gamma"), units=("rad", "rad"))

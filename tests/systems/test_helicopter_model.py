@@ -96,7 +96,7 @@ def test_rolled_head_accelerates_travel():
 
 
 def test_motor_limits_clip_each_motor():
-    sys = Helicopter3DOF(HelicopterParams(v_min=0.0, v_max=10.0))  # thrust per motor in [0, 5] N
+    sys = Helicopter3DOF(HelicopterParams(k_m=0.5, v_min=0.0, v_max=10.0))  # thrust per motor in [0, 5] N
     np.testing.assert_allclose(sys.input_lower, [0.0, -5.0])
     np.testing.assert_allclose(sys.input_upper, [10.0, 5.0])
     np.testing.assert_allclose(sys.saturate([8.0, 4.0]), [7.0, 3.0])  # T_L = 6 -> 5, T_R = 2
@@ -114,3 +114,22 @@ def test_bad_input_gets_typed_errors():
         HelicopterParams(j_yy=-1.0)
     with pytest.raises(ValidationError, match="v_min, v_max"):
         HelicopterParams(v_min=5.0, v_max=1.0)
+
+
+def test_default_actuators_are_quansers_without_reverse_thrust():
+    """K_f = 0.1188 N/V (Quanser's identified propeller force-thrust constant), 0..24 V per motor (amplifier
+    VMAX_AMP, no reverse thrust): each motor 0..2.8512 N; -24 V no longer gives -12 N."""
+    p = HelicopterParams()
+    assert p.k_m == 0.1188 and (p.v_min, p.v_max) == (0.0, 24.0) and not p.reverse_thrust
+    assert p.thrust_min == 0.0 and p.thrust_max == pytest.approx(2.8512)
+    sys = Helicopter3DOF()
+    np.testing.assert_allclose(sys.input_lower, [0.0, -2.8512])
+    np.testing.assert_allclose(sys.input_upper, [5.7024, 2.8512])
+    np.testing.assert_allclose(sys.saturate([-3.0, 0.0]), [0.0, 0.0])  # no motor pushes
+    # the hover trims of the Figure 4 range (-5.7 .. 20.3 deg) need 6.2 .. 11.2 V per motor: inside the limits
+    for alpha_deg, volts in ((-5.7, 6.2), (20.3, 11.2)):
+        t_col = float(sys.trim(math.radians(alpha_deg))[0])
+        assert t_col / 2 / p.k_m == pytest.approx(volts, abs=0.05) and sys.is_admissible([t_col, 0.0])
+    assert HelicopterParams(v_min=-24.0).reverse_thrust
+    with pytest.raises(ValidationError, match="v_max"):
+        HelicopterParams(v_min=-5.0, v_max=0.0)

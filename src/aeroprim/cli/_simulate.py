@@ -87,7 +87,7 @@ def helicopter(
     lambda_phi: float = typer.Option(8.0, "--lambda-phi", help="Roll error rate, 1/s."),
     lambda_gamma: float = typer.Option(1.0, "--lambda-gamma", help="Travel error rate, 1/s."),
     phi_max: float = typer.Option(30.0, "--phi-max", help="Largest roll the travel loop may ask for, deg."),
-    v_max: float = typer.Option(24.0, "--v-max", help="Motor voltage bound |V| <= v_max, V."),
+    v_max: float = typer.Option(24.0, "--v-max", help="Motor voltage bound 0 <= V <= v_max (no reverse thrust), V."),
     json_out: bool = _JSON,
 ) -> None:
     """Figure 4: two pitch primitives (-5.7 -> 13.7 and -> 20.3 deg, with travel) combined and flown."""
@@ -104,7 +104,7 @@ def helicopter(
         gains = HelicopterFLGains(
             lambda_alpha=lambda_alpha, lambda_phi=lambda_phi, lambda_gamma=lambda_gamma, phi_max=math.radians(phi_max)
         )
-        params = HelicopterParams(v_min=-check_positive(v_max, "--v-max"), v_max=v_max)
+        params = HelicopterParams(v_max=check_positive(v_max, "--v-max"))
         res = helicopter_figure4(
             target_peak_deg=target_peak, duration=duration, dt=dt, n_basis=n_basis, gains=gains, params=params
         )

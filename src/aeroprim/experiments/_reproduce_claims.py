@@ -90,7 +90,8 @@ def _fig4(o: FigureOutcome) -> list[AgreementRow]:
                      reason=f"alpha is solved (root bracketing) for the --target-peak {r.target_peak_deg:g} deg"),
         AgreementRow("fig4", "helicopter follows the combined reference to 16.7 deg", PAPER["combined_peak_deg"],
                      float(r.achieved_peak_deg), 0.1, unit="deg",
-                     note=f"peak pitch flown by feedback linearization; pitch RMSE {r.pitch_rmse_deg:.3f} deg"),
+                     note=f"peak pitch flown by feedback linearization; pitch RMSE {r.pitch_rmse_deg:.3f} deg; "
+                          f"motors (K_f 0.1188 N/V, 0-24 V, no reverse thrust) saturated at {r.n_saturated} steps"),
     ]
 
 

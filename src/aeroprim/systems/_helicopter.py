@@ -32,8 +32,14 @@ kept; it matches in form and size the pendulum term ``-M g l sin(theta - theta_r
 The choice does not move the trim at ``alpha = 0``, which needs only the ``cos`` coefficient:
 ``T_col* = M g l_alpha sin(alpha0) / L = g ((m_f + m_b) L - m_c l_c) / L = 1.772 N``; away from 0 the
 trim is ``1.48 N`` at -5.7 deg and ``2.66 N`` at 20.3 deg (the Figure 4 range), far inside the limits.
-Motor voltages are bounded by the Quanser power amplifier's maximum output, ``VMAX_AMP = 24 V``
-(Quanser ``setup_lab_heli_3d.m``); thrust per motor is ``k_m V``.
+Actuators. Thrust per motor is ``K_f V`` with Quanser's experimentally identified propeller force-thrust
+constant ``K_f = 0.1188 N/V`` (Quanser ``setup_heli_3d_configuration.m``, "Propeller force-thrust constant found
+experimentally"; the same 0.1188 N/V in the Quanser 3 DOF Hover manual's Table 2.2 for the same Graupner 8x6
+propellers), not the chapter's 0.5 N/V (4.2x too strong). Motor voltages are bounded above by the power
+amplifier's maximum output ``VMAX_AMP = 24 V`` (Quanser ``setup_lab_heli_3d.m``) and below by 0 V: the fixed-pitch
+propellers are not made to push, so the model has **no reverse thrust** (thrust per motor in [0, 2.85] N,
+collective in [0, 5.70] N, cyclic in [-2.85, 2.85] N). A negative ``v_min`` is accepted for a model that is stated
+to have reverse thrust. The trims of the Figure 4 range (1.48-2.66 N collective, 6.2-11.2 V per motor) lie inside.
 """
 
 from __future__ import annotations
@@ -78,13 +84,15 @@ class HelicopterParams:
     m_c : float
         Counterweight, 1.69 kg [chapter].
     k_m : float
-        Voltage-to-thrust gain of each motor, 0.5 N/V [chapter].
+        Voltage-to-thrust gain of each motor ``K_f``, 0.1188 N/V [Quanser].
     g : float
         Gravity, 9.81 m/s^2.
     v_min, v_max : float
-        Motor voltage bounds, -24 V and 24 V (Quanser amplifier ``VMAX_AMP``).
+        Motor voltage bounds, 0 V (no reverse thrust) and 24 V (Quanser amplifier ``VMAX_AMP``). A negative
+        ``v_min`` states a model with reverse thrust.
 
     [chapter]: doi:10.1007/978-94-007-6516-0_11, via ``quanser_params.m`` (see the module docstring).
+    [Quanser]: ``setup_heli_3d_configuration.m`` of Quanser's 3-DOF Helicopter laboratory software.
     """
 
     j_yy: float = 0.86
@@ -98,9 +106,9 @@ class HelicopterParams:
     m_f: float = 0.69
     m_b: float = 0.69
     m_c: float = 1.69
-    k_m: float = 0.5
+    k_m: float = 0.1188
     g: float = 9.81
-    v_min: float = -24.0
+    v_min: float = 0.0
     v_max: float = 24.0
 
     def __post_init__(self) -> None:
@@ -111,6 +119,8 @@ class HelicopterParams:
                 object.__setattr__(self, fld.name, check_positive(getattr(self, fld.name), fld.name, allow_zero=True))
             else:
                 object.__setattr__(self, fld.name, check_positive(getattr(self, fld.name), fld.name))
+        if self.v_max <= 0:
+            raise ValidationError(f"v_max: expected a positive voltage (the motors must lift), got {self.v_max:g}")
         if not self.v_min < self.v_max:
             raise ValidationError(f"v_min, v_max: expected v_min < v_max, got {self.v_min:g} and {self.v_max:g}")
         if self.l_d == 0 and self.l_e == 0 and (self.m_f + self.m_b) * self.arm == self.m_c * self.l_c:
@@ -151,6 +161,11 @@ class HelicopterParams:
             self.l_h / self.j_xx,
             -head * self.g * self.l_e / self.j_xx,
         )
+
+    @property
+    def reverse_thrust(self) -> bool:
+        """Whether the model is stated to have reverse thrust (``v_min < 0``); the default has none."""
+        return self.v_min < 0.0
 
     @property
     def thrust_min(self) -> float:
