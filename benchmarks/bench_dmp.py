@@ -28,7 +28,15 @@ def demo() -> tuple[np.ndarray, np.ndarray]:
 def bench_aeroprim(t: np.ndarray, y: np.ndarray) -> dict[str, float]:
     params = DMPParams(n_basis=N_BASIS)
     dt = DURATION / (N_SAMPLES - 1)
-    out = {"fit": median_seconds(lambda: fit_dmp(t, y, params=params, evaluate=False))}
+    out = {"fit": median_seconds(lambda: fit_dmp(t, y, params=params, evaluate=False))}  # trajectory space
+
+    def fit_cold() -> None:
+        clear_operator_cache()
+        fit_dmp(t, y, params=params, evaluate=False)
+
+    out["fit, operator rebuilt"] = median_seconds(fit_cold, repeat=7)
+    out["fit (forcing regression)"] = median_seconds(
+        lambda: fit_dmp(t, y, params=params, method="forcing", evaluate=False))
     out["fit + imitation error"] = median_seconds(lambda: fit_dmp(t, y, params=params))
     dmp = fit_dmp(t, y, params=params, evaluate=False).dmp
     out["rollout (y, yd, ydd, f)"] = median_seconds(lambda: dmp.rollout(dt=dt))

@@ -6,7 +6,8 @@ import numpy as np
 import pytest
 
 from aeroprim._errors import ShapeError, ValidationError
-from aeroprim.experiments._uav_combination import Feasibility, UAVCombinationResult, uav_combination
+from aeroprim.experiments._uav_combination import STATE_NAMES, UAVCombinationResult, uav_combination
+from aeroprim.primitives import rollout_feasibility
 
 
 @pytest.fixture(scope="module")
@@ -41,12 +42,14 @@ def test_the_combined_trajectory_is_the_weighted_sum_of_the_retimed_ones(fig8: U
 
 def test_combination_is_no_faster_and_turns_no_harder_than_its_parts(fig8: UAVCombinationResult) -> None:
     """|sum alpha_i v_i| <= max_i |v_i| (triangle inequality): limits met by both parts hold for the blend."""
-    parts = [Feasibility.of(r) for r in fig8.retimed_rollouts]
+    parts = [rollout_feasibility(r, "uav2d", state_names=STATE_NAMES) for r in fig8.retimed_rollouts]
     comb = fig8.feasibility[-1]
-    assert comb.max_speed <= max(p.max_speed for p in parts) + 1e-12
-    assert comb.max_turn_rate <= max(p.max_turn_rate for p in parts) + 1e-12
+    for kind in ("speed", "turn_rate"):
+        assert comb.check(kind).maximum <= max(p.check(kind).maximum for p in parts) + 1e-12
     # the nonholonomic residual stays of the order of the parts' (imitation error, not the combination)
-    assert comb.max_lateral_velocity <= 1.5 * max(f.max_lateral_velocity for f in fig8.feasibility[:2])
+    lateral = [f.check("lateral_velocity").maximum for f in fig8.feasibility]
+    assert lateral[-1] <= 1.5 * max(lateral[:2])
+    assert len(fig8.summary()["feasibility"]) == 3
 
 
 def test_mpc_tracks_the_combined_trajectory(fig8: UAVCombinationResult) -> None:

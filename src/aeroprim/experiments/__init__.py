@@ -3,7 +3,7 @@
 - Figure 4: :func:`helicopter_figure4` -> :class:`HelicopterFigure4Result`.
 - Figures 6 and 9: :func:`figure6_point_stabilization`, :func:`uav_demonstrations`, :func:`figure9_tracking`,
   :func:`figure9_from_rollout` -> :class:`Figure6Result`, :class:`Figure9Result`.
-- Figure 8: :func:`uav_combination` -> :class:`UAVCombinationResult` (with :class:`Feasibility`).
+- Figure 8: :func:`uav_combination` -> :class:`UAVCombinationResult` (with :class:`aeroprim.systems.Feasibility`).
 - Figure 7: :func:`figure7_dmp_internals` -> :class:`Figure7Result`.
 - Figures 10-12: :func:`pi2_transfer` -> :class:`PI2TransferResult` (:class:`PrimitiveLearning` per primitive).
 - The whole section 3: :func:`reproduce` -> :class:`ReproduceResult` (figures, :class:`AgreementRow`,
@@ -24,7 +24,7 @@ from aeroprim.experiments._reproduce_types import (
     CertificateEntry,
     FigureOutcome,
 )
-from aeroprim.experiments._uav_combination import Feasibility, UAVCombinationResult, uav_combination
+from aeroprim.experiments._uav_combination import UAVCombinationResult, uav_combination
 from aeroprim.experiments._uav_mpc import (
     DEMONSTRATION_SETTINGS,
     Figure6Result,
@@ -41,7 +41,6 @@ __all__ = [
     "FIGURE_TITLES",
     "AgreementRow",
     "CertificateEntry",
-    "Feasibility",
     "Figure6Result",
     "Figure7Result",
     "Figure9Result",

@@ -88,6 +88,15 @@ class PipelineContext:
         return result
 
 
+def _feasibility(dmps: dict[str, Any], system: str) -> dict[str, Any]:
+    """Per primitive: the one-line verdict (shown in the report) and the full check (kept in results.json)."""
+    from aeroprim.primitives import primitive_feasibility
+
+    verdicts = {name: primitive_feasibility(d, system) for name, d in dmps.items()}
+    return {"feasibility": [f"{name}: {f.summary()}" for name, f in verdicts.items()],
+            "feasibility_detail": {name: f.to_dict() for name, f in verdicts.items()}}
+
+
 def _deg(x: Any) -> Any:
     return np.degrees(np.asarray(x, dtype=np.float64))
 
@@ -102,6 +111,8 @@ def _fig4(ctx: PipelineContext) -> tuple[Any, dict[str, Any]]:
     numbers["demo_fit_rmse_deg"] = _deg(r.demo_fit_rmse)
     numbers["n_basis"] = r.combined.n_basis
     numbers["duration_s"] = r.combined.duration
+    numbers.update(_feasibility({**{f"primitive {i + 1}": d for i, d in enumerate(r.dmps)},
+                                 "combined": r.combined}, "helicopter"))
     return r, numbers
 
 
@@ -135,6 +146,9 @@ def _fig7(ctx: PipelineContext) -> tuple[Any, dict[str, Any]]:
         "weights": r.weights,
         "demo_goal_m": float(r.demo[-1]),
         "duration_s": float(r.t[-1] - r.t[0]),
+        "imitation_rmse": r.fit.rmse,
+        "imitation_error_of": "the stored primitive rolled out from rest on the demonstration's times",
+        **_feasibility({"primitive": r.fit.dmp}, "uav2d"),
     }
     return r, numbers
 
@@ -143,6 +157,8 @@ def _fig8(ctx: PipelineContext) -> tuple[Any, dict[str, Any]]:
     r = ctx.fig8()
     numbers: dict[str, Any] = dict(r.summary())
     numbers["demo_final_states"] = [d[-1] for d in r.demo_states]
+    numbers["feasibility_detail"] = {name: f.to_dict() for name, f in zip(
+        ("primitive 1", "primitive 2", "combined"), r.feasibility, strict=False)}
     return r, numbers
 
 
@@ -182,7 +198,8 @@ def _fig10(ctx: PipelineContext) -> tuple[Any, dict[str, Any]]:
     p = r.primitives[0]
     numbers = {"goal": p.goal, "source": r.source, **_learning_numbers(p.learning),
                "final_state_initial": p.y_initial[-1], "final_state_learned": p.y_learned[-1],
-               "duration_s": float(p.t[-1])}
+               "duration_s": float(p.t[-1]),
+               **_feasibility({"initial": p.learning.initial_dmp, "learned": p.learning.dmp}, "uav2d")}
     return r, numbers
 
 
@@ -204,6 +221,9 @@ def _fig12(ctx: PipelineContext) -> tuple[Any, dict[str, Any]]:
     numbers["combined_goal"] = r.from_learned.dmp.goal
     numbers["curve_from_learned"] = r.from_learned.curve
     numbers["curve_from_unlearned"] = r.from_unlearned.curve
+    numbers.update(_feasibility({"learned primitives combined": r.from_learned.initial_dmp,
+                                 "that combination learned further": r.from_learned.dmp,
+                                 "imitations combined, then learned": r.from_unlearned.dmp}, "uav2d"))
     return r, numbers
 
 

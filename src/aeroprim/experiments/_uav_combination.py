@@ -8,9 +8,10 @@ alpha-weighted by default); with the shared start the combined trajectory is the
 sum of the two retimed trajectories.
 
 Each primitive's goal is the MPC's target (the flight stops within 1 cm of it; ``goal_from="demonstration"``
-keeps the last flown state instead). The result reports what Figure 8 draws and how feasible the combination
-is for the unicycle (eq. 34): its speed and turn rate against the MPC's limits, and the nonholonomic residual
-``|x' sin(beta) - y' cos(beta)|`` (zero for a path the vehicle can fly exactly).
+keeps the last flown state instead). The result reports what Figure 8 draws and how feasible the primitives and
+the combination are for the unicycle (eq. 34; :func:`aeroprim.systems.check_feasibility`): speed and turn rate
+against the MPC's limits, and the lateral velocity ``-x' sin(beta) + y' cos(beta)`` (zero for a path the vehicle
+can fly exactly).
 """
 
 from __future__ import annotations
@@ -25,9 +26,10 @@ from numpy.typing import ArrayLike, NDArray
 
 from aeroprim._checks import check_array, check_choice, check_int, check_positive, check_probability_simplex
 from aeroprim._errors import ShapeError
-from aeroprim.primitives import DMP, FORMULATIONS, DMPParams, Rollout, combine_parallel, fit_dmp
+from aeroprim.primitives import DMP, FORMULATIONS, DMPParams, Rollout, combine_parallel, fit_dmp, rollout_feasibility
+from aeroprim.systems import Feasibility
 
-__all__ = ["Feasibility", "UAVCombinationResult", "uav_combination"]
+__all__ = ["UAVCombinationResult", "uav_combination"]
 
 logger = logging.getLogger(__name__)
 
@@ -35,35 +37,6 @@ FloatArray = NDArray[np.float64]
 GOALS: tuple[tuple[float, float, float], ...] = ((1.0, 1.0, 0.0), (1.5, 1.5, 0.0))
 STATE_NAMES = ("x", "y", "beta")
 UNITS = ("m", "m", "rad")
-
-
-@dataclass(frozen=True)
-class Feasibility:
-    """How well a (combined) trajectory suits the unicycle.
-
-    Attributes
-    ----------
-    max_speed : float
-        ``max |(x', y')|`` in m/s (the MPC allows 0.6).
-    max_turn_rate : float
-        ``max |beta'|`` in rad/s (the MPC allows pi/4).
-    max_lateral_velocity : float
-        ``max |x' sin(beta) - y' cos(beta)|`` in m/s: the sideways slip the path would need (0 when flyable).
-    """
-
-    max_speed: float
-    max_turn_rate: float
-    max_lateral_velocity: float
-
-    @classmethod
-    def of(cls, ro: Rollout) -> Feasibility:
-        """Measure a rollout of ``(x, y, beta)``."""
-        assert ro.yd is not None
-        y, yd = np.asarray(ro.y), np.asarray(ro.yd)
-        lateral = yd[:, 0] * np.sin(y[:, 2]) - yd[:, 1] * np.cos(y[:, 2])
-        return cls(max_speed=float(np.max(np.hypot(yd[:, 0], yd[:, 1]))),
-                   max_turn_rate=float(np.max(np.abs(yd[:, 2]))),
-                   max_lateral_velocity=float(np.max(np.abs(lateral))))
 
 
 @dataclass(frozen=True, eq=False)
@@ -94,8 +67,8 @@ class UAVCombinationResult:
         ``max |combined_rollout.y - sum alpha_i retimed_rollouts[i].y|`` (rounding for a shared start).
     imitation_rmse : ndarray, shape (2, 3)
         Each stored primitive rolled out from rest against its demonstration, per dimension.
-    feasibility : tuple of Feasibility
-        Of the two primitives' rollouts and of the combination, in that order.
+    feasibility : tuple of aeroprim.systems.Feasibility
+        Of the primitives' rollouts and of the combination, in that order, against the uav2d's limits.
     provenance : tuple of dict
         Per primitive: how its demonstration was made (the MPC setup and outcome, or the synthetic path).
     tracking : object or None
@@ -131,9 +104,12 @@ class UAVCombinationResult:
             "durations": [d.duration for d in self.primitives],
             "combined_duration": self.combined.duration,
             "imitation_rmse": self.imitation_rmse.tolist(),
-            "max_speed": [f.max_speed for f in self.feasibility],
-            "max_turn_rate": [f.max_turn_rate for f in self.feasibility],
-            "max_lateral_velocity": [f.max_lateral_velocity for f in self.feasibility],
+            "max_speed": [f.check("speed").maximum for f in self.feasibility],
+            "max_turn_rate": [f.check("turn_rate").maximum for f in self.feasibility],
+            "max_lateral_velocity": [f.check("lateral_velocity").maximum for f in self.feasibility],
+            "feasibility": [f"{name}: {f.summary()}" for name, f in zip(
+                [*(f"primitive {i + 1}" for i in range(len(self.primitives))), "combined"], self.feasibility,
+                strict=True)],
         }
 
 
@@ -237,7 +213,7 @@ def uav_combination(
         final_error=float(np.linalg.norm(ro.y[-1] - combined.goal)),
         weighted_sum_error=float(np.max(np.abs(ro.y - weighted))),
         imitation_rmse=np.vstack(rmse),
-        feasibility=(*(Feasibility.of(r) for r in rollouts), Feasibility.of(ro)),
+        feasibility=tuple(rollout_feasibility(r, "uav2d", state_names=STATE_NAMES) for r in (*rollouts, ro)),
         provenance=tuple(provenance), tracking=tracking,
     )
     logger.info("Figure 8: combined goal %s, final error %.3g m", result.combined_goal.tolist(), result.final_error)
