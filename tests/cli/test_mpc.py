@@ -6,6 +6,7 @@ import json
 from pathlib import Path
 
 import numpy as np
+import pytest
 from typer.testing import CliRunner
 
 from aeroprim.cli import app
@@ -93,3 +94,18 @@ def test_default_reaches_a_goal_the_paper_misses_and_a_miss_is_said_on_stderr(tm
     assert "not reached" in res.stderr and "--max-time" in res.stderr and "--preset default" in res.stderr
     with np.load(out, allow_pickle=False) as d:
         assert json.loads(str(d["metadata_json"]))["reached"] is False
+
+
+def test_track_reports_final_state_error_and_reached(tmp_path: Path) -> None:
+    demo = tmp_path / "demo.npz"
+    assert runner.invoke(app, ["mpc", "stabilize", "--goal", "1,1,0", "--out", str(demo)]).exit_code == 0
+    res = runner.invoke(app, ["mpc", "track", str(demo), "--extra-time", "2", "--json"])
+    assert res.exit_code == 0, res.output
+    data = json.loads(res.stdout)
+    with np.load(demo, allow_pickle=False) as d:
+        end = d["y"][-1]
+    np.testing.assert_allclose(data["reference_end"], end)
+    assert data["final_error"] == pytest.approx(np.linalg.norm(np.array(data["final_state"]) - end))
+    assert data["reached"] is (data["final_error"] <= 1e-2)
+    res = runner.invoke(app, ["mpc", "track", str(demo), "--goal-tolerance", "1e-9", "--json"])
+    assert json.loads(res.stdout)["reached"] is False

@@ -24,8 +24,8 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 from typer.testing import CliRunner
 
-import aeroprim.cli._mpc as cli_mpc
-import aeroprim.cli._simulate as cli_simulate
+import aeroprim.control as control
+import aeroprim.control.mpc as control_mpc
 import aeroprim.io as aio
 import aeroprim.library._build as library_build
 import aeroprim.primitives as prim
@@ -41,7 +41,8 @@ def _stop(*args: Any, **kwargs: Any) -> Any:
     raise _Validated
 
 
-_ENGINES = [(cli_mpc, "stabilize"), (cli_mpc, "track_reference"), (cli_simulate, "track"),
+# the CLI imports its engines when a command runs (fast start-up), so they are replaced where they live
+_ENGINES = [(control_mpc, "stabilize"), (control_mpc, "track_reference"), (control, "track"),
             (library_build, "_client")]  # a library build stops where it would start its Dask cluster
 
 

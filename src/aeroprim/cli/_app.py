@@ -11,8 +11,11 @@ import sys
 from typing import Any
 
 import typer
-from typer._click.core import Context
-from typer.core import TyperGroup
+import typer.main
+from typer._click.core import Command, Context
+from typer._click.exceptions import UsageError
+from typer._click.formatting import HelpFormatter
+from typer.core import TyperCommand, TyperGroup
 
 from aeroprim import __version__
 from aeroprim._errors import AeroprimError
@@ -35,6 +38,44 @@ _COMMAND_MODULES: tuple[str, ...] = (
     # one line per CLI module, e.g. "aeroprim.cli._mpc",
 )
 
+#: Top-level commands loaded on first use, in help order: name -> (module, one-line help). A module in
+#: ``_COMMAND_MODULES`` that is not listed here is imported at start-up (slower, but always works).
+_LAZY: dict[str, tuple[str, str]] = {
+    "imitate": ("aeroprim.cli._imitate", "Imitate a demonstration with a DMP; report the imitation error."),
+    "rollout": ("aeroprim.cli._imitate", "Roll a primitive out (optionally to a new goal, start, duration)."),
+    "learn": ("aeroprim.cli._learn", "Improve a stored primitive with PI^2 (a new revision)."),
+    "certify": ("aeroprim.cli._certify", "Certify contraction: rate, metric, region and margins."),
+    "reproduce": ("aeroprim.cli._reproduce", "Reproduce the paper's section 3: figures, agreement table."),
+    "combine": ("aeroprim.cli._library", "Combine stored primitives in parallel (eq. 25)."),
+    "synthesize": ("aeroprim.cli._library", "Synthesize a maneuver to a new goal from the library."),
+    "sequence": ("aeroprim.cli._library", "Chain stored primitives serially and store the sequence."),
+    "mpc": ("aeroprim.cli._mpc", "Model predictive control of the 2D UAV (CasADi + IPOPT)."),
+    "demos": ("aeroprim.cli._demos", "Inspect demonstration files and find maneuvers in them."),
+    "simulate": ("aeroprim.cli._simulate", "Fly a primitive on a vehicle model and report the tracking."),
+    "library": ("aeroprim.cli._library", "The maneuver library: list, show, remove, export, import."),
+}
+
+
+class _Listed(TyperCommand):
+    """A lazily loaded command as the top-level help lists it (name and one line; never invoked)."""
+
+
+def _plain_flags(cmd: Command) -> Command:
+    """Show on/off options as plain flags in help (``--json``, not ``--json <bool>``), sub-commands included."""
+    for param in [*cmd.params, cmd.get_help_option(Context(cmd))]:
+        if param is not None and getattr(param, "is_flag", False) and param.metavar is None:
+            param.metavar = ""
+    for sub in getattr(cmd, "_loaded" if isinstance(cmd, _Group) else "commands", {}).values():
+        _plain_flags(sub)
+    return cmd
+
+
+def _load_module(module: str) -> dict[str, Command]:
+    """The click commands that ``module.register`` adds, by name."""
+    scratch = typer.Typer(add_completion=False)
+    importlib.import_module(module).register(scratch)
+    return {name: _plain_flags(cmd) for name, cmd in typer.main.get_group(scratch).commands.items()}
+
 
 #: Exit code of a command ended by Ctrl-C (128 + SIGINT), as shells report it.
 EXIT_INTERRUPTED = 130
@@ -55,8 +96,59 @@ def _interrupt() -> typer.Exit:
 
 
 class _Group(TyperGroup):
-    """Turns aeroprim's errors (and missing files) into one line on stderr and exit code 2; Ctrl-C into one
-    line and exit code 130; a closed output pipe (``| head``) into a quiet exit 0."""
+    """Loads sub-commands on first use; turns aeroprim's errors (and missing files) into one line on stderr and
+    exit code 2, Ctrl-C into one line and exit code 130, a closed output pipe (``| head``) into a quiet exit 0."""
+
+    def __init__(self, *args: Any, **kwargs: Any) -> None:
+        self._loaded: dict[str, Command] = {}
+        self._listing = False
+        super().__init__(*args, **kwargs)
+
+    @property  # type: ignore[override]
+    def commands(self) -> dict[str, Command]:
+        """Every sub-command, all modules loaded (for introspection; the group itself loads on demand)."""
+        for name in _LAZY:
+            self._load(name)
+        return self._loaded
+
+    @commands.setter
+    def commands(self, value: Any) -> None:
+        self._loaded.update(dict(value))
+
+    def add_command(self, cmd: Command, name: str | None = None) -> None:
+        self._loaded[name or cmd.name or ""] = cmd
+
+    def _load(self, name: str) -> Command | None:
+        if name not in self._loaded and name in _LAZY:
+            for found, cmd in _load_module(_LAZY[name][0]).items():
+                self._loaded.setdefault(found, cmd)
+        return self._loaded.get(name)
+
+    def list_commands(self, ctx: Context) -> list[str]:
+        return [*_LAZY, *(n for n in self._loaded if n not in _LAZY)]
+
+    def get_command(self, ctx: Context, cmd_name: str) -> Command | None:
+        if self._listing and cmd_name in _LAZY and cmd_name not in self._loaded:
+            return _Listed(cmd_name, help=_LAZY[cmd_name][1])
+        return self._load(cmd_name)
+
+    def format_help(self, ctx: Context, formatter: HelpFormatter) -> None:
+        _plain_flags(self)
+        self._listing = True
+        try:
+            super().format_help(ctx, formatter)
+        finally:
+            self._listing = False
+
+    def resolve_command(self, ctx: Context, args: list[str]) -> Any:
+        name = args[0] if args else ""
+        if name not in self._loaded and name not in _LAZY:
+            import difflib
+
+            close = difflib.get_close_matches(name, self.list_commands(ctx))
+            hint = f" Did you mean {', '.join(repr(c) for c in close)}?" if close else ""
+            raise UsageError(f"No such command {name!r}.{hint}", ctx)
+        return super().resolve_command(ctx, args)
 
     def invoke(self, ctx: Context) -> Any:
         try:
@@ -119,7 +211,8 @@ def _root(
 
 
 for _module in _COMMAND_MODULES:
-    importlib.import_module(_module).register(app)
+    if _module not in {m for m, _ in _LAZY.values()}:
+        importlib.import_module(_module).register(app)
 
 
 def _ascii_safe_streams() -> None:

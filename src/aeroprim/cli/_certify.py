@@ -6,10 +6,8 @@ import logging
 from pathlib import Path
 from typing import Any
 
-import numpy as np
 import typer
 
-from aeroprim._checks import check_choice
 from aeroprim._errors import UnknownNameError, ValidationError
 from aeroprim.cli._names import library_path, looks_like_path, stored_name
 from aeroprim.cli._output import emit_json, print_mapping
@@ -23,6 +21,8 @@ SYSTEM_TARGETS = ("dmp", "uav2d")
 
 
 def _uav_certificate(kappa: float, metric: str) -> Any:
+    import numpy as np
+
     from aeroprim.analysis import certify_closed_loop
     from aeroprim.control import Reference, UnicycleIOLGains, UnicycleIOLinearization
     from aeroprim.systems import get_system
@@ -71,6 +71,7 @@ def register(app: typer.Typer) -> None:
         as_json: bool = typer.Option(False, "--json", help="Print one JSON object."),
     ) -> None:
         """Certify contraction: rate, metric, method, region and margins, or why there is none."""
+        from aeroprim._checks import check_choice
         from aeroprim.analysis import certify_dmp
 
         check_choice(metric, "metric", ("auto", "jordan", "identity", "search"))
@@ -100,6 +101,7 @@ def register(app: typer.Typer) -> None:
             return flown.certificate
 
         source: str
+        stored_revision: int | None = None
         if library is not None:
             from aeroprim.library import open_library
 
@@ -107,13 +109,15 @@ def register(app: typer.Typer) -> None:
                 record = lib.get(target)
                 cert = certify_primitive(record.dmp)
                 if store:
-                    lib.update(target, certificate=cert.to_dict())
-                    log.info("stored the certificate of %s in %s", target, library)
+                    stored = lib.update(target, certificate=cert.to_dict())
+                    stored_revision = stored.revision
+                    typer.echo(f"aeroprim: stored the certificate as revision {stored.revision} of {target} "
+                               f"(revision {record.revision} is kept)", err=True)
             source = f"library:{target}"
         elif Path(target).is_file():
-            from aeroprim.primitives import load_dmp
+            from aeroprim.cli._primitive_file import read_primitive
 
-            cert = certify_primitive(load_dmp(target))
+            cert = certify_primitive(read_primitive(target))
             source = str(target)
         elif system is not None:
             raise UnknownNameError(
@@ -136,8 +140,11 @@ def register(app: typer.Typer) -> None:
         if system is not None:
             source += f" flown on {system}"
         payload = {**cert.to_dict(), "margin": cert.margin, "target": source, "why_not": why_not}
+        if stored_revision is not None:
+            payload["stored_revision"] = stored_revision
         if as_json:
             emit_json(payload)
         else:
             print_mapping(f"contraction certificate: {source}",
-                          {**cert.summary(), "why_not": why_not or None, "notes": cert.notes})
+                          {**cert.summary(), "why_not": why_not or None, "notes": cert.notes,
+                           "stored_revision": stored_revision})

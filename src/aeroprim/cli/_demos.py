@@ -4,14 +4,15 @@ from __future__ import annotations
 
 from dataclasses import asdict
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import typer
-from rich.table import Table
 
 from aeroprim._errors import UnknownNameError
 from aeroprim.cli._output import console, emit_json, print_mapping
-from aeroprim.io import TopicInfo, find_maneuvers, load_demonstration, summarize_ulog
+
+if TYPE_CHECKING:  # the readers (numpy, pyulog) are imported when a command runs, not at start-up
+    from aeroprim.io import TopicInfo
 
 __all__ = ["register"]
 
@@ -46,6 +47,10 @@ def list_cmd(
     json_out: bool = _JSON,
 ) -> None:
     """List the topics of a ULog file: instances, fields, rates, time spans (s since log start), NaN counts."""
+    from rich.table import Table
+
+    from aeroprim.io import summarize_ulog
+
     summary = summarize_ulog(log)
     topics = summary.topics
     if topic is not None:
@@ -130,6 +135,10 @@ def segment_cmd(
 
     Each maneuver's window (s of the file's clock) can be given to ``aeroprim imitate --window``.
     """
+    from rich.table import Table
+
+    from aeroprim.io import find_maneuvers, load_demonstration
+
     demo = load_demonstration(
         path, topic=topic, fields=[field], window=window, nan_policy=nan_policy, instance=instance
     )

@@ -5,26 +5,17 @@ from __future__ import annotations
 import io
 import logging
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
-import numpy as np
 import typer
 
-from aeroprim._atomic import write_npz_atomic
-from aeroprim._checks import check_choice
 from aeroprim.cli._feasibility import feasibility_entry
 from aeroprim.cli._names import library_path, preflight_name, resolve_primitive
 from aeroprim.cli._output import check_finite_result, emit_json, parse_vector, print_mapping
 from aeroprim.cli._paths import check_output, staged_output, write_text_atomic
-from aeroprim.primitives import (
-    FIT_METHODS,
-    FORMULATIONS,
-    DMPParams,
-    FitResult,
-    aim_at,
-    fit_dmp,
-    save_dmp,
-)
+
+if TYPE_CHECKING:  # numpy and the primitives are imported when a command runs, not at start-up
+    from aeroprim.primitives import FitResult
 
 __all__ = ["register"]
 
@@ -32,6 +23,9 @@ log = logging.getLogger(__name__)
 
 #: ``imitate`` warns when the relative imitation error of some dimension is above this (10%).
 RELATIVE_RMSE_WARNING = 0.10
+
+#: ``aeroprim.primitives.FORMULATIONS``, spelled out so that ``--help`` need not import numpy (a test compares).
+FORMULATION_NAMES = ("ijspeert2013", "perk2022")
 
 
 def imitation_summary(fit: FitResult) -> dict[str, Any]:
@@ -51,7 +45,7 @@ def imitation_summary(fit: FitResult) -> dict[str, Any]:
 def imitate(
     path: Path = typer.Argument(..., help="Demonstration: a PX4 ULog (.ulg), CSV or NPZ file."),
     n_basis: int = typer.Option(30, "--n-basis", help="Number of basis functions."),
-    formulation: str = typer.Option("ijspeert2013", help=f"DMP formulation: {', '.join(FORMULATIONS)}."),
+    formulation: str = typer.Option("ijspeert2013", help=f"DMP formulation: {', '.join(FORMULATION_NAMES)}."),
     fit_method: str = typer.Option(
         "trajectory", "--fit", help="Fit the rollout from rest (trajectory) or the forcing term (forcing)."
     ),
@@ -74,7 +68,11 @@ def imitate(
     json_out: bool = typer.Option(False, "--json", help="Print one JSON object."),
 ) -> None:
     """Imitate a demonstration with a DMP and report the imitation error."""
+    import numpy as np
+
+    from aeroprim._checks import check_choice
     from aeroprim.io import intended_goal, load_demonstration
+    from aeroprim.primitives import FIT_METHODS, FORMULATIONS, DMPParams, aim_at, fit_dmp, save_dmp
 
     check_choice(formulation, "formulation", FORMULATIONS)
     check_choice(fit_method, "--fit", FIT_METHODS)
@@ -143,7 +141,8 @@ def imitate(
     if json_out:
         emit_json(result)
     else:
-        print_mapping(f"imitation of {path.name}", {**result, "feasibility": feasibility["summary"]})
+        print_mapping(f"imitation of {path.name}", {**result, "feasibility": feasibility["summary"]},
+                      state_units=fit.dmp.units)
 
 
 def rollout(
@@ -166,6 +165,10 @@ def rollout(
     json_out: bool = typer.Option(False, "--json", help="Print one JSON object."),
 ) -> None:
     """Roll a stored primitive out (optionally to a new goal, start or duration)."""
+    import numpy as np
+
+    from aeroprim._atomic import write_npz_atomic
+
     target = None if out is None else check_output(out, "--out", force=force, library=library_path(library),
                                                    suffixes=(".npz", ".csv"))
     dmp, _, rec = resolve_primitive(primitive, library)  # a stored name first, then a file
@@ -201,7 +204,7 @@ def rollout(
         emit_json(result)
     else:
         print_mapping(f"rollout of {Path(primitive).name}",
-                      {**result, "feasibility": result["feasibility"]["summary"]})
+                      {**result, "feasibility": result["feasibility"]["summary"]}, state_units=dmp.units)
 
 
 def register(app: typer.Typer) -> None:

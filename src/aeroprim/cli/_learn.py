@@ -8,7 +8,6 @@ from typing import Any
 
 import typer
 
-from aeroprim._checks import check_choice
 from aeroprim._errors import ValidationError
 from aeroprim.cli._output import emit_json, parse_vector, print_mapping
 
@@ -54,6 +53,7 @@ def learn_command(
     json_out: bool = typer.Option(False, "--json", help="Print one JSON object."),
 ) -> None:
     """Improve a stored primitive with PI^2; the new weights become a new revision (the old one is kept)."""
+    from aeroprim._checks import check_choice
     from aeroprim.cli._feasibility import feasibility_entry
     from aeroprim.learning import Eq47Cost, PI2Settings, ScaledEq47Cost, ViaPointCost, WithLimits, learn
     from aeroprim.library import open_library

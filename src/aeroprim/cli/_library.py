@@ -8,10 +8,8 @@ from pathlib import Path
 from typing import Any
 
 import typer
-from rich.table import Table
 
-from aeroprim._checks import check_positive
-from aeroprim._errors import IncompatibleError, ValidationError
+from aeroprim._errors import DuplicateNameError, IncompatibleError, ValidationError
 from aeroprim.cli._feasibility import feasibility_entry
 from aeroprim.cli._names import library_path
 from aeroprim.cli._output import console, emit_json, parse_vector, print_mapping
@@ -39,6 +37,8 @@ def _duration(text: str | None) -> float | str | None:
     if text is None or text in ("max", "min", "weighted"):
         return text
     try:
+        from aeroprim._checks import check_positive
+
         return check_positive(float(text), "--duration")
     except ValueError:
         raise ValidationError(f"--duration: expected seconds, 'max', 'min' or 'weighted', got {text!r}") from None
@@ -60,6 +60,8 @@ def list_cmd(
     if json_out:
         emit_json({"library": str(path), "primitives": prims, "sequences": seqs})
         return
+    from rich.table import Table
+
     table = Table(title=f"maneuver library {path}")
     for col in ("name", "rev", "system", "goal", "duration [s]", "basis", "created"):
         table.add_column(col)
@@ -97,8 +99,20 @@ def show_cmd(
     if json_out:
         emit_json(info)
     else:
-        print_mapping(f"{name}", {**info, "feasibility": info["feasibility"]["summary"]} if "feasibility" in info
-                      else info)
+        shown = {k: v for k, v in info.items() if k != "history"}
+        if "feasibility" in shown:
+            shown["feasibility"] = shown["feasibility"]["summary"]
+        units = shown.get("units") if isinstance(shown.get("units"), (list, tuple)) else None
+        print_mapping(f"{name}", shown, state_units=units)
+        if "history" in info:
+            from rich.table import Table
+
+            table = Table(title=f"revisions of {name}")
+            for col in ("revision", "created", "learning"):
+                table.add_column(col)
+            for h in info["history"]:
+                table.add_row(str(h["revision"]), str(h["created"] or ""), "yes" if h["has_learning"] else "no")
+            console.print(table)
 
 
 @library_app.command("remove")
@@ -145,26 +159,34 @@ def export_cmd(
 
 @library_app.command("import")
 def import_cmd(
-    path: Path = typer.Argument(..., help="A file written by `aeroprim library export`."),
+    path: Path = typer.Argument(..., help="A file from `aeroprim library export` or `aeroprim imitate --out`."),
     name: str | None = typer.Option(None, help="Store under this name (default: the exported one)."),
     library: Path | None = _lib_opt(),
     json_out: bool = _json_opt(),
 ) -> None:
     """Import a primitive exported from another library."""
-    from aeroprim.library import import_primitive, open_library
+    from aeroprim.cli._primitive_file import read_record
+    from aeroprim.library import open_library
 
-    rec = import_primitive(path)
+    rec = read_record(path)
     meta = {**rec.metadata, "imported_from": {
         "path": str(path), "sha256": hashlib.sha256(path.read_bytes()).hexdigest(), "name": rec.name,
         "revision": rec.revision, "created": None if rec.created is None else rec.created.isoformat()}}
     with open_library(library) as lib:
-        stored = lib.add(name or rec.name, rec.dmp, system=rec.system, provenance=rec.provenance,
-                         learning=rec.learning, certificate=rec.certificate, metadata=meta)
+        try:
+            stored = lib.add(name or rec.name, rec.dmp, system=rec.system, provenance=rec.provenance,
+                             learning=rec.learning, certificate=rec.certificate, metadata=meta)
+        except DuplicateNameError as exc:
+            raise DuplicateNameError(f"{exc}; pass --name NEW to import it under another name") from None
     result = {"name": stored.name, "revision": stored.revision, "system": stored.system, "source": str(path)}
     if json_out:
         emit_json(result)
     else:
         print_mapping(f"imported {stored.name}", result)
+
+
+#: The library's retiming hint in the command line's terms.
+_RETIME_HINT = "pass --duration max, min, weighted or SECONDS to retime them"
 
 
 def combine(
@@ -186,7 +208,10 @@ def combine(
         systems = sorted({r.system for r in recs})
         if len(systems) > 1:
             raise IncompatibleError(f"names: primitives of different systems {systems} cannot be combined")
-        dmp = combine_parallel([r.dmp for r in recs], a, duration=_duration(duration))  # type: ignore[arg-type]
+        try:
+            dmp = combine_parallel([r.dmp for r in recs], a, duration=_duration(duration))  # type: ignore[arg-type]
+        except IncompatibleError as exc:
+            raise IncompatibleError(str(exc).replace("pass duration= to retime them", _RETIME_HINT)) from None
         prov = {"combined_from": [{"name": r.name, "revision": r.revision} for r in recs], "alpha": a,
                 "method": "parallel (eq. 25)"}
         stored = lib.add(name, dmp, system=systems[0], provenance=prov)
@@ -196,7 +221,8 @@ def combine(
     if json_out:
         emit_json(result)
     else:
-        print_mapping(f"combined {' + '.join(names)} -> {name}", {**result, "feasibility": feasibility["summary"]})
+        print_mapping(f"combined {' + '.join(names)} -> {name}", {**result, "feasibility": feasibility["summary"]},
+                      state_units=dmp.units)
 
 
 def _state_names(lib: Any, system: str, n_dims: int) -> tuple[str, ...]:
@@ -274,8 +300,8 @@ def synthesize_cmd(
     if json_out:
         emit_json(result)
     else:
-        print_mapping(f"synthesized maneuver to {g.tolist()}",
-                      {**result, "feasibility": result["feasibility"]["summary"]})
+        print_mapping(f"synthesized maneuver to {', '.join(f'{v:.4g}' for v in g)}",
+                      {**result, "feasibility": result["feasibility"]["summary"]}, state_units=res.dmp.units)
 
 
 def sequence(

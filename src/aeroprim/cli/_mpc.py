@@ -4,24 +4,19 @@ from __future__ import annotations
 
 import math
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
-import numpy as np
 import typer
 
-from aeroprim._checks import check_choice
 from aeroprim._errors import DataError
 from aeroprim.cli._names import library_path
 from aeroprim.cli._output import emit_json, option_names, parse_vector, print_mapping
 from aeroprim.cli._paths import check_output
-from aeroprim.control.mpc import (
-    StabilizationResult,
-    TrackingSettings,
-    save_demonstration,
-    stabilize,
-    stabilize_preset,
-    track_reference,
-)
+
+if TYPE_CHECKING:  # the heavy modules (numpy, CasADi) are imported when a command runs, not at start-up
+    import numpy as np
+
+    from aeroprim.control.mpc import StabilizationResult
 
 __all__ = ["register"]
 
@@ -41,6 +36,7 @@ _INTEGRATOR = typer.Option(None, "--integrator", help="Prediction model: rk4 or 
                            "paper euler); the plant stays the preset's.", show_default=False)
 _JSON = typer.Option(False, "--json", help="Print one JSON object.")
 _RESOLUTIONS = ("plant", "mpc")
+_STATE_UNITS = ("m", "m", "rad")
 _RESOLUTION = typer.Option("plant", "--resolution", help="Samples of the saved file: plant (fine) or mpc.")
 
 
@@ -126,6 +122,11 @@ def stabilize_cmd(
     json_out: bool = _JSON,
 ) -> None:
     """Drive the UAV from START to GOAL (point stabilization, the paper's Figure 6)."""
+    import numpy as np
+
+    from aeroprim._checks import check_choice
+    from aeroprim.control.mpc import save_demonstration, stabilize, stabilize_preset
+
     check_choice(resolution, "--resolution", _RESOLUTIONS)
     out = _out_target(out, force)
     fields = _common(dt, horizon, v_max, w_max, bound, integrator)
@@ -158,10 +159,13 @@ def stabilize_cmd(
     if json_out:
         emit_json({**summary, "settings": settings.to_dict()})
     else:
-        print_mapping("MPC point stabilization", summary)
+        print_mapping(f"MPC point stabilization, preset {preset}", {k: v for k, v in summary.items()
+                                                                   if k != "preset"}, state_units=_STATE_UNITS)
 
 
 def _load_reference(path: Path) -> tuple[np.ndarray, np.ndarray, np.ndarray | None]:
+    import numpy as np
+
     if not path.is_file():
         raise FileNotFoundError(f"REFERENCE: no such file: {path}")
     try:
@@ -197,12 +201,19 @@ def track_cmd(
     integrator: str = _INTEGRATOR,
     start: str | None = typer.Option(None, "--start", help="Start state x,y,beta (default: the reference's)."),
     extra_time: float = typer.Option(0.0, "--extra-time", help="Seconds to keep flying after the reference ends."),
+    goal_tolerance: float = typer.Option(1e-2, "--goal-tolerance",
+                                         help="Reached when ||final state - reference end|| <= this."),
     out: Path | None = typer.Option(None, "--out", help="Save the flown trajectory as an NPZ demonstration."),
     resolution: str = _RESOLUTION,
     force: bool = _FORCE,
     json_out: bool = _JSON,
 ) -> None:
     """Follow the trajectory in REFERENCE with tracking MPC (the paper's Figure 9)."""
+    import numpy as np
+
+    from aeroprim._checks import check_choice, check_positive
+    from aeroprim.control.mpc import TrackingSettings, save_demonstration, track_reference
+
     check_choice(resolution, "--resolution", _RESOLUTIONS)
     out = _out_target(out, force)
     t, y, yd = _load_reference(reference)
@@ -211,8 +222,16 @@ def track_cmd(
     x0 = parse_vector(start, "--start", size=3) if start is not None else None
     result = track_reference(t, y, yd, settings, start=x0)
     path = save_demonstration(out, result, resolution=resolution) if out is not None else None
+    goal = result.reference_states[-1]
+    final_error = float(np.linalg.norm(result.states[-1] - goal))
+    tolerance = check_positive(goal_tolerance, "--goal-tolerance")
     summary = {
         "steps": result.steps,
+        "time": float(result.t[-1] - result.t[0]),
+        "final_state": result.states[-1],
+        "reference_end": goal,
+        "final_error": final_error,
+        "reached": final_error <= tolerance,
         "rmse": result.rmse,
         "max_error": result.max_error,
         "position_rmse": result.position_rmse,
@@ -224,7 +243,7 @@ def track_cmd(
     if json_out:
         emit_json({**summary, "settings": settings.to_dict()})
     else:
-        print_mapping("MPC tracking", summary)
+        print_mapping("MPC tracking", summary, state_units=_STATE_UNITS)
 
 
 def register(app: typer.Typer) -> None:

@@ -65,8 +65,8 @@ def resolve_primitive(text: str, library: Path | None) -> tuple[DMP, str, Primit
     FileNotFoundError
         A path (with a separator) that does not exist.
     """
+    from aeroprim.cli._primitive_file import read_primitive
     from aeroprim.library import open_library
-    from aeroprim.primitives import load_dmp
 
     lib_path = library_path(library)
     if not looks_like_path(text):
@@ -79,7 +79,7 @@ def resolve_primitive(text: str, library: Path | None) -> tuple[DMP, str, Primit
             return found.dmp, f"library:{text}", found
     if not Path(text).exists():
         raise FileNotFoundError(f"{text}: no such primitive file")
-    return load_dmp(text), text, None
+    return read_primitive(text), text, None  # an `imitate --out` or a `library export` file
 
 
 def preflight_name(name: str, lib_path: Path) -> None:

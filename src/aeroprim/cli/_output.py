@@ -7,40 +7,56 @@ import math
 import os
 import re
 import sys
-from collections.abc import Iterator, Mapping
+from collections.abc import Iterator, Mapping, Sequence
 from contextlib import contextmanager
 from dataclasses import asdict, is_dataclass
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
-import numpy as np
 import typer
-from rich.console import Console
-from rich.table import Table
 
-from aeroprim._checks import check_array
 from aeroprim._errors import DivergenceError, ValidationError
+
+if TYPE_CHECKING:
+    import numpy as np
+    from rich.console import Console
 
 __all__ = ["check_finite_result", "console", "emit_json", "option_names", "parse_vector", "print_mapping",
            "to_jsonable"]
 
-class QuietPipeConsole(Console):
+
+def _quiet_pipe_console() -> Console:
     """A rich console whose output into a closed pipe (``aeroprim ... | head``) ends the command with exit 0.
 
     (rich's own handling exits with 1, which makes ``set -o pipefail`` scripts fail for an ordinary ``head``.)
     """
+    from rich.console import Console
 
-    def on_broken_pipe(self) -> None:
-        self.quiet = True
-        try:
-            devnull = os.open(os.devnull, os.O_WRONLY)
-            os.dup2(devnull, sys.stdout.fileno())
-        except (OSError, ValueError, AttributeError):
-            pass
-        raise SystemExit(0)
+    class QuietPipeConsole(Console):
+        def on_broken_pipe(self) -> None:
+            self.quiet = True
+            try:
+                devnull = os.open(os.devnull, os.O_WRONLY)
+                os.dup2(devnull, sys.stdout.fileno())
+            except (OSError, ValueError, AttributeError):
+                pass
+            raise SystemExit(0)
+
+    return QuietPipeConsole()
 
 
-console = QuietPipeConsole()
+class _Console:
+    """The rich console, made on first use (importing rich costs start-up time that ``--help`` need not pay)."""
+
+    _console: Console | None = None
+
+    def __getattr__(self, name: str) -> Any:
+        if self._console is None:
+            self._console = _quiet_pipe_console()
+        return getattr(self._console, name)
+
+
+console: Any = _Console()
 
 
 def to_jsonable(value: Any) -> Any:
@@ -48,6 +64,8 @@ def to_jsonable(value: Any) -> Any:
 
     Non-finite floats become ``None`` so that the output is strict JSON.
     """
+    import numpy as np
+
     if is_dataclass(value) and not isinstance(value, type):
         return to_jsonable(asdict(value))
     if isinstance(value, Mapping):
@@ -73,20 +91,18 @@ def emit_json(obj: Mapping[str, Any]) -> None:
     typer.echo(json.dumps(to_jsonable(obj), allow_nan=False))
 
 
-def print_mapping(title: str, obj: Mapping[str, Any]) -> None:
-    """Print a two-column table of scalar entries of ``obj`` for a person."""
+def print_mapping(title: str, obj: Mapping[str, Any], *, state_units: Sequence[str] | None = None,
+                  units: Mapping[str, str] | None = None) -> None:
+    """Print ``obj`` for a person: a two-column table (see :mod:`aeroprim.cli._render`)."""
+    from rich.table import Table
+
+    from aeroprim.cli._render import render_rows
+
     table = Table(title=title, show_header=False)
-    table.add_column("quantity", style="bold")
+    table.add_column("quantity", style="bold", no_wrap=True)
     table.add_column("value")
-    for key, value in obj.items():
-        v = to_jsonable(value)
-        if isinstance(v, float):
-            text = f"{v:.6g}"
-        elif isinstance(v, list) and len(v) > 8:
-            text = f"[{len(v)} values]"
-        else:
-            text = str(v)
-        table.add_row(str(key), text)
+    for label, text in render_rows(obj, state_units, units):
+        table.add_row(label, text)
     console.print(table)
 
 
@@ -100,6 +116,8 @@ def parse_vector(text: str, name: str, *, size: int | None = None) -> np.ndarray
     Spaces around a field are allowed; anything else (an empty field, ``1_0``, non-ASCII digits, ``inf``,
     ``nan``, a number too large for a float) is a :class:`ValidationError` naming ``name`` and the field.
     """
+    from aeroprim._checks import check_array
+
     fields = text.split(",")
     values: list[float] = []
     for i, raw in enumerate(fields):
@@ -123,6 +141,8 @@ def parse_vector(text: str, name: str, *, size: int | None = None) -> np.ndarray
 
 def check_finite_result(arrays: Mapping[str, Any], what: str) -> None:
     """:class:`DivergenceError` if any of ``arrays`` holds a non-finite value (a result is never ``null``)."""
+    import numpy as np
+
     for key, value in arrays.items():
         arr = np.asarray(value, dtype=np.float64)
         bad = ~np.isfinite(arr)

@@ -4,21 +4,25 @@ from __future__ import annotations
 
 import json
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import typer
-from rich.console import Console
-from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
-from rich.table import Table
 
 from aeroprim.cli._output import console, emit_json
-from aeroprim.experiments import ReproduceResult, reproduce
-from aeroprim.plotting import format_value, save_figures, write_report
+
+if TYPE_CHECKING:  # the experiments and matplotlib are imported when the command runs, not at start-up
+    from rich.table import Table
+
+    from aeroprim.experiments import ReproduceResult
 
 __all__ = ["register"]
 
 
 def _summary_table(result: ReproduceResult, written: dict[str, Path]) -> Table:
+    from rich.table import Table
+
+    from aeroprim.plotting import format_value
+
     table = Table(title=f"aeroprim reproduce: {result.headline} "
                         f"({result.seconds:.1f} s, seed {result.seed}{', reduced' if result.reduced else ''})")
     table.add_column("figure", style="bold")
@@ -38,6 +42,12 @@ def _summary_table(result: ReproduceResult, written: dict[str, Path]) -> Table:
 
 
 def _run(out: Path, only: str | None, seed: int, reduced: bool, as_json: bool) -> dict[str, Any]:
+    from rich.console import Console
+    from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
+
+    from aeroprim.experiments import reproduce
+    from aeroprim.plotting import save_figures, write_report
+
     err = Console(stderr=True)
     out.mkdir(parents=True, exist_ok=True)
     library = out / "library.sqlite"

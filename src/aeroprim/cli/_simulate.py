@@ -8,23 +8,17 @@ with dynamic extension (eqs. 43-46) or by the feedforward of eqs. 37-41.
 from __future__ import annotations
 
 import math
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
-import numpy as np
 import typer
 
-from aeroprim._checks import check_choice, check_int, check_positive, check_range
 from aeroprim._errors import ValidationError
 from aeroprim.cli._output import emit_json, option_names, parse_vector, print_mapping
-from aeroprim.control import (
-    ClosedLoopResult,
-    Reference,
-    UnicycleFeedforward,
-    UnicycleIOLGains,
-    UnicycleIOLinearization,
-    track,
-)
-from aeroprim.systems import Unicycle2D, UnicycleParams
+
+if TYPE_CHECKING:  # numpy and the models are imported when a command runs, not at start-up
+    import numpy as np
+
+    from aeroprim.control import ClosedLoopResult, Reference
 
 __all__ = ["register"]
 
@@ -42,6 +36,8 @@ _MAX_CLI_STEPS = 1_000_000
 
 def _check_step(dt: float, duration: float) -> float:
     """``--dt`` as a positive step that fits at least once and at most a million times in ``--duration``."""
+    from aeroprim._checks import check_positive
+
     h, end = check_positive(dt, "--dt"), check_positive(duration, "--duration")
     if h > end:
         raise ValidationError(f"--dt: expected a step no longer than --duration ({end:g} s), got {h:g}")
@@ -52,6 +48,8 @@ def _check_step(dt: float, duration: float) -> float:
 
 def _closed_loop_summary(res: ClosedLoopResult, angles: tuple[str, ...]) -> dict[str, Any]:
     """Peak and final states, RMSE, max error and saturation; angles in degrees (``*_deg`` keys)."""
+    import numpy as np
+
     out: dict[str, Any] = {}
     for i, name in enumerate(res.state_names):
         col = res.x[:, i]
@@ -91,6 +89,7 @@ def helicopter(
     json_out: bool = _JSON,
 ) -> None:
     """Figure 4: two pitch primitives (-5.7 -> 13.7 and -> 20.3 deg, with travel) combined and flown."""
+    from aeroprim._checks import check_int, check_positive, check_range
     from aeroprim.control import HelicopterFLGains
     from aeroprim.experiments._helicopter import check_samples, helicopter_figure4
     from aeroprim.systems import HelicopterParams
@@ -118,6 +117,10 @@ def helicopter(
 
 
 def _uav_reference(goal: np.ndarray, t_move: float, t_end: float, dt: float) -> Reference:
+    import numpy as np
+
+    from aeroprim.control import Reference
+
     t = np.linspace(0.0, t_end, round(t_end / dt) + 1)
     s = np.clip(t / t_move, 0.0, 1.0)
     shape = 10 * s**3 - 15 * s**4 + 6 * s**5
@@ -143,6 +146,12 @@ def uav2d(
     json_out: bool = _JSON,
 ) -> None:
     """Fly the 2D UAV from rest at the origin to a goal along a smooth path."""
+    import numpy as np
+
+    from aeroprim._checks import check_choice, check_positive
+    from aeroprim.control import UnicycleFeedforward, UnicycleIOLGains, UnicycleIOLinearization, track
+    from aeroprim.systems import Unicycle2D, UnicycleParams
+
     check_choice(controller, "--controller", ("iol", "feedforward"))
     g = parse_vector(goal, "--goal", size=2)
     t_move = check_positive(move_time, "--move-time")

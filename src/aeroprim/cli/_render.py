@@ -1,0 +1,124 @@
+"""Human output of the CLI: a two-column rich table per result, readable at 80 columns.
+
+Numbers carry 4 significant digits and their unit; vectors of a few values are written inline with the
+units of the states they belong to; longer arrays are summarized (shape, range, first and last); entries
+that are ``None`` (not applicable) are left out; nested mappings (e.g. ``provenance``) become indented
+rows one level deep, deeper ones are counted (``--json`` has them). ``--json`` prints the same content
+unchanged (``_output.emit_json``); only this rendering differs.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping, Sequence
+from pathlib import Path
+from typing import Any
+
+__all__ = ["UNITS", "format_number", "format_value", "render_rows"]
+
+#: Units of the result keys the commands share (s, ms, ...); per-state vectors use the states' own units.
+UNITS: dict[str, str] = {
+    "time": "s", "duration": "s", "t_end": "s", "dt": "s", "blend": "s", "extra_time": "s",
+    "solve_ms_median": "ms", "solve_ms_max": "ms", "position_rmse": "m", "max_position_error": "m",
+    "final_error": "(norm over x, y in m and beta in rad)", "relative_rmse": "(of the range)",
+    "junction_times": "s",
+}
+
+#: Keys whose values are vectors over the states (rendered with the state units when they are known).
+STATE_VECTORS = frozenset({
+    "start", "goal", "final", "final_state", "combined_goal", "intended_goal", "rmse", "max_error",
+    "final_velocity", "peak", "trough", "max_step_y", "max_step_yd", "max_step_ydd", "nearest",
+})
+
+_INLINE = 6
+#: Nested mappings deeper than this are counted, not listed (provenance metadata, solver settings).
+_MAX_DEPTH = 1
+
+
+def format_number(value: float | int) -> str:
+    """4 significant digits (integers as they are); ``nan``/``inf`` spelled out."""
+    if isinstance(value, bool):
+        return "yes" if value else "no"
+    if isinstance(value, int):
+        return str(value)
+    v = float(value)
+    if not math.isfinite(v):
+        return str(v)
+    text = f"{v:.4g}"
+    return "0" if text == "-0" else text
+
+
+def _flat(value: Any) -> list[Any] | None:
+    """A list of numbers from a (nested) list, tuple or array, or None if it is not numeric."""
+    try:
+        import numpy as np
+
+        arr = np.asarray(value)
+    except Exception:
+        return None
+    if arr.dtype.kind not in "biuf" or arr.size == 0:
+        return None
+    return [arr.shape, arr.ravel().tolist()]
+
+
+def _array_summary(shape: tuple[int, ...], flat: list[float], units: str) -> str:
+    u = f" {units}" if units else ""
+    lo, hi = min(flat), max(flat)
+    first, last = format_number(flat[0]), format_number(flat[-1])
+    return (f"shape {tuple(shape)}, range [{format_number(lo)}, {format_number(hi)}]{u}, "
+            f"first {first}, last {last}")
+
+
+def format_value(key: str, value: Any, state_units: Sequence[str] | None = None,
+                 units: Mapping[str, str] | None = None) -> str:
+    """The text of one result entry (see the module notes); ``units`` overrides :data:`UNITS` by key."""
+    unit = (units or {}).get(key, UNITS.get(key, ""))
+    if isinstance(value, bool):
+        return "yes" if value else "no"
+    if isinstance(value, (int, float)) or (type(value).__module__ == "numpy" and getattr(value, "ndim", 1) == 0):
+        number = value.item() if hasattr(value, "item") else value
+        return format_number(number) + (f" {unit}" if unit else "")
+    if isinstance(value, (str, Path)):
+        return str(value)
+    if isinstance(value, (list, tuple)):
+        if not value:
+            return "none"
+        if all(isinstance(v, str) for v in value):
+            return ", ".join(value)
+        if any(v is None for v in value) and all(v is None or isinstance(v, (int, float)) for v in value):
+            return "(" + ", ".join("-" if v is None else format_number(v) for v in value) + ")"
+    parsed = _flat(value)
+    if parsed is None:
+        return str(value)
+    shape, flat = parsed
+    if len(shape) == 1 and len(flat) <= _INLINE:
+        su = list(state_units or ())
+        if key in STATE_VECTORS and len(su) == len(flat):
+            return "(" + ", ".join(f"{format_number(v)} {u}".rstrip() for v, u in zip(flat, su, strict=True)) + ")"
+        return "(" + ", ".join(format_number(v) for v in flat) + ")" + (f" {unit}" if unit else "")
+    return _array_summary(shape, flat, unit)
+
+
+def render_rows(obj: Mapping[str, Any], state_units: Sequence[str] | None = None,
+                units: Mapping[str, str] | None = None, indent: int = 0) -> list[tuple[str, str]]:
+    """``(label, text)`` rows of ``obj``: ``None`` left out, nested mappings indented under their key."""
+    rows: list[tuple[str, str]] = []
+    pad = "  " * indent
+    for key, value in obj.items():
+        if value is None:
+            continue
+        label = pad + str(key).replace("_", " ")
+        if isinstance(value, Mapping) and indent >= _MAX_DEPTH:
+            rows.append((label, f"{len(value)} entries (--json shows them)"))
+            continue
+        if isinstance(value, Mapping):
+            sub = render_rows(value, state_units, units, indent + 1)
+            if sub:
+                rows.append((label, ""))
+                rows.extend(sub)
+            continue
+        if isinstance(value, (list, tuple)) and value and all(isinstance(v, Mapping) for v in value):
+            rows.append((label, f"{len(value)} entries"))
+            continue
+        rows.append((label, format_value(str(key), value, state_units, units)))
+    return rows
