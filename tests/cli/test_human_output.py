@@ -76,3 +76,21 @@ def test_hints_name_cli_options_and_one_file_format_is_read_everywhere(made: dic
     assert runner.invoke(app, ["library", "import", exported, "--name", "a2", *lib]).exit_code == 0
     res = runner.invoke(app, ["library", "import", bare, "--name", "a3", *lib, "--json"])
     assert res.exit_code == 0, res.output
+
+
+def test_imitate_says_what_it_repaired(tmp_path: Path) -> None:
+    import json
+
+    import numpy as np
+
+    t = np.linspace(0.0, 2.0, 201)
+    t = np.insert(t, 50, t[50])  # one duplicate timestamp at 0.5 s
+    path = tmp_path / "dup.npz"
+    np.savez(path, t=t, y=np.stack([np.sin(t), np.cos(t)], axis=1))
+    data = json.loads(runner.invoke(app, ["imitate", str(path), "--json"]).stdout)
+    assert data["defects"] == 1 and len(data["repairs"]) == 1
+    rep = data["repairs"][0]
+    assert rep["kind"] == "duplicate_timestamps" and rep["count"] == 1 and rep["t_start"] == pytest.approx(0.5)
+    text = runner.invoke(app, ["imitate", str(path)]).stdout
+    assert "duplicate timestamps" in text and "kept first" in text and "0.5" in text
+    assert max(len(line) for line in text.splitlines()) <= 80

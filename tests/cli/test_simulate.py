@@ -47,5 +47,21 @@ def test_bad_arguments_are_one_line_errors():
     assert res.exit_code == 2 and "--goal" in res.output
     res = runner.invoke(app, ["simulate", "uav2d", "--controller", "pid"])
     assert res.exit_code == 2 and "UnknownNameError" in res.output
-    res = runner.invoke(app, ["simulate", "helicopter", "--target-peak", "30"])
+    res = runner.invoke(app, ["simulate", "helicopter", "--target-peak", "30", "--deg"])
     assert res.exit_code == 2 and "--target-peak: expected a peak between" in res.output
+
+
+def test_angles_are_radians_everywhere_and_degrees_with_deg() -> None:
+    import json
+    import math
+
+    rad = json.loads(runner.invoke(app, ["simulate", "uav2d", "--w-max", str(math.pi / 6), "--heading", "0.1",
+                                         "--json"]).stdout)
+    deg = json.loads(runner.invoke(app, ["simulate", "uav2d", "--w-max", "30", "--heading", str(math.degrees(0.1)),
+                                         "--deg", "--json"]).stdout)
+    assert rad == deg
+    res = runner.invoke(app, ["simulate", "helicopter", "--target-peak", "30", "--deg"])
+    assert res.exit_code == 2 and "--target-peak" in res.output
+    for argv in (["simulate", "uav2d", "--help"], ["mpc", "stabilize", "--help"]):
+        text = " ".join(runner.invoke(app, argv).stdout.split())
+        assert "rad/s" in text and "deg/s)" not in text.replace("(deg/s with --deg)", "")

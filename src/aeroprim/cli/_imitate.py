@@ -136,13 +136,35 @@ def imitate(
         **imitation,
         "feasibility": feasibility,
         "defects": len(demo.report),
+        "repairs": [{"kind": d.kind, "field": d.field, "t_start": d.t_start, "t_end": d.t_end, "count": d.count,
+                     "action": d.action, "detail": d.detail} for d in demo.report],
         "out": str(out) if out is not None else None,
     }
     if json_out:
         emit_json(result)
-    else:
-        print_mapping(f"imitation of {path.name}", {**result, "feasibility": feasibility["summary"]},
-                      state_units=fit.dmp.units)
+        return
+    shown = {k: v for k, v in result.items() if k != "repairs"}
+    print_mapping(f"imitation of {path.name}", {**shown, "feasibility": feasibility["summary"]},
+                  state_units=fit.dmp.units)
+    if demo.report:
+        _print_repairs(demo.report)
+
+
+def _print_repairs(report: Any) -> None:
+    """What was found in the demonstration and what was done about it, one row per defect."""
+    from rich.table import Table
+
+    from aeroprim.cli._output import console
+    from aeroprim.cli._render import format_number
+
+    table = Table(title="what was found in the demonstration and repaired")
+    for col in ("defect", "field", "samples", "times (s)", "action"):
+        table.add_column(col)
+    for d in report:
+        times = format_number(d.t_start) if d.t_start == d.t_end else \
+            f"{format_number(d.t_start)} to {format_number(d.t_end)}"
+        table.add_row(d.kind.replace("_", " "), d.field or "all", str(d.count), times, d.action)
+    console.print(table)
 
 
 def rollout(

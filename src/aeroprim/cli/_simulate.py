@@ -25,6 +25,7 @@ __all__ = ["register"]
 simulate_app = typer.Typer(help="Fly a primitive on a vehicle model and report the tracking.", no_args_is_help=True)
 
 _JSON = typer.Option(False, "--json", help="Print one JSON object.")
+_DEG = typer.Option(False, "--deg", help="Angle options in degrees (radians by default, as everywhere).")
 
 
 def _degrees(values: np.ndarray) -> list[float]:
@@ -77,15 +78,18 @@ def _closed_loop_summary(res: ClosedLoopResult, angles: tuple[str, ...]) -> dict
 
 @simulate_app.command("helicopter")
 def helicopter(
-    target_peak: float = typer.Option(16.7, "--target-peak", help="Peak pitch of the combined reference, deg."),
+    target_peak: float = typer.Option(round(math.radians(16.7), 6), "--target-peak",
+                                      help="Peak pitch of the combined reference, rad (deg with --deg)."),
     duration: float = typer.Option(8.0, "--duration", help="Length of the maneuver, s."),
     dt: float = typer.Option(0.01, "--dt", help="Control and sample step, s."),
     n_basis: int = typer.Option(30, "--n-basis", help="Basis functions per DMP."),
     lambda_alpha: float = typer.Option(4.0, "--lambda-alpha", help="Pitch error rate, 1/s."),
     lambda_phi: float = typer.Option(8.0, "--lambda-phi", help="Roll error rate, 1/s."),
     lambda_gamma: float = typer.Option(1.0, "--lambda-gamma", help="Travel error rate, 1/s."),
-    phi_max: float = typer.Option(30.0, "--phi-max", help="Largest roll the travel loop may ask for, deg."),
+    phi_max: float = typer.Option(round(math.radians(30.0), 6), "--phi-max",
+                                  help="Largest roll the travel loop may ask for, rad (deg with --deg)."),
     v_max: float = typer.Option(24.0, "--v-max", help="Motor voltage bound 0 <= V <= v_max (no reverse thrust), V."),
+    deg: bool = _DEG,
     json_out: bool = _JSON,
 ) -> None:
     """Figure 4: two pitch primitives (-5.7 -> 13.7 and -> 20.3 deg, with travel) combined and flown."""
@@ -96,16 +100,19 @@ def helicopter(
 
     _check_step(dt, duration)
     check_samples(duration, dt, check_int(n_basis, "--n-basis", minimum=2), names=("--duration", "--dt", "--n-basis"))
-    check_range(phi_max, "--phi-max", 0.0, 90.0, inclusive=False)  # degrees here; the gains take radians
+    phi_max_deg = phi_max if deg else math.degrees(phi_max)
+    peak_deg = target_peak if deg else math.degrees(target_peak)
+    check_range(phi_max_deg, "--phi-max", 0.0, 90.0, inclusive=False)  # checked in degrees (up to 90)
     names = {"lambda_alpha": "--lambda-alpha", "lambda_phi": "--lambda-phi", "lambda_gamma": "--lambda-gamma",
-             "target_peak_deg": "--target-peak"}
+             "target_peak_deg": "--target-peak" if deg else "--target-peak (in degrees)"}
     with option_names(names):
         gains = HelicopterFLGains(
-            lambda_alpha=lambda_alpha, lambda_phi=lambda_phi, lambda_gamma=lambda_gamma, phi_max=math.radians(phi_max)
+            lambda_alpha=lambda_alpha, lambda_phi=lambda_phi, lambda_gamma=lambda_gamma,
+            phi_max=math.radians(phi_max_deg)
         )
         params = HelicopterParams(v_max=check_positive(v_max, "--v-max"))
         res = helicopter_figure4(
-            target_peak_deg=target_peak, duration=duration, dt=dt, n_basis=n_basis, gains=gains, params=params
+            target_peak_deg=peak_deg, duration=duration, dt=dt, n_basis=n_basis, gains=gains, params=params
         )
     out: dict[str, Any] = {"system": "helicopter", "scenario": "figure4", **res.summary()}
     out.update(_closed_loop_summary(res.closed_loop, ("alpha", "gamma", "phi")))
@@ -137,12 +144,15 @@ def uav2d(
     dt: float = typer.Option(0.05, "--dt", help="Control step, s."),
     controller: str = typer.Option("iol", "--controller", help="iol (eqs. 43-46) or feedforward (eqs. 37-41)."),
     heading: float | None = typer.Option(
-        None, "--heading", help="Initial heading, deg (default: 0 for iol, the path's direction for feedforward)."
+        None, "--heading", help="Initial heading, rad (deg with --deg; default: 0 for iol, the path's direction "
+        "for feedforward)."
     ),
     kp: float = typer.Option(1.0, "--kp", help="Position gain of eqs. 45-46, 1/s^2."),
     kd: float = typer.Option(2.0, "--kd", help="Velocity gain of eqs. 45-46, 1/s."),
     v_max: float = typer.Option(0.6, "--v-max", help="Airspeed bound |v| <= v_max, m/s."),
-    w_max: float = typer.Option(45.0, "--w-max", help="Turn-rate bound |w| <= w_max, deg/s."),
+    w_max: float = typer.Option(round(math.pi / 4, 6), "--w-max",
+                                help="Turn-rate bound |w| <= w_max, rad/s (deg/s with --deg)."),
+    deg: bool = _DEG,
     json_out: bool = _JSON,
 ) -> None:
     """Fly the 2D UAV from rest at the origin to a goal along a smooth path."""
@@ -158,7 +168,8 @@ def uav2d(
     t_end = check_positive(duration, "--duration")
     if t_end < t_move:
         raise ValidationError(f"--duration: expected at least --move-time ({t_move:g} s), got {t_end:g}")
-    vm, wm = check_positive(v_max, "--v-max"), math.radians(check_positive(w_max, "--w-max"))
+    vm, wm = check_positive(v_max, "--v-max"), check_positive(w_max, "--w-max")
+    wm = math.radians(wm) if deg else wm
     system = Unicycle2D(UnicycleParams(v_min=-vm, v_max=vm, w_min=-wm, w_max=wm))
     ref = _uav_reference(g, t_move, t_end, _check_step(dt, t_end))
     with option_names({"kp1": "--kp", "kp2": "--kp", "kd1": "--kd", "kd2": "--kd"}):
@@ -170,7 +181,7 @@ def uav2d(
     if heading is None:
         beta0 = math.atan2(g[1], g[0]) if controller == "feedforward" else 0.0
     else:
-        beta0 = math.radians(heading)
+        beta0 = math.radians(heading) if deg else heading
     res = track(system, ctrl, ref, [0.0, 0.0, beta0], dt=dt, t_end=t_end)
     out: dict[str, Any] = {"system": "uav2d", "controller": controller, "goal": [float(v) for v in g]}
     out.update(_closed_loop_summary(res, ("beta",)))

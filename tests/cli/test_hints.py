@@ -1,0 +1,61 @@
+"""Every option an error or warning names exists on the command line (checked against the parser)."""
+
+from __future__ import annotations
+
+import re
+from pathlib import Path
+from typing import Any
+
+import typer.main
+from typer.testing import CliRunner
+
+from aeroprim.cli import app
+
+runner = CliRunner()
+
+
+def _options() -> set[str]:
+    found: set[str] = set()
+
+    def walk(cmd: Any) -> None:
+        for p in cmd.params:
+            found.update(o for o in [*getattr(p, "opts", []), *getattr(p, "secondary_opts", [])] if o.startswith("--"))
+        for sub in getattr(cmd, "commands", {}).values():
+            walk(sub)
+
+    walk(typer.main.get_command(app))
+    return found
+
+
+def test_hints_name_existing_options(tmp_path: Path) -> None:
+    lib = str(tmp_path / "lib.sqlite")
+    demos = []
+    for name, goal in (("a", "1,1,0"), ("b", "1.5,1.5,0")):
+        out = str(tmp_path / f"{name}.npz")
+        assert runner.invoke(app, ["mpc", "stabilize", "--goal", goal, "--out", out]).exit_code == 0
+        assert runner.invoke(app, ["imitate", out, "--name", name, "--library", lib]).exit_code == 0
+        demos.append(out)
+    exported = str(tmp_path / "a-export.npz")
+    assert runner.invoke(app, ["library", "export", "a", exported, "--library", lib]).exit_code == 0
+    miss = str(tmp_path / "miss.npz")
+    cases = [
+        ["mpc", "stabilize", "--preset", "paper", "--goal", "1,1,0", "--out", miss],  # warning: not reached
+        ["imitate", miss],  # warning: the demonstration missed its goal
+        ["mpc", "stabilize", "--horizon", "0"],
+        ["mpc", "stabilize", "--goal", "3,0,0"],
+        ["mpc", "stabilize", "--preset", "fast"],
+        ["synthesize", "--system", "uav2d", "--goal", "1.25,1.5,0", "--library", lib],
+        ["synthesize", "--system", "uav2d", "--goal", "1.25,1.25,0", "--hull", "x,z", "--library", lib],
+        ["combine", "a", "b", "--alpha", "0.5,0.5", "--name", "c", "--library", lib],
+        ["library", "import", exported, "--library", lib],
+        ["simulate", "helicopter", "--target-peak", "0.5"],
+    ]
+    known = _options()
+    seen = 0
+    for argv in cases:
+        res = runner.invoke(app, argv)
+        named = set(re.findall(r"(?<![\w-])--[a-z][a-z0-9-]*", res.stderr))
+        assert named <= known, (argv, named - known, res.stderr)
+        seen += len(named)
+        assert "=True" not in res.stderr and "duration=" not in res.stderr, (argv, res.stderr)
+    assert seen >= 10  # the hints do name options
