@@ -93,3 +93,26 @@ def test_integrator_never_evaluates_past_the_grid() -> None:
     out = simulate_batch(f, grid, np.ones(1), substeps=7)
     assert max(seen) == grid[-1] and min(seen) == grid[0]
     assert abs(out[-1, 0] - np.exp(-10.0)) < 1e-8
+
+
+def test_linearization_tube_is_tight_and_sound_on_the_uav_loop() -> None:
+    """Box +-1e-3 around the start, t in [0, 10]: the linearization tube is at most 1.5x the sampled hull
+    (median over time and states; the growth-bound/matrix-measure tubes are 11x and wider) and no sample,
+    integrated by the 3/8 rule (not the tube's RK4), leaves it. The 10^6-sample run is
+    benchmarks/bench_tube.py."""
+    from aeroprim.analysis import linearization_tube
+
+    system, ref, ctrl, x0 = _setup()
+    res = certify_closed_loop(system, ctrl, ref, x0, T)
+    field = res.field
+    lo, hi = res.x[0] - 1e-3, res.x[0] + 1e-3
+    tube = linearization_tube(field.f, field.jac, T, lo, hi)
+    assert tube.method == "linearization" and not tube.rigorous
+    check = validate_tube(tube, field.f, n_trajectories=2000, rng=1, integrator="rk38")
+    assert check.n_trajectories == 2016 and check.n_outside == 0
+    assert 1.0 <= check.median_tightness <= 1.5
+    # the linear part alone is the exact hull of the linearized image of the box: at t = 0 the tube is the box
+    np.testing.assert_allclose(tube.radius[0], 1e-3, rtol=1e-6)
+    old = reachable_tube(field.f, field.jac, T, lo, hi, method="matrix-measure", metric=res.certificate.metric,
+                         rng=0)
+    assert check.median_tightness < 0.5 * validate_tube(old, field.f, n_trajectories=200, rng=1).median_tightness

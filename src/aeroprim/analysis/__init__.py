@@ -10,6 +10,7 @@
 * :func:`certify_flight` — what flies: vehicle + controller tracking a primitive's rollout, with
   :func:`diagnose_closed_loop` saying where and why it is not contracting.
 * :func:`certify_closed_loop` — a model + controller + reference closed loop along its trajectory.
+* :func:`linearization_tube` — a tight tube: the linearization along the reference plus a remainder bound.
 * :func:`reachable_tube` (growth bound, as TIRA) -> :class:`ReachableTube`, checked against
   :class:`StateBox` constraints; :func:`validate_tube` and :func:`pairwise_convergence` measure soundness.
 """
@@ -28,6 +29,7 @@ from aeroprim.analysis._dmp import certify_dmp, combine_certificates, dmp_jacobi
 from aeroprim.analysis._flight import FLIGHT_CONTROLLERS, certify_flight
 from aeroprim.analysis._integrate import simulate_batch
 from aeroprim.analysis._jordan import JordanMetric, jordan_metric
+from aeroprim.analysis._linear_tube import linearization_tube
 from aeroprim.analysis._measures import matrix_measure, metric_transform, normalize_norm, weighted_norm
 from aeroprim.analysis._metric_search import MetricSearchResult, find_metric, spectral_rate_bound
 from aeroprim.analysis._rates import BoxMeasure, TrajectoryMeasure, measure_along, measure_over_box
@@ -69,6 +71,7 @@ __all__ = [
     "dmp_phase_rate",
     "find_metric",
     "jordan_metric",
+    "linearization_tube",
     "matrix_measure",
     "measure_along",
     "measure_over_box",

@@ -12,10 +12,11 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+import scipy.integrate
 from numpy.typing import ArrayLike, NDArray
 
 from aeroprim._checks import check_array, check_choice, check_int, check_rng
-from aeroprim._errors import ShapeError
+from aeroprim._errors import DivergenceError, ShapeError, ValidationError
 from aeroprim.analysis._certificate import ContractionCertificate
 from aeroprim.analysis._integrate import VectorField, simulate_batch
 from aeroprim.analysis._rates import box_corners
@@ -67,6 +68,41 @@ class TubeValidation:
         return self.tightness[-1]
 
 
+def _rk38(f: VectorField, t: FloatArray, x0: FloatArray, substeps: int) -> FloatArray:
+    """Kutta's 3/8-rule (fourth order, other stages than RK4), fixed steps, vectorized; returns (B, N, n)."""
+    out = np.empty((*x0.shape[:-1], t.size, x0.shape[-1]))
+    x = x0.copy()
+    out[..., 0, :] = x
+    for k in range(t.size - 1):
+        grid = np.linspace(t[k], t[k + 1], substeps + 1)
+        for j in range(substeps):
+            s0, s1 = float(grid[j]), float(grid[j + 1])
+            h = s1 - s0
+            k1 = np.asarray(f(x, s0))
+            k2 = np.asarray(f(x + h * k1 / 3.0, s0 + h / 3.0))
+            k3 = np.asarray(f(x + h * (k2 - k1 / 3.0), s0 + 2.0 * h / 3.0))
+            k4 = np.asarray(f(x + h * (k1 - k2 + k3), s1))
+            x = x + (h / 8.0) * (k1 + 3.0 * k2 + 3.0 * k3 + k4)
+        if not np.all(np.isfinite(x)):
+            raise DivergenceError("validate_tube: state left the finite numbers", time=float(t[k + 1]))
+        out[..., k + 1, :] = x
+    return out
+
+
+def _dop853(f: VectorField, t: FloatArray, x0: FloatArray) -> FloatArray:
+    """Integrate a batch (B, n) with SciPy's DOP853 as one system; returns (B, N, n)."""
+    shape = x0.shape
+
+    def rhs(s: float, y: FloatArray) -> FloatArray:
+        return np.asarray(f(y.reshape(shape), float(s)), dtype=np.float64).ravel()
+
+    sol = scipy.integrate.solve_ivp(rhs, (float(t[0]), float(t[-1])), x0.ravel(), method="DOP853", t_eval=t,
+                                    rtol=1e-10, atol=1e-12)
+    if not sol.success:
+        raise DivergenceError(f"validate_tube: DOP853 failed: {sol.message}", time=float(sol.t[-1]))
+    return np.moveaxis(sol.y.reshape(*shape, t.size), -1, -2)
+
+
 def validate_tube(
     tube: ReachableTube,
     f: VectorField,
@@ -76,6 +112,8 @@ def validate_tube(
     substeps: int = 4,
     rtol: float = 1e-6,
     rng: np.random.Generator | int | None = None,
+    integrator: str = "rk4",
+    chunk: int = 100_000,
 ) -> TubeValidation:
     """Simulate trajectories from the tube's initial box (vectorized) and measure soundness and tightness.
 
@@ -93,6 +131,13 @@ def validate_tube(
     rtol : float
         Relative slack on the radius for the integration error of the samples (RK4 on the same grid).
     rng : Generator, int or None
+    integrator : {"rk4", "rk38", "dop853"}
+        ``"rk4"``: the fixed-step RK4 on the tube's grid with ``substeps`` (as the tubes integrate their
+        reference); independent of the tube's own integrator (no disturbance): ``"rk38"``, Kutta's 3/8 rule
+        with ``4 * substeps`` steps per interval (vectorized, for 10^6 samples), or ``"dop853"``, SciPy's
+        adaptive DOP853 (``rtol=1e-10``, ``atol=1e-12``; slow for large batches).
+    chunk : int
+        Trajectories integrated at once (memory bound for large Monte-Carlo runs).
 
     Returns
     -------
@@ -116,7 +161,21 @@ def validate_tube(
             w = wb * (2.0 * gen.random((x0.shape[0], n_int, n)) - 1.0)
         else:
             w = wb * np.where(gen.random((x0.shape[0], n_int, n)) < 0.5, -1.0, 1.0)
-    xs = simulate_batch(f, tube.t, x0, w=w, substeps=substeps)
+    integrator = check_choice(integrator, "integrator", ("rk4", "rk38", "dop853"))
+    if integrator != "rk4" and w is not None:
+        raise ValidationError(f"integrator: {integrator!r} has no disturbance input; use 'rk4' for a tube with w")
+    chunk = check_int(chunk, "chunk", minimum=1)
+    parts = []
+    for start in range(0, x0.shape[0], chunk):
+        block = x0[start : start + chunk]
+        if integrator == "rk4":
+            w_block = None if w is None else w[start : start + chunk]
+            parts.append(simulate_batch(f, tube.t, block, w=w_block, substeps=substeps))
+        elif integrator == "rk38":
+            parts.append(_rk38(f, tube.t, block, 4 * substeps))
+        else:
+            parts.append(_dop853(f, tube.t, block))
+    xs = np.concatenate(parts, axis=0)
     dev = np.abs(xs - tube.center)
     with np.errstate(divide="ignore", invalid="ignore"):
         ratio = np.where(tube.radius > 0, dev / tube.radius, np.where(dev > 1e-12, np.inf, 0.0))
