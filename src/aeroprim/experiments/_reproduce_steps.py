@@ -97,6 +97,22 @@ def _feasibility(dmps: dict[str, Any], system: str) -> dict[str, Any]:
             "feasibility_detail": {name: f.to_dict() for name, f in verdicts.items()}}
 
 
+def _flown(dmps: dict[str, Any], ctx: PipelineContext) -> dict[str, Any]:
+    """Each primitive flown by the UAV under IO linearization: DMP-only and flown cost, tracking error."""
+    from aeroprim.experiments._flight_check import flight_check
+
+    out: dict[str, Any] = {}
+    for name, d in dmps.items():
+        fc = flight_check(d, dt=ctx.pi2().primitives[0].learning.settings.dt)
+        out[f"{name}_dmp_cost"] = fc.dmp_cost
+        out[f"{name}_flown_cost"] = fc.flown_cost
+        out[f"{name}_flown_tracking_rmse_m"] = fc.tracking_rmse
+        out[f"{name}_flown_max_tracking_error_m"] = fc.max_tracking_error
+        out[f"{name}_flown_final_error_m"] = fc.final_error
+        out[f"{name}_flown_heading_rmse_rad"] = fc.heading_rmse
+    return out
+
+
 def _deg(x: Any) -> Any:
     return np.degrees(np.asarray(x, dtype=np.float64))
 
@@ -199,7 +215,8 @@ def _fig10(ctx: PipelineContext) -> tuple[Any, dict[str, Any]]:
     numbers = {"goal": p.goal, "source": r.source, **_learning_numbers(p.learning),
                "final_state_initial": p.y_initial[-1], "final_state_learned": p.y_learned[-1],
                "duration_s": float(p.t[-1]),
-               **_feasibility({"initial": p.learning.initial_dmp, "learned": p.learning.dmp}, "uav2d")}
+               **_feasibility({"initial": p.learning.initial_dmp, "learned": p.learning.dmp}, "uav2d"),
+               **_flown({"initial": p.learning.initial_dmp, "learned": p.learning.dmp}, ctx)}
     return r, numbers
 
 
@@ -224,6 +241,8 @@ def _fig12(ctx: PipelineContext) -> tuple[Any, dict[str, Any]]:
     numbers.update(_feasibility({"learned primitives combined": r.from_learned.initial_dmp,
                                  "that combination learned further": r.from_learned.dmp,
                                  "imitations combined, then learned": r.from_unlearned.dmp}, "uav2d"))
+    numbers.update(_flown({"combined_learned": r.from_learned.initial_dmp,
+                           "combined_learned_further": r.from_learned.dmp}, ctx))
     return r, numbers
 
 
