@@ -84,12 +84,17 @@ def imitate(
     demo = load_demonstration(path, topic=topic, fields=field_list, window=window, resample_hz=resample_hz,
                               nan_policy=nan_policy, instance=instance)
     params = DMPParams(n_basis=n_basis, formulation=formulation)  # type: ignore[arg-type]
-    fit = fit_dmp(demo.t, demo.y, demo.yd, demo.ydd, params=params, method=fit_method,  # type: ignore[arg-type]
-                  velocity_weight=velocity_weight, state_names=demo.state_names, units=demo.units)
     intent = intended_goal(demo)
-    if intent is not None and intent.reached:
+    aimed = intent is not None and intent.reached
+    # A run that reached its intended goal is fitted for that goal (the trajectory fit then arrives there at its
+    # duration); the classic forcing fit is aimed there afterwards. Either way the error is the stored one's.
+    fit = fit_dmp(demo.t, demo.y, demo.yd, demo.ydd, params=params, method=fit_method,  # type: ignore[arg-type]
+                  velocity_weight=velocity_weight, state_names=demo.state_names, units=demo.units,
+                  goal=intent.goal if aimed and fit_method == "trajectory" and intent is not None else None,
+                  terminal_weight=1.0 if aimed and fit_method == "trajectory" else 0.0)
+    if intent is not None and aimed and fit_method != "trajectory":
         fit = aim_at(fit, intent.goal)
-    elif intent is not None:
+    elif intent is not None and not aimed:
         typer.echo(f"aeroprim: warning: {path.name} did not reach its intended goal {intent.goal.tolist()} "
                    f"(ended {intent.miss:.4g} from it, tolerance {intent.tolerance:.4g}); the primitive ends where "
                    "the demonstration ended. Fly it again with `aeroprim mpc stabilize` (--preset default).",
