@@ -1,7 +1,9 @@
 """Run every ``benchmarks/bench_*.py`` module's ``main()`` in one process, one after the other.
 
 ``python -m benchmarks`` runs them all; ``python -m benchmarks dmp mpc`` runs ``bench_dmp`` and
-``bench_mpc`` only. Each module prints its own table of medians and ratios.
+``bench_mpc`` only. The machine's own figures (write bandwidth, product rates: :mod:`benchmarks._machine`) are
+measured first, and again at the end so that a change of load during the run shows. Each module prints its own
+table of medians and ratios.
 """
 
 from __future__ import annotations
@@ -22,9 +24,16 @@ def main(argv: list[str]) -> int:
             print(f"unknown benchmark(s): {', '.join(sorted(unknown))}; have {', '.join(names)}")
             return 2
         names = [n for n in names if n in wanted]
+    from benchmarks import _machine
+
+    print("=== machine (before) ===", flush=True)
+    _machine.report()
     for name in names:
         print(f"\n=== {name} ===", flush=True)
         importlib.import_module(f"benchmarks.{name}").main()
+    print("\n=== machine (after) ===", flush=True)
+    _machine.measure.cache_clear()
+    _machine.report()
     return 0
 
 

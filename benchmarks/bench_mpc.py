@@ -4,8 +4,10 @@ Problem (DESIGN.md, the paper's ref. [43]): dt 0.2 s, horizon 10, v in [-0.6, 0.
 rad/s, Q = diag(1, 5, 0.1), R = diag(0.5, 0.05), x, y in [-2, 2] m, RK4 prediction (one step per sample),
 no terminal cost, from (0, 0, 0) to (1.5, 1.5, 0), stop at ||x - goal|| <= 1e-2 or after 20 s. Both
 controllers use IPOPT (CasADi 3.8.2) with print_level 0 and drive the same plant (aeroprim's RK4 with 10
-substeps). Per-step times: "solve" is the wall time around the NLP solver call, "step" the whole controller
-call (do-mpc's ``make_step``: bookkeeping included; aeroprim's ``MultipleShootingMPC.solve``).
+substeps). The two closed loops run in lockstep, one sample of aeroprim then one of do-mpc, so that a change of
+load on this shared machine hits both alike. Per-step times: "solve" is the wall time around the NLP solver
+call, "step" the whole controller call (do-mpc's ``make_step``: bookkeeping included; aeroprim's
+``MultipleShootingMPC.solve``).
 """
 
 from __future__ import annotations
@@ -25,25 +27,35 @@ GOAL = np.array([1.5, 1.5, 0.0])
 SETTINGS = MPCSettings()  # the reference setup, RK4 prediction
 
 
-def _loop(step_fn: object) -> dict[str, object]:
-    plant = Plant(SETTINGS)
-    x = np.zeros(3)
-    solve, total = [], []
-    steps = 0
+def _lockstep(step_fns: dict[str, object]) -> dict[str, dict[str, object]]:
+    """Run the closed loops side by side, one sample of each in turn, until each reaches the goal or times out."""
+    state = {name: {"plant": Plant(SETTINGS), "x": np.zeros(3), "solve": [], "step": [], "steps": 0, "done": False}
+             for name in step_fns}
     for _ in range(SETTINGS.max_steps):
-        if np.linalg.norm(x - GOAL) <= SETTINGS.goal_tolerance:
+        for name, fn in step_fns.items():
+            st = state[name]
+            x = st["x"]
+            if st["done"] or np.linalg.norm(x - GOAL) <= SETTINGS.goal_tolerance:  # type: ignore[operator]
+                st["done"] = True
+                continue
+            t0 = time.perf_counter()
+            u, t_solve = fn(x)  # type: ignore[operator]
+            st["step"].append(time.perf_counter() - t0)  # type: ignore[attr-defined]
+            st["solve"].append(t_solve)  # type: ignore[attr-defined]
+            st["x"] = st["plant"].step(x, u)[-1]  # type: ignore[attr-defined]
+            st["steps"] += 1  # type: ignore[operator]
+        if all(st["done"] for st in state.values()):
             break
-        t0 = time.perf_counter()
-        u, t_solve = step_fn(x)  # type: ignore[operator]
-        total.append(time.perf_counter() - t0)
-        solve.append(t_solve)
-        x = plant.step(x, u)[-1]
-        steps += 1
-    return {"steps": steps, "reached": bool(np.linalg.norm(x - GOAL) <= SETTINGS.goal_tolerance),
-            "error": float(np.linalg.norm(x - GOAL)), "solve": np.array(solve), "step": np.array(total)}
+    out = {}
+    for name, st in state.items():
+        err = float(np.linalg.norm(st["x"] - GOAL))  # type: ignore[operator]
+        out[name] = {"steps": st["steps"], "reached": err <= SETTINGS.goal_tolerance, "error": err,
+                     "solve": np.array(st["solve"]), "step": np.array(st["step"])}
+    return out
 
 
-def bench_aeroprim() -> dict[str, object]:
+def bench_aeroprim() -> tuple[object, float]:
+    """aeroprim's controller step and its build time."""
     t0 = time.perf_counter()
     mpc = MultipleShootingMPC(SETTINGS)
     build = time.perf_counter() - t0
@@ -55,10 +67,11 @@ def bench_aeroprim() -> dict[str, object]:
         u_prev = sol.inputs[0]
         return u_prev, sol.solve_time
 
-    return {**_loop(step), "build": build}
+    return step, build
 
 
-def bench_do_mpc() -> dict[str, object] | None:
+def bench_do_mpc() -> tuple[object, float] | None:
+    """do-mpc's controller step and its build time (None when do-mpc is not installed)."""
     try:
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")
@@ -121,13 +134,16 @@ def bench_do_mpc() -> dict[str, object] | None:
             raise RuntimeError(f"do-mpc: IPOPT failed: {stats['return_status']}")
         return u, solve_time[0]
 
-    return {**_loop(step), "build": build}
+    return step, build
 
 
 def main() -> None:
-    ours = bench_aeroprim()
-    theirs = bench_do_mpc()
-    print("2D-UAV point stabilization, reference setup (dt 0.2 s, N 10, RK4), one closed loop each")
+    a_step, a_build = bench_aeroprim()
+    other = bench_do_mpc()
+    runs = _lockstep({"aeroprim": a_step} if other is None else {"aeroprim": a_step, "do-mpc": other[0]})
+    ours: dict[str, object] = {**runs["aeroprim"], "build": a_build}
+    theirs: dict[str, object] | None = None if other is None else {**runs["do-mpc"], "build": other[1]}
+    print("2D-UAV point stabilization, reference setup (dt 0.2 s, N 10, RK4), one closed loop each, in lockstep")
     print(f"{'':32s}{'aeroprim':>14s}{'do-mpc':>14s}{'do-mpc/aeroprim':>18s}")
     rows: list[tuple[str, str, str, str]] = []
     for key, label in (("steps", "samples to goal"), ("reached", "goal reached"), ("error", "final error (m)")):

@@ -1,16 +1,26 @@
 """PI^2, the paper's protocol (100 updates x 10 rollouts, reuse 5, 10 basis functions, eq. 47) on the UAV primitive.
 
-aeroprim: :func:`aeroprim.learning.learn` (every update's rollouts in one fused product on the exact operator).
-movement_primitives: the same algorithm and arithmetic (aeroprim's update functions), each rollout through
-``DMP.set_weights`` + ``DMP.open_loop`` (its Cython RK4 at ``int_dt = 1 ms``), velocities by finite differences.
-Both on a 0.05 s grid over the demonstration's 6.8 s (137 steps).
+No peer library offers PI^2 for DMPs (movement_primitives, pydmps and mp_pytorch have none), so there is no
+like-for-like PI^2 peer. What is compared:
+
+- the whole protocol: aeroprim's :func:`aeroprim.learning.learn` against aeroprim's own PI^2 arithmetic (its
+  update functions) driving movement_primitives' rollouts, ``DMP.set_weights`` + ``DMP.open_loop`` (Cython RK4 at
+  ``int_dt = 1 ms``, velocities by finite differences). That row is labelled for what it is: it measures what
+  a user would get by pairing movement_primitives with a PI^2 written around it. The two end at different costs
+  because they roll out different DMPs (formulation, forcing term, integration), not because the updates differ;
+- the rollout cost inside one update (11 rollouts: theta and 10 noisy ones), the part a library does provide:
+  aeroprim's fused batch against 11 ``open_loop`` calls.
+
+Both on a 0.05 s grid over the demonstration's 6.8 s (137 steps); rows alternate in rounds (A B A B ...).
 """
 
 from __future__ import annotations
 
+from collections.abc import Callable
+
 import numpy as np
 
-from benchmarks._timing import fmt_time, median_seconds
+from benchmarks._timing import fmt_time, interleaved, summary
 
 DT = 0.05
 
@@ -75,9 +85,26 @@ def _mp_protocol(t: np.ndarray, y: np.ndarray, seed: int = 0) -> float:
     return float(costs(theta[None])[0][0, 0])
 
 
+def _mp_rollouts(t: np.ndarray, y: np.ndarray, thetas: np.ndarray) -> Callable[[], object]:
+    """11 rollouts through movement_primitives (what one update of the protocol above needs)."""
+    from movement_primitives.dmp import DMP as MPDMP
+
+    mp = MPDMP(n_dims=3, execution_time=float(t[-1]), dt=DT, n_weights_per_dim=10)
+    mp.imitate(t, y)
+
+    def run() -> object:
+        out = []
+        for w in thetas:
+            mp.set_weights(w.reshape(-1))
+            out.append(mp.open_loop()[1])
+        return out
+
+    return run
+
+
 def main() -> None:
-    """Print the median time of the whole protocol for aeroprim and for movement_primitives rollouts."""
-    from aeroprim.learning import Eq47Cost, PI2Settings, learn
+    """Print the medians of the whole protocol and of one update's rollouts, interleaved."""
+    from aeroprim.learning import Eq47Cost, LinearRoller, PI2Settings, learn
     from aeroprim.primitives import DMPParams, fit_dmp
 
     t, y = _demo()
@@ -85,23 +112,30 @@ def main() -> None:
     settings = PI2Settings(dt=DT)
     cost = Eq47Cost()
     res = learn(dmp, cost, settings, rng=0)
-    ours = median_seconds(lambda: learn(dmp, cost, settings, rng=0), repeat=15, min_time=0.2)
-    rows = [("aeroprim learn (fused batch)", ours, f"{res.initial_cost:.4g} -> {res.final_cost:.4g}")]
+    roller = LinearRoller.build(dmp, DT)
+    thetas = dmp.weights[None] + np.random.default_rng(0).normal(size=(11, 3, 10))
+    whole: dict[str, Callable[[], object]] = {"aeroprim learn (fused batch)": lambda: learn(dmp, cost, settings, rng=0)}
+    inner: dict[str, Callable[[], object]] = {"aeroprim, 11 rollouts (fused)": lambda: roller.roll_projected(thetas)}
+    notes = {"aeroprim learn (fused batch)": f"{res.initial_cost:.4g} -> {res.final_cost:.4g}"}
     try:
         final = _mp_protocol(t, y)
-        theirs = median_seconds(lambda: _mp_protocol(t, y), repeat=3, min_time=0.0)
-        rows.append(("movement_primitives open_loop", theirs, f"-> {final:.4g}"))
+        whole["aeroprim PI^2 arithmetic + movement_primitives rollouts"] = lambda: _mp_protocol(t, y)
+        inner["movement_primitives, 11 open_loop calls"] = _mp_rollouts(t, y, thetas)
+        notes["aeroprim PI^2 arithmetic + movement_primitives rollouts"] = f"-> {final:.4g}"
     except ImportError:
-        theirs = float("nan")
-        rows.append(("movement_primitives (not installed: make bench)", theirs, ""))
+        print("movement_primitives not installed (make bench): aeroprim only")
     n = round(dmp.duration / DT) + 1
     print(f"PI^2 protocol: {settings.n_updates} updates x {settings.n_rollouts} rollouts, reuse {settings.n_reuse}, "
-          f"10 basis x 3 dims, {n} steps (dt {DT} s), eq. 47")
-    print(f"{'implementation':<48} {'median':>10} {'per update':>12} {'ratio':>8}  cost")
-    for name, sec, note in rows:
-        ratio = sec / ours if np.isfinite(sec) else float("nan")
-        per = fmt_time(sec / settings.n_updates) if np.isfinite(sec) else "-"
-        print(f"{name:<48} {fmt_time(sec) if np.isfinite(sec) else '-':>10} {per:>12} {ratio:>7.1f}x  {note}")
+          f"10 basis x 3 dims,\n{n} steps (dt {DT} s), eq. 47; no peer library offers PI^2")
+    print(f"{'implementation':<58} {'median':>10} {'spread':>7} {'ratio':>7}  cost")
+    groups = (("whole protocol", whole, 3, 0.0), ("one update's rollouts", inner, 7, 0.05))
+    for title, group, rounds, min_time in groups:
+        samples = interleaved(group, rounds=rounds, min_time=min_time)
+        base = summary(next(iter(samples.values())))[0]
+        print(title)
+        for name, sm in samples.items():
+            med, spread = summary(sm)
+            print(f"  {name:<56} {fmt_time(med):>10} {spread:>6.0%} {med / base:>6.1f}x  {notes.get(name, '')}")
 
 
 if __name__ == "__main__":

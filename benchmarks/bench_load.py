@@ -1,0 +1,99 @@
+"""aeroprim's calls with and without a background process that keeps one core busy, in alternating rounds.
+
+Each round times every call once without the load generator ("quiet": only whatever else runs on the machine)
+and once with it (one pure-Python spinner from :mod:`benchmarks._load`, started and stopped here, bounded in
+time). Target: no call more than 1.5x slower under the load. For contrast, the same products as main did them
+before (NumPy's product with OpenBLAS at its default thread count) are timed alike.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable
+
+import numpy as np
+from threadpoolctl import threadpool_limits
+
+from aeroprim._threads import n_cores
+from aeroprim.learning import Eq47Cost, PI2Settings, learn
+from aeroprim.primitives import DMP, DMPParams, rollout_batch, rollout_buffer, rollout_operator
+from benchmarks._load import background_load
+from benchmarks._timing import fmt_time, per_call, summary
+
+ROUNDS = 5
+DT = 1.0 / 999
+
+
+def _dmp(n_basis: int, duration: float = 1.0) -> DMP:
+    rng = np.random.default_rng(0)
+    return DMP(weights=rng.normal(scale=50.0, size=(3, n_basis)), start=np.zeros(3), goal=np.array([1.0, 1.5, 0.5]),
+               duration=duration, params=DMPParams(n_basis=n_basis))
+
+
+def _default_threads_product(dmp: DMP, n: int) -> Callable[[], object]:
+    """The rollout product of ``n`` rollouts as a bare NumPy product with OpenBLAS's default threads."""
+    op = rollout_operator(dmp.duration, dmp.params, dt=DT, n_steps=1000)
+    stacked = op.stacked[:1000]
+    cols = np.random.default_rng(0).normal(size=(n * 3, dmp.n_basis + 3)).T
+    cols = np.ascontiguousarray(cols) if cols.shape[1] < 64 else cols
+
+    def run() -> object:
+        with threadpool_limits(limits=n_cores(), user_api="blas"):
+            return stacked @ cols
+
+    return run
+
+
+def _cases() -> dict[str, Callable[[], object]]:
+    dmp = _dmp(50)
+    rng = np.random.default_rng(1)
+    cases: dict[str, Callable[[], object]] = {
+        "rollout, 1 (positions)": lambda: rollout_batch(dmp, dt=DT, derivatives=False),
+        "rollout, 1 (y, y', y'', f)": lambda: dmp.rollout(dt=DT),
+    }
+    for n in (10, 100, 1000, 10_000):
+        w = dmp.weights[None] + rng.normal(size=(n, 3, 50))
+        if n >= 1000:
+            buf = rollout_buffer(n, 1000, 3)
+            cases[f"rollout, {n:,} (positions, out=)"] = (
+                lambda w=w, b=buf: rollout_batch(dmp, weights=w, dt=DT, derivatives=False, out=b))
+        else:
+            cases[f"rollout, {n:,} (positions)"] = lambda w=w: rollout_batch(dmp, weights=w, dt=DT, derivatives=False)
+    cost = Eq47Cost()
+    for n_basis, k in ((50, 100), (200, 10)):
+        d = _dmp(n_basis, duration=2.0)
+        s = PI2Settings(n_updates=20, n_rollouts=k, n_reuse=min(5, k // 2), dt=0.01)
+        cases[f"PI^2, {n_basis} bases x {k} rollouts, 20 updates"] = lambda d=d, s=s: learn(d, cost, s, rng=0)
+    for n in (10, 100):
+        cases[f"[main before] product of {n}, default threads"] = _default_threads_product(dmp, n)
+    return cases
+
+
+def main() -> None:
+    cases = _cases()
+    for fn in cases.values():
+        fn()
+    quiet: dict[str, list[float]] = {k: [] for k in cases}
+    loaded: dict[str, list[float]] = {k: [] for k in cases}
+    for _ in range(ROUNDS):
+        for name, fn in cases.items():
+            quiet[name].append(per_call(fn, 0.05))
+        with background_load(1, max_seconds=120.0):
+            time.sleep(0.2)  # let the spinner take its core
+            for name, fn in cases.items():
+                loaded[name].append(per_call(fn, 0.05))
+    print(f"{ROUNDS} rounds; 'loaded' = one extra process spinning on one of the {n_cores()} cores "
+          "(besides whatever else runs here)")
+    print(f"{'call':<46s}{'quiet':>10s}{'loaded':>10s}{'ratio':>8s}")
+    worst = 0.0
+    for name in cases:
+        q, lo = summary(quiet[name])[0], summary(loaded[name])[0]
+        ratio = lo / q
+        if not name.startswith("[main"):
+            worst = max(worst, ratio)
+        print(f"{name:<46s}{fmt_time(q):>10s}{fmt_time(lo):>10s}{ratio:>7.2f}x")
+    print(f"worst aeroprim ratio loaded/quiet: {worst:.2f}x (target <= 1.5x) -> {'met' if worst <= 1.5 else 'MISSED'}")
+
+
+if __name__ == "__main__":
+    main()
