@@ -11,11 +11,13 @@ ratio is the peer's median over aeroprim's; the spread is (max - min) / median o
 - mp_pytorch (CPU torch at its default threads) ``ProDMP.get_traj_pos``: closed form, positions only, batched;
   ``DMP.get_traj_pos``: Euler in torch over the batch, positions (it also fills velocities).
 movement_primitives and pydmps have no batch API: their batch rows run a Python loop over the batch (the
-only way they offer), at 100 rollouts; larger batches would take minutes for them and are not run.
+only way they offer), at 100 rollouts; larger batches would take minutes for them and are not run. mp_pytorch's
+ProDMP is run up to 1,000 rollouts (seconds per call on this machine); 10,000 rows are aeroprim's alone.
 """
 
 from __future__ import annotations
 
+import copy
 from collections.abc import Callable
 
 import numpy as np
@@ -74,21 +76,48 @@ class Peers:
             from mp_pytorch.mp import MPFactory
         except ImportError:
             return None
-        out: dict[str, object] = {"torch": torch, "threads": torch.get_num_threads()}
-        for kind in ("prodmp", "dmp"):
-            for name, dtype in (("float64", torch.float64), ("float32", torch.float32)):
-                args = {"num_basis": N_BASIS, "basis_bandwidth_factor": 2, "num_basis_outside": 0, "alpha": 25,
-                        "alpha_phase": 3, "dt": DT, "weights_scale": 1.0, "goal_scale": 1.0}
-                out[f"{kind}-{name}"] = MPFactory.init_mp(kind, args, num_dof=N_DIMS, tau=DURATION, dtype=dtype)
+        out: dict[str, object] = {"torch": torch, "factory": MPFactory, "threads": torch.get_num_threads()}
         return out
+
+    def torch_mp(self, kind: str, dtype: str) -> object:
+        """A new mp_pytorch ProDMP or DMP with aeroprim's basis count, damping and duration.
+
+        ProDMP's construction precomputes its basis (seconds; like aeroprim's operator, not timed): built once
+        per kind and dtype, then copied for each row.
+        """
+        assert self.torch is not None
+        key = f"{kind}-{dtype}"
+        if key not in self.torch:
+            self.torch[key] = self._new_torch_mp(kind, dtype)
+        return copy.deepcopy(self.torch[key])
+
+    def _new_torch_mp(self, kind: str, dtype: str) -> object:
+        assert self.torch is not None
+        torch = self.torch["torch"]
+        tdt = torch.float64 if dtype == "float64" else torch.float32  # type: ignore[attr-defined]
+        if kind == "dmp":
+            args = {"num_basis": N_BASIS, "basis_bandwidth_factor": 2, "num_basis_outside": 0, "alpha": 25,
+                    "alpha_phase": 3, "dt": DT, "weights_scale": 1.0, "goal_scale": 1.0}
+            return self.torch["factory"].init_mp(kind, args, num_dof=N_DIMS, tau=DURATION,  # type: ignore[attr-defined]
+                                                 dtype=tdt)
+        from mp_pytorch.basis_gn import ProDMPBasisGenerator
+        from mp_pytorch.mp import ProDMP
+        from mp_pytorch.phase_gn import ExpDecayPhaseGenerator
+
+        # Its basis precomputation is quadratic in its length: one duration (every time asked lies in it)
+        # instead of the factory's six.
+        phase = ExpDecayPhaseGenerator(tau=DURATION, alpha_phase=3, dtype=tdt)
+        basis = ProDMPBasisGenerator(phase, num_basis=N_BASIS, basis_bandwidth_factor=2, num_basis_outside=0,
+                                     dt=DT, alpha=25, pre_compute_length_factor=1, dtype=tdt)
+        return ProDMP(basis, num_dof=N_DIMS, weights_scale=1.0, goal_scale=1.0, dtype=tdt)
 
     def torch_rollout(self, kind: str, dtype: str, n: int) -> Callable[[], object] | None:
         """mp_pytorch positions of ``n`` parameter sets (new parameters every call, as aeroprim gets)."""
         if self.torch is None:
             return None
         torch = self.torch["torch"]
-        mp = self.torch[f"{kind}-{dtype}"]
-        tdt = torch.float64 if dtype == "float64" else torch.float32
+        mp = self.torch_mp(kind, dtype)
+        tdt = torch.float64 if dtype == "float64" else torch.float32  # type: ignore[attr-defined]
         rng = np.random.default_rng(1)
         params = torch.as_tensor(rng.normal(size=(n, N_DIMS * (N_BASIS + 1))) * 50, dtype=tdt)  # type: ignore[attr-defined]
         times = torch.as_tensor(np.tile(self.t, (n, 1)), dtype=tdt)  # type: ignore[attr-defined]
@@ -157,9 +186,9 @@ def _cases(t: np.ndarray, y: np.ndarray, peers: Peers) -> list[tuple[str, Case, 
         torch = peers.torch["torch"]
         tt = torch.as_tensor(t[None], dtype=torch.float64)  # type: ignore[attr-defined]
         yy = torch.as_tensor(y[None], dtype=torch.float64)  # type: ignore[attr-defined]
-        pro = peers.torch["prodmp-float64"]
+        pro = peers.torch_mp("prodmp", "float64")
         fit["mp_pytorch ProDMP f64"] = lambda: pro.learn_mp_params_from_trajs(tt, yy)  # type: ignore[attr-defined]
-    cases.append(("fit (1000 samples, 3-D, 50 bases)", fit, 7))
+    cases.append(("fit (1000 samples, 3-D, 50 bases)", fit, 5))
 
     def cold() -> object:
         clear_operator_cache()
@@ -172,13 +201,13 @@ def _cases(t: np.ndarray, y: np.ndarray, peers: Peers) -> list[tuple[str, Case, 
                       ("movement_primitives (y, y')", peers.mp_open_loop(1))):
         if fn is not None:
             one[label] = fn
-    cases.append(("one rollout, positions", one, 7))
+    cases.append(("one rollout, positions", one, 5))
 
     full: Case = {"aeroprim (y, y', y'')": lambda: rollout_batch(dmp, dt=DT)}
     fn = peers.pydmps_rollout(1)
     if fn is not None:
         full["pydmps (y, y', y'')"] = fn
-    cases.append(("one rollout, y, y', y''", full, 7))
+    cases.append(("one rollout, y, y', y''", full, 5))
 
     w100 = _weights(dmp.weights, 100)
     b100: Case = {"aeroprim": lambda: rollout_batch(dmp, weights=w100, dt=DT, derivatives=False)}
@@ -188,7 +217,7 @@ def _cases(t: np.ndarray, y: np.ndarray, peers: Peers) -> list[tuple[str, Case, 
                       ("pydmps loop (y, y', y'')", peers.pydmps_rollout(100))):
         if fn is not None:
             b100[label] = fn
-    cases.append(("batch of 100, positions", b100, 3))
+    cases.append(("batch of 100, positions", b100, 2))
 
     for n in (1000, 10_000):
         w = _weights(dmp.weights, n)
@@ -199,11 +228,12 @@ def _cases(t: np.ndarray, y: np.ndarray, peers: Peers) -> list[tuple[str, Case, 
             "aeroprim f64, out=": lambda w=w, b=buf64: rollout_batch(dmp, weights=w, dt=DT, derivatives=False, out=b),
             "aeroprim f32, out=": lambda w=w, b=buf32: rollout_batch(dmp, weights=w, dt=DT, derivatives=False, out=b),
         }
-        for label, fn in (("mp_pytorch ProDMP f64", peers.torch_rollout("prodmp", "float64", n)),
-                          ("mp_pytorch ProDMP f32", peers.torch_rollout("prodmp", "float32", n))):
-            if fn is not None:
-                batch[label] = fn
-        cases.append((f"batch of {n:,}, positions", batch, 5 if n == 1000 else 3))
+        if n == 1000:  # mp_pytorch takes seconds per call here: 10,000 at once would take minutes per round
+            for label, fn in (("mp_pytorch ProDMP f64", peers.torch_rollout("prodmp", "float64", n)),
+                              ("mp_pytorch ProDMP f32", peers.torch_rollout("prodmp", "float32", n))):
+                if fn is not None:
+                    batch[label] = fn
+        cases.append((f"batch of {n:,}, positions", batch, 2 if n == 1000 else 3))
     return cases
 
 
@@ -228,7 +258,7 @@ def main() -> None:
     print(f"{'case / implementation':<44s}{'median':>11s}{'spread':>8s}{'ratio':>9s}")
     rates: dict[str, float] = {}
     for title, case, rounds in _cases(t, y, peers):
-        samples = interleaved(case, rounds=rounds, min_time=0.05 if rounds > 3 else 0.0)
+        samples = interleaved(case, rounds=rounds, min_time=0.02 if rounds > 3 else 0.0)
         print(title)
         base_name = next(iter(case))
         base = summary(samples[base_name])[0]
