@@ -177,7 +177,16 @@ def _cases(t: np.ndarray, y: np.ndarray, peers: Peers) -> list[tuple[str, Case, 
     dmp = fit_dmp(t, y, params=params, evaluate=False).dmp
     cases: list[tuple[str, Case, int]] = []
 
-    fit: Case = {"aeroprim": lambda: fit_dmp(t, y, params=params, evaluate=False)}
+    def fit_cold() -> object:
+        clear_operator_cache()
+        return fit_dmp(t, y, params=params, evaluate=False)
+
+    # The peers all regress the forcing term on the demonstration: aeroprim's method="forcing" is the like-for-like
+    # row (the ratio's base); its default fits in trajectory space (the rolled-out primitive matches the demo).
+    fit: Case = {"aeroprim, forcing regression": lambda: fit_dmp(t, y, params=params, method="forcing",
+                                                                  evaluate=False),
+                 "aeroprim, trajectory space (default)": lambda: fit_dmp(t, y, params=params, evaluate=False),
+                 "aeroprim, trajectory space, operator rebuilt": fit_cold}
     if peers.mp is not None:
         fit["movement_primitives"] = lambda: peers.mp.imitate(t, y)  # type: ignore[attr-defined]
     if peers.pydmps is not None:
