@@ -65,3 +65,17 @@ def test_angles_are_radians_everywhere_and_degrees_with_deg() -> None:
     for argv in (["simulate", "uav2d", "--help"], ["mpc", "stabilize", "--help"]):
         text = " ".join(runner.invoke(app, argv).stdout.split())
         assert "rad/s" in text and "deg/s)" not in text.replace("(deg/s with --deg)", "")
+
+
+def test_simulate_uav2d_flies_a_library_primitive(tmp_path) -> None:  # type: ignore[no-untyped-def]
+    lib, demo = str(tmp_path / "lib.sqlite"), str(tmp_path / "a.npz")
+    assert runner.invoke(app, ["mpc", "stabilize", "--goal", "1,1,0", "--out", demo]).exit_code == 0
+    assert runner.invoke(app, ["imitate", demo, "--name", "a", "--library", lib]).exit_code == 0
+    out = json.loads(runner.invoke(app, ["simulate", "uav2d", "a", "--library", lib, "--json"]).stdout)
+    assert out["primitive"] == "a" and out["goal"] == [1.0, 1.0]
+    assert out["final_distance_to_goal"] < 1e-2 and out["peak_v"] <= 0.6 + 1e-12
+    moved = json.loads(runner.invoke(app, ["simulate", "uav2d", "a", "--goal", "1.2,0.8", "--library", lib,
+                                           "--json"]).stdout)
+    assert moved["goal"] == [1.2, 0.8] and moved["final_distance_to_goal"] < 1e-2
+    text = runner.invoke(app, ["simulate", "uav2d", "a", "--library", lib]).stdout
+    assert " m/s" in text and "None" not in text

@@ -8,6 +8,7 @@ with dynamic extension (eqs. 43-46) or by the feedforward of eqs. 37-41.
 from __future__ import annotations
 
 import math
+from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 import typer
@@ -33,6 +34,13 @@ def _degrees(values: np.ndarray) -> list[float]:
 
 
 _MAX_CLI_STEPS = 1_000_000
+
+
+def _units(out: dict[str, Any], extra: dict[str, str]) -> dict[str, str]:
+    """Units of a simulation summary for people: ``*_deg`` in deg, ``*_x``, ``*_y`` and distances in m."""
+    units = {k: "deg" for k in out if k.endswith("_deg")}
+    units.update({k: "m" for k in out if k.endswith(("_x", "_y")) or "distance" in k})
+    return {**units, **extra}
 
 
 def _check_step(dt: float, duration: float) -> float:
@@ -120,7 +128,8 @@ def helicopter(
     if json_out:
         emit_json(out)
     else:
-        print_mapping("helicopter: Figure 4", {k: v for k, v in out.items() if not isinstance(v, dict)})
+        print_mapping("helicopter: Figure 4", {k: v for k, v in out.items() if not isinstance(v, dict)},
+                      units=_units(out, {}))
 
 
 def _uav_reference(goal: np.ndarray, t_move: float, t_end: float, dt: float) -> Reference:
@@ -136,10 +145,38 @@ def _uav_reference(goal: np.ndarray, t_move: float, t_end: float, dt: float) -> 
     return Reference(t=t, y=np.outer(shape, goal), yd=np.outer(rate, goal), ydd=np.outer(acc, goal), names=("x", "y"))
 
 
+def _primitive_reference(primitive: str, library: Path | None, goal: str | None, t_end: float,
+                         dt: float) -> tuple[Reference, np.ndarray, np.ndarray]:
+    """The reference (x, y) of a stored or saved uav2d primitive rolled out over ``t_end``; its start and goal."""
+    import numpy as np
+
+    from aeroprim.cli._names import resolve_primitive
+    from aeroprim.control import Reference
+
+    dmp, source, rec = resolve_primitive(primitive, library)
+    if rec is not None and rec.system not in ("uav2d", "unknown"):
+        raise ValidationError(f"PRIMITIVE: {source} is a {rec.system!r} primitive; simulate uav2d flies uav2d ones")
+    if dmp.n_dims not in (2, 3):
+        raise ValidationError(f"PRIMITIVE: expected a primitive of x, y (and beta), got {dmp.n_dims} dimensions")
+    new_goal = None
+    if goal is not None:
+        xy = parse_vector(goal, "--goal", size=2)
+        new_goal = np.concatenate([xy, np.asarray(dmp.goal)[2:]])
+    r = dmp.rollout(dt=dt, t_end=max(t_end, dmp.duration), goal=new_goal)
+    assert r.yd is not None and r.ydd is not None
+    ref = Reference(t=r.t, y=r.y[:, :2], yd=r.yd[:, :2], ydd=r.ydd[:, :2], names=("x", "y"))
+    return ref, np.asarray(dmp.start, dtype=float), np.asarray(r.goal, dtype=float)
+
+
 @simulate_app.command("uav2d")
 def uav2d(
-    goal: str = typer.Option("1.5,1.5", "--goal", help="Goal position x,y in m."),
-    move_time: float = typer.Option(15.0, "--move-time", help="Time to reach the goal, s."),
+    primitive: str | None = typer.Argument(None, help="A uav2d primitive to fly: a library name or a primitive "
+                                           "file (default: a smooth path from the origin to --goal)."),
+    goal: str | None = typer.Option(None, "--goal", help="Goal position x,y in m (default 1.5,1.5; with "
+                                    "PRIMITIVE: its new goal).", show_default=False),
+    library: Path | None = typer.Option(None, "--library", help="Library path (else $AEROPRIM_LIBRARY, else "
+                                        "user dir)."),
+    move_time: float = typer.Option(15.0, "--move-time", help="Time to reach the goal, s (the smooth path)."),
     duration: float = typer.Option(20.0, "--duration", help="Length of the simulation, s."),
     dt: float = typer.Option(0.05, "--dt", help="Control step, s."),
     controller: str = typer.Option("iol", "--controller", help="iol (eqs. 43-46) or feedforward (eqs. 37-41)."),
@@ -155,7 +192,7 @@ def uav2d(
     deg: bool = _DEG,
     json_out: bool = _JSON,
 ) -> None:
-    """Fly the 2D UAV from rest at the origin to a goal along a smooth path."""
+    """Fly the 2D UAV along a primitive (PRIMITIVE) or from rest at the origin to a goal along a smooth path."""
     import numpy as np
 
     from aeroprim._checks import check_choice, check_positive
@@ -163,27 +200,41 @@ def uav2d(
     from aeroprim.systems import Unicycle2D, UnicycleParams
 
     check_choice(controller, "--controller", ("iol", "feedforward"))
-    g = parse_vector(goal, "--goal", size=2)
     t_move = check_positive(move_time, "--move-time")
     t_end = check_positive(duration, "--duration")
-    if t_end < t_move:
-        raise ValidationError(f"--duration: expected at least --move-time ({t_move:g} s), got {t_end:g}")
+    if primitive is None:
+        g = parse_vector("1.5,1.5" if goal is None else goal, "--goal", size=2)
+        if t_end < t_move:
+            raise ValidationError(f"--duration: expected at least --move-time ({t_move:g} s), got {t_end:g}")
     vm, wm = check_positive(v_max, "--v-max"), check_positive(w_max, "--w-max")
     wm = math.radians(wm) if deg else wm
     system = Unicycle2D(UnicycleParams(v_min=-vm, v_max=vm, w_min=-wm, w_max=wm))
-    ref = _uav_reference(g, t_move, t_end, _check_step(dt, t_end))
+    x0 = np.zeros(3)
+    if primitive is None:
+        ref = _uav_reference(g, t_move, t_end, _check_step(dt, t_end))
+    else:
+        ref, start, goal_full = _primitive_reference(primitive, library, goal, t_end, _check_step(dt, t_end))
+        t_end = float(ref.t[-1])
+        g = goal_full[:2]
+        x0[:2] = start[:2]
+        if start.size == 3:
+            x0[2] = start[2]
     with option_names({"kp1": "--kp", "kp2": "--kp", "kd1": "--kd", "kd2": "--kd"}):
         ctrl = (
             UnicycleIOLinearization(UnicycleIOLGains(kp1=kp, kd1=kd, kp2=kp, kd2=kd))
             if controller == "iol"
             else UnicycleFeedforward()
         )
-    if heading is None:
-        beta0 = math.atan2(g[1], g[0]) if controller == "feedforward" else 0.0
-    else:
-        beta0 = math.radians(heading) if deg else heading
-    res = track(system, ctrl, ref, [0.0, 0.0, beta0], dt=dt, t_end=t_end)
+    if heading is not None:
+        x0[2] = math.radians(heading) if deg else heading
+    elif controller == "feedforward" and primitive is None:
+        x0[2] = math.atan2(g[1], g[0])
+    elif controller == "feedforward":
+        x0[2] = math.atan2(ref.yd[1, 1], ref.yd[1, 0]) if np.any(ref.yd[1] != 0) else x0[2]
+    res = track(system, ctrl, ref, x0, dt=dt, t_end=t_end)
     out: dict[str, Any] = {"system": "uav2d", "controller": controller, "goal": [float(v) for v in g]}
+    if primitive is not None:
+        out["primitive"] = primitive
     out.update(_closed_loop_summary(res, ("beta",)))
     out["final_distance_to_goal"] = float(np.hypot(*(res.x[-1, :2] - g)))
     out["peak_v"] = float(np.max(np.abs(res.u[:, 0])))
@@ -191,7 +242,8 @@ def uav2d(
     if json_out:
         emit_json(out)
     else:
-        print_mapping(f"uav2d: {controller}", {k: v for k, v in out.items() if not isinstance(v, dict)})
+        print_mapping(f"uav2d: {controller}", {k: v for k, v in out.items() if not isinstance(v, dict)},
+                      units=_units(out, {"peak_v": "m/s", "peak_w_deg": "deg/s", "goal": "m"}))
 
 
 def register(app: typer.Typer) -> None:
