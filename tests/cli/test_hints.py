@@ -38,6 +38,8 @@ def test_hints_name_existing_options(tmp_path: Path) -> None:
     exported = str(tmp_path / "a-export.npz")
     assert runner.invoke(app, ["library", "export", "a", exported, "--library", lib]).exit_code == 0
     miss = str(tmp_path / "miss.npz")
+    nan_csv = tmp_path / "nan.csv"
+    nan_csv.write_text("t,x\n" + "\n".join(f"{i / 10},{'nan' if i == 5 else i}" for i in range(40)))
     cases = [
         ["mpc", "stabilize", "--preset", "paper", "--goal", "1,1,0", "--out", miss],  # warning: not reached
         ["imitate", miss],  # warning: the demonstration missed its goal
@@ -49,6 +51,7 @@ def test_hints_name_existing_options(tmp_path: Path) -> None:
         ["combine", "a", "b", "--alpha", "0.5,0.5", "--name", "c", "--library", lib],
         ["library", "import", exported, "--library", lib],
         ["simulate", "helicopter", "--target-peak", "0.5"],
+        ["imitate", str(nan_csv)],  # the NaN policy's hint
     ]
     known = _options()
     seen = 0
@@ -59,3 +62,4 @@ def test_hints_name_existing_options(tmp_path: Path) -> None:
         seen += len(named)
         assert "=True" not in res.stderr and "duration=" not in res.stderr, (argv, res.stderr)
     assert seen >= 10  # the hints do name options
+    assert "--nan-policy" in runner.invoke(app, ["imitate", str(nan_csv)]).stderr

@@ -56,6 +56,23 @@ _LAZY: dict[str, tuple[str, str]] = {
 }
 
 
+#: Hints the library words for Python callers, as the command line spells them (option names, not arguments).
+_CLI_TERMS: tuple[tuple[str, str], ...] = (
+    ("nan_policy='refuse' (choose 'drop' or 'interpolate'", "--nan-policy refuse (choose --nan-policy drop or "
+     "interpolate"),
+    ("Pass allow_damaged=True to load the intact part", "Pass --allow-damaged to load the intact part"),
+    ("pass duration= to retime them", "pass --duration max, min, weighted or SECONDS to retime them"),
+    ("extrapolate=True", "--extrapolate"),
+)
+
+
+def cli_terms(message: str) -> str:
+    """``message`` with the library's Python-argument hints replaced by the command-line options."""
+    for python, cli in _CLI_TERMS:
+        message = message.replace(python, cli)
+    return message
+
+
 class _Listed(TyperCommand):
     """A lazily loaded command as the top-level help lists it (name and one line; never invoked)."""
 
@@ -165,7 +182,7 @@ class _Group(TyperGroup):
             if debug:
                 raise
             kind = type(exc).__name__
-            typer.echo(f"aeroprim: error: {kind}: {exc}", err=True)
+            typer.echo(f"aeroprim: error: {kind}: {cli_terms(str(exc))}", err=True)
             raise typer.Exit(code=2) from None
         if interrupted():  # Ctrl-C swallowed by native code: the run must not look complete
             raise _interrupt()

@@ -58,6 +58,8 @@ def imitate(
     resample_hz: float | None = typer.Option(None, "--resample-hz", help="Resample to a uniform rate first."),
     nan_policy: str = typer.Option("refuse", "--nan-policy", help="NaN runs: refuse, drop or interpolate."),
     instance: int = typer.Option(0, help="ULog topic instance (multi-instance topics)."),
+    allow_damaged: bool = typer.Option(False, "--allow-damaged",
+                                       help="A truncated ULog: imitate its intact part (reported as a repair)."),
     system: str | None = typer.Option(None, help="Vehicle/system name recorded with the primitive."),
     name: str | None = typer.Option(None, help="Store the primitive in the maneuver library under this name."),
     library: Path | None = typer.Option(
@@ -82,7 +84,7 @@ def imitate(
         preflight_name(name, lib_path)
     field_list = [f.strip() for f in fields.split(",") if f.strip()] if fields else None
     demo = load_demonstration(path, topic=topic, fields=field_list, window=window, resample_hz=resample_hz,
-                              nan_policy=nan_policy, instance=instance)
+                              nan_policy=nan_policy, instance=instance, allow_damaged=allow_damaged)
     params = DMPParams(n_basis=n_basis, formulation=formulation)  # type: ignore[arg-type]
     intent = intended_goal(demo)
     aimed = intent is not None and intent.reached
