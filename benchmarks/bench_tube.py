@@ -1,7 +1,8 @@
 """Reachable tubes of the UAV closed loop (IO linearization, eqs. 43-46): soundness under 10^6 Monte-Carlo
 samples and tightness against the sampled hull, for the linearization tube and the growth-bound methods.
 
-Boxes +-1e-3 and +-1e-2 around the start, t in [0, 10] s (100 grid points). The samples are integrated by
+Boxes +-1e-3 (one part) and +-1e-2 (cut into 2^4 parts, ``split=2``) around the start, t in [0, 10] s
+(100 grid points). The samples are integrated by
 Kutta's 3/8 rule with 16 steps per interval, independently of the tubes' own RK4 reference. Not a timing
 benchmark: it prints, per tube, how many of the samples lie outside and the median and largest ratio
 ``tube width / sampled hull width`` (goal: 0 outside, median <= 1.5). ``AEROPRIM_TUBE_SAMPLES`` sets the
@@ -34,10 +35,11 @@ def main() -> None:
     res, t = _setup()
     field = res.field
     print(f"{'tube':<28}{'box':>8}{'samples':>10}{'outside':>9}{'median':>9}{'max':>9}{'seconds':>9}")
-    for half in (1e-3, 1e-2):
+    for half, split in ((1e-3, 1), (1e-2, 2)):
         lo, hi = res.x[0] - half, res.x[0] + half
         builders = {
-            "linearization": lambda lo=lo, hi=hi: linearization_tube(field.f, field.jac, t, lo, hi),
+            f"linearization (split {split})": lambda lo=lo, hi=hi, split=split: linearization_tube(
+                field.f, field.jac, t, lo, hi, split=split),
             "matrix-measure (SDP metric)": lambda lo=lo, hi=hi: reachable_tube(
                 field.f, field.jac, t, lo, hi, method="matrix-measure", metric=res.certificate.metric, rng=0),
         }
@@ -48,7 +50,7 @@ def main() -> None:
             except AeroprimError as exc:
                 print(f"{name:<28}{half:>8.0e}  not computed: {exc}")
                 continue
-            samples = n if name == "linearization" else min(n, 10_000)
+            samples = n if name.startswith("linearization") else min(n, 10_000)
             check = validate_tube(tube, field.f, n_trajectories=samples, rng=1, integrator="rk38")
             finite = check.tightness[1:][np.isfinite(check.tightness[1:])]
             print(f"{name:<28}{half:>8.0e}{check.n_trajectories:>10}{check.n_outside:>9}"

@@ -122,3 +122,31 @@ def test_bad_integration_and_widening_settings_are_refused_by_name(kw: dict, mat
     f, jac = linear_system(np.diag([-1.0, -2.0]))
     with pytest.raises(ValidationError, match=match):
         reachable_tube(f, jac, T, [0.9, -0.1], [1.1, 0.1], **kw)
+
+
+def test_linearization_tube_on_a_damped_pendulum_is_sound_and_split_tightens_it() -> None:
+    """x'' = -sin(x) - x' from a box of +-0.2 rad: the remainder bound is visible; cutting the box into
+    3 x 3 parts shrinks it (like 1/split^2) and every tube stays sound under 2000 samples integrated by the
+    3/8 rule."""
+    from aeroprim.analysis import linearization_tube
+
+    def f(x: np.ndarray, _t: float) -> np.ndarray:
+        return np.stack([x[..., 1], -np.sin(x[..., 0]) - x[..., 1]], axis=-1)
+
+    def jac(x: np.ndarray, _t: float) -> np.ndarray:
+        out = np.zeros((*x.shape[:-1], 2, 2))
+        out[..., 0, 1] = 1.0
+        out[..., 1, 0] = -np.cos(x[..., 0])
+        out[..., 1, 1] = -1.0
+        return out
+
+    t = np.linspace(0.0, 5.0, 51)
+    lo, hi = np.array([0.8, -0.2]), np.array([1.2, 0.2])
+    whole = linearization_tube(f, jac, t, lo, hi)
+    parts = linearization_tube(f, jac, t, lo, hi, split=3)
+    for tube in (whole, parts):
+        check = validate_tube(tube, f, n_trajectories=2000, rng=2, integrator="rk38")
+        assert check.n_outside == 0 and check.median_tightness >= 1.0
+    assert np.all(parts.radius[1:] <= whole.radius[1:] * (1 + 1e-9))
+    assert validate_tube(parts, f, n_trajectories=500, rng=3).median_tightness < validate_tube(
+        whole, f, n_trajectories=500, rng=3).median_tightness
