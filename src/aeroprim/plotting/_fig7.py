@@ -34,8 +34,9 @@ def plot_figure7(result: Any) -> Any:
     ax.set_ylabel("normalized activation psi_i [-]")
     ax.set_title(f"{result.basis.shape[1]} basis functions")
     ax = axes[1, 1]
-    ax.plot(t, result.forcing_target, color=PALETTE["reference"], lw=2.0, label="target (from demonstration)")
-    ax.plot(t, result.forcing_fit, "--", color=PALETTE["vehicle"], lw=1.5, label="fitted (weights)")
+    ax.plot(t, result.forcing_target, color=PALETTE["reference"], lw=2.0,
+            label="target (demonstration, its own start velocity)")
+    ax.plot(t, result.forcing_fit, "--", color=PALETTE["vehicle"], lw=1.5, label="fitted (stored primitive, from rest)")
     where = "tau y' = z + f" if result.fit.dmp.params.formulation == "perk2022" else "tau z' = ... + f"
     ax.set_ylabel("forcing term f [m]")
     ax.set_title(f"forcing term ({where})")
