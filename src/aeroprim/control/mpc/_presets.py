@@ -1,9 +1,10 @@
 """Named point-stabilization setups: the one the command line and library builds use, and the paper's.
 
 ``"default"`` reaches its goal from (0, 0, 0) for every goal of a 7 x 7 x 4 grid over the box (positions
-within 0.9 of the 2 m bound, headings -pi, -pi/2, 0, pi/2): 196 of 196, where the paper's setup reaches 36
-(``benchmarks/bench_mpc_presets.py`` measures both). It keeps ref. [43]'s sample time, limits and weights
-and adds the classical stabilizing terminal ingredient:
+within 0.9 of the 2 m bound, headings -pi, -pi/2, 0, pi/2): 196 of 196, where ref. [43]'s horizon and weights
+without terminal ingredients reach 36 (``MPCSettings()``, RK4 prediction: the command line's former default)
+and the ``"paper"`` preset 34 (``benchmarks/bench_mpc_presets.py`` measures all three). It keeps ref. [43]'s
+sample time, limits and weights and adds the classical stabilizing terminal ingredient:
 
 - a terminal constraint ``x_N = goal`` over a horizon of 30 samples (6 s). While the constrained problem
   is solvable, the optimal cost decreases from sample to sample, so the vehicle cannot stall short of the
