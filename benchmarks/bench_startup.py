@@ -1,14 +1,16 @@
 """Start-up time of the ``aeroprim`` command: ``--help``, ``COMMAND --help`` and an argument error.
 
 Each case runs the console script in a fresh interpreter (what a user waits for) and reports the median of
-7 runs. The goal (issue 15): help under 0.3 s, an argument error under 0.5 s. Heavy libraries (numpy,
-CasADi, SciPy, matplotlib) are imported only when a command runs; the last column says whether any of them
-was imported. ``python -m benchmarks startup``.
+7 runs, wall time and CPU time (user + system: what the wall time is on an idle machine; on a shared one the
+wall time grows with the load). The goal (issue 15): help under 0.3 s, an argument error under 0.5 s.
+Heavy libraries (numpy, CasADi, SciPy, matplotlib) are imported only when a command runs; the last column
+says whether any of them was imported. ``python -m benchmarks startup``.
 """
 
 from __future__ import annotations
 
 import os
+import resource
 import statistics
 import subprocess
 import sys
@@ -30,26 +32,30 @@ _PROBE = ("import sys, runpy; sys.argv = ['aeroprim', *sys.argv[1:]]\n"
           f"print(sorted(m for m in {_HEAVY!r} if m in sys.modules), file=sys.stderr)")
 
 
-def _time(args: list[str], repeat: int = 7) -> tuple[float, str]:
+def _cpu() -> float:
+    usage = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return usage.ru_utime + usage.ru_stime
+
+
+def _time(args: list[str], repeat: int = 7) -> tuple[float, float, str]:
     env = {**os.environ, "PYTHONPATH": str(_ROOT / "src")}
-    samples = []
+    samples, cpu = [], []
     for _ in range(repeat):
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), _cpu()
         subprocess.run([sys.executable, "-m", "aeroprim", *args], env=env, capture_output=True, check=False)
         samples.append(time.perf_counter() - t0)
+        cpu.append(_cpu() - c0)
     probe = subprocess.run([sys.executable, "-c", _PROBE, *args], env=env, capture_output=True, text=True,
                            check=False)
     heavy = probe.stderr.strip().splitlines()[-1] if probe.stderr.strip() else "?"
-    return statistics.median(samples), heavy
+    return statistics.median(samples), statistics.median(cpu), heavy
 
 
 def main() -> None:
-    base, _ = _time(["--version"])
-    print(f"{'command':<40} {'median':>8}  heavy modules imported")
-    print(f"{'aeroprim --version':<40} {base:>7.3f}s")
-    for args in _CASES:
-        median, heavy = _time(args)
-        print(f"{'aeroprim ' + ' '.join(args):<40} {median:>7.3f}s  {heavy}")
+    print(f"{'command':<38} {'wall':>7} {'CPU':>7}  heavy modules imported")
+    for args in [["--version"], *_CASES]:
+        wall, cpu, heavy = _time(args)
+        print(f"{'aeroprim ' + ' '.join(args):<38} {wall:>6.3f}s {cpu:>6.3f}s  {heavy}")
 
 
 if __name__ == "__main__":
