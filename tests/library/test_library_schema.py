@@ -138,3 +138,20 @@ def test_loading_never_unpickles(lib_path: Path) -> None:
     c.close()
     with open_library(lib_path) as lib, pytest.raises(SchemaError, match="dtype"):
         lib.get("p0")
+
+
+def test_opening_checks_a_bounded_part_and_a_damaged_record_is_found_when_read(lib_path: Path) -> None:
+    _filled(lib_path, 20)
+    with sqlite3.connect(lib_path) as c:
+        c.execute("PRAGMA wal_checkpoint(TRUNCATE)")
+        root = c.execute("SELECT rootpage FROM sqlite_master WHERE name = 'arrays'").fetchone()[0]
+    c.close()
+    data = bytearray(lib_path.read_bytes())
+    page = 4096
+    data[(root - 1) * page + 100: root * page] = b"\xa5" * (page - 100)  # the arrays b-tree, not the schema
+    lib_path.write_bytes(bytes(data))
+    with open_library(lib_path) as lib:  # no pass over the whole file on open
+        assert lib.names()[:2] == ["p0", "p1"]
+        with pytest.raises(SchemaError, match="damaged"):
+            lib.list()
+        assert lib.integrity_check() != "ok"

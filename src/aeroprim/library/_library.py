@@ -118,10 +118,11 @@ class Library:
         try:
             rows = fetch_revisions(conn, where, params)
             arrays = load_arrays(conn, [r[0] for r in rows if r[5] is not None])
-        except DataError as exc:
+        except (DataError, sqlite3.DatabaseError) as exc:  # opening checks little: a bad page shows here
             raise SchemaError(f"{self.path}: a stored record is damaged: {exc}") from None
         finally:
-            conn.execute("COMMIT")
+            if conn.in_transaction:
+                conn.execute("ROLLBACK")  # read-only: nothing to commit, and a damaged file may refuse COMMIT
         return [(row, arrays.get(row[0], {})) for row in rows]
 
     def _primitives(self, where: str, params: Sequence[Any]) -> builtins.list[PrimitiveRecord]:
@@ -341,8 +342,11 @@ class Library:
         return [sequence_from_row(row) for row, _ in self._read(where, () if system is None else (system,))]
 
     def integrity_check(self) -> str:
-        """SQLite's ``PRAGMA integrity_check`` ("ok" for a sound file)."""
-        return str(self.conn.execute("PRAGMA integrity_check").fetchone()[0])
+        """SQLite's ``PRAGMA integrity_check`` over the whole file ("ok" for a sound file, else what is wrong)."""
+        try:
+            return str(self.conn.execute("PRAGMA integrity_check").fetchone()[0])
+        except sqlite3.DatabaseError as exc:  # damage bad enough that the check itself stops
+            return str(exc)
 
 
 def open_library(path: str | os.PathLike[str] | None = None, *, readonly: bool = False,

@@ -2,7 +2,8 @@
 
 An aeroprim library is an SQLite database whose ``PRAGMA application_id`` is :data:`APPLICATION_ID` and whose
 ``PRAGMA user_version`` is the schema version. Opening checks, *before writing anything*, that the file is
-an SQLite database (header), is readable (``quick_check``), is ours (application id) or empty, and is not of a
+an SQLite database (header), is not truncated, has a readable schema (``quick_check`` of the schema and the
+``info`` table: bounded work, not a pass over the whole file), is ours (application id) or empty, and is not of a
 newer schema; otherwise :class:`SchemaError` and the file is left byte for byte as it was. Only then is WAL
 switched on and older schemas are migrated, each migration in one transaction.
 
@@ -171,16 +172,42 @@ def write_transaction(conn: sqlite3.Connection, body: Callable[[sqlite3.Connecti
             raise
 
 
+def _check_size(conn: sqlite3.Connection, path: Path) -> None:
+    """The file holds at least the pages its header counts (a truncated file is refused without reading it)."""
+    with path.open("rb") as fh:
+        head = fh.read(100)
+    if len(head) < 100:
+        return
+    page_size = int.from_bytes(head[16:18], "big")
+    page_size = 65536 if page_size == 1 else page_size
+    n_pages = int.from_bytes(head[28:32], "big")
+    valid = head[24:28] == head[92:96]  # the header's page count is valid (SQLite >= 3.7.0 wrote it)
+    size = path.stat().st_size
+    if valid and n_pages and size < n_pages * page_size:
+        raise SchemaError(f"{path}: the database is truncated ({size} bytes, its header counts {n_pages} pages "
+                          f"of {page_size})")
+
+
 def _inspect(conn: sqlite3.Connection, path: Path) -> tuple[int, int, int]:
-    """``(application_id, user_version, number of schema objects)``; SchemaError if unreadable."""
+    """``(application_id, user_version, number of schema objects)``; SchemaError if unreadable.
+
+    Bounded work, whatever the library's size: the header, the schema and the small ``info`` table are checked
+    (``quick_check`` of those only); a damaged page elsewhere is reported as :class:`SchemaError` when it is
+    read, and :meth:`Library.integrity_check` checks the whole file.
+    """
     try:
+        if path.exists():
+            _check_size(conn, path)
         app_id = int(conn.execute("PRAGMA application_id").fetchone()[0])
         version = int(conn.execute("PRAGMA user_version").fetchone()[0])
         n_objects = int(conn.execute("SELECT count(*) FROM sqlite_master").fetchone()[0])
-        if n_objects:
-            status = conn.execute("PRAGMA quick_check(1)").fetchone()[0]
-            if status != "ok":
-                raise SchemaError(f"{path}: the database is corrupt (quick_check: {status})")
+        if n_objects and app_id == APPLICATION_ID:
+            tables = [r[0] for r in conn.execute("SELECT name FROM sqlite_master WHERE type = 'table' AND "
+                                                 "name IN ('info', 'sqlite_master')")] or ["sqlite_master"]
+            for table in tables:
+                status = conn.execute(f"PRAGMA quick_check('{table}')").fetchone()[0]
+                if status != "ok":
+                    raise SchemaError(f"{path}: the database is corrupt (quick_check of {table}: {status})")
     except sqlite3.DatabaseError as exc:
         raise SchemaError(f"{path}: not a readable SQLite database ({exc})") from None
     return app_id, version, n_objects

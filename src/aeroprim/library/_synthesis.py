@@ -21,6 +21,10 @@ goal change. Angle dimensions (``angles``, default the heading of ``uav2d``) wra
 is taken on the branch ``angle + 2 pi k`` nearest to the candidates' goals, so pi and -pi are the same heading.
 Outside the hull the error carries the nearest goal inside it (:attr:`OutsideHullError.nearest`).
 
+The search runs on an index of the library's goals (:mod:`aeroprim.library._goal_index`: per group a k-d tree
+and the hull's facets, built once per state of the library), so its cost grows with the logarithm of the
+library's size, not with the size: 10^5 primitives are searched as fast as 10^2.
+
 When the chosen primitives' durations differ they are retimed onto a common duration (alpha-weighted by
 default), rounded to a multiple of the rollout step so that the maneuver ends on a sample.
 """
@@ -39,6 +43,7 @@ from scipy.optimize import nnls
 
 from aeroprim._checks import check_array, check_positive
 from aeroprim._errors import NotFoundError, ValidationError
+from aeroprim.library._goal_index import GoalGroup, goal_index, table_bounds
 from aeroprim.primitives import DMP, Rollout, combine_parallel, common_duration
 
 if TYPE_CHECKING:
@@ -209,24 +214,29 @@ def _projection(goals: FloatArray, g: FloatArray, scale: FloatArray) -> FloatArr
     return np.asarray(alpha / alpha.sum(), dtype=np.float64)
 
 
-def _convex_weights(goals: FloatArray, g: FloatArray) -> FloatArray | None:
-    """Convex weights over ``goals`` (sorted nearest first) reproducing ``g``, or None outside their hull.
+def _convex_weights(group: GoalGroup, g: FloatArray) -> tuple[NDArray[np.intp], FloatArray] | None:
+    """Convex weights over the nearest goals of ``group`` reproducing ``g``, or None outside their hull.
 
-    NNLS with the sum-1 row on the nearest ``n_dims + 1`` goals, then twice as many, ... up to all: the
-    smallest set of nearest primitives whose hull contains ``g`` is used. The equality is then polished.
+    The group's hull facets decide at once whether ``g`` is inside (:meth:`GoalGroup.contains`); then NNLS
+    with the sum-1 row runs on the nearest ``n_dims + 1`` goals (a k-d tree query), then twice as many, ...
+    up to all: the smallest set of nearest primitives whose hull contains ``g`` is used, and the equality is
+    polished. Returns the members' table rows (nearest first) and their weights.
     """
-    n, d = goals.shape
-    tol = 1e-9 * max(1.0, float(np.max(np.abs(goals))), float(np.max(np.abs(g))))
-    if np.max(np.abs(goals[0] - g)) <= tol:
-        out = np.zeros(n)
-        out[0] = 1.0
-        return out
+    n, d = group.goals.shape
+    tol = 1e-9 * max(1.0, group.max_abs, float(np.max(np.abs(g))))
+    pos, _ = group.nearest(g, 1)
+    if np.max(np.abs(group.goals[pos[0]] - g)) <= tol:
+        return group.rows[pos], np.ones(1)
+    if not group.contains(g, tol):
+        return None
     k = d + 1
     while True:
         k = min(k, n)
-        sub = _polish(goals[:k], g, _projection(goals[:k], g, np.ones_like(g)))
-        if np.linalg.norm(sub @ goals[:k] - g) <= tol:
-            return np.concatenate([sub, np.zeros(n - k)])
+        pos, _ = group.nearest(g, k)
+        goals = group.goals[pos]
+        sub = _polish(goals, g, _projection(goals, g, np.ones_like(g)))
+        if np.linalg.norm(sub @ goals - g) <= tol:
+            return group.rows[pos], sub
         if k == n:
             return None
         k *= 2
@@ -305,23 +315,24 @@ def synthesize(
         raise NotFoundError(f"system: no {g.size}-dimensional primitives of {system!r} in {library.path}")
     requested = g
     g = g.copy()
+    low, high = table_bounds(table)
     for a in ang:  # the request's angles on the branch of the stored goals
-        g[a] = _nearest_branch(float(g[a]), table.goals[:, a])
+        g[a] = _nearest_branch(float(g[a]), np.array([low[a], high[a]]))
     sel = np.asarray(hd, dtype=np.intp)
     gs, ss = g[sel], s[sel]
-    dist2 = np.sum(((table.goals[:, sel] - gs) / ss) ** 2, axis=1)
-    # groups of mutually combinable primitives (same DMP parameters), the one with the nearest goal first
-    groups: dict[str, list[int]] = {}
-    for i in np.argsort(dist2, kind="stable"):
-        groups.setdefault(table.signatures[i], []).append(int(i))
+    # groups of mutually combinable primitives (same DMP parameters), the one with the nearest goal first;
+    # an index over their goals (k-d trees, hull facets), so a dense library is not scanned per request
+    groups = goal_index(table, hd, ss).by_distance(gs)
     alpha_c: FloatArray | None = None
-    cand = np.asarray(max(groups.values(), key=len), dtype=np.intp)  # if none contains g: the largest
-    for members in groups.values():  # each sorted by distance
-        idx = np.asarray(members, dtype=np.intp)
-        alpha_c = _convex_weights(table.goals[np.ix_(idx, sel)], gs)
-        if alpha_c is not None:
-            cand = idx
+    cand = np.zeros(0, dtype=np.intp)
+    for group in groups:
+        found = _convex_weights(group, gs)
+        if found is not None:
+            cand, alpha_c = found
             break
+    if alpha_c is None:  # none contains g: the largest group, nearest first
+        largest = max(groups, key=lambda grp: grp.rows.size)
+        cand = largest.rows[largest.nearest(gs, largest.rows.size)[0]]
     goals = table.goals[np.ix_(cand, sel)]
     extrapolated = alpha_c is None
     if alpha_c is None:
