@@ -74,21 +74,27 @@ def build_cmd(
 def coverage_cmd(
     system: str = typer.Option("uav2d", "--system", help="System of the primitives."),
     resolution: int = typer.Option(9, "--resolution", help="Test points per dimension across the goal box."),
-    plot: Path | None = typer.Option(None, "--plot", help="Save a figure of the grid (stored / failed / hull)."),
+    plot: Path | None = typer.Option(None, "--plot", help="Save a PNG of the grid (stored / failed / hull)."),
+    force: bool = typer.Option(False, "--force", help="Replace an existing --plot file aeroprim did not write."),
     library: Path | None = typer.Option(None, "--library", help=_LIBRARY_HELP),
     json_out: bool = typer.Option(False, "--json", help="Print one JSON object."),
 ) -> None:
     """Which part of the goal box synthesis can reach: inside the hull of the feasible (stored) primitives."""
+    from aeroprim.cli._names import library_path
     from aeroprim.cli._output import option_names
+    from aeroprim.cli._paths import check_output
     from aeroprim.library import library_coverage, open_library
 
-    with option_names({"resolution": "--resolution", "system": "--system"}), open_library(library) as lib:
+    target = None if plot is None else check_output(plot, "--plot", force=force, library=library_path(library),
+                                                    suffixes=(".png",))
+    with option_names({"resolution": "--resolution", "system": "--system"}), \
+            open_library(library, readonly=True) as lib:
         report = library_coverage(lib, system, resolution=resolution)
     path = None
-    if plot is not None:
+    if target is not None:
         from aeroprim.plotting import plot_coverage
 
-        path = plot_coverage(report, plot)
+        path = plot_coverage(report, target)
     summary = {**report.summary(), "plot": None if path is None else str(path)}
     if json_out:
         emit_json(summary)
