@@ -34,7 +34,6 @@ _COMMAND_MODULES: tuple[str, ...] = (
     "aeroprim.cli._certify",
     "aeroprim.cli._reproduce",
     "aeroprim.cli._library",
-    "aeroprim.cli._build",
     # one line per CLI module, e.g. "aeroprim.cli._mpc",
 )
 

@@ -10,7 +10,7 @@ import typer
 
 from aeroprim.cli._output import console, emit_json, print_mapping
 
-__all__ = ["register"]
+__all__ = ["add_commands"]
 
 log = logging.getLogger(__name__)
 
@@ -31,8 +31,10 @@ def build_cmd(
                                                                    "tcp://host:8786, instead."),
     json_out: bool = typer.Option(False, "--json", help="Print one JSON object (the build's summary)."),
 ) -> None:
-    """Build a maneuver library over a grid of goals: per goal an MPC demonstration, its imitation, a
-    feasibility check and (--certify) a certificate, in parallel on Dask. Rerunning completes what is missing."""
+    """Build a maneuver library over a grid of goals, in parallel on Dask; rerunning completes what is missing.
+
+    Per goal: an MPC demonstration, its imitation, a feasibility check and (--certify) a certificate.
+    """
     from rich.console import Console
     from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeRemainingColumn
 
@@ -104,9 +106,10 @@ def coverage_cmd(
     print_mapping(f"coverage of {system} goals", shown)
 
 
-def register(app: typer.Typer) -> None:
-    """Add ``library build`` and ``library coverage`` to the ``library`` group."""
-    from aeroprim.cli._library import library_app
-
-    library_app.command("build")(build_cmd)
-    library_app.command("coverage")(coverage_cmd)
+def add_commands(library_app: typer.Typer) -> None:
+    """Add ``build`` and ``coverage`` to the ``library`` group (once; :mod:`aeroprim.cli._library` calls this)."""
+    names = {c.name for c in library_app.registered_commands}
+    if "build" not in names:
+        library_app.command("build")(build_cmd)
+    if "coverage" not in names:
+        library_app.command("coverage")(coverage_cmd)

@@ -335,7 +335,11 @@ def sequence(
 
 
 def register(app: typer.Typer) -> None:
-    """Add ``library`` (sub-commands), ``combine``, ``synthesize`` and ``sequence``."""
+    """Add ``library`` (sub-commands, with ``build`` and ``coverage`` from :mod:`aeroprim.cli._build`),
+    ``combine``, ``synthesize`` and ``sequence``."""
+    from aeroprim.cli._build import add_commands
+
+    add_commands(library_app)
     app.add_typer(library_app, name="library")
     app.command("combine")(combine)
     app.command("synthesize")(synthesize_cmd)
