@@ -33,12 +33,18 @@ from benchmarks._timing import fmt_time, median_seconds
 
 STATES = ("x", "y", "beta")
 LOW, HIGH = np.array([-1.5, -1.5, -np.pi]), np.array([1.5, 1.5, np.pi])
+#: Library sizes of the synthesis timing, held-out goals and small library of the quality comparison.
+SIZES = (100, 1_000, 10_000, 100_000)
+N_HELD_OUT = 100
+N_SMALL = 100
 
 
 def _grid(n: int) -> np.ndarray:
-    """About ``n`` goals on a regular grid over the box (the origin, the start, left out)."""
+    """About ``n`` goals on a regular grid over the box (10 x 10 x 10 for 1,000; 5 x 5 x 4 for 100); the
+    origin, the start, is left out."""
     k = max(2, round(n ** (1 / 3)))
-    axes = [np.linspace(lo, hi, k) for lo, hi in zip(LOW, HIGH, strict=True)]
+    counts = (k, k, k) if k ** 3 <= 1.1 * n else (k, k, max(2, round(n / k ** 2)))
+    axes = [np.linspace(lo, hi, c) for lo, hi, c in zip(LOW, HIGH, counts, strict=True)]
     g = np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1).reshape(-1, 3)
     return g[np.linalg.norm(g, axis=1) > 1e-9]
 
@@ -111,7 +117,7 @@ def _fill_synthetic(path: Path, n: int, rng: np.random.Generator) -> None:
 def _synthesis_scaling(tmp: Path) -> list[tuple[int, float, float, float, float]]:
     rng = np.random.default_rng(1)
     rows = []
-    for n in (100, 1_000, 10_000, 100_000):
+    for n in SIZES:
         path = tmp / f"syn{n}.sqlite"
         _fill_synthetic(path, n, rng)
         t_open = median_seconds(lambda p=path: open_library(p).close(), repeat=11, min_time=0.0)
@@ -141,14 +147,14 @@ def _quality(tmp: Path, big: Path) -> dict[str, Any]:
     from aeroprim.control.mpc import stabilize, stabilize_preset
 
     rng = np.random.default_rng(7)
-    held_out = rng.uniform(0.8 * LOW, 0.8 * HIGH, size=(100, 3))
+    held_out = rng.uniform(0.8 * LOW, 0.8 * HIGH, size=(N_HELD_OUT, 3))
     small = tmp / "small.sqlite"
-    build_library(_grid(100), settings=BuildSettings(certify=True), library=small)
+    build_library(_grid(N_SMALL), settings=BuildSettings(certify=True), library=small)
     mpc = stabilize_preset("default")
     direct = [stabilize(np.zeros(3), g, mpc) for g in held_out]
     out: dict[str, Any] = {}
-    for tag, path in (("100 goals", small), ("1,000 goals", big)):
-        end, dist, outside = [], [], 0
+    for tag, path in (("small", small), ("large", big)):
+        end, head, dist, outside = [], [], [], 0
         with open_library(path) as lib:
             n_lib = len(lib)
             for g, run in zip(held_out, direct, strict=True):
@@ -159,9 +165,11 @@ def _quality(tmp: Path, big: Path) -> dict[str, Any]:
                     continue
                 ro = res.rollout
                 assert ro is not None
-                end.append(float(np.linalg.norm(ro.y[-1] - g)))
+                end.append(float(np.linalg.norm(ro.y[-1, :2] - g[:2])))
+                head.append(float(abs(np.angle(np.exp(1j * (ro.y[-1, 2] - g[2]))))))
                 dist.append(_trajectory_distance(np.asarray(ro.t), np.asarray(ro.y), run.plant_t, run.plant_states))
         out[tag] = {"n_primitives": n_lib, "outside": outside, "end": np.percentile(end, [50, 90, 100]),
+                    "heading": np.percentile(head, [50, 90, 100]),
                     "dist": np.percentile(dist, [50, 90, 100])}
     out["mpc_reached"] = sum(r.reached for r in direct)
     return out
@@ -199,13 +207,13 @@ def main() -> None:
         print()
         q = _quality(tmp, b["library"])
         print(f"synthesis quality, 100 held-out goals uniform in 80 % of the box (MPC reached {q['mpc_reached']}):")
-        print(f"{'library':>12} {'prims':>6} {'outside':>8} {'end error m (50/90/max %)':>28} "
-              f"{'path distance m (50/90/max %)':>32}")
-        for tag in ("100 goals", "1,000 goals"):
+        print("(median / 90th percentile / max; end: position and heading at the maneuver's end vs the goal;")
+        print(" path: mean (x, y) distance to the MPC flown directly, at equal fractions of the two durations)")
+        for tag in ("small", "large"):
             r = q[tag]
-            e = " / ".join(f"{v:.3g}" for v in r["end"])
-            d = " / ".join(f"{v:.3g}" for v in r["dist"])
-            print(f"{tag:>12} {r['n_primitives']:>6} {r['outside']:>8} {e:>28} {d:>32}")
+            e, h, d = (" / ".join(f"{v:.3g}" for v in r[k]) for k in ("end", "heading", "dist"))
+            print(f"library of {r['n_primitives']} primitives: outside the hull {r['outside']}; end position {e} m; "
+                  f"end heading {h} rad; path distance {d} m")
 
 
 if __name__ == "__main__":
