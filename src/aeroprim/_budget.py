@@ -9,7 +9,7 @@ largest value that fits, e.g.::
     12 GiB memory budget (half of the 24 GiB of this machine; $AEROPRIM_MEMORY_BUDGET changes it)
 
 The budgets: ``$AEROPRIM_MEMORY_BUDGET`` (bytes, or with a unit: ``512MiB``, ``8GiB``), else half of the
-machine's physical memory; ``$AEROPRIM_TIME_BUDGET`` (seconds), else one hour of estimated work. Estimates
+machine's physical memory; ``$AEROPRIM_TIME_BUDGET`` (seconds), else ten minutes of estimated work. Estimates
 are deliberately simple (the dominant arrays, a fixed cost per unit of work): they refuse requests that
 cannot finish, not ones that are merely slow.
 """
@@ -35,7 +35,7 @@ __all__ = [
 
 MEMORY_ENV_VAR = "AEROPRIM_MEMORY_BUDGET"
 TIME_ENV_VAR = "AEROPRIM_TIME_BUDGET"
-_DEFAULT_TIME = 3600.0
+_DEFAULT_TIME = 600.0
 _UNITS = {"": 1, "b": 1, "k": 1e3, "kb": 1e3, "kib": 2**10, "m": 1e6, "mb": 1e6, "mib": 2**20, "g": 1e9,
           "gb": 1e9, "gib": 2**30, "t": 1e12, "tb": 1e12, "tib": 2**40}
 _SIZE = re.compile(r"\s*([0-9]+(?:\.[0-9]*)?)\s*([a-zA-Z]*)\s*\Z")
@@ -63,7 +63,7 @@ def memory_budget() -> int:
 
 
 def time_budget() -> float:
-    """Seconds of estimated work one command may do: ``$AEROPRIM_TIME_BUDGET``, else one hour."""
+    """Seconds of estimated work one command may do: ``$AEROPRIM_TIME_BUDGET``, else 600 (ten minutes)."""
     text = os.environ.get(TIME_ENV_VAR, "").strip()
     if not text:
         return _DEFAULT_TIME

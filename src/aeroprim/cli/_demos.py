@@ -128,6 +128,7 @@ def segment_cmd(
     merge_gap: float = typer.Option(0.0, "--merge-gap", help="Merge maneuvers closer than this (s)."),
     window: str | None = typer.Option(None, "--window", help="Only look in start:end (s of the file's clock)."),
     instance: int = typer.Option(0, "--instance", help="ULog topic instance."),
+    allow_damaged: bool = typer.Option(False, "--allow-damaged", help="ULog: use the intact part of a damaged log."),
     nan_policy: str = typer.Option("interpolate", "--nan-policy", help="refuse, drop or interpolate."),
     json_out: bool = _JSON,
 ) -> None:
@@ -140,7 +141,8 @@ def segment_cmd(
     from aeroprim.io import find_maneuvers, load_demonstration
 
     demo = load_demonstration(
-        path, topic=topic, fields=[field], window=window, nan_policy=nan_policy, instance=instance
+        path, topic=topic, fields=[field], window=window, nan_policy=nan_policy, instance=instance,
+        allow_damaged=allow_damaged,
     )
     offset = float(demo.metadata.get("t_offset", 0.0))
     t_file = demo.t + offset

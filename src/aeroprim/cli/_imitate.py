@@ -4,14 +4,17 @@ from __future__ import annotations
 
 import io
 import logging
+import math
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 import typer
 
+from aeroprim._errors import ValidationError
 from aeroprim.cli._feasibility import feasibility_entry
+from aeroprim.cli._limits import check_duration, check_fit_size
 from aeroprim.cli._names import library_path, preflight_name, resolve_primitive
-from aeroprim.cli._output import check_finite_result, emit_json, parse_vector, print_mapping
+from aeroprim.cli._output import check_finite_result, emit_json, parse_names, parse_vector, print_mapping
 from aeroprim.cli._paths import check_output, staged_output, write_text_atomic
 
 if TYPE_CHECKING:  # numpy and the primitives are imported when a command runs, not at start-up
@@ -82,10 +85,11 @@ def imitate(
     target = None if out is None else check_output(out, "--out", force=force, library=lib_path)
     if name is not None:
         preflight_name(name, lib_path)
-    field_list = [f.strip() for f in fields.split(",") if f.strip()] if fields else None
+    field_list = None if fields is None else parse_names(fields, "--fields")
     demo = load_demonstration(path, topic=topic, fields=field_list, window=window, resample_hz=resample_hz,
                               nan_policy=nan_policy, instance=instance, allow_damaged=allow_damaged)
     params = DMPParams(n_basis=n_basis, formulation=formulation)  # type: ignore[arg-type]
+    check_fit_size(demo.n_samples, demo.y.shape[1] if demo.y.ndim == 2 else 1, params.n_basis)
     intent = intended_goal(demo)
     aimed = intent is not None and intent.reached
     # A run that reached its intended goal is fitted for that goal (the trajectory fit then arrives there at its
@@ -201,11 +205,17 @@ def rollout(
     target = None if out is None else check_output(out, "--out", force=force, library=library_path(library),
                                                    suffixes=(".npz", ".csv"))
     dmp, _, rec = resolve_primitive(primitive, library)  # a stored name first, then a file
+    span = check_duration(duration) if duration is not None else dmp.duration
+    if t_end is not None:
+        span = check_duration(t_end, "--t-end") if t_end > 0 else span
+    if math.isfinite(dt) and dt > span:
+        raise ValidationError(f"--dt: expected a step no longer than the rollout ({span:g} s), got {dt:g}")
     if rec is not None:
         system = system or rec.system
     g = None if goal is None else parse_vector(goal, "--goal", size=dmp.n_dims)
     y0 = None if start is None else parse_vector(start, "--start", size=dmp.n_dims)
-    r = dmp.rollout(dt=dt, goal=g, start=y0, duration=duration, t_end=t_end)
+    with np.errstate(over="ignore", invalid="ignore"):  # overflow is reported below as a DivergenceError
+        r = dmp.rollout(dt=dt, goal=g, start=y0, duration=duration, t_end=t_end)
     assert r.yd is not None and r.ydd is not None
     check_finite_result({"y": r.y, "yd": r.yd, "ydd": r.ydd}, "rollout")
     if target is not None and out is not None and out.suffix == ".npz":

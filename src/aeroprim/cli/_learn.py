@@ -3,12 +3,14 @@
 from __future__ import annotations
 
 import logging
+import math
 from pathlib import Path
 from typing import Any
 
 import typer
 
-from aeroprim._errors import ValidationError
+from aeroprim._errors import DivergenceError, ValidationError
+from aeroprim.cli._limits import check_learn_size
 from aeroprim.cli._output import emit_json, parse_vector, print_mapping
 
 __all__ = ["register"]
@@ -60,12 +62,19 @@ def learn_command(
     from aeroprim.systems import FEASIBILITY_SYSTEMS
 
     check_choice(cost, "--cost", _COSTS)
+    if cost != "via" and (via is not None or via_time is not None):
+        given = "--via" if via is not None else "--via-time"
+        raise ValidationError(f"{given}: applies to --cost via only (the cost is {cost}); add --cost via or drop it")
     settings = PI2Settings(n_updates=updates, n_rollouts=rollouts, n_reuse=reuse, noise_std=noise,
                            noise_fraction=noise_fraction, annealing=annealing, dt=dt,
                            control_weight=None if cost == "eq47" else r)
     with open_library(library) as lib:
         record = lib.get(name)
         dmp = record.dmp
+        check_learn_size(dmp.n_dims, dmp.n_basis, dmp.duration, dt, rollouts, reuse, updates)
+        if via_time is not None and not (0.0 <= via_time <= dmp.duration):
+            raise ValidationError(f"--via-time: expected a time within the primitive, 0 to {dmp.duration:g} s, "
+                                  f"got {via_time:g}")
         known = record.system in FEASIBILITY_SYSTEMS and limit_weight > 0
         fn: Any
         if cost == "eq47":
@@ -86,6 +95,9 @@ def learn_command(
                 fn = WithLimits(fn, system=record.system, duration=dmp.duration, state_names=dmp.state_names,
                                 limit_weight=limit_weight)
         res = learn(dmp, fn, settings, rng=seed)
+        if not (math.isfinite(res.initial_cost) and math.isfinite(res.final_cost)):
+            raise DivergenceError(f"learn: no finite cost (initial {res.initial_cost:g}, final {res.final_cost:g}); "
+                                  "the weights --q, --r or --terminal are too large for floating point")
         history = res.history()
         history["from_revision"] = record.revision
         previous = record.learning

@@ -11,6 +11,7 @@ import typer
 
 from aeroprim._errors import DuplicateNameError, IncompatibleError, ValidationError
 from aeroprim.cli._feasibility import feasibility_entry
+from aeroprim.cli._limits import check_duration
 from aeroprim.cli._names import library_path
 from aeroprim.cli._output import console, emit_json, parse_vector, print_mapping
 from aeroprim.cli._paths import check_output
@@ -36,12 +37,13 @@ def _json_opt() -> Any:
 def _duration(text: str | None) -> float | str | None:
     if text is None or text in ("max", "min", "weighted"):
         return text
-    try:
-        from aeroprim._checks import check_positive
+    from aeroprim._checks import check_positive
 
-        return check_positive(float(text), "--duration")
+    try:
+        value = float(text)
     except ValueError:
         raise ValidationError(f"--duration: expected seconds, 'max', 'min' or 'weighted', got {text!r}") from None
+    return check_duration(check_positive(value, "--duration"))
 
 
 @library_app.command("list")
@@ -202,6 +204,11 @@ def combine(
     from aeroprim.library import open_library
     from aeroprim.primitives import combine_parallel
 
+    if len(names) < 2:
+        raise ValidationError(f"NAMES: a parallel combination needs two or more primitives, got {len(names)} "
+                              f"({', '.join(names)}); a single one would only be a copy")
+    if len(set(names)) != len(names):
+        raise ValidationError(f"NAMES: each primitive once, got {', '.join(names)} (raise its weight instead)")
     a = parse_vector(alpha, "--alpha", size=len(names))
     with open_library(library) as lib:
         recs = [lib.get(n) for n in names]

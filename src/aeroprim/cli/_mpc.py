@@ -9,6 +9,7 @@ from typing import TYPE_CHECKING, Any
 import typer
 
 from aeroprim._errors import DataError
+from aeroprim.cli._limits import check_mpc_size
 from aeroprim.cli._names import library_path
 from aeroprim.cli._output import emit_json, option_names, parse_vector, print_mapping
 from aeroprim.cli._paths import check_output
@@ -140,6 +141,7 @@ def stabilize_cmd(
             fields[key] = given
     with option_names(_OPTION_NAMES):
         settings = stabilize_preset(preset, **fields)
+        check_mpc_size(settings.dt, settings.horizon, settings.max_time)
         result = stabilize(parse_vector(start, "--start", size=3), parse_vector(goal, "--goal", size=3), settings)
     path = save_demonstration(out, result, resolution=resolution) if out is not None else None
     if not result.reached:
@@ -166,8 +168,9 @@ def stabilize_cmd(
 def _load_reference(path: Path) -> tuple[np.ndarray, np.ndarray, np.ndarray | None]:
     import numpy as np
 
-    if not path.is_file():
-        raise FileNotFoundError(f"REFERENCE: no such file: {path}")
+    from aeroprim._files import check_npz_file
+
+    check_npz_file(path, "REFERENCE")
     try:
         with np.load(path, allow_pickle=False) as archive:
             if not hasattr(archive, "files"):
@@ -220,6 +223,7 @@ def track_cmd(
     with option_names(_OPTION_NAMES):
         settings = TrackingSettings(**_common(dt, horizon, v_max, w_max, bound, integrator), extra_time=extra_time)
     x0 = parse_vector(start, "--start", size=3) if start is not None else None
+    check_mpc_size(settings.dt, settings.horizon, float(np.ptp(t)) + settings.extra_time if t.size else 0.0)
     result = track_reference(t, y, yd, settings, start=x0)
     path = save_demonstration(out, result, resolution=resolution) if out is not None else None
     goal = result.reference_states[-1]

@@ -16,13 +16,14 @@ from typing import TYPE_CHECKING, Any
 import typer
 
 from aeroprim._errors import DivergenceError, ValidationError
+from aeroprim._interrupt import raise_if_interrupted
 
 if TYPE_CHECKING:
     import numpy as np
     from rich.console import Console
 
-__all__ = ["check_finite_result", "console", "emit_json", "option_names", "parse_vector", "print_mapping",
-           "to_jsonable"]
+__all__ = ["check_finite_result", "console", "emit_json", "option_names", "parse_names", "parse_vector",
+           "print_mapping", "to_jsonable"]
 
 
 def _quiet_pipe_console() -> Console:
@@ -87,13 +88,15 @@ def to_jsonable(value: Any) -> Any:
 
 
 def emit_json(obj: Mapping[str, Any]) -> None:
-    """Print ``obj`` as one JSON object on stdout."""
+    """Print ``obj`` as one JSON object on stdout (not after Ctrl-C: an interrupted run prints no result)."""
+    raise_if_interrupted()
     typer.echo(json.dumps(to_jsonable(obj), allow_nan=False))
 
 
 def print_mapping(title: str, obj: Mapping[str, Any], *, state_units: Sequence[str] | None = None,
                   units: Mapping[str, str] | None = None) -> None:
-    """Print ``obj`` for a person: a two-column table (see :mod:`aeroprim.cli._render`)."""
+    """Print ``obj`` for a person: a two-column table (see :mod:`aeroprim.cli._render`); not after Ctrl-C."""
+    raise_if_interrupted()
     from rich.table import Table
 
     from aeroprim.cli._render import render_rows
@@ -137,6 +140,19 @@ def parse_vector(text: str, name: str, *, size: int | None = None) -> np.ndarray
     if size is not None and arr.size != size:
         raise ValidationError(f"{name}: expected {size} comma-separated numbers, got {arr.size} ({text!r})")
     return arr
+
+
+def parse_names(text: str, name: str) -> list[str]:
+    """Parse ``"x,y,z"`` into names: no empty field, no name twice (a :class:`ValidationError` naming ``name``)."""
+    names = [part.strip() for part in text.split(",")]
+    for i, part in enumerate(names):
+        if not part:
+            raise ValidationError(f"{name}: expected comma-separated names such as x,y, got an empty field at "
+                                  f"position {i + 1} in {text!r}")
+    repeated = sorted({n for n in names if names.count(n) > 1})
+    if repeated:
+        raise ValidationError(f"{name}: each name once, got {', '.join(repeated)} more than once in {text!r}")
+    return names
 
 
 def check_finite_result(arrays: Mapping[str, Any], what: str) -> None:

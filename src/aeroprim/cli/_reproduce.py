@@ -3,12 +3,17 @@
 from __future__ import annotations
 
 import json
+import os
+import shutil
+import tempfile
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 import typer
 
+from aeroprim._interrupt import raise_if_interrupted
 from aeroprim.cli._output import console, emit_json
+from aeroprim.cli._paths import check_output_dir
 
 if TYPE_CHECKING:  # the experiments and matplotlib are imported when the command runs, not at start-up
     from rich.table import Table
@@ -41,7 +46,35 @@ def _summary_table(result: ReproduceResult, written: dict[str, Path]) -> Table:
     return table
 
 
+def _move_in(stage: Path, out: Path) -> None:
+    """Move every finished output from ``stage`` into ``out`` (atomic renames; ``results.json`` last)."""
+    out.mkdir(exist_ok=True)
+    for p in sorted(stage.iterdir(), key=lambda q: (q.name == "results.json", q.name)):
+        os.replace(p, out / p.name)
+
+
 def _run(out: Path, only: str | None, seed: int, reduced: bool, as_json: bool) -> dict[str, Any]:
+    """Reproduce into a temporary folder beside ``out``; move the outputs in only when all are complete.
+
+    An interrupted or failed run leaves ``out`` exactly as it was (the temporary folder is removed); files
+    of yours in ``out`` that are not outputs of this run stay.
+    """
+    check_output_dir(out, "--out")
+    stage = Path(tempfile.mkdtemp(dir=out.absolute().parent, prefix=f".{out.name}.partial-"))
+    try:
+        data, result, written = _compute(stage, out, only, seed, reduced)
+        raise_if_interrupted()
+        _move_in(stage, out)
+    finally:
+        shutil.rmtree(stage, ignore_errors=True)
+    if not as_json:
+        console.print(_summary_table(result, written))
+        console.print(f"wrote {len(written)} figures, {out / 'results.json'} and {out / 'report.html'}")
+    return data
+
+
+def _compute(stage: Path, out: Path, only: str | None, seed: int,
+             reduced: bool) -> tuple[dict[str, Any], ReproduceResult, dict[str, Path]]:
     from rich.console import Console
     from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
 
@@ -49,8 +82,7 @@ def _run(out: Path, only: str | None, seed: int, reduced: bool, as_json: bool) -
     from aeroprim.plotting import save_figures, write_report
 
     err = Console(stderr=True)
-    out.mkdir(parents=True, exist_ok=True)
-    library = out / "library.sqlite"
+    library = stage / "library.sqlite"
     with Progress(TextColumn("[progress.description]{task.description}"), BarColumn(), TimeElapsedColumn(),
                   console=err, transient=True) as bar:
         task = bar.add_task("reproduce", total=1)
@@ -60,21 +92,18 @@ def _run(out: Path, only: str | None, seed: int, reduced: bool, as_json: bool) -
 
         result = reproduce(only=only, seed=seed, reduced=reduced, library_path=library, progress=progress)
         bar.update(task, description="drawing figures")
-        written = save_figures(result, out, on_figure=lambda k: bar.update(task, description=f"drawing {k}"))
+        written = save_figures(result, stage, on_figure=lambda k: bar.update(task, description=f"drawing {k}"))
         data = result.to_dict()
-        data["outputs"] = {
-            "figures": {k: str(p) for k, p in written.items()},
+        data["outputs"] = {  # where they will be once moved in
+            "figures": {k: str(out / p.name) for k, p in written.items()},
             "results": str(out / "results.json"),
             "report": str(out / "report.html"),
-            "library": str(library) if library.exists() else None,
+            "library": str(out / library.name) if library.exists() else None,
         }
-        (out / "results.json").write_text(json.dumps(data, indent=2, allow_nan=False) + "\n", encoding="utf-8")
-        write_report(data, written, out / "report.html")
+        (stage / "results.json").write_text(json.dumps(data, indent=2, allow_nan=False) + "\n", encoding="utf-8")
+        write_report(data, written, stage / "report.html")
         bar.update(task, description="done")
-    if not as_json:
-        console.print(_summary_table(result, written))
-        console.print(f"wrote {len(written)} figures, {out / 'results.json'} and {out / 'report.html'}")
-    return data
+    return data, result, {k: out / p.name for k, p in written.items()}
 
 
 def register(app: typer.Typer) -> None:

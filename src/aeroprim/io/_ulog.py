@@ -132,11 +132,11 @@ def load_ulog(
     ufile = open_ulog(path)  # unfiltered: pyulog dates dropouts by the last message of any topic
     report: list[Defect] = []
     if ufile.damage is not None:
-        last = ufile.duration
+        last = ufile.intact_until()
         if not allow_damaged:
             raise DataError(
                 f"{path}: {ufile.damage}; data are intact up to t = {last:.3f} s ({CLOCK}). "
-                "Pass allow_damaged=True to load the intact part"
+                "Use --allow-damaged (allow_damaged=True in Python) to load the intact part"
             )
         report.append(Defect("truncated", None, last, last, 1, "loaded the intact part", f"{path}: {ufile.damage}"))
     data = topic_data(ufile, topic, instance)

@@ -65,6 +65,23 @@ class ULogFile:
         """Seconds from the start timestamp to the last message timestamp."""
         return (int(self.ulog.last_timestamp) - self.start_timestamp) / 1e6
 
+    def intact_until(self) -> float:
+        """Seconds since the start up to which every topic's clock runs forward plausibly.
+
+        Each topic is cut at its first step backwards or its first jump longer than ``max(1 s, 100 x`` its
+        median interval) (what a flipped timestamp bit looks like); the latest such end over the topics.
+        """
+        ends = []
+        for d in self.datasets:
+            t = (np.asarray(d.data["timestamp"]).astype(np.int64) - self.start_timestamp) / 1e6
+            if t.size == 0:
+                continue
+            steps = np.diff(t)
+            limit = max(1.0, 100.0 * float(np.median(steps))) if steps.size else 1.0
+            bad = np.flatnonzero((steps < 0) | (steps > limit))
+            ends.append(float(t[bad[0]] if bad.size else t[-1]))
+        return max(ends) if ends else 0.0
+
     def topics(self) -> list[tuple[str, int]]:
         """``(name, instance)`` of every topic with data, sorted."""
         return sorted({(d.name, int(d.multi_id)) for d in self.datasets})
@@ -155,6 +172,9 @@ def open_ulog(path: str | Path, *, topics: Sequence[str] | None = None) -> ULogF
     if not 0 <= int(ulog.start_timestamp) < 2**63:
         raise DataError(f"{path}: corrupt ULog header: start timestamp {ulog.start_timestamp} us is out of range")
     datasets = tuple(d for d in ulog.data_list if _well_formed(d))
+    if not ulog.data_list:
+        raise DataError(f"{path}: the ULog file holds no logged data ({len(data)} bytes: a header and definitions "
+                        "only)")
     damage = None
     if len(datasets) < len(ulog.data_list):
         damage = "corrupt: some topics lack a timestamp field or have fields of unequal length"

@@ -288,9 +288,9 @@ def _connect_readonly(path: Path, timeout: float) -> sqlite3.Connection:
         conn.execute("PRAGMA query_only = ON")
         app_id, version, n_objects = _inspect(conn, path)
         _check_ours(path, app_id, version, n_objects)
-        if version < SCHEMA_VERSION:
-            raise LibraryError(f"{path}: an empty or older library (schema {version}) cannot be read without "
-                               "writing it; run a command that stores to it first")
+        if version == 0:
+            raise LibraryError(f"{path}: an empty file, not yet a library; a command that stores a primitive "
+                               "initialises it")
     except BaseException:
         conn.close()
         raise
@@ -310,7 +310,13 @@ def connect(path: Path, *, readonly: bool = False, timeout: float | None = None)
         if not exists:
             raise LibraryError(f"no maneuver library at {path} (a command that stores a primitive creates it, "
                                "e.g. aeroprim imitate DEMO --name NAME)")
-        return _connect_readonly(path, wait)
+        conn = _connect_readonly(path, wait)
+        version = int(conn.execute("PRAGMA user_version").fetchone()[0])
+        if 0 < version < SCHEMA_VERSION and os.access(path, os.W_OK) and os.access(path.absolute().parent, os.W_OK):
+            conn.close()  # an older library that may be migrated: migrate it (one transaction), then read
+            connect(path, timeout=wait).close()
+            conn = _connect_readonly(path, wait)
+        return conn
     if not exists:
         try:
             path.parent.mkdir(parents=True, exist_ok=True)
