@@ -411,15 +411,15 @@ def test_ctrl_c_ends_with_130_and_one_line(tmp_path: Path) -> None:
 
 def test_an_interrupt_swallowed_by_a_solver_still_ends_the_command(files: dict[str, str],
                                                                    monkeypatch: pytest.MonkeyPatch) -> None:
-    import aeroprim.cli._imitate as cli_imitate
+    import aeroprim.primitives as primitives
 
-    real = cli_imitate.fit_dmp
+    real = primitives.fit_dmp
 
     def swallowing(*args: Any, **kwargs: Any) -> Any:
         interrupt._state["hit"] = True  # Ctrl-C arrived, and native code carried on
         return real(*args, **kwargs)
 
-    monkeypatch.setattr(cli_imitate, "fit_dmp", swallowing)
+    monkeypatch.setattr(primitives, "fit_dmp", swallowing)
     try:
         result = runner.invoke(app, ["imitate", files["demo_npz"], "--n-basis", "10", "--json"])
     finally:

@@ -25,13 +25,18 @@ import zipfile
 from collections.abc import Iterator
 from pathlib import Path
 
-from aeroprim._atomic import file_mode
 from aeroprim._errors import ValidationError
 from aeroprim._interrupt import raise_if_interrupted
 
 __all__ = ["check_output", "check_output_dir", "staged_output", "write_text_atomic"]
 
 _SQLITE_HEADER = b"SQLite format 3\x00"
+
+
+def _file_mode(target: Path) -> int:
+    from aeroprim._atomic import file_mode  # numpy is imported there; the CLI starts without it
+
+    return file_mode(target)
 
 
 def _kind(mode: int) -> str:
@@ -175,7 +180,7 @@ def staged_output(target: Path | None) -> Iterator[Path | None]:
     fd, name = tempfile.mkstemp(dir=target.parent, prefix=f".{target.name}.", suffix=target.suffix)
     os.close(fd)
     tmp = Path(name)
-    os.chmod(tmp, file_mode(target))
+    os.chmod(tmp, _file_mode(target))
     try:
         yield tmp
         raise_if_interrupted()  # Ctrl-C swallowed by native code: the output is not complete
@@ -188,7 +193,7 @@ def write_text_atomic(path: Path, text: str) -> Path:
     """Write ``text`` to ``path`` through a synced temporary file in its directory and an atomic rename."""
     fd, name = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
     try:
-        os.chmod(name, file_mode(path))
+        os.chmod(name, _file_mode(path))
         with os.fdopen(fd, "w", encoding="utf-8", newline="") as fh:
             fh.write(text)
             fh.flush()
