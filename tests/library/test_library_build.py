@@ -3,6 +3,7 @@ interrupted build, failures recorded with their reasons (also of a task that rai
 
 from __future__ import annotations
 
+import contextlib
 import os
 import signal
 import sqlite3
@@ -178,3 +179,46 @@ def test_bad_arguments_are_refused_before_any_work(tmp_path: Path) -> None:
     with pytest.raises(ValidationError, match="system"):
         BuildSettings(system="helicopter")
     assert not (tmp_path / "a.sqlite").exists()
+
+
+_CLIENT = """
+import os, signal, sys
+from aeroprim.control.mpc import MPCSettings
+from aeroprim.library import BuildSettings, build_library, parse_grid
+
+
+def progress(done, failed, total):
+    if done == 5:  # 4 results committed (batches of 2), the 5th in the client's buffer: killed now
+        os.kill(os.getpid(), signal.SIGKILL)
+
+
+if __name__ == "__main__":
+    s = BuildSettings(mpc=MPCSettings(horizon=20, q_terminal=(50.0, 50.0, 5.0)).to_dict(), certify=True)
+    build_library(parse_grid("x=0.5:1.5:3,y=-0.5:0.5:3,beta=0:0.5:2", ("x", "y", "beta")), settings=s,
+                  library=sys.argv[1], workers=1, batch_size=2, flush_seconds=3600, progress=progress)
+"""
+
+
+def test_a_killed_client_loses_at_most_its_batch_and_a_rerun_completes(tmp_path: Path, reference: Any) -> None:
+    import subprocess
+    import sys
+
+    path = tmp_path / "lib.sqlite"
+    script = tmp_path / "client.py"
+    script.write_text(_CLIENT)
+    env = {**os.environ, "PYTHONPATH": os.pathsep.join(sys.path)}
+    proc = subprocess.Popen([sys.executable, str(script), str(path)], env=env, start_new_session=True,
+                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    try:
+        assert proc.wait(timeout=600) == -signal.SIGKILL
+    finally:
+        with contextlib.suppress(ProcessLookupError):
+            os.killpg(proc.pid, signal.SIGKILL)  # its local cluster's processes too
+    with open_library(path) as lib:
+        tasks = read_tasks(lib.conn)
+        assert len(tasks) == 4  # the committed batches; the result in the buffer is lost, nothing else
+        assert len(lib) == sum(t.status == "stored" for t in tasks)  # no half-written batch
+        assert lib.integrity_check() == "ok"
+    res = build_library(GRID, settings=SETTINGS, library=path, workers=1)
+    assert res.n_skipped == 4 and res.n_new == 14 and res.complete
+    assert _content(path) == reference[1]
