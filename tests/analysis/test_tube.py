@@ -150,3 +150,13 @@ def test_linearization_tube_on_a_damped_pendulum_is_sound_and_split_tightens_it(
     assert np.all(parts.radius[1:] <= whole.radius[1:] * (1 + 1e-9))
     assert validate_tube(parts, f, n_trajectories=500, rng=3).median_tightness < validate_tube(
         whole, f, n_trajectories=500, rng=3).median_tightness
+
+
+def test_linearization_tube_refuses_a_blow_up() -> None:
+    """x' = x^2 from [1, 1.1] escapes to infinity before t = 1/1.1: no enclosure closes, a typed error."""
+    from aeroprim import NotCertifiedError
+    from aeroprim.analysis import linearization_tube
+
+    with pytest.raises(NotCertifiedError, match="does not close"):
+        linearization_tube(lambda x, _t: x**2, lambda x, _t: (2 * x)[..., None], np.linspace(0, 0.95, 20),
+                           [1.0], [1.1], max_tries=10)

@@ -227,26 +227,29 @@ def linearization_tube(
         rho_keep, e_keep = np.zeros((nb, n)), np.zeros((nb, n, n))
         g_keep = np.zeros((nb, n))
         for _ in range(max_tries):
-            todo = ~done & np.all(np.isfinite(g), axis=1)
+            todo = ~done & np.all(np.abs(g) < 1e100, axis=1)  # (NaN and inf are not < 1e100)
             if not np.any(todo):
                 break
             hess = safety * _hessian_bound(jac, (x_lo - g)[todo], (x_hi + g)[todo], times, gen, n_random)
             gt = g[todo]
             a_abs = a_ref[todo] + np.einsum("bijk,bk->bij", hess, gt)  # |J| over the enclosure
-            e_sub = scipy.linalg.expm(a_abs * (h / substeps))
-            e_full = scipy.linalg.expm(a_abs * h)
-            rho = 0.5 * np.einsum("bijk,bj,bk->bi", hess, gt, gt)
-            need = np.max(np.einsum("bmj,bij->bmi", lin_sub[todo], e_sub), axis=1) + h * np.einsum(
-                "bij,bj->bi", e_full, rho)
-            ok = np.all(need <= gt, axis=1)
+            with np.errstate(over="ignore", invalid="ignore"):  # a blow-up shows as a non-finite need
+                e_sub = scipy.linalg.expm(a_abs * (h / substeps))
+                e_full = scipy.linalg.expm(a_abs * h)
+                rho = 0.5 * np.einsum("bijk,bj,bk->bi", hess, gt, gt)
+                need = np.max(np.einsum("bmj,bij->bmi", lin_sub[todo], e_sub), axis=1) + h * np.einsum(
+                    "bij,bj->bi", e_full, rho)
+            ok = np.all(need <= gt, axis=1)  # False for NaN
             ids = np.flatnonzero(todo)
             rho_keep[ids[ok]], e_keep[ids[ok]], g_keep[ids[ok]] = rho[ok], e_full[ok], gt[ok]
             done[ids[ok]] = True
-            g[ids[~ok]] = inflate * np.maximum(gt[~ok], need[~ok])
+            with np.errstate(over="ignore", invalid="ignore"):
+                g[ids[~ok]] = inflate * np.maximum(gt[~ok], need[~ok])
         if not np.all(done):
+            widest = float(np.max(np.where(np.isnan(g), np.inf, g)))
             raise NotCertifiedError(
                 f"linearization_tube: the remainder bound does not close on [{tt[k]:.5g}, {tt[k + 1]:.5g}] s "
-                f"(enclosure {float(np.nanmax(g)):.3g}): use a smaller initial box, a larger split or a finer grid"
+                f"(enclosure {widest:.3g}): use a smaller initial box, a larger split or a finer grid"
             )
         enc_lo[k] = np.min(x_lo - g_keep, axis=0)
         enc_hi[k] = np.max(x_hi + g_keep, axis=0)
