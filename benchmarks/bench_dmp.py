@@ -8,7 +8,7 @@ ratio is the peer's median over aeroprim's; the spread is (max - min) / median o
 
 - movement_primitives ``DMP.open_loop`` (its Cython RK4 or Euler, the faster) integrates y and y' and returns y;
 - pydmps ``DMPs_discrete.rollout`` integrates and returns y, y', y'';
-- mp_pytorch (CPU torch at its default threads) ``ProDMP.get_traj_pos``: closed form, positions only, batched;
+- mp_pytorch (CPU torch, one intra-op thread) ``ProDMP.get_traj_pos``: closed form, positions only, batched;
   ``DMP.get_traj_pos``: Euler in torch over the batch, positions (it also fills velocities).
 movement_primitives and pydmps have no batch API: their batch rows run a Python loop over the batch (the
 only way they offer), at 100 rollouts; larger batches would take minutes for them and are not run. mp_pytorch's
@@ -76,6 +76,9 @@ class Peers:
             from mp_pytorch.mp import MPFactory
         except ImportError:
             return None
+        # One intra-op thread: like aeroprim's one BLAS thread per product, and it avoids the spin-wait stalls that
+        # a second thread suffers on a busy machine (the condition of the independent run in issue 20).
+        torch.set_num_threads(1)
         out: dict[str, object] = {"torch": torch, "factory": MPFactory, "threads": torch.get_num_threads()}
         return out
 
@@ -186,7 +189,7 @@ def _cases(t: np.ndarray, y: np.ndarray, peers: Peers) -> list[tuple[str, Case, 
     fit: Case = {"aeroprim, forcing regression": lambda: fit_dmp(t, y, params=params, method="forcing",
                                                                   evaluate=False),
                  "aeroprim, trajectory space (default)": lambda: fit_dmp(t, y, params=params, evaluate=False),
-                 "aeroprim, trajectory space, operator rebuilt": fit_cold}
+                 "aeroprim, trajectory, operator rebuilt": fit_cold}
     if peers.mp is not None:
         fit["movement_primitives"] = lambda: peers.mp.imitate(t, y)  # type: ignore[attr-defined]
     if peers.pydmps is not None:
