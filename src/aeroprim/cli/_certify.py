@@ -105,7 +105,7 @@ def register(app: typer.Typer) -> None:
         if library is not None:
             from aeroprim.library import open_library
 
-            with open_library(library) as lib:
+            with open_library(library, readonly=not store) as lib:  # only --store writes
                 record = lib.get(target)
                 cert = certify_primitive(record.dmp)
                 if store:
