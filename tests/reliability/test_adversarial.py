@@ -397,9 +397,12 @@ def test_an_ascii_terminal_gets_ascii(files: dict[str, str]) -> None:
 def test_ctrl_c_ends_with_130_and_one_line(tmp_path: Path) -> None:
     env = {**os.environ, "PYTHONPATH": str(REPO / "src")}
     code = "import sys; from aeroprim.cli import main; sys.argv = ['aeroprim', *sys.argv[1:]]; main()"
-    proc = subprocess.Popen([sys.executable, "-c", code, "mpc", "stabilize", "--max-time", "600", "--goal",
-                             "1.9,1.9,3", "--goal-tolerance", "1e-9"], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+    proc = subprocess.Popen([sys.executable, "-c", code, "mpc", "stabilize", "--preset", "paper",
+                             "--max-time", "600", "--goal", "1.9,1.9,3", "--goal-tolerance", "1e-9"],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE,
                             env=env, start_new_session=True)
+    # The paper's preset never meets a 1e-9 tolerance, so the run lasts its 600 s (3,000 solves) unless
+    # interrupted; the default preset reaches this goal exactly in under a second on a quiet machine.
     time.sleep(1.0)  # anywhere: importing, building the NLP or inside IPOPT
     proc.send_signal(signal.SIGINT)
     out, err = proc.communicate(timeout=300)

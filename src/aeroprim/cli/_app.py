@@ -183,6 +183,12 @@ class _Group(TyperGroup):
             kind = type(exc).__name__
             typer.echo(f"aeroprim: error: {kind}: {cli_terms(str(exc))}", err=True)
             raise typer.Exit(code=2) from None
+        except Exception:
+            # Ctrl-C inside native code can surface as any error (CasADi's DM.__array__ wraps the pending
+            # KeyboardInterrupt in a SystemError): after an interrupt, every error is the interrupt.
+            if interrupted():
+                raise _interrupt() from None
+            raise
         if interrupted():  # Ctrl-C swallowed by native code: the run must not look complete
             raise _interrupt()
         return result
