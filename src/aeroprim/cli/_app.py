@@ -51,7 +51,7 @@ _LAZY: dict[str, tuple[str, str]] = {
     "mpc": ("aeroprim.cli._mpc", "Model predictive control of the 2D UAV (CasADi + IPOPT)."),
     "demos": ("aeroprim.cli._demos", "Inspect demonstration files and find maneuvers in them."),
     "simulate": ("aeroprim.cli._simulate", "Fly a primitive on a vehicle model and report the tracking."),
-    "library": ("aeroprim.cli._library", "The maneuver library: list, show, remove, export, import."),
+    "library": ("aeroprim.cli._library", "The maneuver library: build, list, show, coverage, import, export."),
 }
 
 
