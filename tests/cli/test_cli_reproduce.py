@@ -39,3 +39,12 @@ def test_reproduce_refuses_an_unknown_figure(tmp_path: Path) -> None:
     res = runner.invoke(app, ["reproduce", "--out", str(tmp_path), "--only", "fig5"])
     assert res.exit_code == 2
     assert "only" in res.output
+
+
+def test_reproduce_lists_failed_certificates_after_the_table(tmp_path: Path) -> None:
+    # Figure 4's closed loop is not contracting (an eigenvalue with Re >= 0 on [0.45, 0.7] s): the terminal says so,
+    # with units and 4 significant digits, as the top of report.html does.
+    res = runner.invoke(app, ["reproduce", "--out", str(tmp_path), "--only", "fig4", "--reduced"])
+    assert res.exit_code == 0, res.output
+    assert "failed:" in res.stdout and "fig4/closed loop" in res.stdout and "not contracting" in res.stdout
+    assert "deg" in res.stdout and "16.7" in res.stdout

@@ -23,10 +23,24 @@ if TYPE_CHECKING:  # the experiments and matplotlib are imported when the comman
 __all__ = ["register"]
 
 
+def _measured_text(value: Any, unit: str) -> str:
+    """A measured value with 4 significant digits, each element with its own unit where ``unit`` lists one per
+    element (``"m, m, rad"``)."""
+    from aeroprim.cli._render import format_number
+    from aeroprim.plotting import format_value
+
+    units = [u.strip() for u in unit.split(",")] if unit else []
+    if isinstance(value, (list, tuple)) and value and all(isinstance(v, (int, float)) for v in value):
+        if len(units) == len(value) > 1:
+            return "(" + ", ".join(f"{format_number(v)} {u}".rstrip() for v, u in zip(value, units, strict=True)) + ")"
+        return "(" + ", ".join(format_number(v) for v in value) + ")" + (f" {unit}" if unit else "")
+    if isinstance(value, (int, float)):
+        return f"{format_number(value)} {unit}".rstrip()
+    return f"{format_value(value)} {unit}".rstrip()
+
+
 def _summary_table(result: ReproduceResult, written: dict[str, Path]) -> Table:
     from rich.table import Table
-
-    from aeroprim.plotting import format_value
 
     table = Table(title=f"aeroprim reproduce: {result.headline} "
                         f"({result.seconds:.1f} s, seed {result.seed}{', reduced' if result.reduced else ''})")
@@ -40,10 +54,22 @@ def _summary_table(result: ReproduceResult, written: dict[str, Path]) -> Table:
         rows = [r for r in result.measured if r.figure == key]
         agree = sum(r.agrees for r in rows)
         lines = [f"{'[green]ok[/green]' if r.agrees else '[red]differs[/red]'} {r.claim}: "
-                 f"{format_value(r.measured)} {r.unit}" for r in rows]
+                 f"{_measured_text(r.measured, r.unit)}" for r in rows]
         status = f"{written[key].name}" if key in written else "computed"
-        table.add_row(key, f"{status}, {agree}/{len(rows)} measured agree", "\n".join(lines) or "-")
+        counted = f"{agree}/{len(rows)} measured agree" if rows else "no measured claim"
+        table.add_row(key, f"{status}, {counted}", "\n".join(lines) or "settings and by-construction rows only")
     return table
+
+
+def _print_failures(data: dict[str, Any]) -> None:
+    """Every certificate or tube that failed, with its reason (as at the top of report.html)."""
+    from aeroprim.plotting import failures
+
+    failed = failures(data)
+    if failed:
+        console.print(f"[yellow]{len(failed)} certificate(s) or tube(s) failed:[/yellow]")
+        for name, why in failed:
+            console.print(f"  - {name}: {why}", highlight=False)
 
 
 def _move_in(stage: Path, out: Path) -> None:
@@ -69,6 +95,7 @@ def _run(out: Path, only: str | None, seed: int, reduced: bool, as_json: bool) -
         shutil.rmtree(stage, ignore_errors=True)
     if not as_json:
         console.print(_summary_table(result, written))
+        _print_failures(data)
         console.print(f"wrote {len(written)} figures, {out / 'results.json'} and {out / 'report.html'}")
     return data
 
