@@ -137,17 +137,26 @@ def write_transaction(conn: sqlite3.Connection, body: Callable[[sqlite3.Connecti
     limit = int(conn.execute("PRAGMA busy_timeout").fetchone()[0]) / 1000
     started = time.monotonic()
     delay = 0.01
+
+    def backoff(exc: sqlite3.OperationalError) -> bool:
+        """True after a pause when ``exc`` says another writer holds the lock and the limit allows another try;
+        :class:`LibraryBusyError` once it does not; False for any other error."""
+        nonlocal delay
+        if not _is_busy(exc):
+            return False
+        waited = time.monotonic() - started
+        if waited + delay >= limit:
+            raise _busy(conn, waited) from None
+        time.sleep(delay)
+        delay = min(delay * 2, 0.5)
+        return True
+
     while True:
         try:
             conn.execute("BEGIN IMMEDIATE")
         except sqlite3.OperationalError as exc:
-            waited = time.monotonic() - started
-            if _is_busy(exc):
-                if waited + delay < limit:
-                    time.sleep(delay)
-                    delay = min(delay * 2, 0.5)
-                    continue
-                raise _busy(conn, waited) from None
+            if backoff(exc):
+                continue
             raise LibraryError(f"could not start a write transaction: {exc}") from None
         try:
             result = body(conn)
@@ -156,13 +165,8 @@ def write_transaction(conn: sqlite3.Connection, body: Callable[[sqlite3.Connecti
         except sqlite3.OperationalError as exc:
             if conn.in_transaction:
                 conn.execute("ROLLBACK")
-            waited = time.monotonic() - started
-            if _is_busy(exc):
-                if waited + delay < limit:
-                    time.sleep(delay)
-                    delay = min(delay * 2, 0.5)
-                    continue
-                raise _busy(conn, waited) from None
+            if backoff(exc):
+                continue
             if "readonly" in str(exc).lower() or "read-only" in str(exc).lower():
                 raise LibraryError(f"the library is read-only here ({exc}); nothing was written") from None
             raise LibraryError(f"write failed and was rolled back: {exc}") from None
