@@ -94,3 +94,11 @@ def test_imitate_says_what_it_repaired(tmp_path: Path) -> None:
     text = runner.invoke(app, ["imitate", str(path)]).stdout
     assert "duplicate timestamps" in text and "kept first" in text and "0.5" in text
     assert max(len(line) for line in text.splitlines()) <= 80
+
+
+def test_velocities_carry_the_state_units_per_second() -> None:
+    units = ("m", "m", "rad")
+    assert format_value("final", [1.0, 2.0, 0.5], units) == "(1 m, 2 m, 0.5 rad)"
+    assert format_value("final_velocity", [0.6, 0.0, 0.7854], units) == "(0.6 m/s, 0 m/s, 0.7854 rad/s)"
+    assert format_value("demo_start_velocity", [0.6, 0.0, 0.7854], units) == "(0.6 m/s, 0 m/s, 0.7854 rad/s)"
+    assert format_value("max_step_ydd", [1.0, 1.0, 1.0], units) == "(1 m/s^2, 1 m/s^2, 1 rad/s^2)"

@@ -28,7 +28,10 @@ UNITS: dict[str, str] = {
 STATE_VECTORS = frozenset({
     "start", "goal", "final", "final_state", "combined_goal", "intended_goal", "rmse", "max_error",
     "final_velocity", "peak", "trough", "max_step_y", "max_step_yd", "max_step_ydd", "nearest",
+    "demo_start_velocity",
 })
+#: State vectors that are time derivatives: their units are the state units per s (or s^2).
+_PER_TIME = {"final_velocity": "/s", "demo_start_velocity": "/s", "max_step_yd": "/s", "max_step_ydd": "/s^2"}
 
 _INLINE = 6
 #: Nested mappings deeper than this are counted, not listed (provenance metadata, solver settings).
@@ -92,7 +95,7 @@ def format_value(key: str, value: Any, state_units: Sequence[str] | None = None,
         return str(value)
     shape, flat = parsed
     if len(shape) == 1 and len(flat) <= _INLINE:
-        su = list(state_units or ())
+        su = [f"{u}{_PER_TIME.get(key, '')}" if u else u for u in (state_units or ())]
         if key in STATE_VECTORS and len(su) == len(flat):
             return "(" + ", ".join(f"{format_number(v)} {u}".rstrip() for v, u in zip(flat, su, strict=True)) + ")"
         return "(" + ", ".join(format_number(v) for v in flat) + ")" + (f" {unit}" if unit else "")
