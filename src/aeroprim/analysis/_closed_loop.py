@@ -56,7 +56,8 @@ class ClosedLoopField:
         u = np.asarray(self.policy(float(t), x), dtype=np.float64)
         if self.saturate:
             u = np.clip(u, self.plant.input_lower, self.plant.input_upper)
-        return np.asarray(self.plant._f(x, np.broadcast_to(u, (*x.shape[:-1], u.shape[-1]))), dtype=np.float64)
+        u = np.broadcast_to(u, (*x.shape[:-1], u.shape[-1]))
+        return np.asarray(self.plant.f(x, u, check=False), dtype=np.float64)
 
     def _jac_at(self, x: FloatArray, t: float) -> FloatArray:
         n = x.shape[-1]

@@ -1,5 +1,8 @@
 """A vectorized fixed-step RK4 for ``x' = f(x, t) + w`` on a time grid, for tubes and Monte-Carlo checks.
 
+The steps are :func:`aeroprim.systems.rk4_step` (the package's one RK4); this module adds the grid, the
+substeps, the held disturbance and the divergence check.
+
 ``f(x, t)`` takes states of shape (..., n) and a float time; ``w`` is a disturbance held constant on every
 interval of the grid (zero-order hold), shape (..., n) or (..., N-1, n).
 """
@@ -13,6 +16,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from aeroprim._checks import check_array, check_increasing, check_int
 from aeroprim._errors import DivergenceError, ShapeError
+from aeroprim.systems import rk4_step
 
 __all__ = ["VectorField", "simulate_batch"]
 
@@ -74,14 +78,12 @@ def simulate_batch(
         # reference evaluated past its end, at t[-1] + 2e-15, returns zero velocity and acceleration)
         sub = np.linspace(tt[k], tt[k + 1], substeps + 1)
         wk = 0.0 if w_arr is None else w_arr[..., k, :]
+
+        def field(s: float, xs: FloatArray, wk: FloatArray | float = wk) -> FloatArray:
+            return np.asarray(f(xs, s)) + wk
+
         for j in range(substeps):
-            s, s_end = float(sub[j]), float(sub[j + 1])
-            h, s_mid = s_end - s, 0.5 * (s + s_end)
-            k1 = np.asarray(f(x, s)) + wk
-            k2 = np.asarray(f(x + 0.5 * h * k1, s_mid)) + wk
-            k3 = np.asarray(f(x + 0.5 * h * k2, s_mid)) + wk
-            k4 = np.asarray(f(x + h * k3, s_end)) + wk
-            x = x + (h / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
+            x = rk4_step(field, float(sub[j]), float(sub[j + 1]), x)
         if not np.all(np.isfinite(x)):
             raise DivergenceError("simulate_batch: state left the finite numbers", time=float(tt[k + 1]))
         out[..., k + 1, :] = x

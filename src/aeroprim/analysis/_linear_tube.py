@@ -41,6 +41,7 @@ from aeroprim._errors import NotCertifiedError, ShapeError
 from aeroprim.analysis._integrate import VectorField, simulate_batch
 from aeroprim.analysis._rates import JacobianFn, box_corners, evaluate_jacobian
 from aeroprim.analysis._tube import ReachableTube
+from aeroprim.systems import rk4_step
 
 __all__ = ["linearization_tube"]
 
@@ -69,25 +70,25 @@ def _variational(
     x = x0.copy()
     xs[:, 0] = x
 
-    def rhs(xx: FloatArray, phi: FloatArray, s: float) -> tuple[FloatArray, FloatArray, FloatArray]:
+    first_stage: list[FloatArray] = []  # the Jacobian at each step's first stage (its start state and time)
+
+    def rhs(s: float, z: FloatArray) -> FloatArray:
+        # z = (x, Phi) flattened, (B, n + n*n): x' = f(x, s), Phi' = A(x, s) Phi
+        xx, phi = z[:, :n], z[:, n:].reshape(b, n, n)
         a = evaluate_jacobian(jac, xx, s)
-        return np.asarray(f(xx, s), dtype=np.float64), a @ phi, a
+        first_stage.append(a)
+        return np.concatenate([np.asarray(f(xx, s), dtype=np.float64), (a @ phi).reshape(b, n * n)], axis=1)
 
     for k in range(n_int):
         grid = np.linspace(t[k], t[k + 1], substeps + 1)
-        phi = eye.copy()
+        z = np.concatenate([x, eye.reshape(b, n * n)], axis=1)
         sub_x[:, k, 0], sub_phi[:, k, 0] = x, eye
         for j in range(substeps):
-            s0, s1 = float(grid[j]), float(grid[j + 1])
-            h, sm = s1 - s0, 0.5 * (s0 + s1)
-            k1 = rhs(x, phi, s0)
-            sub_j[:, k, j] = k1[2]
-            k2 = rhs(x + 0.5 * h * k1[0], phi + 0.5 * h * k1[1], sm)
-            k3 = rhs(x + 0.5 * h * k2[0], phi + 0.5 * h * k2[1], sm)
-            k4 = rhs(x + h * k3[0], phi + h * k3[1], s1)
-            x = x + (h / 6.0) * (k1[0] + 2 * k2[0] + 2 * k3[0] + k4[0])
-            phi = phi + (h / 6.0) * (k1[1] + 2 * k2[1] + 2 * k3[1] + k4[1])
-            sub_x[:, k, j + 1], sub_phi[:, k, j + 1] = x, phi
+            first_stage.clear()
+            z = rk4_step(rhs, float(grid[j]), float(grid[j + 1]), z)
+            sub_j[:, k, j] = first_stage[0]
+            sub_x[:, k, j + 1], sub_phi[:, k, j + 1] = z[:, :n], z[:, n:].reshape(b, n, n)
+        x, phi = z[:, :n], z[:, n:].reshape(b, n, n)
         sub_j[:, k, substeps] = evaluate_jacobian(jac, x, float(t[k + 1]))
         xs[:, k + 1] = x
         trans[:, k] = phi

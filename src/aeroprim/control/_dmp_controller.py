@@ -78,8 +78,8 @@ class DMPController(Controller):
             q, qd = x[..., pos], x[..., rows]
             acc = ydd + k * (y - q) + d * (yd - qd)
             u0 = np.broadcast_to(zero_u, (*x.shape[:-1], system.n_inputs))
-            drift = system._f(x, u0)[..., rows]
-            b = system._dfdu(x, u0)[..., rows, :]
+            drift = system.f(x, u0, check=False)[..., rows]
+            b = system.dfdu(x, u0, check=False)[..., rows, :]
             return np.einsum("...ij,...j->...i", np.linalg.pinv(b), acc - drift)
 
         return law

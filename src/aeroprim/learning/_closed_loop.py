@@ -174,9 +174,9 @@ class ClosedLoopRollouts:
         xs, us, ureq = self._integrate(plant, law, tt, xp0)
         with np.errstate(all="ignore"):
             pidx = [plant.state_names.index(n) for n in names]
-            f = plant._f(xs, us)
+            f = plant.f(xs, us, check=False)
             yd = f[..., pidx]
-            ydd = np.einsum("...ij,...j->...i", plant._dfdx(xs, us)[..., pidx, :], f)
+            ydd = np.einsum("...ij,...j->...i", plant.dfdx(xs, us, check=False)[..., pidx, :], f)
             excess = np.abs(ureq - us)[:-1]
         clipped = excess > 1e-12
         diverged = ~np.isfinite(xs[-1]).all(axis=-1)
@@ -216,15 +216,11 @@ class ClosedLoopRollouts:
                     break
                 h, uk = float(tt[i + 1] - tt[i]), us[i]
                 if self.method == "rk4":
-                    k1 = plant._f(xk, uk)
-                    k2 = plant._f(xk + 0.5 * h * k1, uk)
-                    k3 = plant._f(xk + 0.5 * h * k2, uk)
-                    k4 = plant._f(xk + h * k3, uk)
-                    nxt = xk + (h / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
+                    nxt = plant.step_rk4(xk, uk, h, check=False)
                 else:
                     nxt = np.full((k, nx), np.nan)
                     for j in np.flatnonzero(alive):
-                        sol = solve_ivp(lambda _t, y, u=uk[j]: plant._f(y, u), (tt[i], tt[i + 1]), xk[j],
+                        sol = solve_ivp(lambda _t, y, u=uk[j]: plant.f(y, u, check=False), (tt[i], tt[i + 1]), xk[j],
                                         method="RK45", rtol=self.rtol, atol=self.atol)
                         nxt[j] = sol.y[:, -1] if sol.success else np.nan
                 alive &= np.isfinite(nxt).all(axis=1)

@@ -4,6 +4,7 @@
 - :class:`Helicopter3DOF` (``"helicopter"``): the 3-DOF Quanser helicopter of eqs. 29-31.
 - :class:`Unicycle2D` (``"uav2d"``): the 2D UAV of eq. 34.
 - :func:`simulate`: fixed-step RK4 or adaptive ``solve_ivp`` with a policy or sampled inputs.
+- :func:`rk4_step`: the package's one RK4 step (batched, exact stage times), used by every integrator.
 - :func:`get_system`: models by name.
 - :func:`check_feasibility` -> :class:`Feasibility`: a trajectory against a vehicle's limits.
 """
@@ -20,6 +21,7 @@ from aeroprim.systems._feasibility import (
 )
 from aeroprim.systems._helicopter import Helicopter3DOF, HelicopterParams
 from aeroprim.systems._registry import SYSTEM_NAMES, get_system
+from aeroprim.systems._rk4 import rk4_step
 from aeroprim.systems._simulate import Policy, Trajectory, simulate
 from aeroprim.systems._unicycle import Unicycle2D, UnicycleParams
 
@@ -38,5 +40,6 @@ __all__ = [
     "check_feasibility",
     "get_system",
     "limit_quantities",
+    "rk4_step",
     "simulate",
 ]

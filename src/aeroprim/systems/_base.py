@@ -1,9 +1,15 @@
 """The one protocol every vehicle model follows: ``x' = f(x, u)`` with names, units, Jacobians and limits.
 
-A model derives from :class:`System` and implements the unchecked kernels ``_f``, ``_dfdx`` and ``_dfdu``
-(vectorized over any leading axes). The public methods :meth:`System.f`, :meth:`System.dfdx` and
-:meth:`System.dfdu` validate their inputs (last axis length, finiteness), broadcast the leading axes of
-``x`` and ``u`` against each other and call the kernels.
+The contract has two sides:
+
+- **Callers** (controllers, integrators, certificates, learning) use only the public methods :meth:`System.f`,
+  :meth:`System.dfdx`, :meth:`System.dfdu`, :meth:`System.jacobians` and :meth:`System.step_rk4`. By default they
+  validate their inputs (last axis length, finiteness) and broadcast the leading axes of ``x`` and ``u`` against
+  each other. ``check=False`` skips both, for inner loops whose arrays were validated once: ``x`` (..., n) and
+  ``u`` (..., m) must then be float arrays with equal leading axes (non-finite values pass through, so a
+  diverging batch can be detected by the caller).
+- **Implementers** (a new vehicle model) derive from :class:`System` and override the kernels ``_f``, ``_dfdx``
+  and ``_dfdu`` (vectorized over any leading axes) and the bounds; nothing outside a model's own class calls them.
 """
 
 from __future__ import annotations
@@ -15,6 +21,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from aeroprim._checks import check_array
 from aeroprim._errors import ShapeError
+from aeroprim.systems._rk4 import rk4_step
 
 __all__ = ["System"]
 
@@ -113,36 +120,71 @@ class System(ABC):
             np.broadcast_to(ua, (*lead, self.n_inputs)),
         )
 
-    # ------------------------------------------------------------------ dynamics
-    def f(self, x: ArrayLike, u: ArrayLike) -> FloatArray:
+    # ------------------------------------------------------------------ dynamics (the callers' contract)
+    def _args(self, x: ArrayLike, u: ArrayLike, check: bool) -> tuple[FloatArray, FloatArray]:
+        if check:
+            return self._pair(x, u)
+        return x, u  # type: ignore[return-value]  # check=False: the caller guarantees float arrays
+
+    def f(self, x: ArrayLike, u: ArrayLike, *, check: bool = True) -> FloatArray:
         """State derivative ``x' = f(x, u)``.
 
         Parameters
         ----------
         x : array_like, shape (..., n)
         u : array_like, shape (..., m)
-            Leading axes broadcast against those of ``x``.
+            Leading axes broadcast against those of ``x`` (equal leading axes with ``check=False``).
+        check : bool
+            Validate and broadcast (default); ``False`` for inner loops over validated float arrays.
 
         Returns
         -------
         ndarray, shape (..., n)
         """
-        xa, ua = self._pair(x, u)
-        return self._f(xa, ua)
+        return self._f(*self._args(x, u, check))
 
-    def dfdx(self, x: ArrayLike, u: ArrayLike) -> FloatArray:
-        """Jacobian ``df/dx``, shape (..., n, n) (analytic)."""
-        xa, ua = self._pair(x, u)
-        return self._dfdx(xa, ua)
+    def dfdx(self, x: ArrayLike, u: ArrayLike, *, check: bool = True) -> FloatArray:
+        """Jacobian ``df/dx``, shape (..., n, n) (analytic); arguments as in :meth:`f`."""
+        return self._dfdx(*self._args(x, u, check))
 
-    def dfdu(self, x: ArrayLike, u: ArrayLike) -> FloatArray:
-        """Jacobian ``df/du``, shape (..., n, m) (analytic)."""
-        xa, ua = self._pair(x, u)
-        return self._dfdu(xa, ua)
+    def dfdu(self, x: ArrayLike, u: ArrayLike, *, check: bool = True) -> FloatArray:
+        """Jacobian ``df/du``, shape (..., n, m) (analytic); arguments as in :meth:`f`."""
+        return self._dfdu(*self._args(x, u, check))
 
+    def jacobians(self, x: ArrayLike, u: ArrayLike, *, check: bool = True) -> tuple[FloatArray, FloatArray]:
+        """Both Jacobians ``(df/dx, df/du)``, shapes (..., n, n) and (..., n, m); arguments as in :meth:`f`."""
+        xa, ua = self._args(x, u, check)
+        return self._dfdx(xa, ua), self._dfdu(xa, ua)
+
+    def step_rk4(self, x: ArrayLike, u: ArrayLike, h: float, *, check: bool = True) -> FloatArray:
+        """One RK4 step of length ``h`` (s) with the input ``u`` held constant (zero-order hold).
+
+        Parameters
+        ----------
+        x : array_like, shape (..., n)
+        u : array_like, shape (..., m)
+            As in :meth:`f`.
+        h : float
+            Step, s.
+        check : bool
+            As in :meth:`f`.
+
+        Returns
+        -------
+        ndarray, shape (..., n)
+            The state after ``h`` (:func:`~aeroprim.systems.rk4_step`).
+        """
+        xa, ua = self._args(x, u, check)
+        kernel = self._f
+        return rk4_step(lambda _t, xs: kernel(xs, ua), 0.0, float(h), xa)
+
+    # ------------------------------------------------------------------ kernels (the implementers' contract)
     @abstractmethod
     def _f(self, x: FloatArray, u: FloatArray) -> FloatArray:
-        """Unchecked kernel of :meth:`f`; ``x`` (..., n), ``u`` (..., m) with equal leading axes."""
+        """Unchecked kernel of :meth:`f`; ``x`` (..., n), ``u`` (..., m) with equal leading axes.
+
+        Implemented by every model; called only through :meth:`f`, :meth:`step_rk4` and the other public methods.
+        """
 
     @abstractmethod
     def _dfdx(self, x: FloatArray, u: FloatArray) -> FloatArray:

@@ -110,16 +110,12 @@ def _integrate(
             break
         h = float(tt[k + 1] - tt[k])
         if method == "rk4":
-            k1 = system._f(xk, uk)
-            k2 = system._f(xk + 0.5 * h * k1, uk)
-            k3 = system._f(xk + 0.5 * h * k2, uk)
-            k4 = system._f(xk + h * k3, uk)
-            xs[k + 1] = xk + (h / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
+            xs[k + 1] = system.step_rk4(xk, uk, h, check=False)
         else:
             u_hold = uk
 
             def rhs(_t: float, y: FloatArray, u_hold: FloatArray = u_hold) -> FloatArray:
-                return system._f(y, u_hold)
+                return system.f(y, u_hold, check=False)
 
             sol = solve_ivp(rhs, (tt[k], tt[k + 1]), xk, method="RK45", rtol=rtol, atol=atol)
             if not sol.success:

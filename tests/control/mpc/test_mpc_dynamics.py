@@ -7,7 +7,7 @@ import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
-from aeroprim.control.mpc import discrete_model, predict, unicycle_rhs_numpy
+from aeroprim.control.mpc import discrete_model, predict, unicycle_rhs
 from aeroprim.systems import Unicycle2D
 
 
@@ -23,14 +23,15 @@ finite = st.floats(-3.0, 3.0)
 
 
 @given(x=st.tuples(finite, finite, finite), u=st.tuples(st.floats(-0.6, 0.6), st.floats(-0.8, 0.8)))
-def test_numpy_rhs_matches_the_systems_model(x: tuple, u: tuple) -> None:
-    np.testing.assert_allclose(unicycle_rhs_numpy(x, u), Unicycle2D().f(x, u), rtol=0, atol=1e-15)
+def test_symbolic_rhs_matches_the_systems_model(x: tuple, u: tuple) -> None:
+    got = np.asarray(unicycle_rhs(np.array(x), np.array(u)), dtype=np.float64).ravel()
+    np.testing.assert_allclose(got, Unicycle2D().f(x, u), rtol=0, atol=1e-15)
 
 
 def test_euler_step_is_x_plus_dt_f() -> None:
     x, u = np.array([0.3, -0.2, 0.7]), np.array([0.5, -0.4])
     got = np.asarray(discrete_model(0.2, "euler")(x, u)).ravel()
-    np.testing.assert_allclose(got, x + 0.2 * unicycle_rhs_numpy(x, u), rtol=0, atol=1e-15)
+    np.testing.assert_allclose(got, x + 0.2 * Unicycle2D().f(x, u), rtol=0, atol=1e-15)
 
 
 @pytest.mark.parametrize("integrator", ["euler", "rk4"])

@@ -14,7 +14,7 @@
 from __future__ import annotations
 
 from aeroprim.control.mpc._demonstration import demonstration_arrays, save_demonstration
-from aeroprim.control.mpc._dynamics import discrete_model, predict, unicycle_rhs, unicycle_rhs_numpy
+from aeroprim.control.mpc._dynamics import discrete_model, predict, unicycle_rhs
 from aeroprim.control.mpc._guess import turn_drive_turn
 from aeroprim.control.mpc._nlp import MPCStep, MultipleShootingMPC
 from aeroprim.control.mpc._presets import STABILIZE_PRESETS, stabilize_preset
@@ -49,5 +49,4 @@ __all__ = [
     "track_reference",
     "turn_drive_turn",
     "unicycle_rhs",
-    "unicycle_rhs_numpy",
 ]

@@ -13,7 +13,6 @@ from aeroprim import __version__
 from aeroprim._atomic import write_npz_atomic
 from aeroprim._checks import check_choice
 from aeroprim._errors import ValidationError
-from aeroprim.control.mpc._dynamics import unicycle_rhs_numpy
 from aeroprim.control.mpc._stabilize import StabilizationResult
 from aeroprim.control.mpc._tracking import TrackingResult
 from aeroprim.systems import Unicycle2D
@@ -85,7 +84,7 @@ def demonstration_arrays(
     return {
         "t": np.asarray(t, dtype=np.float64),
         "y": np.asarray(y, dtype=np.float64),
-        "yd": unicycle_rhs_numpy(y, u),
+        "yd": Unicycle2D().f(y, u),
         "u": u,
         "state_names": np.array(Unicycle2D.state_names, dtype=np.str_),
         "units": np.array(Unicycle2D.state_units, dtype=np.str_),

@@ -1,5 +1,7 @@
 """CasADi symbolic model of the 2D UAV (eq. 34) and its one-sample prediction (Euler or RK4).
 
+The numeric right-hand side is :meth:`aeroprim.systems.Unicycle2D.f` (one model, one implementation).
+
 ``x' = v cos(beta)``, ``y' = v sin(beta)``, ``beta' = w`` with state ``(x, y, beta)`` and input ``(v, w)``.
 """
 
@@ -11,7 +13,7 @@ from numpy.typing import ArrayLike
 
 from aeroprim._checks import check_array, check_choice, check_positive
 
-__all__ = ["discrete_model", "predict", "unicycle_rhs", "unicycle_rhs_numpy"]
+__all__ = ["discrete_model", "predict", "unicycle_rhs"]
 
 
 def unicycle_rhs(x: ca.SX, u: ca.SX) -> ca.SX:
@@ -29,24 +31,6 @@ def unicycle_rhs(x: ca.SX, u: ca.SX) -> ca.SX:
     casadi expression, shape (3, 1)
     """
     return ca.vertcat(u[0] * ca.cos(x[2]), u[0] * ca.sin(x[2]), u[1])
-
-
-def unicycle_rhs_numpy(x: ArrayLike, u: ArrayLike) -> np.ndarray:
-    """Numeric right-hand side of eq. 34, batched over leading axes.
-
-    Parameters
-    ----------
-    x : array_like, shape (..., 3)
-    u : array_like, shape (..., 2)
-
-    Returns
-    -------
-    ndarray, shape (..., 3)
-    """
-    xa = np.asarray(x, dtype=np.float64)
-    ua = np.asarray(u, dtype=np.float64)
-    v, w, beta = ua[..., 0], ua[..., 1], xa[..., 2]
-    return np.stack(np.broadcast_arrays(v * np.cos(beta), v * np.sin(beta), w), axis=-1)
 
 
 def discrete_model(dt: float, integrator: str = "euler") -> ca.Function:
