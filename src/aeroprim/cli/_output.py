@@ -9,21 +9,20 @@ import re
 import sys
 from collections.abc import Iterator, Mapping, Sequence
 from contextlib import contextmanager
-from dataclasses import asdict, is_dataclass
-from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 import typer
 
 from aeroprim._errors import DivergenceError, ValidationError
 from aeroprim._interrupt import raise_if_interrupted
+from aeroprim._json import to_json_value
 
 if TYPE_CHECKING:
     import numpy as np
     from rich.console import Console
 
 __all__ = ["check_finite_result", "console", "emit_json", "option_names", "parse_names", "parse_vector",
-           "print_mapping", "to_jsonable"]
+           "print_mapping"]
 
 
 def _quiet_pipe_console() -> Console:
@@ -60,37 +59,10 @@ class _Console:
 console: Any = _Console()
 
 
-def to_jsonable(value: Any) -> Any:
-    """Convert numpy arrays/scalars, dataclasses, paths and mappings to plain JSON values.
-
-    Non-finite floats become ``None`` so that the output is strict JSON.
-    """
-    import numpy as np
-
-    if is_dataclass(value) and not isinstance(value, type):
-        return to_jsonable(asdict(value))
-    if isinstance(value, Mapping):
-        return {str(k): to_jsonable(v) for k, v in value.items()}
-    if isinstance(value, (list, tuple)):
-        return [to_jsonable(v) for v in value]
-    if isinstance(value, np.ndarray):
-        return to_jsonable(value.tolist())
-    if isinstance(value, (np.bool_, bool)):
-        return bool(value)
-    if isinstance(value, (np.integer, int)):
-        return int(value)
-    if isinstance(value, (np.floating, float)):
-        f = float(value)
-        return f if math.isfinite(f) else None
-    if isinstance(value, Path):
-        return str(value)
-    return value
-
-
 def emit_json(obj: Mapping[str, Any]) -> None:
     """Print ``obj`` as one JSON object on stdout (not after Ctrl-C: an interrupted run prints no result)."""
     raise_if_interrupted()
-    typer.echo(json.dumps(to_jsonable(obj), allow_nan=False))
+    typer.echo(json.dumps(to_json_value(obj, "result"), allow_nan=False))
 
 
 def print_mapping(title: str, obj: Mapping[str, Any], *, state_units: Sequence[str] | None = None,

@@ -8,17 +8,15 @@ from __future__ import annotations
 
 import json
 import math
-from collections.abc import Mapping
-from datetime import date, datetime
-from pathlib import Path
 from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
 
 from aeroprim._errors import DataError, ValidationError
+from aeroprim._json import to_json_value
 
-__all__ = ["ALLOWED_DTYPES", "decode_array", "decode_json", "encode_array", "encode_json", "jsonable"]
+__all__ = ["ALLOWED_DTYPES", "decode_array", "decode_json", "encode_array", "encode_json"]
 
 #: Array element types that may be stored (little-endian, numeric only: no object or void types).
 ALLOWED_DTYPES: tuple[str, ...] = ("<f8", "<f4", "<i8", "<i4", "|b1")
@@ -58,45 +56,11 @@ def decode_array(dtype: str, shape_json: str, data: bytes, name: str) -> NDArray
     return np.frombuffer(bytes(data), dtype=dt).reshape(shape).copy()
 
 
-def jsonable(value: Any, name: str) -> Any:
-    """Turn numpy arrays/scalars, tuples, paths and dates into plain JSON values; refuse what JSON cannot hold.
-
-    Non-finite floats are refused (strict JSON), with the path to the offending entry in the message.
-    """
-    if value is None or isinstance(value, (str, bool)):
-        return value
-    if isinstance(value, (int, np.integer)):
-        return int(value)
-    if isinstance(value, (float, np.floating)):
-        f = float(value)
-        if not math.isfinite(f):
-            raise ValidationError(f"{name}: expected finite numbers (strict JSON), got {f}")
-        return f
-    if isinstance(value, np.bool_):
-        return bool(value)
-    if isinstance(value, np.ndarray):
-        return jsonable(value.tolist(), name)
-    if isinstance(value, Mapping):
-        out = {}
-        for k, v in value.items():
-            if not isinstance(k, str):
-                raise ValidationError(f"{name}: expected string keys, got {k!r}")
-            out[k] = jsonable(v, f"{name}[{k!r}]")
-        return out
-    if isinstance(value, (list, tuple)):
-        return [jsonable(v, f"{name}[{i}]") for i, v in enumerate(value)]
-    if isinstance(value, Path):
-        return str(value)
-    if isinstance(value, (datetime, date)):
-        return value.isoformat()
-    raise ValidationError(f"{name}: expected JSON-compatible data, got {type(value).__name__}")
-
-
 def encode_json(value: Any, name: str) -> str | None:
     """Strict JSON text of ``value`` (``None`` stays SQL NULL)."""
     if value is None:
         return None
-    return json.dumps(jsonable(value, name), allow_nan=False, sort_keys=True, separators=(",", ":"))
+    return json.dumps(to_json_value(value, name, strict=True), allow_nan=False, sort_keys=True, separators=(",", ":"))
 
 
 #: Deepest nesting of lists and objects accepted in stored or imported JSON.

@@ -21,7 +21,8 @@ from numpy.typing import NDArray
 from aeroprim._atomic import write_npz_atomic
 from aeroprim._errors import DataError, ValidationError
 from aeroprim._files import check_npz_file
-from aeroprim.library._codec import check_depth, jsonable
+from aeroprim._json import to_json_value
+from aeroprim.library._codec import check_depth
 from aeroprim.library._records import PrimitiveRecord
 from aeroprim.library._rows import parse_created
 from aeroprim.primitives import dmp_from_record, dmp_to_record
@@ -68,7 +69,7 @@ def export_primitive(record: PrimitiveRecord, path: str | os.PathLike[str]) -> P
         "dmp": meta,
         "arrays_sha256": _digest(arrays),
     }
-    text = json.dumps(jsonable(doc, "record"), allow_nan=False, sort_keys=True)
+    text = json.dumps(to_json_value(doc, "record", strict=True), allow_nan=False, sort_keys=True)
     return write_npz_atomic(path, {"record": np.str_(text), **arrays})
 
 
