@@ -27,12 +27,12 @@ DT = 0.05
 
 def _demo() -> tuple[np.ndarray, np.ndarray]:
     try:
-        from aeroprim.experiments._uav_mpc import uav_demonstrations
+        from aeroprim.experiments._figure6_figure9_mpc import uav_demonstrations
 
         run = uav_demonstrations(goals=((1.5, 1.5, 0.0),))[0]
         return np.asarray(run.t), np.asarray(run.states)
     except Exception:  # no CasADi here: the synthetic unicycle path of the same maneuver
-        from aeroprim.experiments._pi2 import synthetic_unicycle_demo
+        from aeroprim.io import synthetic_unicycle_demo
 
         return synthetic_unicycle_demo((1.5, 1.5, 0.0), duration=6.8)
 

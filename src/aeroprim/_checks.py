@@ -25,6 +25,7 @@ __all__ = [
     "check_probability_simplex",
     "check_range",
     "check_rng",
+    "check_samples",
     "check_scalar",
 ]
 
@@ -208,3 +209,27 @@ def check_rng(rng: np.random.Generator | int | None, name: str = "rng") -> np.ra
     if rng < 0:
         raise ValidationError(f"{name}: expected a non-negative seed, got {rng}")
     return np.random.default_rng(int(rng))
+
+
+def check_samples(
+    duration: float, dt: float, n_basis: int, *, names: tuple[str, str, str] = ("duration", "dt", "n_basis")
+) -> int:
+    """Number of samples ``round(duration / dt) + 1`` of a demonstration, refused below ``n_basis``.
+
+    A DMP with ``n_basis`` basis functions is fitted to at least as many samples, so the maneuver must last
+    ``(n_basis - 1) * dt`` or longer. ``names`` are the three arguments' names in the caller's terms (the CLI
+    passes its options), used in the message.
+
+    Returns
+    -------
+    int
+        The number of samples.
+    """
+    n = round(duration / dt) + 1
+    if n < n_basis:
+        d_name, dt_name, nb_name = names
+        raise ValidationError(
+            f"{d_name}: expected at least ({nb_name} - 1) * {dt_name} = {(n_basis - 1) * dt:g} s "
+            f"(one sample per basis function, {nb_name} = {n_basis}, {dt_name} = {dt:g} s), got {duration:g} s"
+        )
+    return n

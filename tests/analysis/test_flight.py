@@ -36,14 +36,14 @@ def test_gentle_helicopter_flight_is_certified_as_a_closed_loop() -> None:
 
 def test_figure4_flight_fails_and_says_where() -> None:
     """The Figure 4 primitive is not certified as flown: the diagnosis gives the times and the cause."""
-    from aeroprim.experiments import helicopter_figure4
+    from aeroprim.experiments import figure4_helicopter
 
-    res = certify_flight(helicopter_figure4().combined, "helicopter")
+    res = certify_flight(figure4_helicopter().combined, "helicopter")
     assert not res.certificate.contracting
     assert res.why_not.startswith("not contracting: mu in the metric >= 0 on t in")
     assert "eigenvalue with Re >= 0" in res.why_not and res.why_not in res.certificate.notes
     with pytest.raises(NotCertifiedError, match="not contracting"):
-        certify_flight(helicopter_figure4().combined, "helicopter", require=True)
+        certify_flight(figure4_helicopter().combined, "helicopter", require=True)
 
 
 def test_known_contracting_loop_passes_and_a_saturating_one_fails_with_the_reason() -> None:

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from aeroprim.experiments._flight_check import flight_check
-from aeroprim.experiments._pi2 import synthetic_unicycle_demo
+from aeroprim.io import synthetic_unicycle_demo
 from aeroprim.learning import Eq47Cost, PI2Settings, learn
 from aeroprim.primitives import DMPParams, fit_dmp
 

@@ -12,6 +12,7 @@ import pytest
 
 from aeroprim._errors import ValidationError
 from aeroprim.experiments import FIGURE_KEYS, AgreementRow, ReproduceResult, reproduce
+from aeroprim.experiments.reproduce import FIGURES, FigureResult
 
 
 @pytest.fixture(scope="module")
@@ -31,14 +32,15 @@ def _rows(run: ReproduceResult, figure: str) -> dict[str, AgreementRow]:
     return {r.claim: r for r in run.agreement if r.figure == figure}
 
 
-def test_every_figure_is_reported_and_unavailable_ones_say_why(run: ReproduceResult) -> None:
-    assert tuple(run.figures) == FIGURE_KEYS
-    for outcome in run.figures.values():
-        if outcome.available:
-            assert outcome.result is not None and outcome.reason == ""
-        else:
-            assert outcome.result is None and "not part of this version" in outcome.reason
-    assert {"fig4", "fig6", "fig7"} <= set(run.produced)
+def test_every_figure_is_computed_with_its_registered_title(run: ReproduceResult) -> None:
+    assert tuple(run.figures) == FIGURE_KEYS == tuple(FIGURES)
+    for key, outcome in run.figures.items():
+        assert outcome.key == key and outcome.title == FIGURES[key].title and outcome.title.startswith("Figure ")
+        assert FIGURES[key].number == int(key[3:])
+        assert isinstance(outcome.result, FigureResult.__args__)  # type: ignore[attr-defined]
+        assert outcome.numbers and outcome.seconds > 0
+        assert "available" not in outcome.to_dict() and "reason" not in outcome.to_dict()
+    assert run.to_dict()["schema"] == 2
 
 
 def test_figure4_rows_match_the_helicopter_result(run: ReproduceResult) -> None:

@@ -18,7 +18,7 @@ from aeroprim.control import (
     UnicycleIOLinearization,
     track,
 )
-from aeroprim.experiments._pi2 import synthetic_unicycle_demo
+from aeroprim.io import synthetic_unicycle_demo
 from aeroprim.learning import (
     ClosedLoopRollouts,
     ClosedLoopTrajectories,

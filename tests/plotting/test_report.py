@@ -9,8 +9,8 @@ from pathlib import Path
 
 import pytest
 
-from aeroprim.experiments import ReproduceResult, reproduce
-from aeroprim.plotting import PLOTTERS, format_value, render_report, save_figures, write_report
+from aeroprim.experiments import FIGURE_KEYS, ReproduceResult, reproduce
+from aeroprim.plotting import figure_plotter, format_value, render_report, save_figures, write_report
 
 PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
 
@@ -22,8 +22,7 @@ def run() -> ReproduceResult:
 
 def test_every_produced_figure_is_drawn_as_a_png(run: ReproduceResult, tmp_path: Path) -> None:
     written = save_figures(run, tmp_path)
-    expected = [k for k in run.produced if k in PLOTTERS]
-    assert list(written) == expected and expected
+    assert list(written) == list(run.figures) == ["fig4", "fig6", "fig7", "fig8"]
     for key, path in written.items():
         assert path == tmp_path / f"{key}.png"
         data = path.read_bytes()
@@ -39,9 +38,7 @@ def test_report_embeds_every_figure_and_the_agreement_table(run: ReproduceResult
     for key, b64 in embedded.items():
         assert base64.b64decode(b64) == written[key].read_bytes()
     for key, outcome in run.figures.items():
-        assert f"id='{key}'" in page
-        if not outcome.available:
-            assert "Not available: " + outcome.reason in page
+        assert f"id='{key}'" in page and html.escape(outcome.title) in page
     for row in run.agreement:
         assert html.escape(row.claim) in page
     assert page.count("<td class=\"ok\">yes</td>") + page.count("<td class=\"bad\">no</td>") >= len(run.agreement)
@@ -53,9 +50,16 @@ def test_report_escapes_text() -> None:
     data = {"paper": "<b>x</b>", "aeroprim_version": "0", "seed": 1, "reduced": False, "seconds": 1.0,
             "n_agree": 0, "n_claims": 0, "agreement": [], "certificates": [], "settings": {},
             "library": {"path": None, "entries": []},
-            "figures": {"fig8": {"title": "T", "available": False, "reason": "a < b", "seconds": 0, "numbers": {}}}}
+            "figures": {"fig8": {"title": "T a < b", "seconds": 0, "numbers": {"n": "c > d"}}}}
     page = render_report(data, {})
-    assert "&lt;b&gt;x&lt;/b&gt;" in page and "a &lt; b" in page
+    assert "&lt;b&gt;x&lt;/b&gt;" in page and "T a &lt; b" in page and "c &gt; d" in page
+
+
+def test_every_figure_of_the_paper_has_a_plotter() -> None:
+    for key in FIGURE_KEYS:
+        plot = figure_plotter(key)
+        assert plot is not None and plot.__name__ == "plot_figure" + key[3:]
+    assert figure_plotter("fig99") is None
 
 
 def test_format_value() -> None:

@@ -140,7 +140,7 @@ def test_mpc_tracking_is_bit_equal() -> None:
 
 # ---------------------------------------------------------------------------------------------------- reproduce
 def test_reproduce_is_bit_equal() -> None:
-    from aeroprim.experiments._reproduce import reproduce
+    from aeroprim.experiments.reproduce._pipeline import reproduce
 
     a = reproduce(reduced=True, seed=0)
     b = reproduce(reduced=True, seed=0)

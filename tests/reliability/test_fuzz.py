@@ -149,7 +149,7 @@ def monkeypatch_module() -> Iterator[pytest.MonkeyPatch]:
     mp.chdir(library_dir)  # a relative path drawn as an argument (--library 1) lands in the temporary folder
     for module, name in _ENGINES:
         mp.setattr(module, name, _stop)
-    import aeroprim.experiments._helicopter as heli
+    import aeroprim.experiments._figure4_helicopter as heli
 
     mp.setattr(heli, "track", _stop)
     yield mp

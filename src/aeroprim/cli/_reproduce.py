@@ -47,10 +47,7 @@ def _summary_table(result: ReproduceResult, written: dict[str, Path]) -> Table:
     table.add_column("figure", style="bold")
     table.add_column("status")
     table.add_column("paper says / measured")
-    for key, outcome in result.figures.items():
-        if not outcome.available:
-            table.add_row(key, "[yellow]not available[/yellow]", outcome.reason)
-            continue
+    for key in result.figures:
         rows = [r for r in result.measured if r.figure == key]
         agree = sum(r.agrees for r in rows)
         lines = [f"{'[green]ok[/green]' if r.agrees else '[red]differs[/red]'} {r.claim}: "

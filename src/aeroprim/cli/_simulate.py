@@ -101,9 +101,9 @@ def helicopter(
     json_out: bool = _JSON,
 ) -> None:
     """Figure 4: two pitch primitives (-5.7 -> 13.7 and -> 20.3 deg, with travel) combined and flown."""
-    from aeroprim._checks import check_int, check_positive, check_range
+    from aeroprim._checks import check_int, check_positive, check_range, check_samples
     from aeroprim.control import HelicopterFLGains
-    from aeroprim.experiments._helicopter import check_samples, helicopter_figure4
+    from aeroprim.experiments import figure4_helicopter
     from aeroprim.systems import HelicopterParams
 
     _check_step(dt, duration)
@@ -119,7 +119,7 @@ def helicopter(
             phi_max=math.radians(phi_max_deg)
         )
         params = HelicopterParams(v_max=check_positive(v_max, "--v-max"))
-        res = helicopter_figure4(
+        res = figure4_helicopter(
             target_peak_deg=peak_deg, duration=duration, dt=dt, n_basis=n_basis, gains=gains, params=params
         )
     out: dict[str, Any] = {"system": "helicopter", "scenario": "figure4", **res.summary()}

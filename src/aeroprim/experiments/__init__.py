@@ -1,32 +1,24 @@
-"""The paper's scenarios as functions returning result objects (no plotting inside).
+"""The paper's scenarios as functions returning result objects (no plotting inside), and the whole section 3.
 
-- Figure 4: :func:`helicopter_figure4` -> :class:`HelicopterFigure4Result`.
-- Figures 6 and 9: :func:`figure6_point_stabilization`, :func:`uav_demonstrations`, :func:`figure9_tracking`,
-  :func:`figure9_from_rollout` -> :class:`Figure6Result`, :class:`Figure9Result`.
-- Figure 8: :func:`uav_combination` -> :class:`UAVCombinationResult` (with :class:`aeroprim.systems.Feasibility`).
+One function per figure, named ``figure<N>_<topic>``, returning a ``Figure<N>Result``:
+
+- Figure 4: :func:`figure4_helicopter` -> :class:`Figure4Result`.
+- Figures 6 and 9: :func:`figure6_point_stabilization` -> :class:`Figure6Result`; :func:`figure9_tracking` and
+  :func:`figure9_from_rollout` -> :class:`Figure9Result`; :func:`uav_demonstrations` (the MPC flights Figure 8
+  imitates).
 - Figure 7: :func:`figure7_dmp_internals` -> :class:`Figure7Result`.
-- Figures 10-12: :func:`pi2_transfer` -> :class:`PI2TransferResult` (:class:`PrimitiveLearning` per primitive).
-- The whole section 3: :func:`reproduce` -> :class:`ReproduceResult` (figures, :class:`AgreementRow`,
-  :class:`CertificateEntry`, :class:`ReproduceSettings`).
+- Figure 8: :func:`figure8_combination` -> :class:`Figure8Result` (with :class:`aeroprim.systems.Feasibility`).
+- Figures 10-12 (one PI^2 run): :func:`figure10_pi2_transfer` -> :class:`Figure10Result`
+  (:class:`PrimitiveLearning` per primitive).
+- The whole section 3: :func:`reproduce` -> :class:`ReproduceResult` (:class:`FigureOutcome` per figure,
+  :class:`AgreementRow`, :class:`CertificateEntry`, :class:`ReproduceSettings`); the pipeline's parts are in
+  :mod:`aeroprim.experiments.reproduce`.
 """
 
 from __future__ import annotations
 
-from aeroprim.experiments._dmp_internals import Figure7Result, figure7_dmp_internals
-from aeroprim.experiments._helicopter import HelicopterFigure4Result, helicopter_figure4
-from aeroprim.experiments._pi2 import PI2TransferResult, PrimitiveLearning, pi2_transfer, synthetic_unicycle_demo
-from aeroprim.experiments._reproduce import ProgressCallback, ReproduceResult, reproduce
-from aeroprim.experiments._reproduce_settings import ReproduceSettings
-from aeroprim.experiments._reproduce_types import (
-    FIGURE_KEYS,
-    FIGURE_TITLES,
-    AgreementRow,
-    CertificateEntry,
-    FigureOutcome,
-)
-from aeroprim.experiments._uav_combination import UAVCombinationResult, uav_combination
-from aeroprim.experiments._uav_mpc import (
-    DEMONSTRATION_SETTINGS,
+from aeroprim.experiments._figure4_helicopter import Figure4Result, figure4_helicopter
+from aeroprim.experiments._figure6_figure9_mpc import (
     Figure6Result,
     Figure9Result,
     figure6_point_stabilization,
@@ -34,32 +26,40 @@ from aeroprim.experiments._uav_mpc import (
     figure9_tracking,
     uav_demonstrations,
 )
+from aeroprim.experiments._figure7_dmp_internals import Figure7Result, figure7_dmp_internals
+from aeroprim.experiments._figure8_combination import Figure8Result, figure8_combination
+from aeroprim.experiments._figure10_pi2_transfer import Figure10Result, PrimitiveLearning, figure10_pi2_transfer
+from aeroprim.experiments.reproduce import (
+    FIGURE_KEYS,
+    AgreementRow,
+    CertificateEntry,
+    FigureOutcome,
+    ReproduceResult,
+    ReproduceSettings,
+    reproduce,
+)
 
 __all__ = [
-    "DEMONSTRATION_SETTINGS",
     "FIGURE_KEYS",
-    "FIGURE_TITLES",
     "AgreementRow",
     "CertificateEntry",
+    "Figure4Result",
     "Figure6Result",
     "Figure7Result",
+    "Figure8Result",
     "Figure9Result",
+    "Figure10Result",
     "FigureOutcome",
-    "HelicopterFigure4Result",
-    "PI2TransferResult",
     "PrimitiveLearning",
-    "ProgressCallback",
     "ReproduceResult",
     "ReproduceSettings",
-    "UAVCombinationResult",
+    "figure4_helicopter",
     "figure6_point_stabilization",
     "figure7_dmp_internals",
+    "figure8_combination",
     "figure9_from_rollout",
     "figure9_tracking",
-    "helicopter_figure4",
-    "pi2_transfer",
+    "figure10_pi2_transfer",
     "reproduce",
-    "synthetic_unicycle_demo",
-    "uav_combination",
     "uav_demonstrations",
 ]

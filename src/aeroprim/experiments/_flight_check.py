@@ -77,7 +77,7 @@ def flight_check(dmp: DMP, cost: Cost | None = None, *, dt: float = 0.02) -> Fli
     -------
     FlightCheck
     """
-    from aeroprim.experiments._pi2 import uav_closed_loop
+    from aeroprim.experiments._figure10_pi2_transfer import uav_closed_loop
 
     dt = check_positive(dt, "dt")
     fn = as_cost(Eq47Cost() if cost is None else cost)

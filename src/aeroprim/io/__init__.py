@@ -13,6 +13,7 @@ from aeroprim.io._load import detect_format, load_demonstration
 from aeroprim.io._npz import load_npz, save_npz
 from aeroprim.io._quaternion import euler_to_quaternion, quaternion_to_euler
 from aeroprim.io._segment import Segment, find_maneuvers
+from aeroprim.io._synthetic import synthetic_unicycle_demo
 from aeroprim.io._ulog import DEFAULT_FIELDS, load_ulog
 from aeroprim.io._ulog_file import ULOG_MAGIC, is_ulog
 from aeroprim.io._ulog_summary import FieldInfo, TopicInfo, ULogSummary, summarize_ulog
@@ -43,4 +44,5 @@ __all__ = [
     "quaternion_to_euler",
     "save_npz",
     "summarize_ulog",
+    "synthetic_unicycle_demo",
 ]

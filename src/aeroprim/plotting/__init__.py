@@ -19,13 +19,13 @@ from aeroprim.plotting._fig9 import plot_figure9
 from aeroprim.plotting._fig10 import plot_figure10
 from aeroprim.plotting._fig11 import plot_figure11
 from aeroprim.plotting._fig12 import plot_figure12
-from aeroprim.plotting._figures import PLOTTERS, save_figures
+from aeroprim.plotting._figures import figure_plotter, save_figures
 from aeroprim.plotting._report import failures, format_value, render_report, write_report
 
 __all__ = [
-    "PLOTTERS",
     "coverage_figure",
     "failures",
+    "figure_plotter",
     "format_value",
     "new_figure",
     "plot_coverage",

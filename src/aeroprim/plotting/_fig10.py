@@ -10,7 +10,7 @@ __all__ = ["plot_figure10"]
 
 
 def plot_figure10(result: Any) -> Any:
-    """Draw the first primitive of :class:`~aeroprim.experiments.PI2TransferResult` before and after PI^2.
+    """Draw the first primitive of :class:`~aeroprim.experiments.Figure10Result` before and after PI^2.
 
     Returns
     -------

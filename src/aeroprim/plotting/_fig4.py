@@ -12,7 +12,7 @@ __all__ = ["plot_figure4"]
 
 
 def plot_figure4(result: Any) -> Any:
-    """Draw :class:`~aeroprim.experiments.HelicopterFigure4Result` (pitch and travel against time).
+    """Draw :class:`~aeroprim.experiments.Figure4Result` (pitch and travel against time).
 
     Returns
     -------

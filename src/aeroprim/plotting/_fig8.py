@@ -12,7 +12,7 @@ __all__ = ["plot_figure8"]
 
 
 def plot_figure8(result: Any) -> Any:
-    """Draw :class:`~aeroprim.experiments.UAVCombinationResult`: the plane, and x, y against time.
+    """Draw :class:`~aeroprim.experiments.Figure8Result`: the plane, and x, y against time.
 
     Returns
     -------

@@ -17,21 +17,22 @@ from aeroprim.plotting._fig10 import plot_figure10
 from aeroprim.plotting._fig11 import plot_figure11
 from aeroprim.plotting._fig12 import plot_figure12
 
-__all__ = ["PLOTTERS", "save_figures"]
+__all__ = ["figure_plotter", "save_figures"]
 
 logger = logging.getLogger(__name__)
 
-#: Figure key -> function drawing that figure's experiment result.
-PLOTTERS: dict[str, Callable[[Any], Any]] = {
-    "fig4": plot_figure4,
-    "fig6": plot_figure6,
-    "fig7": plot_figure7,
-    "fig8": plot_figure8,
-    "fig9": plot_figure9,
-    "fig10": plot_figure10,
-    "fig11": plot_figure11,
-    "fig12": plot_figure12,
-}
+#: The functions drawing the paper's figures, by name: figure ``fig<N>`` is drawn by ``plot_figure<N>``.
+_PLOT_FUNCTIONS: dict[str, Callable[[Any], Any]] = {f.__name__: f for f in (
+    plot_figure4, plot_figure6, plot_figure7, plot_figure8, plot_figure9, plot_figure10, plot_figure11, plot_figure12)}
+
+
+def figure_plotter(key: str) -> Callable[[Any], Any] | None:
+    """The function drawing figure ``key`` (``"fig<N>"`` -> ``plot_figure<N>``), or None if there is none.
+
+    Figure keys are registered once, in :data:`aeroprim.experiments.reproduce.FIGURES`; a figure is drawn by
+    the function named after its number, so there is no second list of keys to keep in step.
+    """
+    return _PLOT_FUNCTIONS.get("plot_figure" + key.removeprefix("fig"))
 
 
 def save_figures(result: Any, out_dir: str | Path, *, on_figure: Callable[[str], None] | None = None
@@ -56,11 +57,13 @@ def save_figures(result: Any, out_dir: str | Path, *, on_figure: Callable[[str],
     written: dict[str, Path] = {}
     figures: Mapping[str, Any] = result.figures
     for key, outcome in figures.items():
-        if not outcome.available or key not in PLOTTERS:
+        plot = figure_plotter(key)
+        if plot is None:
+            logger.warning("%s: no plot_figure%s in aeroprim.plotting; not drawn", key, key.removeprefix("fig"))
             continue
         if on_figure is not None:
             on_figure(key)
-        fig = PLOTTERS[key](outcome.result)
+        fig = plot(outcome.result)
         written[key] = save_png(fig, out / f"{key}.png")
         logger.info("wrote %s", written[key])
     return written

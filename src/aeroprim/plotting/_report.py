@@ -17,7 +17,7 @@ table { border-collapse: collapse; margin: 0.8em 0; font-size: 0.9em; }
 th, td { border: 1px solid #ccc; padding: 4px 8px; text-align: left; vertical-align: top; }
 th { background: #f0f0f0; }
 td.ok { background: #e3f6e3; font-weight: bold; } td.bad { background: #fbe0e0; font-weight: bold; }
-.na { color: #a00; font-style: italic; } img { max-width: 100%; border: 1px solid #ddd; }
+img { max-width: 100%; border: 1px solid #ddd; }
 pre { background: #f7f7f7; padding: 0.8em; overflow-x: auto; font-size: 0.85em; }
 """
 
@@ -226,9 +226,6 @@ def render_report(data: Mapping[str, Any], pngs: Mapping[str, str | Path]) -> st
     ]
     for key, fig in data["figures"].items():
         parts.append(f"<h3 id='{html.escape(key)}'>{html.escape(fig['title'])}</h3>")
-        if not fig["available"]:
-            parts.append(f"<p class='na'>Not available: {html.escape(fig['reason'])}.</p>")
-            continue
         if key in pngs:
             encoded = base64.b64encode(Path(pngs[key]).read_bytes()).decode("ascii")
             parts.append(f"<img alt='{html.escape(key)}' data-figure='{html.escape(key)}' "

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from aeroprim._errors import ShapeError, ValidationError
-from aeroprim.experiments._uav_mpc import (
+from aeroprim.experiments._figure6_figure9_mpc import (
     figure6_point_stabilization,
     figure9_from_rollout,
     figure9_tracking,

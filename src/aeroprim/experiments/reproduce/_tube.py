@@ -17,8 +17,9 @@ import numpy as np
 from aeroprim._errors import AeroprimError
 from aeroprim.analysis import certify_closed_loop, reachable_tube, validate_tube
 from aeroprim.control import HelicopterFeedbackLinearization
-from aeroprim.experiments._reproduce_settings import ReproduceSettings
-from aeroprim.experiments._reproduce_types import CertificateEntry
+from aeroprim.experiments._figure4_helicopter import Figure4Result
+from aeroprim.experiments.reproduce._settings import ReproduceSettings
+from aeroprim.experiments.reproduce._types import CertificateEntry
 from aeroprim.systems import Helicopter3DOF
 
 __all__ = ["INITIAL_BOX_HALF_WIDTH", "helicopter_closed_loop_entries"]
@@ -29,12 +30,14 @@ logger = logging.getLogger(__name__)
 INITIAL_BOX_HALF_WIDTH = np.radians([0.5, 0.5, 0.5, 1.0, 1.0, 1.0])
 
 
-def helicopter_closed_loop_entries(result: Any, settings: ReproduceSettings, seed: int) -> list[CertificateEntry]:
+def helicopter_closed_loop_entries(
+    result: Figure4Result, settings: ReproduceSettings, seed: int
+) -> list[CertificateEntry]:
     """Certificate of the Figure 4 closed loop along its flight, and its reachable tube (or why there is none).
 
     Parameters
     ----------
-    result : HelicopterFigure4Result
+    result : Figure4Result
     settings : ReproduceSettings
         ``tube_step`` (grid, s) and ``tube_samples`` (Monte-Carlo trajectories).
     seed : int

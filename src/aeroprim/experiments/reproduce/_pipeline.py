@@ -17,19 +17,13 @@ from typing import Any
 from aeroprim import __version__
 from aeroprim._checks import check_int
 from aeroprim._errors import ValidationError
-from aeroprim.experiments._reproduce_certify import certificate_entries
-from aeroprim.experiments._reproduce_claims import agreement_rows
-from aeroprim.experiments._reproduce_library import store_primitives
-from aeroprim.experiments._reproduce_settings import ReproduceSettings
-from aeroprim.experiments._reproduce_steps import MISSING, STEPS, PipelineContext
-from aeroprim.experiments._reproduce_types import (
-    FIGURE_KEYS,
-    FIGURE_TITLES,
-    AgreementRow,
-    CertificateEntry,
-    FigureOutcome,
-    jsonable,
-)
+from aeroprim._json import to_json_value
+from aeroprim.experiments.reproduce._certificates import certificate_entries
+from aeroprim.experiments.reproduce._library_store import store_primitives
+from aeroprim.experiments.reproduce._registry import FIGURE_KEYS, FIGURES, agreement_rows
+from aeroprim.experiments.reproduce._settings import ReproduceSettings
+from aeroprim.experiments.reproduce._steps import PipelineContext
+from aeroprim.experiments.reproduce._types import AgreementRow, CertificateEntry, FigureOutcome
 
 __all__ = ["ProgressCallback", "ReproduceResult", "reproduce"]
 
@@ -39,7 +33,7 @@ logger = logging.getLogger(__name__)
 ProgressCallback = Callable[[str, int, int], None]
 
 #: Version of the layout of :meth:`ReproduceResult.to_dict`.
-RESULTS_SCHEMA = 1
+RESULTS_SCHEMA = 2  # 2: figures have no ``available``/``reason`` (every requested figure is computed)
 
 
 @dataclass(frozen=True, eq=False)
@@ -49,7 +43,7 @@ class ReproduceResult:
     Attributes
     ----------
     figures : dict of str to FigureOutcome
-        The requested figures in the paper's order (unavailable ones included, with their reason).
+        The requested figures in the paper's order.
     agreement : tuple of AgreementRow
         "paper says / measured / agrees?" for every number the paper states about the figures that ran.
     certificates : tuple of CertificateEntry
@@ -76,11 +70,6 @@ class ReproduceResult:
     seconds: float
 
     @property
-    def produced(self) -> tuple[str, ...]:
-        """Keys of the figures that were computed."""
-        return tuple(k for k, o in self.figures.items() if o.available)
-
-    @property
     def measured(self) -> tuple[AgreementRow, ...]:
         """The agreement rows of ``kind == "measured"`` (the claims the run can confirm or refute)."""
         return tuple(r for r in self.agreement if r.kind == "measured")
@@ -102,7 +91,7 @@ class ReproduceResult:
 
     def to_dict(self) -> dict[str, Any]:
         """JSON-safe mapping (strict JSON: non-finite numbers become None). Timings are under ``seconds`` keys."""
-        return jsonable({
+        return to_json_value({
             "schema": RESULTS_SCHEMA,
             "aeroprim_version": __version__,
             "paper": "Perk & Inalhan 2022, Safe Motion Planning and Learning for Unmanned Aerial Systems, "
@@ -170,16 +159,12 @@ def reproduce(
     t_start = time.perf_counter()
     figures: dict[str, FigureOutcome] = {}
     for i, key in enumerate(keys):
+        spec = FIGURES[key]
         if progress is not None:
-            progress(FIGURE_TITLES[key], i, total)
-        if key not in STEPS:
-            logger.info("%s: not available: %s", key, MISSING[key])
-            figures[key] = FigureOutcome(key, FIGURE_TITLES[key], available=False, reason=MISSING[key])
-            continue
+            progress(spec.title, i, total)
         t0 = time.perf_counter()
-        result, numbers = STEPS[key](ctx)
-        figures[key] = FigureOutcome(key, FIGURE_TITLES[key], True, result=result, numbers=numbers,
-                                     seconds=time.perf_counter() - t0)
+        result, numbers = spec.step(ctx)
+        figures[key] = FigureOutcome(key, spec.title, result, numbers=numbers, seconds=time.perf_counter() - t0)
         logger.info("%s: done in %.2f s", key, figures[key].seconds)
     if progress is not None:
         progress("contraction certificates and reachable tubes", len(keys), total)

@@ -18,18 +18,20 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+from numpy.typing import NDArray
 from scipy.optimize import brentq
 
-from aeroprim._checks import check_int, check_positive, check_range
+from aeroprim._checks import check_int, check_positive, check_range, check_samples
 from aeroprim._errors import ValidationError
 from aeroprim.control import ClosedLoopResult, HelicopterFeedbackLinearization, HelicopterFLGains, Reference, track
 from aeroprim.primitives import DMP, DMPParams, combine_parallel, fit_dmp
 from aeroprim.systems import Helicopter3DOF, HelicopterParams
-from aeroprim.systems._base import FloatArray
 
-__all__ = ["HelicopterFigure4Result", "check_samples", "helicopter_figure4"]
+__all__ = ["Figure4Result", "figure4_helicopter"]
 
 logger = logging.getLogger(__name__)
+
+FloatArray = NDArray[np.float64]
 
 #: Pitch start and the two demonstrated goals (paper, section 3.1), deg.
 START_PITCH_DEG = -5.7
@@ -41,7 +43,7 @@ PAPER_PEAK_DEG = 16.7
 
 
 @dataclass(frozen=True)
-class HelicopterFigure4Result:
+class Figure4Result:
     """Everything Figure 4 needs, in SI units (``*_deg`` fields in degrees).
 
     Attributes
@@ -121,31 +123,7 @@ def _demonstration(
     return flown.x[:, :2]
 
 
-def check_samples(
-    duration: float, dt: float, n_basis: int, *, names: tuple[str, str, str] = ("duration", "dt", "n_basis")
-) -> int:
-    """Number of samples ``round(duration / dt) + 1`` of a demonstration, refused below ``n_basis``.
-
-    A DMP with ``n_basis`` basis functions is fitted to at least as many samples, so the maneuver must last
-    ``(n_basis - 1) * dt`` or longer. ``names`` are the three arguments' names in the caller's terms (the CLI
-    passes its options), used in the message.
-
-    Returns
-    -------
-    int
-        The number of samples.
-    """
-    n = round(duration / dt) + 1
-    if n < n_basis:
-        d_name, dt_name, nb_name = names
-        raise ValidationError(
-            f"{d_name}: expected at least ({nb_name} - 1) * {dt_name} = {(n_basis - 1) * dt:g} s "
-            f"(one sample per basis function, {nb_name} = {n_basis}, {dt_name} = {dt:g} s), got {duration:g} s"
-        )
-    return n
-
-
-def helicopter_figure4(
+def figure4_helicopter(
     *,
     target_peak_deg: float = PAPER_PEAK_DEG,
     duration: float = 8.0,
@@ -154,7 +132,7 @@ def helicopter_figure4(
     pilot_rate: float = 2.5,
     gains: HelicopterFLGains | None = None,
     params: HelicopterParams | None = None,
-) -> HelicopterFigure4Result:
+) -> Figure4Result:
     """Run the Figure 4 scenario.
 
     Parameters
@@ -174,7 +152,7 @@ def helicopter_figure4(
 
     Returns
     -------
-    HelicopterFigure4Result
+    Figure4Result
     """
     check_range(target_peak_deg, "target_peak_deg", -90.0, 90.0)
     tau = check_positive(duration, "duration")
@@ -214,7 +192,7 @@ def helicopter_figure4(
     x0 = np.array([roll.y[0, 0], roll.y[0, 1], 0.0, 0.0, 0.0, 0.0])
     cl = track(sys, HelicopterFeedbackLinearization(gn), ref, x0, dt=h)
     logger.info("figure 4: alpha = %s, reference peak %.3f deg", alpha, math.degrees(float(roll.y[:, 0].max())))
-    return HelicopterFigure4Result(
+    return Figure4Result(
         demo_t=t,
         demos=demos,
         demo_fit_rmse=np.stack([np.asarray(f.rmse) for f in fits]),

@@ -8,12 +8,12 @@ import numpy as np
 import pytest
 
 from aeroprim import ValidationError
-from aeroprim.experiments._helicopter import helicopter_figure4
+from aeroprim.experiments._figure4_helicopter import figure4_helicopter
 
 
 @pytest.fixture(scope="module")
 def fig4():
-    return helicopter_figure4()
+    return figure4_helicopter()
 
 
 def test_demonstrations_reach_the_papers_pitch_goals(fig4):
@@ -41,11 +41,11 @@ def test_helicopter_tracks_the_combined_primitive(fig4):
 
 def test_target_outside_the_primitives_is_refused():
     with pytest.raises(ValidationError, match="target_peak_deg"):
-        helicopter_figure4(target_peak_deg=25.0, duration=4.0, dt=0.02)
+        figure4_helicopter(target_peak_deg=25.0, duration=4.0, dt=0.02)
 
 
 def test_maneuver_shorter_than_its_basis_functions_is_refused_in_the_callers_terms():
     with pytest.raises(ValidationError, match=r"duration: expected at least \(n_basis - 1\) \* dt = 0.29 s"):
-        helicopter_figure4(duration=0.05, dt=0.01, n_basis=30)
+        figure4_helicopter(duration=0.05, dt=0.01, n_basis=30)
     with pytest.raises(ValidationError, match=r"duration: expected at least \(n_basis - 1\) \* dt = 0.9 s"):
-        helicopter_figure4(duration=0.5, dt=0.1, n_basis=10)
+        figure4_helicopter(duration=0.5, dt=0.1, n_basis=10)

@@ -1,7 +1,7 @@
 """Figures 10-12 of the paper: PI^2 on the 2D-UAV primitives, and learning that carries over into a combination.
 
 Two primitives in ``(x, y, beta)``, to (1.5, 1.5, 0) and to (1, 1, 0), are imitated from demonstrations (MPC point
-stabilization, :func:`aeroprim.experiments._uav_mpc.uav_demonstrations`, or fast synthetic unicycle paths) with
+stabilization, :func:`aeroprim.experiments.uav_demonstrations`, or fast synthetic unicycle paths) with
 10 basis functions and learned with PI^2: 100 updates of 10 rollouts, the 5 best reused, cost eq. 47 (Figures 10
 and 11). Both learned primitives are then combined with alpha = 0.5 (eq. 25) into a primitive to (1.25, 1.25, 0)
 and learned further; so is the combination of the primitives before learning (Figure 12). The result reports
@@ -25,11 +25,12 @@ from numpy.typing import NDArray
 from aeroprim._checks import check_choice, check_int, check_positive
 from aeroprim._errors import ValidationError
 from aeroprim.control import UnicycleIOLinearization
+from aeroprim.io import synthetic_unicycle_demo
 from aeroprim.learning import ClosedLoopRollouts, Eq47Cost, LearningResult, LinearRoller, PI2Settings, learn
 from aeroprim.primitives import DMP, FORMULATIONS, DMPParams, combine_parallel, fit_dmp
 from aeroprim.systems import Unicycle2D
 
-__all__ = ["PI2TransferResult", "PrimitiveLearning", "pi2_transfer", "synthetic_unicycle_demo", "uav_closed_loop"]
+__all__ = ["Figure10Result", "PrimitiveLearning", "figure10_pi2_transfer", "uav_closed_loop"]
 
 logger = logging.getLogger(__name__)
 
@@ -37,37 +38,6 @@ FloatArray = NDArray[np.float64]
 GOALS: tuple[tuple[float, float, float], ...] = ((1.5, 1.5, 0.0), (1.0, 1.0, 0.0))
 STATE_NAMES = ("x", "y", "beta")
 UNITS = ("m", "m", "rad")
-
-
-def synthetic_unicycle_demo(goal: tuple[float, float, float], duration: float = 6.0,
-                            n: int = 121) -> tuple[FloatArray, FloatArray]:
-    """A kinematically feasible unicycle path from the origin to ``(gx, gy, 0)``, heading 0 at both ends.
-
-    ``x = gx m(t / T)`` with the minimum-jerk profile ``m``, ``y = gy (3 u^2 - 2 u^3)`` with ``u = x / gx``, and
-    ``beta = atan2(y', x')`` (so ``v = |(x', y')|`` and ``w = beta'`` drive eq. 34 along it exactly).
-    Parameters
-    ----------
-    goal : (float, float, float)
-        ``(gx, gy, beta)``; the path ends there with heading 0.
-    duration : float
-        s.
-    n : int
-        Number of samples.
-
-
-    Returns
-    -------
-    t : ndarray, shape (n,)
-    states : ndarray, shape (n, 3)
-    """
-    gx, gy = float(goal[0]), float(goal[1])
-    t = np.linspace(0.0, duration, n)
-    s = t / duration
-    m = 10 * s**3 - 15 * s**4 + 6 * s**5
-    x, y = gx * m, gy * (3 * m**2 - 2 * m**3)
-    # (x', y') = m' (gx, gy (6 m - 6 m^2)) with m' >= 0: the heading does not depend on m'
-    beta = np.arctan2(gy * (6 * m - 6 * m**2), np.full_like(m, gx))
-    return t, np.c_[x, y, beta]
 
 
 @dataclass(frozen=True, eq=False)
@@ -101,7 +71,7 @@ class PrimitiveLearning:
 
 
 @dataclass(frozen=True, eq=False)
-class PI2TransferResult:
+class Figure10Result:
     """Figures 10-12 and the transfer numbers.
 
     Attributes
@@ -163,7 +133,7 @@ class PI2TransferResult:
 def _demonstrations(source: str) -> list[tuple[FloatArray, FloatArray]]:
     if source == "synthetic":
         return [synthetic_unicycle_demo(g) for g in GOALS]
-    from aeroprim.experiments._uav_mpc import uav_demonstrations
+    from aeroprim.experiments._figure6_figure9_mpc import uav_demonstrations
 
     runs = uav_demonstrations(goals=GOALS)
     return [(np.asarray(r.t), np.asarray(r.states)) for r in runs]
@@ -186,7 +156,7 @@ def _flown(loop: ClosedLoopRollouts | None, dmp: DMP, dt: float) -> FloatArray |
     return loop(roller.roll(np.asarray(dmp.weights)[None])).y[0]
 
 
-def pi2_transfer(
+def figure10_pi2_transfer(
     n_updates: int = 100,
     *,
     n_rollouts: int = 10,
@@ -198,7 +168,7 @@ def pi2_transfer(
     cost: Eq47Cost | None = None,
     closed_loop: bool = False,
     formulation: str = "perk2022",
-) -> PI2TransferResult:
+) -> Figure10Result:
     """Run the paper's Figures 10-12 protocol.
 
     Parameters
@@ -226,7 +196,7 @@ def pi2_transfer(
 
     Returns
     -------
-    PI2TransferResult
+    Figure10Result
     """
     n_updates = check_int(n_updates, "n_updates", minimum=1)
     source = check_choice(source, "source", ("mpc", "synthetic"))
@@ -255,7 +225,7 @@ def pi2_transfer(
     from_learned = learn(learned, fn, settings, rng=seed + 10, closed_loop=loop)
     from_unlearned = learn(unlearned, fn, settings, rng=seed + 10, closed_loop=loop)
     target = from_unlearned.final_cost
-    return PI2TransferResult(
+    return Figure10Result(
         primitives=tuple(prims), alpha=alpha, from_learned=from_learned, from_unlearned=from_unlearned,
         cost_from_learned=from_learned.initial_cost, cost_from_unlearned=from_unlearned.initial_cost,
         target_cost=target, updates_from_learned=from_learned.updates_to_reach(target),

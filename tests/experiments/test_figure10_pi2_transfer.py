@@ -7,13 +7,14 @@ import json
 import numpy as np
 import pytest
 
-from aeroprim.experiments._pi2 import pi2_transfer, synthetic_unicycle_demo
+from aeroprim.experiments._figure10_pi2_transfer import figure10_pi2_transfer
+from aeroprim.io import synthetic_unicycle_demo
 from aeroprim.primitives import combine_parallel
 
 
 @pytest.fixture(scope="module")
 def reduced():  # type: ignore[no-untyped-def]
-    return pi2_transfer(15, source="synthetic", seed=0)
+    return figure10_pi2_transfer(15, source="synthetic", seed=0)
 
 
 def test_synthetic_demo_is_a_feasible_unicycle_path() -> None:
@@ -47,7 +48,7 @@ def test_learning_carries_over_into_the_combination(reduced) -> None:  # type: i
 
 
 def test_mpc_demonstrations_run_reduced() -> None:
-    r = pi2_transfer(3, source="mpc", seed=1)
+    r = figure10_pi2_transfer(3, source="mpc", seed=1)
     assert r.source == "mpc"
     np.testing.assert_allclose(r.primitives[0].demo_states[-1, :2], [1.5, 1.5], atol=2e-2)
     assert r.cost_from_learned < r.cost_from_unlearned
@@ -56,12 +57,12 @@ def test_mpc_demonstrations_run_reduced() -> None:
 def test_closed_loop_learning_costs_what_the_uav_flies(reduced) -> None:  # type: ignore[no-untyped-def]
     """With ``closed_loop=True`` eq. 47 is evaluated on the flown states: same weights, the cost differs by exactly
     the trajectory terms of the flown path minus those of the DMP rollout."""
-    from aeroprim.experiments._pi2 import uav_closed_loop
+    from aeroprim.experiments._figure10_pi2_transfer import uav_closed_loop
     from aeroprim.learning import Eq47Cost, LinearRoller
 
     # The Ijspeert form (this test's scenario since it was written): 6 updates already cut its flown cost.
-    r = pi2_transfer(6, source="synthetic", seed=0, closed_loop=True, formulation="ijspeert2013")
-    open_loop = pi2_transfer(6, source="synthetic", seed=0, formulation="ijspeert2013")
+    r = figure10_pi2_transfer(6, source="synthetic", seed=0, closed_loop=True, formulation="ijspeert2013")
+    open_loop = figure10_pi2_transfer(6, source="synthetic", seed=0, formulation="ijspeert2013")
     assert r.summary()["closed_loop"] is True and "closed_loop" not in reduced.summary()
     assert reduced.primitives[0].flown_initial is None
     terms = Eq47Cost(r=0.0)
@@ -86,7 +87,8 @@ def test_the_papers_dmp_keeps_eq47_balanced(reduced) -> None:  # type: ignore[no
     penalty is thousands of times larger."""
     from aeroprim.learning import Eq47Cost, LinearRoller
 
-    for result, balanced in ((reduced, True), (pi2_transfer(1, source="synthetic", formulation="ijspeert2013"), False)):
+    unbalanced = figure10_pi2_transfer(1, source="synthetic", formulation="ijspeert2013")
+    for result, balanced in ((reduced, True), (unbalanced, False)):
         p = result.primitives[0]
         dmp = p.learning.initial_dmp
         ref = LinearRoller.build(dmp, result.settings.dt).roll(np.asarray(dmp.weights)[None])

@@ -5,8 +5,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from aeroprim.experiments._dmp_internals import figure7_dmp_internals
-from aeroprim.experiments._uav_mpc import uav_demonstrations
+from aeroprim.experiments._figure6_figure9_mpc import uav_demonstrations
+from aeroprim.experiments._figure7_dmp_internals import figure7_dmp_internals
 
 
 @pytest.mark.parametrize("formulation", ["perk2022", "ijspeert2013"])

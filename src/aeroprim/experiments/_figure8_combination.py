@@ -29,7 +29,7 @@ from aeroprim._errors import ShapeError
 from aeroprim.primitives import DMP, FORMULATIONS, DMPParams, Rollout, combine_parallel, fit_dmp, rollout_feasibility
 from aeroprim.systems import Feasibility
 
-__all__ = ["UAVCombinationResult", "uav_combination"]
+__all__ = ["Figure8Result", "figure8_combination"]
 
 logger = logging.getLogger(__name__)
 
@@ -40,7 +40,7 @@ UNITS = ("m", "m", "rad")
 
 
 @dataclass(frozen=True, eq=False)
-class UAVCombinationResult:
+class Figure8Result:
     """Figure 8: the demonstrations, the two primitives, and their combination.
 
     Attributes
@@ -116,13 +116,13 @@ class UAVCombinationResult:
 def _demonstrations(goals: Sequence[FloatArray], source: str) -> tuple[list[tuple[FloatArray, FloatArray]],
                                                                        list[dict[str, Any]], list[FloatArray]]:
     if source == "synthetic":
-        from aeroprim.experiments._pi2 import synthetic_unicycle_demo
+        from aeroprim.io import synthetic_unicycle_demo
 
         demos = [synthetic_unicycle_demo((float(g[0]), float(g[1]), float(g[2]))) for g in goals]
         prov = [{"kind": "synthetic_unicycle_path", "goal": g.tolist(), "duration": float(d[0][-1])}
                 for g, d in zip(goals, demos, strict=True)]
         return demos, prov, [np.asarray(g) for g in goals]
-    from aeroprim.experiments._uav_mpc import uav_demonstrations
+    from aeroprim.experiments._figure6_figure9_mpc import uav_demonstrations
 
     runs = uav_demonstrations(goals=goals)
     demos = [(np.asarray(r.plant_t), np.asarray(r.plant_states)) for r in runs]
@@ -132,7 +132,7 @@ def _demonstrations(goals: Sequence[FloatArray], source: str) -> tuple[list[tupl
     return demos, prov, [np.asarray(r.goal) for r in runs]
 
 
-def uav_combination(
+def figure8_combination(
     *,
     alpha: ArrayLike = (0.5, 0.5),
     goals: Sequence[ArrayLike] = GOALS,
@@ -144,7 +144,7 @@ def uav_combination(
     t_end: float | None = None,
     track: bool = False,
     formulation: str = "perk2022",
-) -> UAVCombinationResult:
+) -> Figure8Result:
     """Run Figure 8: imitate two demonstrations and combine the primitives in parallel.
 
     Parameters
@@ -172,7 +172,7 @@ def uav_combination(
 
     Returns
     -------
-    UAVCombinationResult
+    Figure8Result
     """
     check_choice(source, "source", ("mpc", "synthetic"))
     check_choice(goal_from, "goal_from", ("target", "demonstration"))
@@ -203,10 +203,10 @@ def uav_combination(
     weighted = sum(ai * r.y for ai, r in zip(a, retimed, strict=True))
     tracking = None
     if track:
-        from aeroprim.experiments._uav_mpc import figure9_from_rollout
+        from aeroprim.experiments._figure6_figure9_mpc import figure9_from_rollout
 
         tracking = figure9_from_rollout(ro)
-    result = UAVCombinationResult(
+    result = Figure8Result(
         demo_t=tuple(d[0] for d in demos), demo_states=tuple(d[1] for d in demos), primitives=tuple(prims),
         rollouts=rollouts, retimed_rollouts=retimed, combined=combined, combined_rollout=ro, alpha=a,
         goals=np.vstack([p.goal for p in prims]), combined_goal=np.asarray(combined.goal),

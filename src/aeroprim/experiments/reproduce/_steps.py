@@ -12,19 +12,27 @@ from typing import Any
 
 import numpy as np
 
-from aeroprim.experiments._dmp_internals import Figure7Result, figure7_dmp_internals
-from aeroprim.experiments._helicopter import HelicopterFigure4Result, helicopter_figure4
-from aeroprim.experiments._pi2 import PI2TransferResult, pi2_transfer
-from aeroprim.experiments._reproduce_settings import ReproduceSettings
-from aeroprim.experiments._uav_combination import UAVCombinationResult, uav_combination
-from aeroprim.experiments._uav_mpc import (
+from aeroprim.experiments._figure4_helicopter import Figure4Result, figure4_helicopter
+from aeroprim.experiments._figure6_figure9_mpc import (
     Figure6Result,
     Figure9Result,
     figure6_point_stabilization,
     figure9_from_rollout,
 )
+from aeroprim.experiments._figure7_dmp_internals import Figure7Result, figure7_dmp_internals
+from aeroprim.experiments._figure8_combination import Figure8Result, figure8_combination
+from aeroprim.experiments._figure10_pi2_transfer import Figure10Result, figure10_pi2_transfer
+from aeroprim.experiments.reproduce._settings import ReproduceSettings
+from aeroprim.experiments.reproduce._types import FigureResult
+from aeroprim.learning import LearningResult
+from aeroprim.primitives import DMP
 
-__all__ = ["MISSING", "STEPS", "PipelineContext"]
+__all__ = ["PipelineContext", "Step", "step_fig4", "step_fig6", "step_fig7", "step_fig8", "step_fig9", "step_fig10",
+           "step_fig11", "step_fig12"]
+
+
+#: A figure's step: run (or reuse) its experiment, measure its numbers.
+Step = Callable[["PipelineContext"], tuple[FigureResult, dict[str, Any]]]
 
 
 class PipelineContext:
@@ -47,11 +55,11 @@ class PipelineContext:
             self._cache[key] = make()
         return self._cache[key]
 
-    def fig4(self) -> HelicopterFigure4Result:
+    def fig4(self) -> Figure4Result:
         """The Figure 4 helicopter scenario."""
         s = self.settings
-        result: HelicopterFigure4Result = self.once(
-            "fig4", lambda: helicopter_figure4(dt=s.helicopter_dt, n_basis=s.helicopter_n_basis)
+        result: Figure4Result = self.once(
+            "fig4", lambda: figure4_helicopter(dt=s.helicopter_dt, n_basis=s.helicopter_n_basis)
         )
         return result
 
@@ -68,10 +76,10 @@ class PipelineContext:
                                                                                n_basis=n))
         return result
 
-    def fig8(self) -> UAVCombinationResult:
+    def fig8(self) -> Figure8Result:
         """Figure 8: primitives to (1, 1, 0) and (1.5, 1.5, 0) combined with alpha = (0.5, 0.5)."""
         n = self.settings.dmp_n_basis
-        result: UAVCombinationResult = self.once("fig8", lambda: uav_combination(n_basis=n))
+        result: Figure8Result = self.once("fig8", lambda: figure8_combination(n_basis=n))
         return result
 
     def fig9(self) -> Figure9Result:
@@ -80,15 +88,15 @@ class PipelineContext:
         result: Figure9Result = self.once("fig9", lambda: figure9_from_rollout(ro))
         return result
 
-    def pi2(self) -> PI2TransferResult:
+    def pi2(self) -> Figure10Result:
         """Figures 10-12: PI^2 on the two primitives and on their combinations (seeded by the run's seed)."""
         s = self.settings
-        result: PI2TransferResult = self.once("pi2", lambda: pi2_transfer(
+        result: Figure10Result = self.once("pi2", lambda: figure10_pi2_transfer(
             s.pi2_updates, n_rollouts=s.pi2_rollouts, n_reuse=s.pi2_reuse, n_basis=s.dmp_n_basis, seed=self.seed))
         return result
 
 
-def _feasibility(dmps: dict[str, Any], system: str) -> dict[str, Any]:
+def _feasibility(dmps: dict[str, DMP], system: str) -> dict[str, Any]:
     """Per primitive: the one-line verdict (shown in the report) and the full check (kept in results.json)."""
     from aeroprim.primitives import primitive_feasibility
 
@@ -97,7 +105,7 @@ def _feasibility(dmps: dict[str, Any], system: str) -> dict[str, Any]:
             "feasibility_detail": {name: f.to_dict() for name, f in verdicts.items()}}
 
 
-def _flown(dmps: dict[str, Any], ctx: PipelineContext) -> dict[str, Any]:
+def _flown(dmps: dict[str, DMP], ctx: PipelineContext) -> dict[str, Any]:
     """Each primitive flown by the UAV under IO linearization: DMP-only and flown cost, tracking error."""
     from aeroprim.experiments._flight_check import flight_check
 
@@ -117,7 +125,8 @@ def _deg(x: Any) -> Any:
     return np.degrees(np.asarray(x, dtype=np.float64))
 
 
-def _fig4(ctx: PipelineContext) -> tuple[Any, dict[str, Any]]:
+def step_fig4(ctx: PipelineContext) -> tuple[FigureResult, dict[str, Any]]:
+    """Figure 4: its experiment's result and the numbers measured for it."""
     r = ctx.fig4()
     numbers: dict[str, Any] = dict(r.summary())
     numbers["demo_start_pitch_deg"] = _deg(r.demos[:, 0, 0])
@@ -132,7 +141,8 @@ def _fig4(ctx: PipelineContext) -> tuple[Any, dict[str, Any]]:
     return r, numbers
 
 
-def _fig6(ctx: PipelineContext) -> tuple[Any, dict[str, Any]]:
+def step_fig6(ctx: PipelineContext) -> tuple[FigureResult, dict[str, Any]]:
+    """Figure 6: its experiment's result and the numbers measured for it."""
     r = ctx.fig6()
     run = r.run
     numbers = {
@@ -151,7 +161,8 @@ def _fig6(ctx: PipelineContext) -> tuple[Any, dict[str, Any]]:
     return r, numbers
 
 
-def _fig7(ctx: PipelineContext) -> tuple[Any, dict[str, Any]]:
+def step_fig7(ctx: PipelineContext) -> tuple[FigureResult, dict[str, Any]]:
+    """Figure 7: its experiment's result and the numbers measured for it."""
     r = ctx.fig7()
     numbers = {
         "n_basis": int(r.weights.size),
@@ -169,7 +180,8 @@ def _fig7(ctx: PipelineContext) -> tuple[Any, dict[str, Any]]:
     return r, numbers
 
 
-def _fig8(ctx: PipelineContext) -> tuple[Any, dict[str, Any]]:
+def step_fig8(ctx: PipelineContext) -> tuple[FigureResult, dict[str, Any]]:
+    """Figure 8: its experiment's result and the numbers measured for it."""
     r = ctx.fig8()
     numbers: dict[str, Any] = dict(r.summary())
     numbers["demo_final_states"] = [d[-1] for d in r.demo_states]
@@ -178,7 +190,8 @@ def _fig8(ctx: PipelineContext) -> tuple[Any, dict[str, Any]]:
     return r, numbers
 
 
-def _fig9(ctx: PipelineContext) -> tuple[Any, dict[str, Any]]:
+def step_fig9(ctx: PipelineContext) -> tuple[FigureResult, dict[str, Any]]:
+    """Figure 9: its experiment's result and the numbers measured for it."""
     r = ctx.fig9()
     tr = r.tracking
     numbers = {
@@ -196,7 +209,7 @@ def _fig9(ctx: PipelineContext) -> tuple[Any, dict[str, Any]]:
     return r, numbers
 
 
-def _learning_numbers(res: Any) -> dict[str, Any]:
+def _learning_numbers(res: LearningResult) -> dict[str, Any]:
     return {
         "n_updates": res.n_updates,
         "n_rollouts": res.settings.n_rollouts,
@@ -209,7 +222,8 @@ def _learning_numbers(res: Any) -> dict[str, Any]:
     }
 
 
-def _fig10(ctx: PipelineContext) -> tuple[Any, dict[str, Any]]:
+def step_fig10(ctx: PipelineContext) -> tuple[FigureResult, dict[str, Any]]:
+    """Figure 10: its experiment's result and the numbers measured for it."""
     r = ctx.pi2()
     p = r.primitives[0]
     numbers = {"goal": p.goal, "source": r.source, **_learning_numbers(p.learning),
@@ -220,7 +234,8 @@ def _fig10(ctx: PipelineContext) -> tuple[Any, dict[str, Any]]:
     return r, numbers
 
 
-def _fig11(ctx: PipelineContext) -> tuple[Any, dict[str, Any]]:
+def step_fig11(ctx: PipelineContext) -> tuple[FigureResult, dict[str, Any]]:
+    """Figure 11: its experiment's result and the numbers measured for it."""
     r = ctx.pi2()
     numbers: dict[str, Any] = {}
     for p in r.primitives:
@@ -231,7 +246,8 @@ def _fig11(ctx: PipelineContext) -> tuple[Any, dict[str, Any]]:
     return r, numbers
 
 
-def _fig12(ctx: PipelineContext) -> tuple[Any, dict[str, Any]]:
+def step_fig12(ctx: PipelineContext) -> tuple[FigureResult, dict[str, Any]]:
+    """Figure 12: its experiment's result and the numbers measured for it."""
     r = ctx.pi2()
     numbers: dict[str, Any] = dict(r.summary())
     numbers["alpha"] = r.alpha
@@ -244,21 +260,3 @@ def _fig12(ctx: PipelineContext) -> tuple[Any, dict[str, Any]]:
     numbers.update(_flown({"combined_learned": r.from_learned.initial_dmp,
                            "combined_learned_further": r.from_learned.dmp}, ctx))
     return r, numbers
-
-
-#: Figure key -> step; figures whose experiment is not part of this version are in :data:`MISSING`.
-STEPS: dict[str, Callable[[PipelineContext], tuple[Any, dict[str, Any]]]] = {
-    "fig4": _fig4,
-    "fig6": _fig6,
-    "fig7": _fig7,
-    "fig8": _fig8,
-    "fig9": _fig9,
-    "fig10": _fig10,
-    "fig11": _fig11,
-    "fig12": _fig12,
-}
-
-#: Figure key -> why it cannot be produced by this version.
-MISSING: dict[str, str] = {
-}
-

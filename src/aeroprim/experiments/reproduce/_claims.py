@@ -13,14 +13,20 @@ paper's, the row's note says so.
 from __future__ import annotations
 
 import math
-from collections.abc import Callable, Mapping
+from collections.abc import Mapping
 from typing import Any
 
 import numpy as np
 
-from aeroprim.experiments._reproduce_types import AgreementRow, FigureOutcome
+from aeroprim.experiments._figure4_helicopter import Figure4Result
+from aeroprim.experiments._figure6_figure9_mpc import Figure6Result, Figure9Result
+from aeroprim.experiments._figure8_combination import Figure8Result
+from aeroprim.experiments._figure10_pi2_transfer import Figure10Result
+from aeroprim.experiments.reproduce._types import AgreementRow
+from aeroprim.learning import LearningResult
 
-__all__ = ["PAPER", "agreement_rows"]
+__all__ = ["PAPER", "claims_fig4", "claims_fig6", "claims_fig8", "claims_fig9", "claims_fig10", "claims_fig11",
+           "claims_fig12"]
 
 #: What the paper states, by name.
 PAPER: dict[str, float | tuple[float, ...]] = {
@@ -67,8 +73,8 @@ def _demo_setup(provenance: Mapping[str, Any]) -> str:
     return ("MPC differs from ref. [43]: " + ", ".join(differs)) if differs else "MPC as in ref. [43]"
 
 
-def _fig4(o: FigureOutcome) -> list[AgreementRow]:
-    r = o.result
+def claims_fig4(r: Figure4Result) -> list[AgreementRow]:
+    """Figure 4's rows."""
     start = np.degrees(r.demos[:, 0, 0])
     final = np.degrees(r.demos[:, -1, 0])
     return [
@@ -95,8 +101,9 @@ def _fig4(o: FigureOutcome) -> list[AgreementRow]:
     ]
 
 
-def _fig6(o: FigureOutcome) -> list[AgreementRow]:
-    run = o.result.run
+def claims_fig6(r: Figure6Result) -> list[AgreementRow]:
+    """Figure 6's rows."""
+    run = r.run
     s = run.settings
     return [
         AgreementRow("fig6", "maneuver starts at (0, 0, 0)", PAPER["uav_start"], _tuple(run.states[0]), 1e-12,
@@ -120,8 +127,8 @@ def _fig6(o: FigureOutcome) -> list[AgreementRow]:
     ]
 
 
-def _fig8(o: FigureOutcome) -> list[AgreementRow]:
-    r = o.result
+def claims_fig8(r: Figure8Result) -> list[AgreementRow]:
+    """Figure 8's rows."""
     ro = np.asarray(r.combined_rollout.y)
     rows = [
         AgreementRow("fig8", f"demonstration reaches the goal {g}", PAPER[key], _tuple(d[-1]), POSITION_TOL,
@@ -143,8 +150,9 @@ def _fig8(o: FigureOutcome) -> list[AgreementRow]:
     return rows
 
 
-def _fig9(o: FigureOutcome) -> list[AgreementRow]:
-    tr = o.result.tracking
+def claims_fig9(r: Figure9Result) -> list[AgreementRow]:
+    """Figure 9's rows."""
+    tr = r.tracking
     return [
         AgreementRow("fig9", "MPC follows the combined trajectory to (1.25, 1.25, 0)", PAPER["uav_goal_combined"],
                      _tuple(tr.states[-1]), POSITION_TOL, unit="m, m, rad",
@@ -161,7 +169,7 @@ def _fig9(o: FigureOutcome) -> list[AgreementRow]:
     ]
 
 
-def _protocol(figure: str, res: Any) -> list[AgreementRow]:
+def _protocol(figure: str, res: LearningResult) -> list[AgreementRow]:
     reused = np.sum(res.reused, axis=1)[1:] if res.n_updates > 1 else np.array([res.settings.n_reuse])
     return [
         AgreementRow(figure, "100 PI^2 updates", PAPER["pi2_updates"], float(res.n_updates), 0.0, unit="updates",
@@ -178,8 +186,9 @@ def _protocol(figure: str, res: Any) -> list[AgreementRow]:
     ]
 
 
-def _fig10(o: FigureOutcome) -> list[AgreementRow]:
-    p = o.result.primitives[0]
+def claims_fig10(r: Figure10Result) -> list[AgreementRow]:
+    """Figure 10's rows."""
+    p = r.primitives[0]
     return [
         *_protocol("fig10", p.learning),
         AgreementRow("fig10", "learned maneuver ends at the goal (1.5, 1.5)", (1.5, 1.5),
@@ -188,9 +197,10 @@ def _fig10(o: FigureOutcome) -> list[AgreementRow]:
     ]
 
 
-def _fig11(o: FigureOutcome) -> list[AgreementRow]:
+def claims_fig11(r: Figure10Result) -> list[AgreementRow]:
+    """Figure 11's rows."""
     rows = []
-    for p in o.result.primitives:
+    for p in r.primitives:
         g = f"({p.goal[0]:g}, {p.goal[1]:g})"
         res = p.learning
         rows.append(AgreementRow("fig11", f"learning lowers the cost of the primitive to {g}", 1.0,
@@ -201,8 +211,8 @@ def _fig11(o: FigureOutcome) -> list[AgreementRow]:
     return rows
 
 
-def _fig12(o: FigureOutcome) -> list[AgreementRow]:
-    r = o.result
+def claims_fig12(r: Figure10Result) -> list[AgreementRow]:
+    """Figure 12's rows."""
     n_l, n_u = r.updates_from_learned, r.updates_from_unlearned
     n_max = r.from_unlearned.n_updates
     ratio = math.inf if n_l is None else n_l / (n_u if n_u is not None else n_max + 1)
@@ -222,24 +232,3 @@ def _fig12(o: FigureOutcome) -> list[AgreementRow]:
                      ratio, 0.0, comparison="below", unit="update ratio learned / un-learned",
                      note=f"updates to reach {r.target_cost:.4g} (the un-learned run's final cost): {n_l} vs {n_u}"),
     ]
-
-
-#: Figure key -> rows of that figure.
-CLAIMS: dict[str, Callable[[FigureOutcome], list[AgreementRow]]] = {
-    "fig4": _fig4,
-    "fig6": _fig6,
-    "fig8": _fig8,
-    "fig9": _fig9,
-    "fig10": _fig10,
-    "fig11": _fig11,
-    "fig12": _fig12,
-}
-
-
-def agreement_rows(figures: Mapping[str, FigureOutcome]) -> tuple[AgreementRow, ...]:
-    """All rows of the figures that ran, in figure order."""
-    rows: list[AgreementRow] = []
-    for key, outcome in figures.items():
-        if outcome.available and key in CLAIMS:
-            rows.extend(CLAIMS[key](outcome))
-    return tuple(rows)

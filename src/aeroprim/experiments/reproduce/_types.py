@@ -2,57 +2,31 @@
 
 from __future__ import annotations
 
-import math
 from collections.abc import Mapping
 from dataclasses import dataclass, field
-from pathlib import Path
-from typing import Any
+from typing import Any, TypeVar
 
 import numpy as np
 
 from aeroprim._checks import check_choice
 from aeroprim._errors import ShapeError, ValidationError
+from aeroprim._json import to_json_value
+from aeroprim.analysis import ContractionCertificate, ReachableTube
+from aeroprim.experiments._figure4_helicopter import Figure4Result
+from aeroprim.experiments._figure6_figure9_mpc import Figure6Result, Figure9Result
+from aeroprim.experiments._figure7_dmp_internals import Figure7Result
+from aeroprim.experiments._figure8_combination import Figure8Result
+from aeroprim.experiments._figure10_pi2_transfer import Figure10Result
 
-__all__ = ["FIGURE_KEYS", "FIGURE_TITLES", "ROW_KINDS", "AgreementRow", "CertificateEntry", "FigureOutcome", "jsonable"]
+__all__ = ["ROW_KINDS", "AgreementRow", "CertificateEntry", "FigureOutcome", "FigureResult", "figure_result"]
 
-#: The paper's figures that ``reproduce`` runs, in the paper's order.
-FIGURE_KEYS: tuple[str, ...] = ("fig4", "fig6", "fig7", "fig8", "fig9", "fig10", "fig11", "fig12")
-
-FIGURE_TITLES: dict[str, str] = {
-    "fig4": "Figure 4: helicopter pitch and travel tracking of a combined primitive",
-    "fig6": "Figure 6: MPC point stabilization to (1.5, 1.5, 0) with predicted horizons",
-    "fig7": "Figure 7: DMP internals for the x-axis",
-    "fig8": "Figure 8: combination of the (1, 1, 0) and (1.5, 1.5, 0) primitives",
-    "fig9": "Figure 9: MPC following the combined trajectory",
-    "fig10": "Figure 10: PI^2 learned flight maneuver to (1.5, 1.5)",
-    "fig11": "Figure 11: PI^2 learning curves of the two primitives",
-    "fig12": "Figure 12: learning curve of the combined primitive",
-}
+#: What a figure's experiment returns (Figures 10, 11 and 12 share one PI^2 run, :class:`Figure10Result`).
+FigureResult = Figure4Result | Figure6Result | Figure7Result | Figure8Result | Figure9Result | Figure10Result
 
 _COMPARISONS = ("equal", "at_most", "below")
 #: What an agreement row is: an input copied from the paper (``setting``), true because of how it was computed
 #: (``by_construction``, with the reason), or a result of the run (``measured``). Only measured rows count.
 ROW_KINDS = ("setting", "by_construction", "measured")
-
-
-def jsonable(value: Any) -> Any:
-    """Plain JSON values from numpy arrays/scalars, tuples, mappings and paths (non-finite floats -> None)."""
-    if isinstance(value, Mapping):
-        return {str(k): jsonable(v) for k, v in value.items()}
-    if isinstance(value, (list, tuple)):
-        return [jsonable(v) for v in value]
-    if isinstance(value, np.ndarray):
-        return jsonable(value.tolist())
-    if isinstance(value, (bool, np.bool_)):
-        return bool(value)
-    if isinstance(value, (int, np.integer)):
-        return int(value)
-    if isinstance(value, (float, np.floating)):
-        f = float(value)
-        return f if math.isfinite(f) else None
-    if isinstance(value, Path):
-        return str(value)
-    return value
 
 
 @dataclass(frozen=True, eq=False)
@@ -64,11 +38,7 @@ class FigureOutcome:
     key : str
         ``"fig4"`` ... ``"fig12"``.
     title : str
-    available : bool
-        False when the experiment the figure needs is not part of this installation (then ``result`` is None).
-    reason : str
-        Why it is not available (empty when it is).
-    result : object or None
+    result : FigureResult
         The experiment's result object (what the plotting functions draw).
     numbers : dict
         JSON-safe scalars and small arrays measured for the figure.
@@ -78,20 +48,16 @@ class FigureOutcome:
 
     key: str
     title: str
-    available: bool
-    reason: str = ""
-    result: Any = None
+    result: FigureResult
     numbers: dict[str, Any] = field(default_factory=dict)
     seconds: float = 0.0
 
     def to_dict(self) -> dict[str, Any]:
-        """JSON-safe: key, title, available, reason, numbers (timings under ``seconds``)."""
+        """JSON-safe: key, title, numbers (timings under ``seconds``)."""
         return {
             "key": self.key,
             "title": self.title,
-            "available": self.available,
-            "reason": self.reason,
-            "numbers": jsonable(self.numbers),
+            "numbers": to_json_value(self.numbers, "numbers"),
             "seconds": float(self.seconds),
         }
 
@@ -159,8 +125,8 @@ class AgreementRow:
         return {
             "figure": self.figure,
             "claim": self.claim,
-            "paper": jsonable(self.paper),
-            "measured": jsonable(self.measured),
+            "paper": to_json_value(self.paper),
+            "measured": to_json_value(self.measured),
             "tolerance": float(self.tolerance),
             "comparison": self.comparison,
             "unit": self.unit,
@@ -184,23 +150,37 @@ class CertificateEntry:
         ``"primitive"``, ``"combination"`` (Appendix B.4 rule) or ``"tube"``.
     summary : dict
         JSON-safe numbers (rate, method, metric condition number; for tubes widths and Monte-Carlo soundness).
-    certificate : object or None
-        The :class:`aeroprim.analysis.ContractionCertificate` (None for tubes).
-    tube : object or None
-        The :class:`aeroprim.analysis.ReachableTube` (None for certificates).
+    certificate : ContractionCertificate or None
+        None for tubes.
+    tube : ReachableTube or None
+        None for certificates (and for a tube that could not be computed: ``summary`` says why).
     """
 
     figure: str
     name: str
     kind: str
     summary: dict[str, Any]
-    certificate: Any = None
-    tube: Any = None
+    certificate: ContractionCertificate | None = None
+    tube: ReachableTube | None = None
 
     def to_dict(self) -> dict[str, Any]:
         """JSON-safe mapping (the full certificate as its own ``to_dict`` when present)."""
         out: dict[str, Any] = {"figure": self.figure, "name": self.name, "kind": self.kind,
-                               "summary": jsonable(self.summary)}
+                               "summary": to_json_value(self.summary, "summary")}
         if self.certificate is not None:
-            out["certificate"] = jsonable(self.certificate.to_dict())
+            out["certificate"] = to_json_value(self.certificate.to_dict(), "certificate")
         return out
+
+
+R = TypeVar("R")
+
+
+def figure_result(figures: Mapping[str, FigureOutcome], key: str, kind: type[R]) -> R | None:
+    """The result of figure ``key`` if it ran, else None; a :class:`ValidationError` if it is not a ``kind``."""
+    outcome = figures.get(key)
+    if outcome is None:
+        return None
+    if not isinstance(outcome.result, kind):
+        raise ValidationError(f"figures[{key!r}]: expected a {kind.__name__} result, "
+                              f"got {type(outcome.result).__name__}")
+    return outcome.result
