@@ -7,7 +7,8 @@ from aeroprim.primitives._basis import Features, basis_centres, features, normal
 from aeroprim.primitives._combine import check_compatible, combine_parallel, common_duration
 from aeroprim.primitives._dmp import DMP
 from aeroprim.primitives._feasibility import primitive_feasibility, rollout_feasibility
-from aeroprim.primitives._fit import FIT_METHODS, FitMethod, FitResult, fit_dmp
+from aeroprim.primitives._fit import FIT_METHODS, LIMIT_CHECK_DT, FitMethod, FitResult, fit_dmp
+from aeroprim.primitives._fit_limits import LIMIT_FIT_SYSTEMS
 from aeroprim.primitives._operator import RolloutOperator, clear_operator_cache, rollout_operator, system_matrix
 from aeroprim.primitives._params import FORMULATIONS, DMPParams, Formulation
 from aeroprim.primitives._reference import integrate_reference
@@ -20,6 +21,8 @@ __all__ = [
     "DMP",
     "FIT_METHODS",
     "FORMULATIONS",
+    "LIMIT_CHECK_DT",
+    "LIMIT_FIT_SYSTEMS",
     "AlphaResult",
     "DMPParams",
     "Features",

@@ -21,7 +21,7 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import Literal
+from typing import Any, Literal
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -35,11 +35,15 @@ from aeroprim.primitives._operator import rollout_operator
 from aeroprim.primitives._params import DMPParams
 from aeroprim.primitives._rollout import Rollout
 
-__all__ = ["FIT_METHODS", "FitMethod", "FitResult", "fit_dmp"]
+__all__ = ["FIT_METHODS", "LIMIT_CHECK_DT", "FitMethod", "FitResult", "fit_dmp"]
 
 FloatArray = NDArray[np.float64]
 FitMethod = Literal["trajectory", "forcing"]
 FIT_METHODS: tuple[str, ...] = ("trajectory", "forcing")
+
+#: Step (s) of the grid on which ``fit_dmp(limits=...)`` enforces the limits: that of
+#: :func:`~aeroprim.primitives.primitive_feasibility`'s default check.
+LIMIT_CHECK_DT = 0.01
 
 
 @dataclass(frozen=True, eq=False)
@@ -71,6 +75,9 @@ class FitResult:
         Velocity the error's rollout starts from (zeros: primitives are always started from rest).
     demo_start_velocity : ndarray, shape (n_dims,)
         The demonstration's own initial velocity (which the primitive does not reproduce when it is not zero).
+    limits : dict or None
+        ``fit_dmp(limits=...)``: ``system``, ``rounds`` (convex programs solved; 0 when the best fit was within
+        the limits already), ``status`` and ``feasible``. None without limits.
     """
 
     dmp: DMP
@@ -85,6 +92,7 @@ class FitResult:
     forcing_rmse: FloatArray | None = None
     start_velocity: FloatArray | None = None
     demo_start_velocity: FloatArray | None = None
+    limits: dict[str, Any] | None = None
 
     @property
     def n_samples(self) -> int:
@@ -139,9 +147,11 @@ def _solve(design: FloatArray, target: FloatArray, ridge: float, what: str) -> F
 
 
 def _trajectory_weights(tt: FloatArray, ya: FloatArray, yda: FloatArray, y0: FloatArray, g: FloatArray, tau: float,
-                        p: DMPParams, velocity_weight: float, terminal_weight: float) -> FloatArray:
+                        p: DMPParams, velocity_weight: float, terminal_weight: float,
+                        limits: str | None = None, state_names: tuple[str, ...] = ()
+                        ) -> tuple[FloatArray, dict[str, Any] | None]:
     """Weights of the rollout from ``y0`` at rest that best matches the demonstration (spatial scale 1 on the
-    primitive's own start and goal)."""
+    primitive's own start and goal), within ``limits``' vehicle limits when given (and how that went)."""
     op = rollout_operator(tau, p, t=tt)
     n, b = tt.size, p.n_basis
     # Columns [y0 - g, z0 = 0, g] of the stacked operator give the weight-free part of each row.
@@ -158,7 +168,19 @@ def _trajectory_weights(tt: FloatArray, ya: FloatArray, yda: FloatArray, y0: Flo
         fixed_end = np.vstack([op.stacked[n - 1, b:], tau * op.stacked[2 * n - 1, b:]]) @ fixed
         design = np.vstack([design, k * rows])
         target = np.vstack([target, k * (np.stack([g, np.zeros_like(g)]) - fixed_end)])
-    return _solve(np.ascontiguousarray(design), target, p.ridge, "trajectory")
+    design = np.ascontiguousarray(design)
+    weights = _solve(design, target, p.ridge, "trajectory")
+    if limits is None:
+        return weights, None
+    from aeroprim.primitives._fit_limits import constrained_weights
+
+    # The grid of the feasibility check consumers run (primitive_feasibility's default step).
+    check = rollout_operator(tau, p, dt=LIMIT_CHECK_DT, n_steps=round(tau / LIMIT_CHECK_DT) + 1)
+    try:
+        return constrained_weights(weights, design, target, p.ridge, check, fixed, limits, state_names)
+    except np.linalg.LinAlgError:
+        raise ValidationError(f"y: the trajectory regression is singular for n_basis = {b}; use fewer basis "
+                              "functions or a positive ridge") from None
 
 
 def fit_dmp(
@@ -172,6 +194,7 @@ def fit_dmp(
     method: FitMethod = "trajectory",
     velocity_weight: float = 0.0,
     terminal_weight: float = 0.0,
+    limits: str | None = None,
     state_names: Sequence[str] | None = None,
     units: Sequence[str] | None = None,
     evaluate: bool = True,
@@ -199,6 +222,12 @@ def fit_dmp(
         ``"trajectory"`` only: weight of arriving, ``y(tau) = goal`` and ``yd(tau) = 0``, relative to the whole
         demonstration (1: the end counts as much as all samples together; 0: none, the default). Worth setting
         when ``goal`` is not the demonstration's last sample (e.g. an MPC's target that it stopped short of).
+    limits : {"uav2d"} or None
+        ``"trajectory"`` only: keep the stored primitive within this vehicle's limits (speed, turn rate, lateral
+        velocity, as :func:`~aeroprim.primitives.primitive_feasibility` checks them every ``LIMIT_CHECK_DT`` s):
+        when the best fit breaks one, the fit is solved as a convex program with the limits as constraints
+        (:mod:`aeroprim.primitives._fit_limits`). None (default): unconstrained. ``FitResult.limits`` says what
+        happened.
     state_names, units : sequence of str, optional
     evaluate : bool
         Roll the fitted primitive out on the demonstration's times and report the imitation error.
@@ -242,17 +271,29 @@ def fit_dmp(
     else:
         z = _filter_z(tt, ya, g, tau * yda[0], tau, p)
         target = tau * yda - z
+    names = tuple(state_names or ())
+    limit_info: dict[str, Any] | None = None
+    if limits is not None:
+        from aeroprim.primitives._fit_limits import LIMIT_FIT_SYSTEMS
+
+        check_choice(limits, "limits", LIMIT_FIT_SYSTEMS)
+    if limits is not None and method != "trajectory":
+        raise ValidationError(f"limits: the limit-constrained fit is a trajectory fit; got method={method!r}")
     if method == "forcing":
         weights = _solve(feats, target, p.ridge, "forcing")
     else:
-        weights = _trajectory_weights(tt, ya, yda, y0, g, tau, p, velocity_weight, terminal_weight)
+        weights, limit_info = _trajectory_weights(tt, ya, yda, y0, g, tau, p, velocity_weight, terminal_weight,
+                                                  limits, names)
+        if limit_info is not None:
+            limit_info = {"system": limits, **limit_info}
 
     dmp = DMP(weights=weights, start=y0, goal=g, duration=tau, params=p, demo_amplitude=g - y0,
-              demo_range=np.ptp(ya, axis=0), state_names=tuple(state_names or ()), units=tuple(units or ()))
+              demo_range=np.ptp(ya, axis=0), state_names=names, units=tuple(units or ()))
     rest = np.zeros(n_dims)
     forcing_rmse = np.sqrt(np.mean((feats @ weights.T - target) ** 2, axis=0))
     common = {"dmp": dmp, "t": tt, "y": ya, "forcing_target": target, "method": method,
-              "forcing_rmse": forcing_rmse, "start_velocity": rest, "demo_start_velocity": yda[0].copy()}
+              "forcing_rmse": forcing_rmse, "start_velocity": rest, "demo_start_velocity": yda[0].copy(),
+              "limits": limit_info}
     if not evaluate:
         return FitResult(rmse=None, max_error=None, relative_rmse=None, reproduction=None, **common)
     # Exactly what consumers do: the stored primitive from its start, at rest, on the demonstration's times.
