@@ -42,6 +42,7 @@ def imitation_summary(fit: FitResult) -> dict[str, Any]:
         "error_of": "the stored primitive rolled out from its start at rest on the demonstration's times",
         "demo_start_velocity": None if fit.demo_start_velocity is None else fit.demo_start_velocity.tolist(),
         "forcing_rmse": None if fit.forcing_rmse is None else fit.forcing_rmse.tolist(),
+        "fit_limits": fit.limits,
     }
 
 
@@ -54,6 +55,10 @@ def imitate(
     ),
     velocity_weight: float = typer.Option(
         0.0, "--velocity-weight", help="trajectory fit: weight (s) of velocity errors beside position errors."
+    ),
+    within_limits: bool = typer.Option(
+        True, "--within-limits/--ignore-limits",
+        help="trajectory fit of a uav2d demonstration: keep the primitive within the vehicle's limits.",
     ),
     topic: str | None = typer.Option(None, help="ULog topic, e.g. vehicle_local_position."),
     fields: str | None = typer.Option(None, help="Comma-separated fields/columns to imitate (default: all)."),
@@ -92,12 +97,17 @@ def imitate(
     check_fit_size(demo.n_samples, demo.y.shape[1] if demo.y.ndim == 2 else 1, params.n_basis)
     intent = intended_goal(demo)
     aimed = intent is not None and intent.reached
+    stored_system = system or demo.system or "unknown"
+    from aeroprim.primitives import LIMIT_FIT_SYSTEMS
+
+    limits = stored_system if within_limits and fit_method == "trajectory" and stored_system in LIMIT_FIT_SYSTEMS \
+        else None
     # A run that reached its intended goal is fitted for that goal (the trajectory fit then arrives there at its
     # duration); the classic forcing fit is aimed there afterwards. Either way the error is the stored one's.
     fit = fit_dmp(demo.t, demo.y, demo.yd, demo.ydd, params=params, method=fit_method,  # type: ignore[arg-type]
                   velocity_weight=velocity_weight, state_names=demo.state_names, units=demo.units,
                   goal=intent.goal if aimed and fit_method == "trajectory" and intent is not None else None,
-                  terminal_weight=1.0 if aimed and fit_method == "trajectory" else 0.0)
+                  terminal_weight=1.0 if aimed and fit_method == "trajectory" else 0.0, limits=limits)
     if intent is not None and aimed and fit_method != "trajectory":
         fit = aim_at(fit, intent.goal)
     elif intent is not None and not aimed:
@@ -111,7 +121,6 @@ def imitate(
         typer.echo(f"aeroprim: warning: the imitation error is {100 * worst:.3g}% of the demonstration's range "
                    f"(above {100 * RELATIVE_RMSE_WARNING:.3g}%); try more basis functions (--n-basis) or a "
                    "shorter --window.", err=True)
-    stored_system = system or demo.system or "unknown"
     imitation = imitation_summary(fit)
     feasibility = feasibility_entry(fit.dmp, stored_system)
     with staged_output(target) as staged:  # the file and the library entry: both or neither
@@ -155,6 +164,10 @@ def imitate(
         emit_json(result)
         return
     shown = {k: v for k, v in result.items() if k != "repairs"}
+    lim = fit.limits
+    shown["fit_limits"] = "not applied" if lim is None else (
+        f"within {lim['system']} limits as fitted" if lim["rounds"] == 0 else
+        f"constrained to the {lim['system']} limits ({lim['rounds']} convex programs, {lim['status']})")
     print_mapping(f"imitation of {path.name}", {**shown, "feasibility": feasibility["summary"]},
                   state_units=fit.dmp.units)
     if demo.report:

@@ -66,3 +66,15 @@ def test_presets_are_settings_and_overrides_are_validated() -> None:
         stabilize_preset("fast")
     with pytest.raises(ValidationError, match="horizon"):
         stabilize_preset(horizon=0)
+
+
+def test_default_preset_starts_from_rest_within_the_demonstration_limits() -> None:
+    """A primitive that starts at rest can imitate it: the inputs ramp up and keep 5 % headroom."""
+    from aeroprim.control.mpc import DEMO_LIMIT_FRACTION
+
+    run = stabilize((0.0, 0.0, 0.0), (1.0, 1.0, 0.0), stabilize_preset())
+    v, w = run.inputs[:, 0], run.inputs[:, 1]
+    assert np.abs(v).max() <= DEMO_LIMIT_FRACTION * 0.6 + 1e-6  # IPOPT keeps bounds to ~1e-8
+    assert np.abs(w).max() <= DEMO_LIMIT_FRACTION * math.pi / 4 + 1e-6
+    assert abs(v[0]) < 0.5 * DEMO_LIMIT_FRACTION * 0.6  # the input-rate weight: no jump to full speed at t = 0
+    assert np.abs(np.diff(np.r_[0.0, v])).max() < 0.5 * 0.6

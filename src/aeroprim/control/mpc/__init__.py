@@ -17,7 +17,7 @@ from aeroprim.control.mpc._demonstration import demonstration_arrays, save_demon
 from aeroprim.control.mpc._dynamics import discrete_model, predict, unicycle_rhs
 from aeroprim.control.mpc._guess import turn_drive_turn
 from aeroprim.control.mpc._nlp import MPCStep, MultipleShootingMPC
-from aeroprim.control.mpc._presets import STABILIZE_PRESETS, stabilize_preset
+from aeroprim.control.mpc._presets import DEMO_LIMIT_FRACTION, STABILIZE_PRESETS, stabilize_preset
 from aeroprim.control.mpc._settings import (
     COLD_STARTS,
     INTEGRATORS,
@@ -30,6 +30,7 @@ from aeroprim.control.mpc._tracking import TrackingResult, reference_inputs, tra
 
 __all__ = [
     "COLD_STARTS",
+    "DEMO_LIMIT_FRACTION",
     "INTEGRATORS",
     "STABILIZE_PRESETS",
     "MPCSettings",
