@@ -27,10 +27,12 @@ def learn_command(
     reuse: int = typer.Option(5, "--reuse", help="Best rollouts of an update evaluated again in the next."),
     seed: int = typer.Option(0, "--seed", help="Seed of the exploration noise (same seed, same result)."),
     noise: float | None = typer.Option(
-        None, "--noise", help="Initial noise std on the weights (default: --noise-fraction x max|w| per dimension)."
+        None, "--noise", help="Initial noise std on the weights (default: from --noise-fraction)."
     ),
     noise_fraction: float = typer.Option(
-        0.02, "--noise-fraction", help="Initial noise as a fraction of each dimension's largest weight."
+        0.05, "--noise-fraction",
+        help="Initial noise: the fraction of the primitive's speed scale (range / duration) by which it changes "
+             "the velocities, RMS over time.",
     ),
     annealing: str = typer.Option("linear", "--annealing", help="Noise schedule: linear, exponential or constant."),
     dt: float = typer.Option(0.01, "--dt", help="Rollout step, s."),
@@ -45,7 +47,8 @@ def learn_command(
     via: str | None = typer.Option(None, "--via", help="via: the point, comma-separated (one value per dim)."),
     via_time: float | None = typer.Option(None, "--via-time", help="via: when to pass the point, s."),
     limit_weight: float = typer.Option(
-        1.0e4, "--limit-weight", help="Penalty on exceeding the vehicle's limits (0: none; known systems only)."
+        1.0e5, "--limit-weight",
+        help="Penalty e + e^2 on the relative excess e over the vehicle's limits (0: none; known systems only).",
     ),
     force: bool = typer.Option(
         False, "--force", help="Store the result even if it is infeasible or not better than the stored revision."
@@ -57,7 +60,15 @@ def learn_command(
     """Improve a stored primitive with PI^2; the new weights become a new revision (the old one is kept)."""
     from aeroprim._checks import check_choice
     from aeroprim.cli._feasibility import feasibility_entry
-    from aeroprim.learning import Eq47Cost, PI2Settings, ScaledEq47Cost, ViaPointCost, WithLimits, learn
+    from aeroprim.learning import (
+        Eq47Cost,
+        PI2Settings,
+        ScaledEq47Cost,
+        ViaPointCost,
+        WithLimits,
+        best_feasible,
+        learn,
+    )
     from aeroprim.library import open_library
     from aeroprim.systems import FEASIBILITY_SYSTEMS
 
@@ -66,7 +77,7 @@ def learn_command(
         given = "--via" if via is not None else "--via-time"
         raise ValidationError(f"{given}: applies to --cost via only (the cost is {cost}); add --cost via or drop it")
     settings = PI2Settings(n_updates=updates, n_rollouts=rollouts, n_reuse=reuse, noise_std=noise,
-                           noise_fraction=noise_fraction, annealing=annealing, dt=dt,
+                           noise_fraction=noise_fraction, noise_relative_to="velocity", annealing=annealing, dt=dt,
                            control_weight=None if cost == "eq47" else r)
     with open_library(library) as lib:
         record = lib.get(name)
@@ -81,7 +92,7 @@ def learn_command(
             # Scaled by the first revision (the imitation), so that every revision is scored by the same cost.
             first = lib.history(name)[0].dmp
             fn = ScaledEq47Cost.for_primitive(dmp, system=record.system if known else None, q=q, r=r,
-                                              terminal=terminal, limit_weight=limit_weight,
+                                              terminal=terminal, limit_weight=limit_weight, limit_norm="exact",
                                               reference=first if first.weights.shape == dmp.weights.shape else None)
         else:
             if cost == "eq47-raw":
@@ -93,7 +104,7 @@ def learn_command(
                 fn = ViaPointCost(point=tuple(point.tolist()), time=via_time, control_weight=r)
             if known:
                 fn = WithLimits(fn, system=record.system, duration=dmp.duration, state_names=dmp.state_names,
-                                limit_weight=limit_weight)
+                                limit_weight=limit_weight, limit_norm="exact")
         res = learn(dmp, fn, settings, rng=seed)
         if not (math.isfinite(res.initial_cost) and math.isfinite(res.final_cost)):
             raise DivergenceError(f"learn: no finite cost (initial {res.initial_cost:g}, final {res.final_cost:g}); "
@@ -105,11 +116,20 @@ def learn_command(
             runs = list(previous.get("previous_runs", []))
             runs.append({k: v for k, v in previous.items() if k != "previous_runs"})
             history["previous_runs"] = runs
-        feasibility = feasibility_entry(res.dmp, record.system, dt=dt)
+        # What is chosen (and stored): the cheapest noiseless parameters of the run that the vehicle can fly (the
+        # final ones unless a later update left the limits), else the final ones (refused below unless --force).
+        chosen, chosen_update, chosen_cost = res.dmp, res.n_updates, res.final_cost
+        if record.system in FEASIBILITY_SYSTEMS:
+            sel = best_feasible(res, record.system, dt=dt)
+            if sel.dmp is not None and sel.update is not None:
+                chosen, chosen_update, chosen_cost = sel.dmp, sel.update, sel.cost
+        history["chosen_update"] = chosen_update
+        history["chosen_cost"] = chosen_cost if math.isfinite(chosen_cost) else None
+        feasibility = feasibility_entry(chosen, record.system, dt=dt)
         before = feasibility_entry(dmp, record.system, dt=dt)
         problems = []
-        if not res.final_cost < res.initial_cost:  # NaN (diverged) is not lower either
-            problems.append(f"the cost did not go down ({res.initial_cost:.6g} -> {res.final_cost:.6g})")
+        if not chosen_cost < res.initial_cost:  # NaN (diverged) is not lower either
+            problems.append(f"the cost did not go down ({res.initial_cost:.6g} -> {chosen_cost:.6g})")
         if feasibility["feasible"] is False:
             problems.append(f"the learned primitive is {feasibility['summary']}")
         history["feasibility"] = feasibility
@@ -122,10 +142,12 @@ def learn_command(
         elif problems:
             reason = "stored with --force although " + "; ".join(problems)
         else:
-            reason = f"stored: the cost went down ({res.initial_cost:.6g} -> {res.final_cost:.6g})" + (
-                "" if feasibility["feasible"] is None else " and it is feasible")
+            reason = f"stored: the cost went down ({res.initial_cost:.6g} -> {chosen_cost:.6g})" + (
+                "" if feasibility["feasible"] is None else " and it is feasible") + (
+                "" if chosen_update == res.n_updates else
+                f"; update {chosen_update} of {res.n_updates}, the cheapest within the limits")
         if stored:
-            revision = lib.update(name, res.dmp, learning=history).revision
+            revision = lib.update(name, chosen, learning=history).revision
             log.info("stored %s revision %d", name, revision)
         else:
             log.info("%s: %s", name, reason)
@@ -142,6 +164,8 @@ def learn_command(
         "n_reuse": reuse,
         "initial_cost": res.initial_cost,
         "final_cost": res.final_cost,
+        "chosen_update": chosen_update,
+        "chosen_cost": chosen_cost,
         "costs": res.costs,
         "noise_first": res.noise[0] if updates else None,
         "noise_last": res.noise[-1] if updates else None,

@@ -8,6 +8,7 @@
 - :class:`LinearRoller`: fused batched rollouts (y, yd, ydd of K weight sets in one product).
 - :class:`ClosedLoopRollouts`: a ready-made batched ``closed_loop=`` hook (a vehicle model under a controller
   of :mod:`aeroprim.control`), returning :class:`ClosedLoopTrajectories`.
+- :func:`best_feasible`: the cheapest parameter set of a run that a vehicle can fly.
 """
 
 from __future__ import annotations
@@ -19,10 +20,12 @@ from aeroprim.learning._pi2 import control_costs, cost_to_go, pi2_update, probab
 from aeroprim.learning._result import LearningResult
 from aeroprim.learning._roller import LinearRoller
 from aeroprim.learning._scaled import ScaledEq47Cost, WithLimits
-from aeroprim.learning._settings import ANNEALING, PI2Settings, noise_schedule
+from aeroprim.learning._select import Selection, best_feasible
+from aeroprim.learning._settings import ANNEALING, NOISE_REFERENCES, PI2Settings, noise_schedule
 
 __all__ = [
     "ANNEALING",
+    "NOISE_REFERENCES",
     "CallableCost",
     "ClosedLoop",
     "ClosedLoopRollouts",
@@ -34,10 +37,12 @@ __all__ = [
     "LinearRoller",
     "PI2Settings",
     "ScaledEq47Cost",
+    "Selection",
     "Trajectories",
     "ViaPointCost",
     "WithLimits",
     "as_cost",
+    "best_feasible",
     "control_costs",
     "cost_to_go",
     "learn",

@@ -73,8 +73,26 @@ def _evaluate(traj: Trajectories, cost: Cost, closed_loop: ClosedLoop | None, ex
                      terminal=np.concatenate([d.terminal for d in done]))
 
 
-def _initial_noise(dmp: DMP, settings: PI2Settings) -> FloatArray:
+def _length_scale(dmp: DMP) -> FloatArray:
+    """Per dimension, how far the primitive moves: its demonstration's range or amplitude (the larger; a flat
+    dimension takes the largest of all, 1 when nothing moves) -- the ``L_d`` of :class:`ScaledEq47Cost`."""
+    rng = np.asarray(dmp.demo_range if dmp.demo_range is not None else np.abs(dmp.goal - dmp.start))
+    length = np.maximum(rng, np.abs(np.asarray(dmp.goal) - np.asarray(dmp.start)))
+    ref = float(length.max())
+    if not ref > 1e-9:
+        return np.ones(dmp.n_dims)
+    return np.where(length > 1e-3 * ref, length, ref)
+
+
+def _initial_noise(dmp: DMP, settings: PI2Settings, roller: LinearRoller) -> FloatArray:
     d = dmp.n_dims
+    if settings.noise_std is None and settings.noise_relative_to == "velocity":
+        # sigma_d changes dimension d's velocity by noise_fraction * L_d / tau (RMS over time): an isotropic
+        # perturbation eps of the weights changes yd_d(t_k) by scale_d * Gd_k eps, of variance sigma^2 ||Gd_k||^2.
+        n = roller.n_steps
+        gain = np.sqrt(np.mean(np.sum(roller.maps[:, n:2 * n] ** 2, axis=0)))  # RMS over time of ||Gd_k||
+        moved = gain * np.abs(roller.scale) * dmp.duration
+        return np.asarray(settings.noise_fraction * _length_scale(dmp) / np.where(moved > 0, moved, 1.0))
     if settings.noise_std is None:
         peak = np.abs(np.asarray(dmp.weights)).max(axis=1)
         ref = float(peak.max())
@@ -146,7 +164,7 @@ def learn(
     roller = LinearRoller.build(dmp, s.dt)
     kern = UpdateKernel.build(roller.features, roller.activations, roller.step_weights, r_weight, s.h,
                               s.time_weighting)
-    sigma0 = _initial_noise(dmp, s)
+    sigma0 = _initial_noise(dmp, s, roller)
     mult = noise_schedule(s)
     n_up, k, n_reuse = s.n_updates, s.n_rollouts, s.n_reuse
     d, b = dmp.weights.shape

@@ -11,11 +11,21 @@ units: ``w`` is in the formulation's forcing units (``ijspeert2013`` weights of 
 - time against ``tau``,
 
 so ``J = 0.5 Q sum_d int (yd_d / V_d)^2 dt / tau + 0.5 R ||w||^2 / W^2 + terminal * sum_d ((y_d(T) - g_d) / L_d)^2
-+ terminal * terminal_velocity * sum_d (yd_d(T) / V_d)^2 + limit_weight * int sum_c e_c^2 dt / tau``.
++ terminal * terminal_velocity * sum_d (yd_d(T) / V_d)^2 + limit_weight * int sum_c e_c^p dt / tau``
+(``p(e) = e^2`` with ``limit_norm="squared"``, ``e + e^2`` with ``"exact"``).
 For the imitated primitive the velocity term is about ``0.5 Q D`` (1.4 times that for a minimum-jerk profile)
 and the control term exactly ``0.5 R D``: the paper's ``Q = 1000, R = 1`` then weigh speed against weights
 1000 : 1 whatever the formulation or units. ``e_c`` is each vehicle limit's excess relative to the limit
 (``max(0, |v| - v_max) / v_max``, ...; :func:`aeroprim.systems.limit_quantities`), zero inside the limits.
+
+The squared penalty tolerates a small excess (its slope is zero at the limit), and PI^2 takes it; ``e + e^2``
+has the slope ``limit_weight`` at the limit, so beyond a finite weight the penalized optimum is within the limits
+(an exact penalty), and its square still weighs the peak. Measured with ``aeroprim learn``'s defaults on
+primitives imitated within the uav2d limits (``fit_dmp(limits="uav2d")``) from the default MPC preset's flights
+to (1, 1, 0), (1.5, 1.5, 0), (0, 0.6, 0) and (-1.2, 1.2, pi/2), both formulations, 30 bases: with the squared
+penalty at ``limit_weight = 1e4`` only 2-39 of the 101 noiseless iterates of a run stayed within the limits and
+the best of those was 0.5-16 % cheaper than the imitation; with ``e + e^2`` at 1e5 (what ``for_primitive`` and
+``aeroprim learn`` use) 38-100 of 101 did and the best was 12-27 % cheaper.
 """
 
 from __future__ import annotations
@@ -24,12 +34,15 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from aeroprim._checks import check_array, check_positive
+from aeroprim._checks import check_array, check_choice, check_positive
 from aeroprim._errors import ShapeError, ValidationError
 from aeroprim.learning._costs import CostTerms, Trajectories
 from aeroprim.primitives import DMP
 
-__all__ = ["ScaledEq47Cost", "WithLimits"]
+__all__ = ["LIMIT_NORMS", "ScaledEq47Cost", "WithLimits"]
+
+#: How the excess ``e`` over a vehicle limit is penalized: ``e^2``, or ``e + e^2`` (an exact penalty).
+LIMIT_NORMS: tuple[str, ...] = ("squared", "exact")
 
 
 @dataclass(frozen=True)
@@ -53,7 +66,9 @@ class ScaledEq47Cost:
     state_names : tuple of str
         The primitive's dimension names (which coordinate is which for the limits).
     limit_weight : float
-        Weight of the squared relative excess over the limits, per unit of ``t / tau``.
+        Weight of the relative excess over the limits (squared or not, ``limit_norm``), per unit of ``t / tau``.
+    limit_norm : {"squared", "exact"}
+        ``sum_c e_c^2`` or the exact penalty ``sum_c e_c`` (see the module docstring).
     """
 
     position_scale: tuple[float, ...]
@@ -67,8 +82,10 @@ class ScaledEq47Cost:
     system: str | None = None
     state_names: tuple[str, ...] = ()
     limit_weight: float = 1.0e4
+    limit_norm: str = "squared"
 
     def __post_init__(self) -> None:
+        object.__setattr__(self, "limit_norm", check_choice(self.limit_norm, "limit_norm", LIMIT_NORMS))
         scale = check_array(self.position_scale, "position_scale", ndim=1, min_size=1)
         if np.any(scale <= 0):
             raise ValidationError(f"position_scale: expected values > 0, got {scale.tolist()}")
@@ -89,8 +106,9 @@ class ScaledEq47Cost:
 
     @classmethod
     def for_primitive(cls, dmp: DMP, *, system: str | None = None, q: float = 1000.0, r: float = 1.0,
-                      terminal: float = 1.0e4, terminal_velocity: float = 1.0, limit_weight: float = 1.0e4,
-                      goal: tuple[float, ...] | None = None, reference: DMP | None = None) -> ScaledEq47Cost:
+                      terminal: float = 1.0e4, terminal_velocity: float = 1.0, limit_weight: float = 1.0e5,
+                      goal: tuple[float, ...] | None = None, reference: DMP | None = None,
+                      limit_norm: str = "exact") -> ScaledEq47Cost:
         """The scales of ``dmp`` (its demonstration's range, duration and weights); limits of ``system`` if known.
 
         Parameters
@@ -101,8 +119,8 @@ class ScaledEq47Cost:
             every revision learned from it is scored by the same cost). It must have ``dmp``'s weights' shape.
         system : str, optional
             Penalized when it is a vehicle with known limits; any other name (e.g. ``"unknown"``) is not.
-        q, r, terminal, terminal_velocity, limit_weight, goal
-            See the class.
+        q, r, terminal, terminal_velocity, limit_weight, goal, limit_norm
+            See the class (here the exact penalty with weight 1e5 by default).
         """
         from aeroprim.systems import FEASIBILITY_SYSTEMS
 
@@ -116,7 +134,7 @@ class ScaledEq47Cost:
         w_scale = float(np.sqrt(np.sum(w * w) / dmp.n_dims))
         return cls(position_scale=tuple(length.tolist()), duration=dmp.duration,
                    weight_scale=w_scale if w_scale > 0 else 1.0, q=q, r=r, terminal=terminal,
-                   terminal_velocity=terminal_velocity, goal=goal, limit_weight=limit_weight,
+                   terminal_velocity=terminal_velocity, goal=goal, limit_weight=limit_weight, limit_norm=limit_norm,
                    system=system if system in FEASIBILITY_SYSTEMS else None, state_names=dmp.state_names)
 
     @property
@@ -125,7 +143,8 @@ class ScaledEq47Cost:
         return float(self.r / (self.weight_scale**2 * self.duration))
 
     def limit_excess(self, traj: Trajectories) -> np.ndarray:
-        """``sum_c e_c^2`` per rollout and step, shape (K, n) (zeros without a system)."""
+        """``sum_c e_c^2`` (``sum_c (e_c + e_c^2)`` with ``limit_norm="exact"``) per rollout and step, shape
+        (K, n) (zeros without a system)."""
         k, n = traj.y.shape[:2]
         out = np.zeros((k, n))
         if self.system is None:
@@ -138,7 +157,7 @@ class ScaledEq47Cost:
                                                      state_names=self.state_names):
             half = 0.5 * (hi - lo) if lo < 0 < hi else max(abs(hi), abs(lo))
             over = np.maximum(values - hi, 0.0) + np.maximum(lo - values, 0.0)
-            out += (over / half) ** 2
+            out += (over / half) ** 2 if self.limit_norm == "squared" else over / half + (over / half) ** 2
         return out
 
     def __call__(self, traj: Trajectories) -> CostTerms:
@@ -168,7 +187,7 @@ class ScaledEq47Cost:
 
 @dataclass(frozen=True)
 class WithLimits:
-    """Any cost plus the vehicle-limit penalty of :class:`ScaledEq47Cost` (``limit_weight * int sum_c e_c^2 dt/tau``).
+    """Any cost plus the vehicle-limit penalty of :class:`ScaledEq47Cost` (``limit_weight * int sum_c p(e_c) dt/tau``).
 
     Parameters
     ----------
@@ -180,6 +199,7 @@ class WithLimits:
         ``tau``, s (time is measured in units of it).
     state_names : tuple of str
     limit_weight : float
+    limit_norm : {"squared", "exact"}
     """
 
     base: object
@@ -187,8 +207,10 @@ class WithLimits:
     duration: float
     state_names: tuple[str, ...] = ()
     limit_weight: float = 1.0e4
+    limit_norm: str = "squared"
 
     def __post_init__(self) -> None:
+        object.__setattr__(self, "limit_norm", check_choice(self.limit_norm, "limit_norm", LIMIT_NORMS))
         if not callable(self.base):
             raise ValidationError(f"base: expected a cost, got {type(self.base).__name__}")
         object.__setattr__(self, "duration", check_positive(self.duration, "duration"))
@@ -197,7 +219,8 @@ class WithLimits:
     @property
     def _penalty(self) -> ScaledEq47Cost:
         return ScaledEq47Cost(position_scale=(1.0,), duration=self.duration, weight_scale=1.0, system=self.system,
-                              state_names=self.state_names, limit_weight=self.limit_weight)
+                              state_names=self.state_names, limit_weight=self.limit_weight,
+                              limit_norm=self.limit_norm)
 
     @property
     def control_weight(self) -> float:

@@ -11,10 +11,13 @@ from numpy.typing import NDArray
 from aeroprim._checks import check_array, check_choice, check_int, check_positive, check_range
 from aeroprim._errors import ValidationError
 
-__all__ = ["ANNEALING", "PI2Settings", "noise_schedule"]
+__all__ = ["ANNEALING", "NOISE_REFERENCES", "PI2Settings", "noise_schedule"]
 
 #: How the exploration noise shrinks over the updates.
 ANNEALING: tuple[str, ...] = ("linear", "exponential", "constant")
+
+#: What ``noise_std=None`` scales the exploration by: the weights' size, or the velocities it changes.
+NOISE_REFERENCES: tuple[str, ...] = ("weights", "velocity")
 
 FloatArray = NDArray[np.float64]
 
@@ -36,13 +39,24 @@ class PI2Settings:
         Sharpness of ``exp(-h (S - min S) / (max S - min S))``, the probability of a rollout at a time step.
     noise_std : float, tuple of float or None
         Standard deviation of the exploration noise on the weights at the first update, in weight units, one for
-        all dimensions or one per dimension. ``None``: ``noise_fraction`` times the largest absolute weight of
-        each dimension;
-        a dimension whose largest weight is below 1e-3 of the largest of all (a flat demonstration) uses the
-        largest of all instead (1.0 when every weight is zero).
+        all dimensions or one per dimension. ``None``: derived from the primitive by ``noise_relative_to``.
+    noise_relative_to : {"weights", "velocity"}
+        How ``noise_std=None`` is derived. ``"weights"`` (default): ``noise_fraction`` times the largest absolute
+        weight of each dimension; a dimension whose largest weight is below 1e-3 of the largest of all (a flat
+        demonstration) uses the largest of all instead (1.0 when every weight is zero). ``"velocity"``: per
+        dimension, the noise that changes the rollout's velocity by ``noise_fraction`` of the primitive's speed
+        scale ``L_d / tau`` (``L_d`` its demonstration's range or amplitude, ``tau`` its duration: the scales of
+        :class:`~aeroprim.learning.ScaledEq47Cost`), RMS over time:
+        ``sigma_d = noise_fraction (L_d / tau) / (s_d rms_t ||Gd(t)||)`` with ``Gd(t)`` the velocity's response to
+        unit weights (:class:`~aeroprim.learning.LinearRoller`). Velocities are what eq. 47 and the vehicle's
+        limits see, and this noise does not depend on the formulation, the number of basis functions or the
+        weights' own size: a trajectory fit's weights reach 1e5 on the late, phase-gated bases, which move little,
+        so 2 % of them (``"weights"``, what ``aeroprim learn`` used) made the first update of an imitated MPC
+        primitive about 250 times as costly as the imitation. ``aeroprim learn`` uses ``"velocity"`` with 0.05, which
+        improved every imitated uav2d and helicopter primitive it was measured on (``tests/cli``); a via point far
+        off the demonstration needs the larger ``"weights"`` exploration.
     noise_fraction : float
-        The fraction of the largest weight that ``noise_std=None`` explores with (0.1; ``aeroprim learn`` uses
-        0.02, which improves imitated maneuvers more reliably under the scaled eq. 47).
+        The fraction ``noise_relative_to`` explores with (0.1).
     annealing : {"linear", "exponential", "constant"}
         ``"linear"`` (Schaal's reference code): ``max(noise_floor, (n_updates - u) / n_updates)`` at update ``u``;
         ``"exponential"``: ``max(noise_floor, noise_decay ** u)``; ``"constant"``: 1.
@@ -71,6 +85,7 @@ class PI2Settings:
     dt: float = 0.01
     control_weight: float | None = None
     time_weighting: bool = True
+    noise_relative_to: str = "weights"
 
     def __post_init__(self) -> None:
         set_ = object.__setattr__
@@ -88,6 +103,7 @@ class PI2Settings:
                 raise ValidationError(f"noise_std: expected values >= 0, got {std.tolist()}")
             set_(self, "noise_std", float(std) if std.ndim == 0 else tuple(float(s) for s in std))
         set_(self, "annealing", check_choice(self.annealing, "annealing", ANNEALING))
+        set_(self, "noise_relative_to", check_choice(self.noise_relative_to, "noise_relative_to", NOISE_REFERENCES))
         set_(self, "noise_fraction", check_positive(self.noise_fraction, "noise_fraction"))
         set_(self, "noise_floor", check_range(self.noise_floor, "noise_floor", 0.0, 1.0))
         set_(self, "noise_decay", check_range(self.noise_decay, "noise_decay", 0.0, 1.0))
