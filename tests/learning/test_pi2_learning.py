@@ -56,7 +56,9 @@ def test_same_seed_gives_identical_weights(minjerk: DMP) -> None:
 def test_zero_noise_leaves_the_weights_unchanged(minjerk: DMP) -> None:
     res = learn(minjerk, VIA, PI2Settings(n_updates=5, noise_std=0.0), rng=0)
     np.testing.assert_array_equal(res.dmp.weights, minjerk.weights)
-    assert np.all(res.curve == res.curve[0])
+    # every entry is the cost of the same weights; on some CPUs (seen on an AMD EPYC) one entry differs in the last
+    # bit because BLAS picks its kernel by shape and CPU: equal to rounding
+    np.testing.assert_allclose(res.curve, res.curve[0], rtol=4 * np.finfo(float).eps, atol=0)
 
 
 def test_equal_costs_do_not_move_the_mean_beyond_the_noise(minjerk: DMP) -> None:

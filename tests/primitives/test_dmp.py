@@ -148,7 +148,8 @@ def test_batch_equals_single_rollouts() -> None:
         np.testing.assert_allclose(batch.y[k], one.y, atol=1e-12)
         np.testing.assert_allclose(batch.ydd[k], one.ydd, atol=1e-9)
     pos = rollout_batch(dmp, weights=w, goals=goals, starts=starts, dt=0.01, derivatives=False)
-    np.testing.assert_array_equal(pos.y, batch.y)
+    # the positions-only operator is a different GEMM shape: equal to rounding (BLAS picks its kernel by shape and CPU)
+    np.testing.assert_allclose(pos.y, batch.y, rtol=0, atol=4 * np.finfo(float).eps * np.abs(batch.y).max())
     assert pos.yd is None
 
 
