@@ -213,7 +213,7 @@ def rollout(
     """Roll a stored primitive out (optionally to a new goal, start or duration)."""
     import numpy as np
 
-    from aeroprim._atomic import write_npz_atomic
+    from aeroprim.io import save_npz
 
     target = None if out is None else check_output(out, "--out", force=force, library=library_path(library),
                                                    suffixes=(".npz", ".csv"))
@@ -232,8 +232,7 @@ def rollout(
     assert r.yd is not None and r.ydd is not None
     check_finite_result({"y": r.y, "yd": r.yd, "ydd": r.ydd}, "rollout")
     if target is not None and out is not None and out.suffix == ".npz":
-        write_npz_atomic(target, {"t": r.t, "y": r.y, "yd": r.yd, "ydd": r.ydd,
-                                  "state_names": np.array(dmp.state_names), "units": np.array(dmp.units)})
+        save_npz(target, r.t, r.y, yd=r.yd, ydd=r.ydd, state_names=dmp.state_names, units=dmp.units)
     elif target is not None:
         header = ",".join(["t", *dmp.state_names, *(f"{n}_d" for n in dmp.state_names),
                            *(f"{n}_dd" for n in dmp.state_names)])

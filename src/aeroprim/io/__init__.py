@@ -10,7 +10,8 @@ from aeroprim.io._csv import load_csv
 from aeroprim.io._demonstration import Defect, Demonstration
 from aeroprim.io._intended import IntendedGoal, intended_goal
 from aeroprim.io._load import detect_format, load_demonstration
-from aeroprim.io._npz import load_npz, save_npz
+from aeroprim.io._npz import load_npz
+from aeroprim.io._npz_write import npz_arrays, save_npz
 from aeroprim.io._quaternion import euler_to_quaternion, quaternion_to_euler
 from aeroprim.io._segment import Segment, find_maneuvers
 from aeroprim.io._synthetic import synthetic_unicycle_demo
@@ -40,6 +41,7 @@ __all__ = [
     "load_npz",
     "load_ulog",
     "nonfinite_runs",
+    "npz_arrays",
     "parse_window",
     "quaternion_to_euler",
     "save_npz",

@@ -15,15 +15,15 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-from numpy.typing import ArrayLike, NDArray
+from numpy.typing import NDArray
 
-from aeroprim._errors import DataError, ShapeError, UnknownNameError
+from aeroprim._errors import DataError, UnknownNameError
 from aeroprim._files import check_npz_file
 from aeroprim.io._clean import clean_series
 from aeroprim.io._demonstration import Demonstration
 from aeroprim.io._window import parse_window, window_json, window_offset
 
-__all__ = ["load_npz", "save_npz"]
+__all__ = ["load_npz"]
 
 _NUMERIC = "biuf"
 
@@ -192,54 +192,3 @@ def load_npz(
         report=cleaned.report,
         u=block("u"),
     )
-
-
-def save_npz(
-    path: str | Path,
-    t: ArrayLike,
-    y: ArrayLike,
-    *,
-    yd: ArrayLike | None = None,
-    ydd: ArrayLike | None = None,
-    u: ArrayLike | None = None,
-    state_names: Sequence[str] | None = None,
-    units: Sequence[str] | None = None,
-    system: str | None = None,
-    metadata: Mapping[str, Any] | None = None,
-) -> Path:
-    """Write a demonstration in the NPZ format read by :func:`load_npz` (no object arrays, no pickle).
-
-    Parameters
-    ----------
-    t : array_like, shape (n,)
-    y, yd, ydd : array_like, shape (n, d)
-    u : array_like, shape (n, m) or (n - 1, m), optional
-    state_names, units : sequence of str, length d, optional
-    system : str, optional
-    metadata : mapping, optional
-        JSON-serializable; stored as ``metadata_json``.
-
-    Returns
-    -------
-    Path
-        The file written.
-    """
-    arrays: dict[str, NDArray[Any]] = {"t": np.asarray(t, dtype=np.float64), "y": np.asarray(y, dtype=np.float64)}
-    n = arrays["t"].shape[0] if arrays["t"].ndim == 1 else -1
-    if n < 0 or arrays["y"].shape[:1] != (n,):
-        raise ShapeError(f"t, y: expected shapes (n,) and (n, d), got {arrays['t'].shape} and {arrays['y'].shape}")
-    for key, value in (("yd", yd), ("ydd", ydd), ("u", u)):
-        if value is not None:
-            arrays[key] = np.asarray(value, dtype=np.float64)
-    if state_names is not None:
-        arrays["state_names"] = np.asarray(list(state_names), dtype=np.str_)
-    if units is not None:
-        arrays["units"] = np.asarray(list(units), dtype=np.str_)
-    if system is not None:
-        arrays["system"] = np.asarray(system, dtype=np.str_)
-    if metadata is not None:
-        arrays["metadata_json"] = np.asarray(json.dumps(dict(metadata)), dtype=np.str_)
-    out = Path(path)
-    with out.open("wb") as fh:
-        np.savez(fh, **arrays)  # type: ignore[arg-type]
-    return out

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import json
 import os
 from pathlib import Path
 from typing import Any
@@ -10,11 +9,11 @@ from typing import Any
 import numpy as np
 
 from aeroprim import __version__
-from aeroprim._atomic import write_npz_atomic
 from aeroprim._checks import check_choice
 from aeroprim._errors import ValidationError
 from aeroprim.control.mpc._stabilize import StabilizationResult
 from aeroprim.control.mpc._tracking import TrackingResult
+from aeroprim.io import npz_arrays, save_npz
 from aeroprim.systems import Unicycle2D
 
 __all__ = ["demonstration_arrays", "save_demonstration"]
@@ -48,10 +47,37 @@ def _metadata(result: StabilizationResult | TrackingResult, resolution: str) -> 
     return meta
 
 
+def _fields(result: StabilizationResult | TrackingResult, resolution: str) -> dict[str, Any]:
+    """The arguments of :func:`aeroprim.io.npz_arrays` for ``result``."""
+    if not isinstance(result, (StabilizationResult, TrackingResult)):
+        raise ValidationError(
+            f"result: expected a StabilizationResult or TrackingResult, got {type(result).__name__}"
+        )
+    check_choice(resolution, "resolution", _RESOLUTIONS)
+    if resolution == "plant":
+        t, y = result.plant_t, result.plant_states
+        u_held = np.repeat(result.inputs, result.settings.plant_substeps, axis=0)
+    else:
+        t, y, u_held = result.t, result.states, result.inputs
+    u = np.vstack([u_held, np.zeros((1, 2))])
+    return {
+        "t": np.asarray(t, dtype=np.float64),
+        "y": np.asarray(y, dtype=np.float64),
+        "yd": Unicycle2D().f(y, u),
+        "u": u,
+        "state_names": Unicycle2D.state_names,
+        "units": Unicycle2D.state_units,
+        "input_names": Unicycle2D.input_names,
+        "input_units": Unicycle2D.input_units,
+        "system": Unicycle2D.name,
+        "metadata": _metadata(result, resolution),
+    }
+
+
 def demonstration_arrays(
     result: StabilizationResult | TrackingResult, *, resolution: str = "plant"
 ) -> dict[str, np.ndarray]:
-    """The arrays of a demonstration file.
+    """The arrays of a demonstration file (the layout of :func:`aeroprim.io.npz_arrays`).
 
     The vehicle is taken to halt at the end (input zero after the last sample), so the last row of ``u``
     is zero and ``yd`` there is zero. ``yd = f(y, u)`` is the right-hand derivative of the flown trajectory
@@ -70,29 +96,8 @@ def demonstration_arrays(
         ``input_names`` (2,), ``input_units`` (2,) as ``np.str_`` arrays, ``system`` (``"uav2d"``) and
         ``metadata_json`` (the MPC setup and outcome as a JSON string).
     """
-    if not isinstance(result, (StabilizationResult, TrackingResult)):
-        raise ValidationError(
-            f"result: expected a StabilizationResult or TrackingResult, got {type(result).__name__}"
-        )
-    check_choice(resolution, "resolution", _RESOLUTIONS)
-    if resolution == "plant":
-        t, y = result.plant_t, result.plant_states
-        u_held = np.repeat(result.inputs, result.settings.plant_substeps, axis=0)
-    else:
-        t, y, u_held = result.t, result.states, result.inputs
-    u = np.vstack([u_held, np.zeros((1, 2))])
-    return {
-        "t": np.asarray(t, dtype=np.float64),
-        "y": np.asarray(y, dtype=np.float64),
-        "yd": Unicycle2D().f(y, u),
-        "u": u,
-        "state_names": np.array(Unicycle2D.state_names, dtype=np.str_),
-        "units": np.array(Unicycle2D.state_units, dtype=np.str_),
-        "input_names": np.array(Unicycle2D.input_names, dtype=np.str_),
-        "input_units": np.array(Unicycle2D.input_units, dtype=np.str_),
-        "system": np.array(Unicycle2D.name, dtype=np.str_),
-        "metadata_json": np.array(json.dumps(_metadata(result, resolution), allow_nan=False), dtype=np.str_),
-    }
+    fields = _fields(result, resolution)
+    return npz_arrays(fields.pop("t"), fields.pop("y"), **fields)
 
 
 def save_demonstration(
@@ -100,10 +105,12 @@ def save_demonstration(
 ) -> Path:
     """Write :func:`demonstration_arrays` to an ``.npz`` file readable with ``allow_pickle=False``.
 
+    Written by :func:`aeroprim.io.save_npz` (atomically: a crash leaves the old file or the new one).
+
     Parameters
     ----------
     path : path-like
-        Target file; ``.npz`` is appended by numpy when missing.
+        Target file; ``.npz`` is appended when missing.
     result : StabilizationResult or TrackingResult
     resolution : {"plant", "mpc"}
 
@@ -115,6 +122,6 @@ def save_demonstration(
     target = Path(path)
     if target.suffix != ".npz":
         target = target.with_name(target.name + ".npz")
-    arrays = demonstration_arrays(result, resolution=resolution)
+    fields = _fields(result, resolution)
     target.parent.mkdir(parents=True, exist_ok=True)
-    return write_npz_atomic(target, arrays)
+    return save_npz(target, fields.pop("t"), fields.pop("y"), **fields)
