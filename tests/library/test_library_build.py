@@ -15,7 +15,8 @@ import numpy as np
 import pytest
 
 from aeroprim.control.mpc import MPCSettings
-from aeroprim.library import BuildSettings, build_library, open_library, parse_grid, read_tasks, run_task, task_key
+from aeroprim.library import BuildSettings, build_library, open_library, parse_grid, read_tasks
+from aeroprim.library._build_task import run_task, task_key
 
 pytestmark = pytest.mark.filterwarnings("ignore::DeprecationWarning", "ignore::ResourceWarning")
 

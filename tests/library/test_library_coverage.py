@@ -9,7 +9,8 @@ import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
-from aeroprim.library import inside_hull, library_coverage, open_library, synthesize
+from aeroprim.library import library_coverage, open_library, synthesize
+from aeroprim.library._coverage import inside_hull
 from aeroprim.primitives import DMP, DMPParams
 
 CUBE = np.array([[x, y, z] for x in (0.0, 1.0) for y in (0.0, 1.0) for z in (0.0, 1.0)])

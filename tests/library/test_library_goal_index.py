@@ -6,8 +6,9 @@ import numpy as np
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from aeroprim.library import GoalTable, inside_hull
+from aeroprim.library._coverage import inside_hull
 from aeroprim.library._goal_index import goal_index
+from aeroprim.library._queries import GoalTable
 from aeroprim.library._synthesis import _convex_weights
 
 

@@ -10,8 +10,9 @@ import pytest
 from _libhelpers import make_dmp
 
 from aeroprim._errors import LibraryError, SchemaError
-from aeroprim.library import APPLICATION_ID, SCHEMA_VERSION, open_library
+from aeroprim.library import SCHEMA_VERSION, open_library
 from aeroprim.library import _schema as schema
+from aeroprim.library._schema import APPLICATION_ID
 
 
 def _fingerprint(path: Path) -> tuple[str, list[str]]:

@@ -12,7 +12,8 @@ from hypothesis import given
 from hypothesis import strategies as st
 
 from aeroprim._errors import NotFoundError, ValidationError
-from aeroprim.library import Library, OutsideHullError, hull_dims, hull_vertices, open_library, synthesize
+from aeroprim.library import Library, OutsideHullError, open_library, synthesize
+from aeroprim.library._synthesis import hull_dims, hull_vertices
 from aeroprim.primitives import DMPParams, combine_parallel
 
 _RNG = np.random.default_rng(42)

@@ -281,7 +281,7 @@ def synthesize_cmd(
     library: Path | None = _lib_opt(),
     json_out: bool = _json_opt(),
 ) -> None:
-    """Synthesize a maneuver to a new goal from the library (convex combination by LP)."""
+    """Synthesize a maneuver to a new goal from the library (convex weights by NNLS)."""
     from aeroprim.library import OutsideHullError, open_library, synthesize
 
     g = parse_vector(goal, "--goal")

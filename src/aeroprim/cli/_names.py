@@ -84,8 +84,7 @@ def resolve_primitive(text: str, library: Path | None) -> tuple[DMP, str, Primit
 
 def preflight_name(name: str, lib_path: Path) -> None:
     """Refuse, before any work, a name that the library already holds (:class:`DuplicateNameError`)."""
-    from aeroprim.library import open_library
-    from aeroprim.library._rows import validate_name
+    from aeroprim.library import open_library, validate_name
 
     name = validate_name(name)
     if not _has_data(lib_path):

@@ -15,8 +15,8 @@ from dataclasses import dataclass
 from typing import Any
 
 from aeroprim.library._codec import encode_json
-from aeroprim.library._rows import now_iso
 from aeroprim.library._schema import write_transaction
+from aeroprim.library._sql_rows import now_iso
 
 __all__ = ["TaskRow", "read_tasks", "stored_keys", "write_batch"]
 

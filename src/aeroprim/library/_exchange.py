@@ -23,8 +23,8 @@ from aeroprim._errors import DataError, ValidationError
 from aeroprim._files import check_npz_file
 from aeroprim._json import to_json_value
 from aeroprim.library._codec import check_depth
-from aeroprim.library._records import PrimitiveRecord
-from aeroprim.library._rows import parse_created
+from aeroprim.library._record_types import PrimitiveRecord
+from aeroprim.library._sql_rows import parse_created
 from aeroprim.primitives import dmp_from_record, dmp_to_record
 
 __all__ = ["EXPORT_FORMAT", "EXPORT_VERSION", "export_primitive", "import_primitive"]

@@ -27,8 +27,9 @@ from aeroprim._errors import (
 )
 from aeroprim.library._codec import decode_json
 from aeroprim.library._queries import GoalTable, insert_sequence, read_goal_table
-from aeroprim.library._records import PrimitiveRecord, SequenceRecord
-from aeroprim.library._rows import (
+from aeroprim.library._record_types import PrimitiveRecord, SequenceRecord
+from aeroprim.library._schema import connect, write_transaction
+from aeroprim.library._sql_rows import (
     fetch_revisions,
     insert_revision,
     load_arrays,
@@ -37,7 +38,6 @@ from aeroprim.library._rows import (
     sequence_from_row,
     validate_name,
 )
-from aeroprim.library._schema import connect, write_transaction
 from aeroprim.primitives import DMP
 
 __all__ = ["ENV_VAR", "KEEP", "Library", "default_library_path", "open_library"]

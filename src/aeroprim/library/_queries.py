@@ -11,7 +11,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from aeroprim._errors import DuplicateNameError, IncompatibleError, NotFoundError
-from aeroprim.library._rows import insert_revision, now_iso
+from aeroprim.library._sql_rows import insert_revision, now_iso
 
 __all__ = ["GoalTable", "insert_sequence", "read_goal_table"]
 

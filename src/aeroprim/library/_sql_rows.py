@@ -12,7 +12,7 @@ import numpy as np
 
 from aeroprim._errors import DataError, LibraryError, SchemaError, ValidationError
 from aeroprim.library._codec import decode_array, decode_json, encode_array, encode_json
-from aeroprim.library._records import PrimitiveRecord, SequencePart, SequenceRecord
+from aeroprim.library._record_types import PrimitiveRecord, SequencePart, SequenceRecord
 from aeroprim.primitives import DMP, dmp_from_record, dmp_to_record
 
 __all__ = [
@@ -47,7 +47,22 @@ def parse_created(text: str) -> datetime:
 
 
 def validate_name(name: Any, what: str = "name") -> str:
-    """A primitive or system name: a non-empty string of printable characters, at most 200 long."""
+    """``name`` if it can name a stored primitive or system, else a :class:`ValidationError`.
+
+    A name is a non-empty string of at most 200 printable characters without surrounding blanks.
+
+    Parameters
+    ----------
+    name : object
+        The candidate.
+    what : str
+        What it is, for the message (e.g. the CLI option's name).
+
+    Returns
+    -------
+    str
+        ``name`` unchanged.
+    """
     if not isinstance(name, str) or not name.strip():
         raise ValidationError(f"{what}: expected a non-empty string, got {name!r}")
     if len(name) > 200 or not name.isprintable() or name != name.strip():
