@@ -10,8 +10,8 @@ from hypothesis import given
 from hypothesis import strategies as st
 
 from aeroprim import DataError, UnknownNameError, ValidationError
-from aeroprim.io import nonfinite_runs, parse_window
-from aeroprim.io._clean import clean_series
+from aeroprim.io._clean import clean_series, nonfinite_runs
+from aeroprim.io._window import parse_window
 
 ALL = (-math.inf, math.inf)
 

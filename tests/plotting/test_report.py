@@ -9,8 +9,10 @@ from pathlib import Path
 
 import pytest
 
+from aeroprim._format import format_value
 from aeroprim.experiments import FIGURE_KEYS, ReproduceResult, reproduce
-from aeroprim.plotting import figure_plotter, format_value, render_report, save_figures, write_report
+from aeroprim.plotting import render_report, save_figures, write_report
+from aeroprim.plotting._figures import figure_plotter
 
 PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
 
@@ -72,7 +74,7 @@ def test_format_value() -> None:
 def test_headline_counts_measured_rows_and_the_summary_lists_failures(run: ReproduceResult) -> None:
     """results.json rows each have a kind; the headline counts measured rows only; every failed certificate
     or tube is named at the top with its reason."""
-    from aeroprim.plotting import failures
+    from aeroprim.experiments.reproduce import failures
 
     data = run.to_dict()
     page = render_report(data, {})

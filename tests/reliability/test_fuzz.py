@@ -31,6 +31,7 @@ import aeroprim.library._build as library_build
 import aeroprim.primitives as prim
 from aeroprim._errors import AeroprimError
 from aeroprim.cli import app
+from aeroprim.io._ulog_file import ULOG_MAGIC
 
 
 class _Validated(Exception):
@@ -179,7 +180,7 @@ def test_random_bytes_raise_only_typed_errors(data: bytes, suffix: str) -> None:
     with tempfile.TemporaryDirectory() as tmp:
         path = Path(tmp) / f"random{suffix}"
         path.write_bytes(data)
-        _load(path, topic="vehicle_local_position" if data.startswith(aio.ULOG_MAGIC) else None)
+        _load(path, topic="vehicle_local_position" if data.startswith(ULOG_MAGIC) else None)
 
 
 @settings(max_examples=40)
@@ -187,7 +188,7 @@ def test_random_bytes_raise_only_typed_errors(data: bytes, suffix: str) -> None:
 def test_random_bytes_after_the_ulog_magic(data: bytes) -> None:
     with tempfile.TemporaryDirectory() as tmp:
         path = Path(tmp) / "random.ulg"
-        path.write_bytes(aio.ULOG_MAGIC + data)
+        path.write_bytes(ULOG_MAGIC + data)
         _load(path, topic="vehicle_local_position")
         _load(path, topic="vehicle_local_position", allow_damaged=True)
         with contextlib.suppress(AeroprimError):

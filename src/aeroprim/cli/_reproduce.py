@@ -26,8 +26,8 @@ __all__ = ["register"]
 def _measured_text(value: Any, unit: str) -> str:
     """A measured value with 4 significant digits, each element with its own unit where ``unit`` lists one per
     element (``"m, m, rad"``)."""
+    from aeroprim._format import format_value
     from aeroprim.cli._render import format_number
-    from aeroprim.plotting import format_value
 
     units = [u.strip() for u in unit.split(",")] if unit else []
     if isinstance(value, (list, tuple)) and value and all(isinstance(v, (int, float)) for v in value):
@@ -60,7 +60,7 @@ def _summary_table(result: ReproduceResult, written: dict[str, Path]) -> Table:
 
 def _print_failures(data: dict[str, Any]) -> None:
     """Every certificate or tube that failed, with its reason (as at the top of report.html)."""
-    from aeroprim.plotting import failures
+    from aeroprim.experiments.reproduce import failures
 
     failed = failures(data)
     if failed:

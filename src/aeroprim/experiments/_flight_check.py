@@ -16,7 +16,6 @@ import numpy as np
 
 from aeroprim._checks import check_positive
 from aeroprim.learning import Cost, Eq47Cost, LinearRoller, as_cost
-from aeroprim.learning._costs import as_terms
 from aeroprim.primitives import DMP, rollout_feasibility
 from aeroprim.systems import Feasibility
 
@@ -87,9 +86,8 @@ def flight_check(dmp: DMP, cost: Cost | None = None, *, dt: float = 0.02) -> Fli
     flown = uav_closed_loop()(traj)
     # As the learner counts it: 0.5 R ||w||^2 per step, on every step after the first.
     control = 0.5 * fn.control_weight * float(np.sum(roller.step_weights[1:])) * float(np.sum(w * w))
-    k, n = traj.y.shape[:2]
-    dmp_cost = float(as_terms(fn(traj), k, n).total()[0]) + control
-    flown_cost = float(as_terms(fn(flown), k, n).total()[0]) + control
+    dmp_cost = float(fn(traj).total()[0]) + control  # as_cost's costs return CostTerms, shapes checked
+    flown_cost = float(fn(flown).total()[0]) + control
     err = np.linalg.norm(flown.y[0, :, :2] - traj.y[0, :, :2], axis=1)
     dbeta = np.angle(np.exp(1j * (flown.y[0, :, 2] - traj.y[0, :, 2])))
     ro = dmp.rollout(dt)

@@ -2,10 +2,11 @@
 
 Main entry point: :func:`load_demonstration`, which dispatches on the file (ULog by its magic bytes, NPZ,
 else CSV) and returns a :class:`Demonstration`. :func:`find_maneuvers` lists candidate maneuvers in a long
-recording; :func:`summarize_ulog` tells what a ULog file holds.
+recording; :func:`summarize_ulog` tells what a ULog file holds. :func:`save_npz` writes a demonstration
+(atomically, in the layout of :func:`npz_arrays`); :func:`synthetic_unicycle_demo` makes an exact one.
 """
 
-from aeroprim.io._clean import NAN_POLICIES, nonfinite_runs
+from aeroprim.io._clean import NAN_POLICIES
 from aeroprim.io._csv import load_csv
 from aeroprim.io._demonstration import Defect, Demonstration
 from aeroprim.io._intended import IntendedGoal, intended_goal
@@ -16,14 +17,12 @@ from aeroprim.io._quaternion import euler_to_quaternion, quaternion_to_euler
 from aeroprim.io._segment import Segment, find_maneuvers
 from aeroprim.io._synthetic import synthetic_unicycle_demo
 from aeroprim.io._ulog import DEFAULT_FIELDS, load_ulog
-from aeroprim.io._ulog_file import ULOG_MAGIC, is_ulog
 from aeroprim.io._ulog_summary import FieldInfo, TopicInfo, ULogSummary, summarize_ulog
 from aeroprim.io._window import parse_window
 
 __all__ = [
     "DEFAULT_FIELDS",
     "NAN_POLICIES",
-    "ULOG_MAGIC",
     "Defect",
     "Demonstration",
     "FieldInfo",
@@ -35,12 +34,10 @@ __all__ = [
     "euler_to_quaternion",
     "find_maneuvers",
     "intended_goal",
-    "is_ulog",
     "load_csv",
     "load_demonstration",
     "load_npz",
     "load_ulog",
-    "nonfinite_runs",
     "npz_arrays",
     "parse_window",
     "quaternion_to_euler",

@@ -16,13 +16,13 @@ Window = tuple[float, float]
 
 def parse_window(window: str | Sequence[float | None] | None, name: str = "window") -> Window:
     """Turn ``"18.5:27.5"``, ``"18.5:"``, ``":27.5"``, ``(18.5, 27.5)`` or None into ``(start, end)``.
+
     Parameters
     ----------
     window : str, (start, end) or None
         Seconds of the file's clock; either end may be open.
     name : str
         Argument name used in error messages.
-
 
     Returns
     -------

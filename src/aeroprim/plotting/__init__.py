@@ -3,13 +3,15 @@
 - :func:`save_figures`: every produced figure of a ``ReproduceResult`` as ``<key>.png``.
 - :func:`plot_figure4` ... : one function per figure, each taking that figure's experiment result and
   returning a ``matplotlib.figure.Figure``.
-- :func:`plot_coverage`: a library's goal coverage (stored / failed / hull).
+- :func:`coverage_figure` / :func:`plot_coverage`: a library's goal coverage (stored / failed / hull) as a
+  ``Figure`` / written to a PNG.
 - :func:`write_report` / :func:`render_report`: one self-contained HTML page.
+
+Helpers (``new_figure``, ``save_png`` in ``_base``; ``figure_plotter`` in ``_figures``) stay in their modules.
 """
 
 from __future__ import annotations
 
-from aeroprim.plotting._base import new_figure, save_png
 from aeroprim.plotting._coverage import coverage_figure, plot_coverage
 from aeroprim.plotting._fig4 import plot_figure4
 from aeroprim.plotting._fig6 import plot_figure6
@@ -19,15 +21,11 @@ from aeroprim.plotting._fig9 import plot_figure9
 from aeroprim.plotting._fig10 import plot_figure10
 from aeroprim.plotting._fig11 import plot_figure11
 from aeroprim.plotting._fig12 import plot_figure12
-from aeroprim.plotting._figures import figure_plotter, save_figures
-from aeroprim.plotting._report import failures, format_value, render_report, write_report
+from aeroprim.plotting._figures import save_figures
+from aeroprim.plotting._report import render_report, write_report
 
 __all__ = [
     "coverage_figure",
-    "failures",
-    "figure_plotter",
-    "format_value",
-    "new_figure",
     "plot_coverage",
     "plot_figure4",
     "plot_figure6",
@@ -39,6 +37,5 @@ __all__ = [
     "plot_figure12",
     "render_report",
     "save_figures",
-    "save_png",
     "write_report",
 ]

@@ -29,6 +29,7 @@ PALETTE: dict[str, str] = {
 def new_figure(nrows: int = 1, ncols: int = 1, *, width: float = 10.0, height: float = 4.5,
                title: str | None = None, **subplot_kw: Any) -> tuple[Any, Any]:
     """A figure with a grid of axes (squeezed like ``plt.subplots``), drawn by the Agg canvas.
+
     Parameters
     ----------
     nrows, ncols : int
@@ -37,7 +38,6 @@ def new_figure(nrows: int = 1, ncols: int = 1, *, width: float = 10.0, height: f
     title : str, optional
     **subplot_kw
         Passed to ``Figure.subplots``.
-
 
     Returns
     -------

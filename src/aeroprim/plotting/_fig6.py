@@ -8,7 +8,7 @@ import numpy as np
 
 from aeroprim.plotting._base import PALETTE, new_figure
 
-__all__ = ["draw_posture", "plot_figure6"]
+__all__ = ["draw_horizons", "draw_posture", "plot_figure6"]
 
 
 def draw_posture(ax: Any, state: Any, colour: str, label: str | None = None, size: float = 0.12) -> None:
@@ -18,14 +18,33 @@ def draw_posture(ax: Any, state: Any, colour: str, label: str | None = None, siz
              color=colour, length_includes_head=True, zorder=5, label=label)
 
 
+def draw_horizons(ax: Any, predicted: Any, every: int, label: str, **style: Any) -> None:
+    """Every ``every``-th MPC predicted horizon in the plane, labelled once.
+
+    Parameters
+    ----------
+    ax : matplotlib Axes
+    predicted : ndarray, shape (n_samples, horizon + 1, 3)
+        The predicted ``(x, y, beta)`` of each sample's solve.
+    every : int
+    label : str
+    **style
+        Line style, passed to ``Axes.plot`` (colour and transparency are the horizon's).
+    """
+    for k in range(0, predicted.shape[0], every):
+        pred = predicted[k]
+        ax.plot(pred[:, 0], pred[:, 1], color=PALETTE["horizon"], alpha=0.5, label=label if k == 0 else None,
+                **style)
+
+
 def plot_figure6(result: Any, *, every: int = 2) -> Any:
     """Draw :class:`~aeroprim.experiments.Figure6Result`: path, horizons (every ``every``-th sample), postures.
+
     Parameters
     ----------
     result : Figure6Result
     every : int
         Draw every ``every``-th predicted horizon.
-
 
     Returns
     -------
@@ -34,10 +53,7 @@ def plot_figure6(result: Any, *, every: int = 2) -> Any:
     run = result.run
     fig, (ax, ax_u) = new_figure(1, 2, width=11.0, height=5.0,
                                  title="Figure 6: MPC flight maneuver from (0, 0, 0) to (1.5, 1.5, 0)")
-    for k in range(0, run.predicted_states.shape[0], every):
-        pred = run.predicted_states[k]
-        ax.plot(pred[:, 0], pred[:, 1], "*", color=PALETTE["horizon"], ms=3, alpha=0.5,
-                label="predicted horizon (*)" if k == 0 else None)
+    draw_horizons(ax, run.predicted_states, every, "predicted horizon (*)", marker="*", ls="", ms=3)
     ax.plot(run.plant_states[:, 0], run.plant_states[:, 1], color=PALETTE["reference"], lw=1.6, label="UAV path")
     draw_posture(ax, run.states[-1], PALETTE["vehicle"], "current posture (red)")
     draw_posture(ax, run.goal, PALETTE["combined"], "desired posture (green)")

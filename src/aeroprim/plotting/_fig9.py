@@ -7,18 +7,19 @@ from typing import Any
 import numpy as np
 
 from aeroprim.plotting._base import PALETTE, new_figure
+from aeroprim.plotting._fig6 import draw_horizons
 
 __all__ = ["plot_figure9"]
 
 
 def plot_figure9(result: Any, *, every: int = 3) -> Any:
     """Draw :class:`~aeroprim.experiments.Figure9Result`: reference and flight in the plane, errors in time.
+
     Parameters
     ----------
     result : Figure9Result
     every : int
         Draw the vehicle every ``every``-th sample.
-
 
     Returns
     -------
@@ -29,10 +30,7 @@ def plot_figure9(result: Any, *, every: int = 3) -> Any:
                                  title="Figure 9: MPC to follow a new (combined) trajectory")
     ref = result.reference_states
     ax.plot(ref[:, 0], ref[:, 1], color=PALETTE["reference"], lw=1.5, label="combined primitive (reference)")
-    for k in range(0, tr.predicted_states.shape[0], every):
-        pred = tr.predicted_states[k]
-        ax.plot(pred[:, 0], pred[:, 1], color=PALETTE["horizon"], lw=0.8, alpha=0.5,
-                label="predicted horizons" if k == 0 else None)
+    draw_horizons(ax, tr.predicted_states, every, "predicted horizons", lw=0.8)
     ax.plot(tr.plant_states[:, 0], tr.plant_states[:, 1], color=PALETTE["vehicle"], lw=1.2, label="UAV path")
     ax.plot(tr.states[:, 0], tr.states[:, 1], "s", mfc="none", color=PALETTE["vehicle"], ms=6,
             label="UAV at the MPC samples")

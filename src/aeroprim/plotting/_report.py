@@ -9,7 +9,9 @@ from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
 
-__all__ = ["failures", "format_value", "render_report", "write_report"]
+from aeroprim._format import format_short, format_value
+
+__all__ = ["render_report", "write_report"]
 
 _CSS = """
 body { font-family: system-ui, sans-serif; max-width: 1150px; margin: 2em auto; color: #222; line-height: 1.4; }
@@ -20,19 +22,6 @@ td.ok { background: #e3f6e3; font-weight: bold; } td.bad { background: #fbe0e0; 
 img { max-width: 100%; border: 1px solid #ddd; }
 pre { background: #f7f7f7; padding: 0.8em; overflow-x: auto; font-size: 0.85em; }
 """
-
-
-def format_value(value: Any) -> str:
-    """Short text of a number, a list of numbers or anything else (for tables)."""
-    if isinstance(value, bool) or value is None:
-        return str(value)
-    if isinstance(value, (int, float)):
-        return f"{value:.6g}"
-    if isinstance(value, (list, tuple)):
-        if len(value) > 6:
-            return f"[{len(value)} values]"
-        return "(" + ", ".join(format_value(v) for v in value) + ")"
-    return str(value)
 
 
 def _esc(value: Any) -> str:
@@ -93,73 +82,34 @@ def _numbers(numbers: Mapping[str, Any]) -> str:
     return _table(["quantity", "measured"], rows) if rows else ""
 
 
-def _num(value: Any, digits: int = 3) -> str:
-    if value is None:
-        return "n/a"
-    if isinstance(value, bool):
-        return "yes" if value else "no"
-    if isinstance(value, (int, float)):
-        return f"{value:.{digits}g}"
-    if isinstance(value, (list, tuple)):
-        return "(" + ", ".join(_num(v, digits) for v in value) + ")"
-    return str(value)
-
-
-def failures(data: Mapping[str, Any]) -> list[tuple[str, str]]:
-    """Every certificate or tube of the run that failed, with its reason: ``[(name, reason), ...]``.
-
-    A certificate fails when it is not contracting or not rigorous; a tube when it could not be computed or
-    a Monte-Carlo sample left it.
-    """
-    out: list[tuple[str, str]] = []
-    for c in data.get("certificates", []):
-        s = c.get("summary", {})
-        cert = c.get("certificate") or {}
-        notes = str(cert.get("notes", ""))
-        if c.get("kind") == "tube":
-            if not s.get("computed", True):
-                out.append((c["name"], f"no tube: {s.get('reason', 'not computed')}"))
-            elif s.get("sound") is False:
-                out.append((c["name"], f"{s.get('n_outside')} of {s.get('n_trajectories')} Monte-Carlo "
-                                       "trajectories left the tube"))
-            continue
-        if s.get("contracting") is False:
-            why = str(s.get("why_not") or notes or "rate <= 0").removeprefix("not contracting: ")
-            out.append((c["name"], f"not contracting: rate {_num(s.get('rate'))} 1/s; {why}"))
-        elif s.get("rigorous") is False:
-            why = notes[notes.index("not rigorous"):] if "not rigorous" in notes else (notes or "not rigorous")
-            out.append((c["name"], f"contracting at rate {_num(s.get('rate'))} 1/s but {why}"))
-    return out
-
-
 def _details(c: Mapping[str, Any]) -> str:
     s = c["summary"]
     if c.get("kind") == "tube":
         if not s.get("computed", True):
             return f"not computed: {s.get('reason', '')}"
-        parts = [f"method {s.get('method', '')}", f"t in [0, {_num(s.get('t_end_s'))}] s"]
+        parts = [f"method {s.get('method', '')}", f"t in [0, {format_short(s.get('t_end_s'))}] s"]
         if s.get("initial_half_width_deg") is not None:
-            parts.append(f"initial box ± {_num(s['initial_half_width_deg'], 2)} deg (rates deg/s)")
+            parts.append(f"initial box ± {format_short(s['initial_half_width_deg'], 2)} deg (rates deg/s)")
         if s.get("n_trajectories") is not None:
             parts.append(f"{s['n_trajectories']} Monte-Carlo trajectories, {s.get('n_outside')} outside")
         if s.get("median_tightness") is not None:
-            parts.append(f"median width / sampled hull {_num(s['median_tightness'])}")
+            parts.append(f"median width / sampled hull {format_short(s['median_tightness'])}")
         if s.get("final_half_width_deg") is not None:
-            parts.append(f"final half-width {_num(s['final_half_width_deg'], 2)} deg")
+            parts.append(f"final half-width {format_short(s['final_half_width_deg'], 2)} deg")
         return "; ".join(parts)
     subject = {"transformation_system": "DMP transformation system only (not the vehicle)",
                "closed_loop": "closed loop: vehicle + controller + primitive"}.get(str(s.get("subject")), "system")
     parts = [subject, f"method {s.get('method', '')}",
              f"region {s.get('region', '')}"]
     if s.get("verified_rate") is not None:
-        parts.append(f"re-verified rate {_num(s['verified_rate'], 6)} 1/s")
+        parts.append(f"re-verified rate {format_short(s['verified_rate'], 6)} 1/s")
     if s.get("interpolation_bound"):
-        parts.append(f"between-sample bound {_num(s['interpolation_bound'])} 1/s")
+        parts.append(f"between-sample bound {format_short(s['interpolation_bound'])} 1/s")
     if s.get("rate_of_combined_primitive") is not None:
-        parts.append(f"combined primitive's own rate {_num(s['rate_of_combined_primitive'], 4)} 1/s")
+        parts.append(f"combined primitive's own rate {format_short(s['rate_of_combined_primitive'], 4)} 1/s")
     if s.get("times_not_strictly_stable_s"):
         lo, hi = s["times_not_strictly_stable_s"]
-        parts.append(f"not strictly stable for t in [{_num(lo)}, {_num(hi)}] s")
+        parts.append(f"not strictly stable for t in [{format_short(lo)}, {format_short(hi)}] s")
     if s.get("why_not"):
         parts.append(str(s["why_not"]))
     return "; ".join(parts)
@@ -173,9 +123,10 @@ def _certificates(data: Mapping[str, Any]) -> str:
         rig = s.get("rigorous")
         rows.append([
             _td(html.escape(c["name"])), _td(html.escape(c["kind"])),
-            _td(_num(ok), "ok" if ok else "bad"),
-            _td(_num(rig), "" if rig is None else ("ok" if rig else "bad")),
-            _td(_num(s.get("rate"), 4)), _td(_num(s.get("condition_number"))), _td(_num(s.get("overshoot"))),
+            _td(format_short(ok), "ok" if ok else "bad"),
+            _td(format_short(rig), "" if rig is None else ("ok" if rig else "bad")),
+            _td(format_short(s.get("rate"), 4)), _td(format_short(s.get("condition_number"))),
+            _td(format_short(s.get("overshoot"))),
             _td(html.escape(_details(c)))])
     return _table(["what", "kind", "contracting / sound", "rigorous", "rate [1/s]", "cond(M)",
                    "overshoot sqrt(cond M)", "details"], rows)
@@ -183,6 +134,8 @@ def _certificates(data: Mapping[str, Any]) -> str:
 
 def _summary(data: Mapping[str, Any]) -> str:
     headline = data.get("headline") or f"{data['n_agree']} of {data['n_claims']} measured claims agree"
+    from aeroprim.experiments.reproduce import failures  # the experiments load on first use, not on import
+
     failed = failures(data)
     disagree = [r for r in data["agreement"] if r.get("kind", "measured") == "measured" and not r["agrees"]]
     parts = [f"<h2>Summary</h2><p><b>{html.escape(headline)}</b> (settings and by-construction rows are not "

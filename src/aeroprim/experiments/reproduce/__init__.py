@@ -3,7 +3,8 @@
 - :mod:`._registry`: every figure once (:class:`FigureSpec`: key, title, step, claims); :data:`FIGURE_KEYS`.
 - :mod:`._steps`: each figure's step (runs its experiment through a shared :class:`PipelineContext`, measures).
 - :mod:`._claims`: the numbers the paper states, each next to what was measured (:class:`AgreementRow`).
-- :mod:`._certificates`, :mod:`._tube`: contraction certificates of what was flown, the Figure 4 tube.
+- :mod:`._certificates`, :mod:`._tube`: contraction certificates of what was flown, the Figure 4 tube;
+  :mod:`._failures`: which of them failed, read from the results document (:func:`failures`).
 - :mod:`._library_store`: the primitives made, stored in a maneuver library.
 - :mod:`._settings`: :class:`ReproduceSettings` (the paper's sizes, or reduced ones for tests).
 - :mod:`._types`: :class:`FigureOutcome`, :class:`AgreementRow`, :class:`CertificateEntry`.
@@ -12,6 +13,7 @@
 
 from __future__ import annotations
 
+from aeroprim.experiments.reproduce._failures import failures
 from aeroprim.experiments.reproduce._pipeline import ProgressCallback, ReproduceResult, reproduce
 from aeroprim.experiments.reproduce._registry import FIGURE_KEYS, FIGURE_TITLES, FIGURES, FigureSpec
 from aeroprim.experiments.reproduce._settings import ReproduceSettings
@@ -29,5 +31,6 @@ __all__ = [
     "ProgressCallback",
     "ReproduceResult",
     "ReproduceSettings",
+    "failures",
     "reproduce",
 ]
