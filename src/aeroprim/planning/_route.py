@@ -1,0 +1,217 @@
+"""A global route through the free space inflated by a radius: OMPL (RRT*, Informed RRT*, RRT-Connect).
+
+The state space is OMPL's ``RealVectorStateSpace`` over the world's envelope shrunk by ``inflate``. The
+validity checker reads the signed distance (:meth:`World.signed_distance`) sampled once per world on a grid
+of spacing ``h``: a state is valid when the value at its nearest grid node is at least
+``inflate + h sqrt(dims) / 2 + resolution / 2`` -- with the distance 1-Lipschitz, every point of a motion
+OMPL checks at ``resolution`` then keeps ``inflate`` (conservative by at most that margin; a Python callback
+costs a list look-up, not a distance query). The route is re-checked densely at the end. The planner stops
+after ``iterations`` of its loop (deterministic: OMPL's generator is seeded
+from ``rng``, OMPL's ``RNG.setSeed``) or after ``time_limit`` s, whichever comes first; the path is then
+shortened by OMPL's ``PathSimplifier``.
+"""
+
+from __future__ import annotations
+
+import itertools
+import logging
+import time
+import weakref
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from aeroprim._checks import check_array, check_choice, check_int, check_positive, check_rng
+from aeroprim._errors import NotCertifiedError
+from aeroprim.planning._world import World
+
+__all__ = ["ROUTE_PLANNERS", "Route", "global_route"]
+
+logger = logging.getLogger(__name__)
+
+FloatArray = NDArray[np.float64]
+ROUTE_PLANNERS = ("rrtstar", "informed-rrtstar", "rrtconnect")
+#: Grid intervals along the longest side of the envelope (spacing = that side / this), and a cap on the nodes.
+_GRID_CELLS = 200
+_MAX_NODES = 2_000_000
+_GRIDS: weakref.WeakKeyDictionary[World, tuple[float, FloatArray]] = weakref.WeakKeyDictionary()
+
+
+def _distance_grid(world: World) -> tuple[float, FloatArray]:
+    """``(h, sd)``: the signed distance at the nodes ``low + h i`` (one array axis per dimension), cached."""
+    hit = _GRIDS.get(world)
+    if hit is not None:
+        return hit
+    ext = world.high - world.low
+    h = float(np.max(ext)) / _GRID_CELLS
+    while np.prod(np.floor(ext / h) + 1) > _MAX_NODES:
+        h *= 1.25
+    axes = [world.low[i] + h * np.arange(int(np.floor(ext[i] / h)) + 1) for i in range(world.dims)]
+    nodes = np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1)
+    out = (h, world.signed_distance(nodes))
+    _GRIDS[world] = out
+    return out
+
+
+@dataclass(frozen=True, eq=False)
+class Route:
+    """A collision-free polyline from OMPL.
+
+    Attributes
+    ----------
+    waypoints : ndarray, shape (K, dims)
+        Start first, goal last.
+    length : float
+        m.
+    inflate : float
+        The clearance (m) every state of the route keeps, up to ``resolution / 2``.
+    clearance : float
+        The route's minimum signed distance, densely sampled (m).
+    planner : str
+    iterations : int
+        Planner loop iterations used.
+    seconds : float
+        Wall-clock time of OMPL's solve and simplification.
+    """
+
+    waypoints: FloatArray
+    length: float
+    inflate: float
+    clearance: float
+    planner: str
+    iterations: int
+    seconds: float
+
+
+def densify(waypoints: FloatArray, spacing: float) -> FloatArray:
+    """Points (M, dims) along the polyline ``waypoints`` (K, dims) at most ``spacing`` apart, vertices kept."""
+    out = [waypoints[:1]]
+    for a, b in itertools.pairwise(waypoints):
+        m = max(1, int(np.ceil(np.linalg.norm(b - a) / spacing)))
+        out.append(a + (b - a) * (np.arange(1, m + 1) / m)[:, None])
+    return np.concatenate(out)
+
+
+def global_route(
+    world: World,
+    start: ArrayLike,
+    goal: ArrayLike,
+    *,
+    inflate: float,
+    planner: str = "rrtstar",
+    iterations: int = 3000,
+    time_limit: float = 1.0,
+    resolution: float = 0.05,
+    rng: np.random.Generator | int | None = 0,
+) -> Route:
+    """Plan a route from ``start`` to ``goal`` keeping ``inflate`` from every obstacle (OMPL).
+
+    Parameters
+    ----------
+    world : World
+    start, goal : array_like, shape (dims,)
+    inflate : float
+        Clearance (m) the route keeps (the tube radius plus the margin).
+    planner : {"rrtstar", "informed-rrtstar", "rrtconnect"}
+        OMPL's PRM grows its roadmap in a second thread that calls the Python validity checker while the
+        solving thread holds the interpreter lock (it deadlocks), so it is not offered.
+    iterations : int
+        Planner loop iterations (the budget that makes the result reproducible).
+    time_limit : float
+        Wall-clock cap (s); when it ends the search first, the result depends on the machine's speed.
+    resolution : float
+        Motion-checking step (m).
+    rng : Generator, int or None
+        Seeds OMPL's generator.
+
+    Returns
+    -------
+    Route
+
+    Raises
+    ------
+    NotCertifiedError
+        If the start or the goal is not ``inflate`` clear, or OMPL finds no exact route in its budget.
+    """
+    from ompl import base as ob
+    from ompl import geometric as og
+    from ompl import util as ou
+
+    p0 = check_array(start, "start", shape=(world.dims,))
+    p1 = check_array(goal, "goal", shape=(world.dims,))
+    r = check_positive(inflate, "inflate", allow_zero=True)
+    planner = check_choice(planner, "planner", ROUTE_PLANNERS)
+    n_iter = check_int(iterations, "iterations", minimum=1)
+    limit = check_positive(time_limit, "time_limit")
+    res = check_positive(resolution, "resolution")
+    gen = check_rng(rng)
+    low, high = world.low + r, world.high - r
+    if np.any(high <= low):
+        raise NotCertifiedError(f"inflate: {r:.3g} m leaves no free space in the world's envelope")
+    for name, p in (("start", p0), ("goal", p1)):
+        d = float(world.signed_distance(p))
+        if d < r or np.any(p < low) or np.any(p > high):
+            raise NotCertifiedError(f"{name}: {p.round(3).tolist()} is {d:.3g} m from the nearest obstacle and "
+                                    f"{float(world.bounds_distance(p)):.3g} m from the envelope, less than the "
+                                    f"{r:.3g} m the route must keep")
+    ou.setLogLevel(ou.LogLevel.LOG_NONE)
+    ou.RNG.setSeed(int(gen.integers(1, 2**31 - 1)))
+    space = ob.RealVectorStateSpace(world.dims)
+    bounds = ob.RealVectorBounds(world.dims)
+    for i in range(world.dims):
+        bounds.setLow(i, float(low[i]))
+        bounds.setHigh(i, float(high[i]))
+    space.setBounds(bounds)
+    ss = og.SimpleSetup(space)
+    dims = world.dims
+    h, grid = _distance_grid(world)
+    free = (grid >= r + h * np.sqrt(dims) / 2 + res / 2).ravel().tolist()
+    shape = grid.shape
+    x0, inv = world.low.tolist(), 1.0 / h
+    if dims == 2:
+        ny = shape[1]
+
+        def valid(state: object) -> bool:
+            return free[int((state[0] - x0[0]) * inv + 0.5) * ny + int((state[1] - x0[1]) * inv + 0.5)]  # type: ignore[index]
+    else:
+        ny, nz = shape[1], shape[2]
+
+        def valid(state: object) -> bool:
+            i = int((state[0] - x0[0]) * inv + 0.5)  # type: ignore[index]
+            j = int((state[1] - x0[1]) * inv + 0.5)  # type: ignore[index]
+            return free[(i * ny + j) * nz + int((state[2] - x0[2]) * inv + 0.5)]  # type: ignore[index]
+
+    ss.setStateValidityChecker(valid)
+    si = ss.getSpaceInformation()
+    si.setStateValidityCheckingResolution(min(1.0, res / space.getMaximumExtent()))
+    s0, s1 = si.allocState(), si.allocState()
+    for i in range(dims):
+        s0[i], s1[i] = float(p0[i]), float(p1[i])
+    ss.setStartAndGoalStates(s0, s1)
+    algo = {"rrtstar": og.RRTstar, "informed-rrtstar": og.InformedRRTstar, "rrtconnect": og.RRTConnect}[planner](si)
+    ss.setPlanner(algo)
+    count = [0]
+    t0 = time.perf_counter()
+    deadline = t0 + limit
+
+    def stop() -> bool:
+        count[0] += 1
+        return count[0] > n_iter or time.perf_counter() > deadline
+
+    ss.solve(ob.PlannerTerminationCondition(stop))
+    if not ss.haveExactSolutionPath():
+        raise NotCertifiedError(f"route: OMPL {planner} found no route keeping {r:.3g} m from the obstacles in "
+                                f"{min(count[0], n_iter)} iterations")
+    ss.simplifySolution()
+    path = ss.getSolutionPath()
+    pts = np.array([[s[i] for i in range(dims)] for s in path.getStates()], dtype=np.float64)
+    seconds = time.perf_counter() - t0
+    clearance = float(np.min(world.signed_distance(densify(pts, res / 4))))
+    if clearance < r - res / 4:
+        raise NotCertifiedError(f"route: OMPL's route dips to {clearance:.3g} m from the obstacles, below {r:.3g} m")
+    length = float(np.sum(np.linalg.norm(np.diff(pts, axis=0), axis=1)))
+    logger.info("route (%s): %d waypoints, %.3g m, clearance %.3g m, %d iterations, %.3g s", planner, len(pts),
+                length, clearance, min(count[0], n_iter), seconds)
+    return Route(waypoints=pts, length=length, inflate=r, clearance=clearance, planner=planner,
+                 iterations=min(count[0], n_iter), seconds=seconds)

@@ -1,0 +1,47 @@
+"""OMPL global routes on the inflated free space: clearance kept, gaps too narrow refused, reproducible."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from aeroprim._errors import NotCertifiedError
+from aeroprim.planning import Box, World, global_route, random_forest
+from aeroprim.planning._route import densify
+
+
+def _wall_with_gap(gap: float) -> World:
+    """A wall at x in [4, 5] across a 10 x 10 world with an opening of ``gap`` m centred at y = 5."""
+    lo, hi = 5.0 - gap / 2, 5.0 + gap / 2
+    return World([0, 0], [10, 10], (Box([4, 0], [5, lo]), Box([4, hi], [5, 10])), name="gap")
+
+
+@pytest.mark.parametrize("planner", ["rrtstar", "informed-rrtstar", "rrtconnect"])
+def test_route_keeps_the_inflation_radius(planner: str) -> None:
+    world = random_forest([0, 0], [20, 20], 50, keep_clear=[[1, 1], [19, 19]], clear_radius=1.5, rng=3)
+    route = global_route(world, [1, 1], [19, 19], inflate=0.4, planner=planner, iterations=600, rng=1)
+    np.testing.assert_array_equal(route.waypoints[0], [1, 1])
+    np.testing.assert_array_equal(route.waypoints[-1], [19, 19])
+    dense = densify(route.waypoints, 0.005)
+    assert float(np.min(world.signed_distance(dense))) >= 0.4 - 1e-9
+    assert route.length >= np.hypot(18, 18) - 1e-9
+
+
+def test_route_through_a_gap_and_refused_when_it_is_too_narrow() -> None:
+    ok = global_route(_wall_with_gap(1.2), [1, 5], [9, 5], inflate=0.4, iterations=1500, rng=0)
+    assert float(np.min(_wall_with_gap(1.2).signed_distance(densify(ok.waypoints, 0.005)))) >= 0.4 - 1e-9
+    with pytest.raises(NotCertifiedError, match="found no route keeping 0.4 m"):
+        global_route(_wall_with_gap(0.75), [1, 5], [9, 5], inflate=0.4, iterations=1500, rng=0)
+
+
+def test_start_inside_the_inflated_obstacles_is_refused() -> None:
+    with pytest.raises(NotCertifiedError, match=r"start: \[3.8, 1.0\] is 0.2 m from the nearest obstacle"):
+        global_route(_wall_with_gap(2.0), [3.8, 1.0], [9, 5], inflate=0.4, rng=0)
+
+
+def test_same_seed_same_route() -> None:
+    world = random_forest([0, 0], [20, 20], 50, keep_clear=[[1, 1], [19, 19]], clear_radius=1.5, rng=4)
+    a = global_route(world, [1, 1], [19, 19], inflate=0.3, iterations=400, time_limit=60, rng=5)
+    b = global_route(world, [1, 1], [19, 19], inflate=0.3, iterations=400, time_limit=60, rng=5)
+    np.testing.assert_array_equal(a.waypoints, b.waypoints)
+    assert a.iterations == 400
