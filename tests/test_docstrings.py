@@ -20,6 +20,7 @@ PACKAGES = [
     "aeroprim.io",
     "aeroprim.experiments",
     "aeroprim.plotting",
+    "aeroprim.planning",
 ]
 
 

@@ -2,10 +2,10 @@
 
 The state space is OMPL's ``RealVectorStateSpace`` over the world's envelope shrunk by ``inflate``. The
 validity checker reads the signed distance (:meth:`World.signed_distance`) sampled once per world on a grid
-of spacing ``h``: a state is valid when the value at its nearest grid node is at least
-``inflate + h sqrt(dims) / 2 + resolution / 2`` -- with the distance 1-Lipschitz, every point of a motion
-OMPL checks at ``resolution`` then keeps ``inflate`` (conservative by at most that margin; a Python callback
-costs a list look-up, not a distance query). The route is re-checked densely at the end. The planner stops
+of spacing ``h``: a state is valid when the value at its nearest grid node is at least ``inflate`` (a Python
+callback costs a list look-up, not a distance query). The distance being 1-Lipschitz, the route then keeps
+``inflate`` up to ``h sqrt(dims) / 2 + resolution / 2`` (re-checked densely at the end). The route is a
+guide: what a plan certifies is its tube's clearance, measured exactly. The planner stops
 after ``iterations`` of its loop (deterministic: OMPL's generator is seeded
 from ``rng``, OMPL's ``RNG.setSeed``) or after ``time_limit`` s, whichever comes first; the path is then
 shortened by OMPL's ``PathSimplifier``.
@@ -38,7 +38,7 @@ _MAX_NODES = 2_000_000
 _GRIDS: weakref.WeakKeyDictionary[World, tuple[float, FloatArray]] = weakref.WeakKeyDictionary()
 
 
-def _distance_grid(world: World) -> tuple[float, FloatArray]:
+def distance_grid(world: World) -> tuple[float, FloatArray]:
     """``(h, sd)``: the signed distance at the nodes ``low + h i`` (one array axis per dimension), cached."""
     hit = _GRIDS.get(world)
     if hit is not None:
@@ -65,7 +65,7 @@ class Route:
     length : float
         m.
     inflate : float
-        The clearance (m) every state of the route keeps, up to ``resolution / 2``.
+        The clearance (m) the route keeps, up to the grid and motion resolution (see the module docstring).
     clearance : float
         The route's minimum signed distance, densely sampled (m).
     planner : str
@@ -165,8 +165,8 @@ def global_route(
     space.setBounds(bounds)
     ss = og.SimpleSetup(space)
     dims = world.dims
-    h, grid = _distance_grid(world)
-    free = (grid >= r + h * np.sqrt(dims) / 2 + res / 2).ravel().tolist()
+    h, grid = distance_grid(world)
+    free = (grid >= r).ravel().tolist()
     shape = grid.shape
     x0, inv = world.low.tolist(), 1.0 / h
     if dims == 2:
@@ -208,8 +208,9 @@ def global_route(
     pts = np.array([[s[i] for i in range(dims)] for s in path.getStates()], dtype=np.float64)
     seconds = time.perf_counter() - t0
     clearance = float(np.min(world.signed_distance(densify(pts, res / 4))))
-    if clearance < r - res / 4:
-        raise NotCertifiedError(f"route: OMPL's route dips to {clearance:.3g} m from the obstacles, below {r:.3g} m")
+    if clearance < r - h * np.sqrt(dims) / 2 - res / 2 - 1e-9:
+        raise NotCertifiedError(f"route: OMPL's route dips to {clearance:.3g} m from the obstacles, below {r:.3g} m "
+                                "less the grid and motion resolution")
     length = float(np.sum(np.linalg.norm(np.diff(pts, axis=0), axis=1)))
     logger.info("route (%s): %d waypoints, %.3g m, clearance %.3g m, %d iterations, %.3g s", planner, len(pts),
                 length, clearance, min(count[0], n_iter), seconds)

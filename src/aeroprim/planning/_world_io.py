@@ -97,7 +97,14 @@ def world_to_dict(world: World) -> dict[str, Any]:
 
 
 def load_world(path: str | Path, *, dims: int | None = None) -> World:
-    """Read an aeroprim or RotorPy world JSON file (never runs code); see :func:`world_from_dict`."""
+    """Read an aeroprim or RotorPy world JSON file (never runs code); see :func:`world_from_dict`.
+
+    Parameters
+    ----------
+    path : path-like
+    dims : {2, 3}, optional
+        As for :func:`world_from_dict`; the file's name (without suffix) names the world.
+    """
     p = Path(path)
     try:
         data = json.loads(p.read_text(encoding="utf-8"))
@@ -109,7 +116,13 @@ def load_world(path: str | Path, *, dims: int | None = None) -> World:
 
 
 def save_world(world: World, path: str | Path) -> Path:
-    """Write ``world`` as an aeroprim world file, all or nothing (a temporary file renamed into place)."""
+    """Write ``world`` as an aeroprim world file, all or nothing (a temporary file renamed into place).
+
+    Parameters
+    ----------
+    world : World
+    path : path-like
+    """
     p = Path(path)
     tmp = p.with_name(f".{p.name}.tmp")
     tmp.write_text(json.dumps(world_to_dict(world), indent=1), encoding="utf-8")

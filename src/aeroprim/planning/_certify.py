@@ -1,0 +1,128 @@
+"""The certified clearance of a maneuver: its closed loop's tube (under the stated box and wind) against a world.
+
+The nominal flight (from the nominal start, no wind) is the tube's centre; its radius is
+:func:`aeroprim.planning._iol_tube.error_radius`. The tube holds on the horizon where the nominal flight keeps
+its inputs within ``input_fraction`` of their limits and its speed, widened by the tube's speed spread, inside
+``[zeta_min, v_max)``; after it (the final approach, where the UAV slows down to its goal) every state lies in a
+terminal ball around the goal of radius ``max_k ||c_k - goal|| + 2 ||r(t_h)||`` (``t_h`` the horizon's end).
+
+The certified clearance is the least over the horizon's samples of
+``min(sd(c_k), d_envelope(c_k)) - ||r_k|| - s dt / 2`` (``s`` the largest speed of any flight in the tube: the
+distance is 1-Lipschitz, so this bounds every point of the tube between samples too), and of the terminal
+ball's ``min(sd(goal), d_envelope(goal)) - r_T``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+
+from aeroprim.analysis import ReachableTube
+from aeroprim.planning._flights import Flights, fly
+from aeroprim.planning._iol_tube import error_radius
+from aeroprim.planning._maneuver import Maneuver
+from aeroprim.planning._settings import PlanSettings
+from aeroprim.planning._world import World
+from aeroprim.systems import Unicycle2D
+
+__all__ = ["Assessment", "assess"]
+
+FloatArray = NDArray[np.float64]
+
+
+@dataclass(frozen=True, eq=False)
+class Assessment:
+    """A maneuver's tube and its clearance.
+
+    Attributes
+    ----------
+    tube : ReachableTube
+        Over the positions ``(x, y)``; ``method="iol-error-bound"``, ``rigorous=False``.
+    horizon : float
+        The tube's horizon (s); after it the terminal ball.
+    terminal_radius : float
+        m.
+    clearance : float
+        Certified minimum clearance (m).
+    where : ndarray, shape (2,)
+        Where it is attained (a tube centre, or the goal for the terminal ball).
+    when : float
+        When (s).
+    obstacle : int
+        Index of the nearest obstacle there (-1: the envelope).
+    nominal : Flights
+        The nominal flight.
+    """
+
+    tube: ReachableTube
+    horizon: float
+    terminal_radius: float
+    clearance: float
+    where: FloatArray
+    when: float
+    obstacle: int
+    nominal: Flights
+
+
+def _clear(world: World, p: FloatArray) -> tuple[FloatArray, NDArray[np.intp]]:
+    sd, idx = world.nearest_obstacle(p)
+    env = world.bounds_distance(p)
+    return np.minimum(sd, env), np.where(env < sd, -1, idx)
+
+
+def assess(world: World, maneuver: Maneuver, x0: FloatArray, goal: FloatArray, settings: PlanSettings) -> Assessment:
+    """Fly the nominal closed loop from ``x0`` (4,), bound its tube and measure its clearance from ``world``.
+
+    Parameters
+    ----------
+    world : World
+    maneuver : Maneuver
+    x0 : ndarray, shape (4,)
+        Nominal start ``(x, y, beta, v)``.
+    goal : ndarray, shape (2,)
+    settings : PlanSettings
+
+    Returns
+    -------
+    Assessment
+    """
+    system = Unicycle2D()
+    gains = settings.gains
+    unc = settings.uncertainty
+    nominal = fly(maneuver.reference(), x0[None], np.zeros((1, 2)), gains=gains, system=system)
+    t = nominal.t
+    pos_r, vel_r = error_radius(t, gains, unc, float(abs(x0[3])))
+    spread = np.hypot(vel_r[:, 0], vel_r[:, 1])
+    v = nominal.x[0, :, 3]
+    bad = nominal.saturated(system, gains, settings.input_fraction)[0]
+    bad |= (v - spread < gains.zeta_min) | (v + spread >= system.params.v_max)
+    k_h = int(np.argmax(bad)) if np.any(bad) else t.size  # first sample off the horizon
+    k_h = max(k_h, 1)
+    center = nominal.x[0, :, :2]
+    radius = np.hypot(pos_r[:, 0], pos_r[:, 1])
+    speed = float(np.max(np.abs(v))) + float(np.max(spread)) + np.sqrt(2.0) * unc.wind
+    clear, idx = _clear(world, center[:k_h])
+    tube_clear = clear - radius[:k_h] - speed * settings.dt / 2
+    k = int(np.argmin(tube_clear))
+    best, where, when, obstacle = float(tube_clear[k]), center[k], float(t[k]), int(idx[k])
+    r_term = 0.0
+    if k_h < t.size:
+        r_term = float(np.max(np.linalg.norm(center[k_h - 1 :] - goal, axis=1)) + 2.0 * radius[k_h - 1])
+        g_clear, g_idx = _clear(world, goal[None])
+        term = float(g_clear[0]) - r_term
+        if term < best:
+            best, where, when, obstacle = term, goal.copy(), float(t[k_h]), int(g_idx[0])
+    radius_full = pos_r.copy()
+    radius_full[k_h:] = r_term
+    center_full = center.copy()
+    center_full[k_h:] = goal
+    enc_lo = np.minimum(center_full[:-1], center_full[1:]) - np.maximum(radius_full[:-1], radius_full[1:])
+    enc_hi = np.maximum(center_full[:-1], center_full[1:]) + np.maximum(radius_full[:-1], radius_full[1:])
+    tube = ReachableTube(t=t, center=center_full, radius=radius_full, enclosure_low=enc_lo, enclosure_high=enc_hi,
+                         growth=np.zeros(t.size - 1), method="iol-error-bound", rigorous=False,
+                         x0_low=x0[:2] - unc.position, x0_high=x0[:2] + unc.position,
+                         disturbance=np.full(2, unc.wind))
+    return Assessment(tube=tube, horizon=float(t[k_h - 1]), terminal_radius=r_term, clearance=best, where=where,
+                      when=when, obstacle=obstacle, nominal=nominal)

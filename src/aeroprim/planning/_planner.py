@@ -1,0 +1,277 @@
+"""The certified-clearance planner: an OMPL route, library pieces along it, the closed loop's tube checked.
+
+1. The tube radius does not depend on the maneuver (:mod:`aeroprim.planning._iol_tube`), so its largest value
+   ``r`` is known first; OMPL routes through the free space inflated by ``r + margin (+ route_slack)``
+   (:func:`global_route`). No route: refused, naming the tightest passage of the widest path
+   (:func:`tightest_passage`).
+2. Pieces synthesized from the library are stitched along the route (:func:`build_maneuver`; no optimization,
+   no MPC: the library's primitives are combined).
+3. The nominal closed loop is flown and its tube's clearance measured (:func:`assess`). Below ``margin``: a few
+   sampling updates of the pieces' weights on a cost with a clearance term (:func:`refine_offsets`), and the
+   best maneuver is assessed again. Still below: refused, naming where the tube comes closest.
+
+A :class:`Planner` keeps the library open and its synthesized pieces and the worlds' distance grids cached,
+so replanning from the current state (a moved goal, a new obstacle) reuses them.
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+import time
+from dataclasses import dataclass, replace
+from typing import Any
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from aeroprim._checks import check_array, check_rng
+from aeroprim._errors import NotCertifiedError, ShapeError, ValidationError
+from aeroprim.analysis import ReachableTube
+from aeroprim.planning._bottleneck import tightest_passage
+from aeroprim.planning._certify import Assessment, assess
+from aeroprim.planning._flights import Flights
+from aeroprim.planning._iol_tube import error_radius
+from aeroprim.planning._maneuver import Maneuver, PieceSource, build_maneuver
+from aeroprim.planning._refine import refine_offsets
+from aeroprim.planning._route import Route, global_route
+from aeroprim.planning._settings import PlanSettings
+from aeroprim.planning._world import World
+
+__all__ = ["NoPlanError", "Plan", "Planner", "plan"]
+
+logger = logging.getLogger(__name__)
+
+FloatArray = NDArray[np.float64]
+
+
+class NoPlanError(NotCertifiedError):
+    """No plan whose tube keeps the margin: where it fails and by how much.
+
+    Attributes
+    ----------
+    clearance : float
+        The tightest passage's clearance (m; its width is twice that), or the best tube's clearance.
+    where : ndarray, shape (2,)
+    tube_radius : float
+    margin : float
+    stage : {"route", "tube"}
+    """
+
+    def __init__(self, message: str, *, clearance: float, where: FloatArray, tube_radius: float, margin: float,
+                 stage: str) -> None:
+        super().__init__(message)
+        self.clearance, self.where, self.tube_radius, self.margin, self.stage = (clearance, where, tube_radius,
+                                                                                  margin, stage)
+
+
+@dataclass(frozen=True, eq=False)
+class Plan:
+    """A certified plan.
+
+    Attributes
+    ----------
+    maneuver : Maneuver
+        The reference and the library pieces it is made of.
+    tube : ReachableTube
+        The closed loop's tube over ``(x, y)`` (centre: the nominal flight).
+    clearance : float
+        Certified minimum clearance of the tube from every obstacle and the envelope (m), ``>= margin``.
+    margin : float
+    tube_radius : float
+        Largest Euclidean radius of the tube on its horizon (m).
+    horizon : float
+        Time (s) up to which the tube is the error bound; after it, a terminal ball of ``terminal_radius``.
+    terminal_radius : float
+    where : ndarray, shape (2,)
+        Where the clearance is least; ``when`` (s) the time.
+    when : float
+    route : Route
+        OMPL's route the pieces follow.
+    nominal : Flights
+    start : ndarray, shape (4,)
+        ``(x, y, beta, v)``.
+    goal : ndarray, shape (2,)
+    seconds : dict of str to float
+        Planning time by stage: ``route``, ``maneuver``, ``tube``, ``refine``, ``total``.
+    refine_updates : int
+        Sampling updates that were needed (0: the first maneuver was certified).
+    settings : PlanSettings
+    """
+
+    maneuver: Maneuver
+    tube: ReachableTube
+    clearance: float
+    margin: float
+    tube_radius: float
+    horizon: float
+    terminal_radius: float
+    where: FloatArray
+    when: float
+    route: Route
+    nominal: Flights
+    start: FloatArray
+    goal: FloatArray
+    seconds: dict[str, float]
+    refine_updates: int
+    settings: PlanSettings
+
+    def summary(self) -> dict[str, Any]:
+        """JSON-ready numbers (SI units)."""
+        parts = self.maneuver.parts
+        return {
+            "certified": True, "clearance_m": self.clearance, "margin_m": self.margin,
+            "tube_radius_m": self.tube_radius, "tube_horizon_s": self.horizon,
+            "terminal_radius_m": self.terminal_radius, "tightest_at_m": self.where.tolist(),
+            "tightest_time_s": self.when, "duration_s": self.maneuver.duration,
+            "route_length_m": self.route.length, "route_waypoints": self.route.waypoints.tolist(),
+            "pieces": len(parts), "extrapolated_pieces": sum(p.extrapolated for p in parts),
+            "primitives": sorted({n for p in parts for n in p.names}),
+            "refine_updates": self.refine_updates, "planning_seconds": dict(self.seconds),
+            "wind_m_s": self.settings.uncertainty.wind, "start": self.start.tolist(), "goal": self.goal.tolist(),
+        }
+
+
+def _start_state(start: ArrayLike, settings: PlanSettings) -> FloatArray:
+    s = check_array(start, "start", ndim=1)
+    if s.size not in (2, 3, 4):
+        raise ShapeError(f"start: expected (x, y), (x, y, beta) or (x, y, beta, v), got {s.size} values")
+    beta = float(s[2]) if s.size > 2 else math.nan  # not given: along the route's first segment
+    v = float(s[3]) if s.size > 3 else settings.start_speed
+    return np.array([s[0], s[1], beta, v])
+
+
+class Planner:
+    """Plans for the 2-D UAV from one library, keeping what it synthesized (the warm library).
+
+    Parameters
+    ----------
+    library : Library
+        Open, with ``uav2d`` primitives from the origin, heading 0, whose goals span a stretch of the x axis.
+    settings : PlanSettings, optional
+    """
+
+    def __init__(self, library: Any, settings: PlanSettings | None = None) -> None:
+        self.settings = settings if settings is not None else PlanSettings()
+        if not isinstance(self.settings, PlanSettings):
+            raise ValidationError(f"settings: expected PlanSettings, got {type(self.settings).__name__}")
+        self.source = PieceSource(library)
+
+    def tube_radius(self, speed: float) -> float:
+        """Largest Euclidean radius (m) of the tube for a start speed (the route's inflation less the margin)."""
+        s = self.settings
+        t = np.arange(0.0, 60.0, s.dt)
+        pos, _ = error_radius(t, s.gains, s.uncertainty, speed)
+        return float(np.max(np.hypot(pos[:, 0], pos[:, 1])))
+
+    def plan(self, world: World, start: ArrayLike, goal: ArrayLike, *, margin: float | None = None,
+             rng: np.random.Generator | int | None = 0) -> Plan:
+        """Plan from ``start`` to ``goal`` through ``world``; see the module docstring.
+
+        Parameters
+        ----------
+        world : World
+            2-D.
+        start : array_like, shape (2,), (3,) or (4,)
+            ``(x, y[, beta[, v]])``: the current state (without a heading: along the route's first segment;
+            without a speed: ``start_speed``).
+        goal : array_like, shape (2,) or (3,)
+            ``(x, y[, beta])``; the heading is not a goal of the planner (the pieces end along the route).
+        margin : float, optional
+            Overrides the settings' margin.
+        rng : Generator, int or None
+            Seeds OMPL and the sampling updates: same seed, same plan.
+
+        Returns
+        -------
+        Plan
+
+        Raises
+        ------
+        NoPlanError
+            When no route keeps ``tube radius + margin`` or no maneuver's tube keeps ``margin``.
+        """
+        s = self.settings if margin is None else replace(self.settings, margin=margin)
+        if not isinstance(world, World) or world.dims != 2:
+            raise ValidationError(f"world: expected a 2-D World, got {world!r}")
+        x0 = _start_state(start, s)
+        g = check_array(goal, "goal", ndim=1)
+        if g.size not in (2, 3):
+            raise ShapeError(f"goal: expected (x, y) or (x, y, beta), got {g.size} values")
+        g = g[:2]
+        gen = check_rng(rng)
+        t_all = time.perf_counter()
+        seconds: dict[str, float] = {}
+        r = self.tube_radius(float(x0[3]))
+        t0 = time.perf_counter()
+        route = None
+        for slack in ((s.route_slack, 0.0) if s.route_slack > 0 else (0.0,)):
+            try:
+                route = global_route(world, x0[:2], g, inflate=r + s.margin + slack, planner=s.planner,
+                                     iterations=s.iterations, time_limit=s.time_limit, rng=gen)
+                break
+            except NotCertifiedError as exc:
+                logger.info("route with slack %.3g m: %s", slack, exc)
+        seconds["route"] = time.perf_counter() - t0
+        if route is None:
+            b = tightest_passage(world, x0[:2], g)
+            need = 2.0 * (r + s.margin)
+            raise NoPlanError(
+                f"no certified plan: tightest passage {2 * b.clearance:.2f} m at ({b.where[0]:.1f}, "
+                f"{b.where[1]:.1f}), tube radius {r:.2f} m (a passage must be at least 2 x (tube radius + margin "
+                f"{s.margin:.2f} m) = {need:.2f} m wide)", clearance=b.clearance, where=b.where, tube_radius=r,
+                margin=s.margin, stage="route")
+        if math.isnan(x0[2]):
+            d = route.waypoints[1] - route.waypoints[0]
+            x0[2] = math.atan2(float(d[1]), float(d[0]))
+        v_start = x0[3] * np.array([math.cos(x0[2]), math.sin(x0[2])])
+        t0 = time.perf_counter()
+        maneuver = build_maneuver(self.source, route.waypoints, v_start, dt=s.dt, handover=s.handover)
+        seconds["maneuver"] = time.perf_counter() - t0
+        t0 = time.perf_counter()
+        best: Assessment = assess(world, maneuver, x0, g, s)
+        seconds["tube"] = time.perf_counter() - t0
+        used = 0
+        t0 = time.perf_counter()
+        if best.clearance < s.margin and s.refine_updates > 0:
+            refined, used = refine_offsets(
+                world, self.source, route.waypoints, v_start, maneuver, need=r + s.margin + 0.05,
+                a_lim=0.5 * s.gains.a_max, updates=s.refine_updates, rollouts=s.refine_rollouts,
+                noise=s.refine_noise, dt=s.dt, handover=s.handover, rng=gen)
+            if refined is not maneuver:
+                second = assess(world, refined, x0, g, s)
+                if second.clearance > best.clearance:
+                    best, maneuver = second, refined
+        seconds["refine"] = time.perf_counter() - t0
+        seconds["total"] = time.perf_counter() - t_all
+        radius = float(np.max(np.hypot(best.tube.radius[:, 0], best.tube.radius[:, 1])[best.tube.t <= best.horizon]))
+        if best.clearance < s.margin:
+            where = "the envelope" if best.obstacle < 0 else world.obstacle_label(best.obstacle)
+            raise NoPlanError(
+                f"no certified plan: the tube's clearance is {best.clearance:.2f} m from {where} at "
+                f"({best.where[0]:.1f}, {best.where[1]:.1f}) (t = {best.when:.1f} s), less than the margin "
+                f"{s.margin:.2f} m; tube radius {radius:.2f} m, {used} sampling update(s) tried",
+                clearance=best.clearance, where=best.where, tube_radius=radius, margin=s.margin, stage="tube")
+        logger.info("plan: clearance %.3g m (margin %.3g), tube radius %.3g m, %.3g s", best.clearance, s.margin,
+                    radius, seconds["total"])
+        return Plan(maneuver=maneuver, tube=best.tube, clearance=best.clearance, margin=s.margin,
+                    tube_radius=radius, horizon=best.horizon, terminal_radius=best.terminal_radius,
+                    where=best.where, when=best.when, route=route, nominal=best.nominal, start=x0, goal=g,
+                    seconds=seconds, refine_updates=used, settings=s)
+
+
+def plan(world: World, start: ArrayLike, goal: ArrayLike, *, library: Any, settings: PlanSettings | None = None,
+         margin: float | None = None, rng: np.random.Generator | int | None = 0) -> Plan:
+    """Plan once with a fresh :class:`Planner` (keep a Planner to replan with the library warm).
+
+    Parameters
+    ----------
+    world : World
+    start, goal : array_like
+        See :meth:`Planner.plan`.
+    library : Library
+    settings : PlanSettings, optional
+    margin : float, optional
+    rng : Generator, int or None
+    """
+    return Planner(library, settings).plan(world, start, goal, margin=margin, rng=rng)

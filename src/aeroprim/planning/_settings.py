@@ -1,0 +1,84 @@
+"""Settings of the certified-clearance planner."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+from aeroprim._checks import check_choice, check_int, check_positive, check_range
+from aeroprim._errors import ValidationError
+from aeroprim.control import UnicycleIOLGains
+from aeroprim.planning._iol_tube import Uncertainty
+
+__all__ = ["PlanSettings"]
+
+
+@dataclass(frozen=True)
+class PlanSettings:
+    """How :func:`aeroprim.planning.plan` plans and what it certifies.
+
+    Attributes
+    ----------
+    margin : float
+        Clearance (m) the whole tube must keep from every obstacle and from the envelope's faces.
+    uncertainty : Uncertainty
+        Initial-state box and wind bound the tube covers.
+    start_speed : float
+        Speed (m/s) the UAV flies at when the plan starts (the input-output linearization needs ``v > 0``);
+        ``start`` may give its own as a fourth component.
+    gains : UnicycleIOLGains
+        Of the tracking controller (eqs. 45-46); default the controller's, with the regularization speed
+        ``zeta_min`` at 0.02 m/s (the tube needs the flight above it: the pieces fly at 0.1-0.3 m/s).
+    dt : float
+        Sample step of the maneuver and of its flights (s).
+    handover : float
+        Fraction of a piece's length left when the next piece takes over.
+    route_slack : float
+        Extra clearance (m) asked of the OMPL route first (room for the maneuver's deviation from the
+        polyline); dropped when no route keeps it.
+    planner : {"rrtstar", "informed-rrtstar", "rrtconnect"}
+    iterations : int
+        OMPL planner iterations.
+    time_limit : float
+        OMPL wall-clock cap (s).
+    input_fraction : float
+        The nominal flight must keep its inputs within this fraction of their limits on the tube's horizon.
+    refine_updates, refine_rollouts : int
+        Sampling (PI^2-style) updates of the pieces' weights, and rollouts per update, when the first
+        maneuver is not certified (0 updates: refuse at once).
+    refine_noise : float
+        Standard deviation of the weight perturbations, relative to each piece's largest weight.
+    """
+
+    margin: float = 0.1
+    uncertainty: Uncertainty = field(default_factory=Uncertainty)
+    start_speed: float = 0.15
+    gains: UnicycleIOLGains = field(default_factory=lambda: UnicycleIOLGains(zeta_min=0.02))
+    dt: float = 0.1
+    handover: float = 0.5
+    route_slack: float = 0.1
+    planner: str = "rrtstar"
+    iterations: int = 1500
+    time_limit: float = 5.0
+    input_fraction: float = 0.9
+    refine_updates: int = 4
+    refine_rollouts: int = 8
+    refine_noise: float = 0.1
+
+    def __post_init__(self) -> None:
+        from aeroprim.planning._route import ROUTE_PLANNERS
+
+        for name in ("margin", "route_slack"):
+            object.__setattr__(self, name, check_positive(getattr(self, name), name, allow_zero=True))
+        for name in ("dt", "time_limit", "refine_noise"):
+            object.__setattr__(self, name, check_positive(getattr(self, name), name))
+        if not isinstance(self.uncertainty, Uncertainty):
+            raise ValidationError(f"uncertainty: expected an Uncertainty, got {type(self.uncertainty).__name__}")
+        if not isinstance(self.gains, UnicycleIOLGains):
+            raise ValidationError(f"gains: expected UnicycleIOLGains, got {type(self.gains).__name__}")
+        object.__setattr__(self, "start_speed", check_positive(self.start_speed, "start_speed"))
+        check_range(self.handover, "handover", 0.0, 1.0)
+        check_range(self.input_fraction, "input_fraction", 0.0, 1.0)
+        check_choice(self.planner, "planner", ROUTE_PLANNERS)
+        check_int(self.iterations, "iterations", minimum=1)
+        check_int(self.refine_updates, "refine_updates", minimum=0)
+        check_int(self.refine_rollouts, "refine_rollouts", minimum=2)

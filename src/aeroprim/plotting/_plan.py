@@ -1,0 +1,73 @@
+"""Figure of a plan: the world, OMPL's route, the maneuver, its certified tube and Monte-Carlo flights."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from aeroprim.plotting._base import PALETTE, new_figure, save_png
+
+__all__ = ["plan_figure", "plot_plan"]
+
+
+def plan_figure(world: Any, plan: Any, flights: Any | None = None, *, title: str | None = None) -> Any:
+    """The 2-D world with a :class:`aeroprim.planning.Plan` and optional :class:`aeroprim.planning.Flights`.
+
+    Parameters
+    ----------
+    world : World
+    plan : Plan
+    flights : Flights, optional
+        Flown trajectories drawn thin.
+    title : str, optional
+    """
+    from matplotlib.patches import Circle, Rectangle
+
+    head = title or (f"{world.name}: certified clearance {plan.clearance:.2f} m (margin {plan.margin:.2f} m, "
+                     f"tube radius {plan.tube_radius:.2f} m)")
+    fig, ax = new_figure(1, 1, width=6.4, height=6.4, title=head)
+    for b in world.boxes:
+        ax.add_patch(Rectangle(tuple(b.low[:2]), *(b.high[:2] - b.low[:2]), color="0.35", zorder=2))
+    for c in world.cylinders:
+        ax.add_patch(Circle(tuple(c.center), c.radius, color="0.35", zorder=2))
+    tube = plan.tube
+    inside = tube.t <= plan.horizon
+    for k in np.flatnonzero(inside)[:: max(1, int(inside.sum()) // 400)]:
+        r = float(np.hypot(*tube.radius[k]))
+        ax.add_patch(Circle(tuple(tube.center[k]), r, color=PALETTE["combined"], alpha=0.08, lw=0, zorder=3))
+    if plan.terminal_radius > 0:
+        ax.add_patch(Circle(tuple(plan.goal), plan.terminal_radius, fill=False, ls="--",
+                            color=PALETTE["combined"], zorder=4, label="terminal ball"))
+    wp = plan.route.waypoints
+    ax.plot(wp[:, 0], wp[:, 1], "o--", color="0.55", ms=3, lw=1, label="OMPL route", zorder=4)
+    ax.plot(plan.maneuver.y[:, 0], plan.maneuver.y[:, 1], color=PALETTE["combined"], lw=1.6,
+            label="maneuver (library pieces)", zorder=5)
+    if flights is not None:
+        for i in range(flights.x.shape[0]):
+            ax.plot(flights.x[i, :, 0], flights.x[i, :, 1], color=PALETTE["vehicle"], lw=0.5, alpha=0.5,
+                    zorder=6, label="flights (box and wind draws)" if i == 0 else None)
+    ax.plot(*plan.where, "x", color="black", ms=8, zorder=7, label="least clearance")
+    ax.plot(*plan.start[:2], "s", color="black", ms=5, zorder=7)
+    ax.plot(*plan.goal, "*", color="black", ms=10, zorder=7)
+    ax.set_xlim(world.low[0], world.high[0])
+    ax.set_ylim(world.low[1], world.high[1])
+    ax.set_aspect("equal")
+    ax.set_xlabel("x (m)")
+    ax.set_ylabel("y (m)")
+    ax.legend(loc="upper left", fontsize=7)
+    return fig
+
+
+def plot_plan(world: Any, plan: Any, path: str | Path, flights: Any | None = None) -> Path:
+    """Save :func:`plan_figure` as a PNG at ``path``.
+
+    Parameters
+    ----------
+    world : World
+    plan : Plan
+    path : path-like
+    flights : Flights, optional
+    """
+    return save_png(plan_figure(world, plan, flights), path)

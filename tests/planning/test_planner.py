@@ -1,0 +1,118 @@
+"""The certified-clearance planner on a wall with a gap: certified just above the needed width, refused just
+below with the tightest passage named; Monte-Carlo flights stay in the tube; replanning makes no MPC solve;
+the same seed gives the same plan."""
+
+from __future__ import annotations
+
+from collections.abc import Iterator
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from aeroprim.control.mpc import MPCSettings
+from aeroprim.library import BuildSettings, Library, build_library, open_library, parse_grid
+from aeroprim.planning import (
+    Box,
+    NoPlanError,
+    Planner,
+    PlanSettings,
+    Uncertainty,
+    World,
+    fly,
+    sample_conditions,
+)
+
+pytestmark = pytest.mark.filterwarnings("ignore::DeprecationWarning", "ignore::ResourceWarning")
+
+#: Straight and turning primitives from the origin, heading 0 (the two at x = 0.5, y = +-0.5 are not reached).
+GRID = parse_grid("x=0.5:1.5:2,y=-0.5:0.5:3,beta=0", ("x", "y", "beta"))
+BUILD = BuildSettings(mpc=MPCSettings(horizon=20, q_terminal=(50.0, 50.0, 5.0)).to_dict())
+SETTINGS = PlanSettings(margin=0.1, uncertainty=Uncertainty(wind=0.02), refine_updates=0, iterations=800)
+
+
+@pytest.fixture(scope="module")
+def library(tmp_path_factory: pytest.TempPathFactory) -> Iterator[Library]:
+    path = tmp_path_factory.mktemp("planlib") / "lib.sqlite"
+    res = build_library(GRID, settings=BUILD, library=path, workers=1)
+    assert res.n_stored >= 4
+    with open_library(path, readonly=True) as lib:
+        yield lib
+
+
+def _wall(gap: float) -> World:
+    """A wall at x in [3.5, 4] across a 7.5 x 6 m world with an opening ``gap`` wide centred at y = 3."""
+    return World([0, 0], [7.5, 6], (Box([3.5, 0], [4.0, 3 - gap / 2]), Box([3.5, 3 + gap / 2], [4.0, 6])),
+                 name="wall")
+
+
+def test_gap_wide_enough_is_certified_and_flights_stay_in_the_tube(library: Library) -> None:
+    planner = Planner(library, SETTINGS)
+    r = planner.tube_radius(SETTINGS.start_speed)
+    need = 2 * (r + SETTINGS.margin)
+    world = _wall(need + 0.3)
+    plan = planner.plan(world, [1.0, 3.0], [6.5, 3.0], rng=0)
+    assert plan.clearance >= SETTINGS.margin
+    assert plan.tube_radius <= r + 1e-12
+    # the certificate is about the tube: every centre sample keeps clearance + radius from the wall
+    on = plan.tube.t <= plan.horizon
+    sd = np.minimum(world.signed_distance(plan.tube.center[on]), world.bounds_distance(plan.tube.center[on]))
+    assert np.all(sd - np.hypot(*plan.tube.radius[on].T) >= plan.clearance - 1e-9)
+    x0, wind = sample_conditions(plan.start, SETTINGS.uncertainty, 12, np.random.default_rng(1))
+    flights = fly(plan.maneuver.reference(), x0, wind, gains=SETTINGS.gains)
+    assert np.all(plan.tube.contains(flights.x[:, :, :2]))
+    assert float(np.min(world.signed_distance(flights.x[:, :, :2]))) > 0.0
+    assert float(np.min(np.linalg.norm(flights.x[:, -1, :2] - [6.5, 3.0], axis=1))) < 0.5
+
+
+def test_gap_too_narrow_is_refused_naming_the_passage(library: Library) -> None:
+    planner = Planner(library, SETTINGS)
+    r = planner.tube_radius(SETTINGS.start_speed)
+    gap = 2 * (r + SETTINGS.margin) - 0.06
+    with pytest.raises(NoPlanError, match=r"no certified plan: tightest passage 0\.\d\d m at \(3\.\d, 3\.0\), "
+                                          r"tube radius 0\.\d\d m") as info:
+        planner.plan(_wall(gap), [1.0, 3.0], [6.5, 3.0], rng=0)
+    assert info.value.stage == "route"
+    assert 2 * info.value.clearance == pytest.approx(gap, abs=0.05)
+    assert info.value.tube_radius == pytest.approx(r)
+
+
+def test_replanning_reuses_the_library_without_an_mpc_solve(library: Library,
+                                                            monkeypatch: pytest.MonkeyPatch) -> None:
+    planner = Planner(library, SETTINGS)
+    world = _wall(1.2)
+    first = planner.plan(world, [1.0, 3.0], [6.5, 3.0], rng=0)
+
+    def no_mpc(*args: object, **kwargs: object) -> None:
+        raise AssertionError("replanning ran an MPC solve")
+
+    import aeroprim.control.mpc._nlp as nlp
+    import aeroprim.control.mpc._stabilize as stab
+    import aeroprim.control.mpc._tracking as trk
+
+    monkeypatch.setattr(nlp.MultipleShootingMPC, "__init__", no_mpc)
+    monkeypatch.setattr(stab, "stabilize", no_mpc)
+    monkeypatch.setattr(trk, "track_reference", no_mpc)
+    k = int(first.maneuver.t.size // 3)
+    current = np.array([*first.nominal.x[0, k, :3], first.nominal.x[0, k, 3]])
+    moved = planner.plan(world, current, [6.5, 3.4], rng=0)  # moved goal, from the current state
+    assert moved.clearance >= SETTINGS.margin
+    np.testing.assert_allclose(moved.maneuver.y[0], current[:2])
+    np.testing.assert_allclose(moved.nominal.x[0, 0], current)
+    seen = world.with_obstacles(Box([5.0, 4.0], [5.4, 4.4]))  # a new obstacle near the new goal
+    again = planner.plan(seen, current, [6.5, 3.4], rng=0)
+    assert again.clearance >= SETTINGS.margin
+    assert planner.source.syntheses > 0
+
+
+def test_same_seed_same_plan(library: Library) -> None:
+    a = Planner(library, SETTINGS).plan(_wall(1.2), [1.0, 3.0], [6.5, 3.0], rng=5)
+    b = Planner(library, SETTINGS).plan(_wall(1.2), [1.0, 3.0], [6.5, 3.0], rng=5)
+    np.testing.assert_array_equal(a.maneuver.y, b.maneuver.y)
+    np.testing.assert_array_equal(a.tube.radius, b.tube.radius)
+    assert a.clearance == b.clearance
+
+
+def test_library_without_straight_pieces_is_refused(tmp_path: Path) -> None:
+    with open_library(tmp_path / "empty.sqlite") as lib, pytest.raises(Exception, match="library: no 3-dimensional"):
+        Planner(lib, SETTINGS).plan(_wall(1.2), [1.0, 3.0], [6.5, 3.0])
