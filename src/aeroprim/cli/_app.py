@@ -53,7 +53,7 @@ _LAZY: dict[str, tuple[str, str]] = {
     "demos": ("aeroprim.cli._demos", "Inspect demonstration files and find maneuvers in them."),
     "simulate": ("aeroprim.cli._simulate", "Fly a primitive on a vehicle model and report the tracking."),
     "library": ("aeroprim.cli._library", "The maneuver library: build, list, show, coverage, import, export."),
-    "plan": ("aeroprim.cli._plan", "Plan through obstacles with library primitives; certify the clearance."),
+    "plan": ("aeroprim.cli._plan", "Plan through obstacles from the library; certify the clearance."),
 }
 
 

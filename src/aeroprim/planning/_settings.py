@@ -27,7 +27,7 @@ class PlanSettings:
         ``start`` may give its own as a fourth component.
     gains : UnicycleIOLGains
         Of the tracking controller (eqs. 45-46); default the controller's, with the regularization speed
-        ``zeta_min`` at 0.02 m/s (the tube needs the flight above it: the pieces fly at 0.1-0.3 m/s).
+        ``zeta_min`` at 0.01 m/s (the tube needs every flight above it; the pieces fly at 0.05-0.3 m/s).
     dt : float
         Sample step of the maneuver and of its flights (s).
     handover : float
@@ -52,7 +52,7 @@ class PlanSettings:
     margin: float = 0.1
     uncertainty: Uncertainty = field(default_factory=Uncertainty)
     start_speed: float = 0.15
-    gains: UnicycleIOLGains = field(default_factory=lambda: UnicycleIOLGains(zeta_min=0.02))
+    gains: UnicycleIOLGains = field(default_factory=lambda: UnicycleIOLGains(zeta_min=0.01))
     dt: float = 0.1
     handover: float = 0.5
     route_slack: float = 0.1
