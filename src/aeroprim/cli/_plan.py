@@ -74,7 +74,7 @@ def register(app: typer.Typer) -> None:
         lib_file = library_path(library)
         if not lib_file.is_file():
             raise ValidationError(f"--library: no library at {lib_file}; build one with 'aeroprim library build "
-                                  "--grid x=0.5:1.5:3,y=-0.5:0.5:3,beta=0'")
+                                  "--goals x=0.5:1.5:3,y=-0.5:0.5:3,beta=0'")
         from aeroprim.library import open_library
         from aeroprim.planning import Planner, PlanSettings, Uncertainty, fly, load_world, sample_conditions
 
