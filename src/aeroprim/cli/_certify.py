@@ -40,6 +40,17 @@ def _flight_certificate(dmp: Any, system: str, controller: str | None, dt: float
     return certify_flight(dmp, system, controller, dt=dt, kappa=kappa, metric=metric)
 
 
+#: Units of the certificate's rates (contraction rates are in 1/s, as are their margins and bounds).
+_CERT_UNITS = {key: "1/s" for key in ("rate", "margin", "sampled_rate", "interpolation_bound", "verified_rate")}
+
+
+def _notes_without(notes: str, why_not: str) -> str | None:
+    """The certificate's notes for a person, without the diagnosis the table already shows as ``why not``."""
+    if why_not:
+        notes = notes.replace("; " + why_not, "").replace(why_not, "")
+    return notes.strip().strip(";").strip() or None
+
+
 def register(app: typer.Typer) -> None:
     """Add the ``certify`` command to ``app``."""
 
@@ -146,5 +157,5 @@ def register(app: typer.Typer) -> None:
             emit_json(payload)
         else:
             print_mapping(f"contraction certificate: {source}",
-                          {**cert.summary(), "why_not": why_not or None, "notes": cert.notes,
-                           "stored_revision": stored_revision})
+                          {**cert.summary(), "why_not": why_not or None, "notes": _notes_without(cert.notes, why_not),
+                           "stored_revision": stored_revision}, units=_CERT_UNITS)

@@ -46,6 +46,11 @@ def _duration(text: str | None) -> float | str | None:
     return check_duration(check_positive(value, "--duration"))
 
 
+def _minute(created: str | None) -> str:
+    """``2026-12-21T19:20:57.4+00:00`` as ``2026-12-21 19:20`` (stored times are UTC; --json has them whole)."""
+    return (created or "")[:16].replace("T", " ")
+
+
 @library_app.command("list")
 def list_cmd(
     system: str | None = typer.Option(None, help="Only primitives of this system, e.g. uav2d."),
@@ -65,15 +70,15 @@ def list_cmd(
     from rich.table import Table
 
     table = Table(title=f"maneuver library {path}")
-    for col in ("name", "rev", "system", "goal", "duration [s]", "basis", "created"):
-        table.add_column(col)
+    for col in ("name", "rev", "system", "goal", "duration", "bases", "created (UTC)"):
+        table.add_column(col, no_wrap=col in ("rev", "duration", "created (UTC)"))
     for p in prims:
         goal = ", ".join(f"{v:.4g}" for v in p["goal"])
-        table.add_row(p["name"], str(p["revision"]), p["system"], goal, f"{p['duration']:.3g}",
-                      f"{p['n_basis']} {p['formulation']}", p["created"] or "")
+        table.add_row(p["name"], str(p["revision"]), p["system"], goal, f"{p['duration']:.4g} s",
+                      str(p["n_basis"]), _minute(p["created"]))
     for s in seqs:
         table.add_row(s["name"], str(s["revision"]), s["system"], "sequence: " + " -> ".join(
-            q["name"] for q in s["parts"]), "", "", s["created"] or "")
+            q["name"] for q in s["parts"]), "", "", _minute(s["created"]))
     console.print(table)
 
 
@@ -81,25 +86,52 @@ def list_cmd(
 def show_cmd(
     name: str = typer.Argument(..., help="Primitive or sequence name."),
     revision: int | None = typer.Option(None, help="An older revision (default: the latest)."),
-    history: bool = typer.Option(False, "--history", help="Also list every revision."),
+    history: bool = typer.Option(False, "--history", help="Also list every revision (a table; --json: a list)."),
+    plot: Path | None = typer.Option(None, "--plot", help="With --history: save a PNG of the learning curves "
+                                     "(PI^2 cost and exploration noise per update, per revision)."),
+    force: bool = typer.Option(False, "--force", help="Replace an existing --plot file aeroprim did not write."),
     library: Path | None = _lib_opt(),
     json_out: bool = _json_opt(),
 ) -> None:
     """Show one primitive (or sequence) with its provenance, learning history and certificate."""
     from aeroprim.library import open_library
 
+    target = None
+    if plot is not None:
+        if not history:
+            raise ValidationError("--plot: expected --history as well (the figure shows the revisions' learning)")
+        target = check_output(plot, "--plot", force=force, library=library_path(library), suffixes=(".png",))
+    learned: list[tuple[int, Any]] = []
     with open_library(library, readonly=True) as lib:
         if name in lib and name not in lib.names():
+            if target is not None:
+                raise ValidationError(f"--plot: {name} is a sequence; sequences are not learned, nothing to plot")
             info: dict[str, Any] = lib.get_sequence(name).summary()
         else:
             rec = lib.get(name, revision)
             info = {**rec.summary(), "learning": rec.learning, "certificate": rec.certificate,
                     "feasibility": feasibility_entry(rec.dmp, rec.system)}
             if history:
+                revs = lib.history(name)
                 info["history"] = [{"revision": r.revision, "created": r.summary()["created"],
-                                    "has_learning": r.learning is not None} for r in lib.history(name)]
+                                    "has_learning": r.learning is not None} for r in revs]
+                learned = [(r.revision, r.learning) for r in revs if r.learning is not None]
+    path = None
+    if target is not None:
+        from aeroprim.plotting._history import learned_revisions, plot_history
+
+        if not learned_revisions(learned):
+            raise ValidationError(f"--plot: no revision of {name} was learned ('aeroprim learn {name}' makes one); "
+                                  "nothing to plot")
+        from aeroprim.cli._paths import staged_output
+
+        with staged_output(target) as tmp:
+            plot_history(name, learned, tmp, tuple(info.get("state_names") or ()))  # type: ignore[arg-type]
+        path = target
+        if not json_out:
+            typer.echo(f"aeroprim: wrote the learning history of {name} to {path}", err=True)
     if json_out:
-        emit_json(info)
+        emit_json(info if path is None else {**info, "plot": str(path)})
     else:
         shown = {k: v for k, v in info.items() if k != "history"}
         if "feasibility" in shown:
@@ -107,14 +139,27 @@ def show_cmd(
         units = shown.get("units") if isinstance(shown.get("units"), (list, tuple)) else None
         print_mapping(f"{name}", shown, state_units=units)
         if "history" in info:
-            from rich.table import Table
+            _print_history(name, info["history"], dict(learned))
 
-            table = Table(title=f"revisions of {name}")
-            for col in ("revision", "created", "learning"):
-                table.add_column(col)
-            for h in info["history"]:
-                table.add_row(str(h["revision"]), str(h["created"] or ""), "yes" if h["has_learning"] else "no")
-            console.print(table)
+
+def _print_history(name: str, rows: list[dict[str, Any]], learning: dict[int, Any]) -> None:
+    """The revisions as a table: when, and for learned ones, updates and the cost before -> after."""
+    from rich.table import Table
+
+    from aeroprim.cli._render import format_number
+
+    table = Table(title=f"revisions of {name}")
+    for col in ("revision", "created (UTC)", "learning (PI^2)"):
+        table.add_column(col)
+    for h in rows:
+        learned = learning.get(h["revision"])
+        text = "no"
+        if learned:
+            text = (f"{learned.get('n_updates', len(learned.get('costs', [])))} updates from rev "
+                    f"{learned.get('from_revision', '?')}, cost {format_number(learned['initial_cost'])} -> "
+                    f"{format_number(learned['final_cost'])}") if "initial_cost" in learned else "yes"
+        table.add_row(str(h["revision"]), _minute(h["created"]), text)
+    console.print(table)
 
 
 @library_app.command("remove")

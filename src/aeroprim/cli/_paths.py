@@ -8,7 +8,7 @@ computes anything:
 * a symbolic link is followed: the file it points to is the target, and the link stays a link;
 * an existing SQLite database (another library) or any other file that aeroprim did not write (judged by
   its content: a NumPy ``.npz`` archive for ``.npz`` targets, a CSV whose header starts with ``t,`` for
-  ``.csv`` targets) is replaced only with ``--force``;
+  ``.csv`` targets, a PNG drawn by matplotlib for ``.png`` targets) is replaced only with ``--force``;
 * the target's directory must exist and be writable.
 
 Writes stay atomic: :func:`staged_output` gives a temporary file in the target's directory that is renamed
@@ -62,7 +62,7 @@ def _ours(path: Path, suffix: str) -> bool:
     """Whether the existing regular file ``path`` looks like an aeroprim output of the kind ``suffix``."""
     try:
         with path.open("rb") as fh:
-            head = fh.read(64)
+            head = fh.read(256)
     except OSError:
         return False
     if head.startswith(_SQLITE_HEADER):
@@ -76,6 +76,8 @@ def _ours(path: Path, suffix: str) -> bool:
         return bool(names) and all(n.endswith(".npy") for n in names)
     if suffix == ".csv":
         return head.startswith(b"t,")
+    if suffix == ".png":  # aeroprim's figures are matplotlib's: its Software text chunk follows the header
+        return head.startswith(b"\x89PNG\r\n\x1a\n") and b"Software\x00Matplotlib" in head
     return False
 
 

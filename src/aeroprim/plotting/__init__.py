@@ -5,6 +5,8 @@
   returning a ``matplotlib.figure.Figure``.
 - :func:`coverage_figure` / :func:`plot_coverage`: a library's goal coverage (stored / failed / hull) as a
   ``Figure`` / written to a PNG.
+- :func:`history_figure` / :func:`plot_history`: a primitive's learning history (PI^2 cost and noise per update,
+  per revision).
 - :func:`write_report` / :func:`render_report`: one self-contained HTML page.
 
 Helpers (``new_figure``, ``save_png`` in ``_base``; ``figure_plotter`` in ``_figures``) stay in their modules.
@@ -22,10 +24,12 @@ from aeroprim.plotting._fig10 import plot_figure10
 from aeroprim.plotting._fig11 import plot_figure11
 from aeroprim.plotting._fig12 import plot_figure12
 from aeroprim.plotting._figures import save_figures
+from aeroprim.plotting._history import history_figure, plot_history
 from aeroprim.plotting._report import render_report, write_report
 
 __all__ = [
     "coverage_figure",
+    "history_figure",
     "plot_coverage",
     "plot_figure4",
     "plot_figure6",
@@ -35,6 +39,7 @@ __all__ = [
     "plot_figure10",
     "plot_figure11",
     "plot_figure12",
+    "plot_history",
     "render_report",
     "save_figures",
     "write_report",
