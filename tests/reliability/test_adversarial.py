@@ -367,6 +367,31 @@ def test_a_busy_library_fails_fast_and_readers_do_not_wait(files: dict[str, str]
         assert "z" not in check.names()
 
 
+def test_busy_timeout_is_a_cli_option_scoped_to_its_command(files: dict[str, str], tmp_path: Path,
+                                                             monkeypatch: pytest.MonkeyPatch) -> None:
+    lib = tmp_path / "busy.sqlite"
+    lib.write_bytes(Path(files["lib"]).read_bytes())
+    monkeypatch.delenv("AEROPRIM_BUSY_TIMEOUT", raising=False)
+    holder = sqlite3.connect(lib, isolation_level=None)
+    holder.execute("PRAGMA journal_mode = WAL")
+    holder.execute("BEGIN IMMEDIATE")
+    holder.execute("DELETE FROM info WHERE key = 'nothing'")
+    try:
+        result = runner.invoke(app, ["--busy-timeout", "0.2", "imitate", files["demo_npz"], "--n-basis", "10",
+                                     "--name", "z", "--library", str(lib)])
+        assert result.exit_code == 2 and "LibraryBusyError" in result.stderr, result.output
+        waited = float(result.stderr.split("gave up after ")[1].split(" s")[0])
+        assert 0.2 <= waited < 30.0  # the option's 0.2 s, not the default 30 s
+        assert "--busy-timeout SECONDS" in result.stderr
+        assert "AEROPRIM_BUSY_TIMEOUT" not in os.environ  # the option held for that command only
+        for bad in ("-1", "nan", "1e9", "soon"):
+            refused = runner.invoke(app, ["--busy-timeout", bad, "library", "list", "--library", str(lib)])
+            assert refused.exit_code == 2 and "--busy-timeout: expected seconds in [0, 86400]" in refused.stderr
+    finally:
+        holder.execute("ROLLBACK")
+        holder.close()
+
+
 def _run_cli(args: list[str], **kw: Any) -> subprocess.CompletedProcess[bytes]:
     env = {**os.environ, "PYTHONPATH": str(REPO / "src"), **kw.pop("env", {})}
     code = "import sys; from aeroprim.cli import main; sys.argv = ['aeroprim', *sys.argv[1:]]; main()"
@@ -394,7 +419,8 @@ def test_an_ascii_terminal_gets_ascii(files: dict[str, str]) -> None:
     res.stdout.decode("ascii")  # every byte is ASCII
 
 
-def test_ctrl_c_ends_with_130_and_one_line(tmp_path: Path) -> None:
+@pytest.mark.parametrize("delay", [1.0, 6.0])
+def test_ctrl_c_ends_with_130_and_one_line(tmp_path: Path, delay: float) -> None:
     env = {**os.environ, "PYTHONPATH": str(REPO / "src")}
     code = "import sys; from aeroprim.cli import main; sys.argv = ['aeroprim', *sys.argv[1:]]; main()"
     proc = subprocess.Popen([sys.executable, "-c", code, "mpc", "stabilize", "--preset", "paper",
@@ -403,13 +429,13 @@ def test_ctrl_c_ends_with_130_and_one_line(tmp_path: Path) -> None:
                             env=env, start_new_session=True)
     # The paper's preset never meets a 1e-9 tolerance, so the run lasts its 600 s (3,000 solves) unless
     # interrupted; the default preset reaches this goal exactly in under a second on a quiet machine.
-    time.sleep(1.0)  # anywhere: importing, building the NLP or inside IPOPT
+    time.sleep(delay)  # anywhere: importing, building the NLP or (mostly, after 6 s) inside IPOPT
     proc.send_signal(signal.SIGINT)
     out, err = proc.communicate(timeout=300)
     assert proc.returncode == 130, err
     assert out == b""
-    assert err.decode().strip().splitlines()[-1] == "aeroprim: interrupted"
-    assert b"Traceback" not in err
+    # exactly one line: CasADi's own WARNING("KeyboardInterruptException") is not shown (cli/_stderr.py)
+    assert err.decode().strip().splitlines() == ["aeroprim: interrupted"], err
 
 
 def test_an_interrupt_swallowed_by_a_solver_still_ends_the_command(files: dict[str, str],

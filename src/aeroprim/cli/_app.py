@@ -57,6 +57,11 @@ _LAZY: dict[str, tuple[str, str]] = {
 }
 
 
+#: The library reads its busy timeout from this variable (``aeroprim.library._schema.BUSY_ENV_VAR``; not imported
+#: here, the library costs start-up time).
+_BUSY_ENV = "AEROPRIM_BUSY_TIMEOUT"
+
+
 #: Hints the library words for Python callers, as the command line spells them (option names, not arguments).
 _CLI_TERMS: tuple[tuple[str, str], ...] = (
     ("nan_policy='refuse' (choose 'drop' or 'interpolate'", "--nan-policy refuse (choose --nan-policy drop or "
@@ -64,6 +69,7 @@ _CLI_TERMS: tuple[tuple[str, str], ...] = (
     ("Pass allow_damaged=True to load the intact part", "Pass --allow-damaged to load the intact part"),
     ("pass duration= to retime them", "pass --duration max, min, weighted or SECONDS to retime them"),
     ("extrapolate=True", "--extrapolate"),
+    (f"(or wait longer with ${_BUSY_ENV}=seconds)", "(or wait longer: aeroprim --busy-timeout SECONDS COMMAND ...)"),
 )
 
 
@@ -207,6 +213,30 @@ app = typer.Typer(
 )
 
 
+def _set_busy_timeout(ctx: typer.Context, text: str) -> None:
+    """``--busy-timeout`` for this command: checked, then handed to the library for the command's duration."""
+    import math
+
+    from aeroprim._errors import ValidationError
+
+    try:
+        value = float(text)
+    except ValueError:
+        value = math.nan
+    if not (math.isfinite(value) and 0.0 <= value <= 86_400.0):
+        raise ValidationError(f"--busy-timeout: expected seconds in [0, 86400], got {text!r}")
+    before = os.environ.get(_BUSY_ENV)
+    os.environ[_BUSY_ENV] = repr(value)
+
+    def restore() -> None:
+        if before is None:
+            os.environ.pop(_BUSY_ENV, None)
+        else:
+            os.environ[_BUSY_ENV] = before
+
+    ctx.call_on_close(restore)
+
+
 def _version_callback(value: bool) -> None:
     if value:
         typer.echo(f"aeroprim {__version__}")
@@ -221,6 +251,11 @@ def _root(
     ),
     debug: bool = typer.Option(False, "--debug", help="Show full tracebacks instead of one-line errors."),
     verbose: bool = typer.Option(False, "--verbose", "-v", help="Log progress at INFO level to stderr."),
+    busy_timeout: str | None = typer.Option(
+        None, "--busy-timeout", metavar="SECONDS",
+        help=f"How long a library write waits for another aeroprim process's write lock before failing "
+             f"(0-86400 s; default ${_BUSY_ENV} or 30).",
+    ),
 ) -> None:
     """Safe motion planning and learning for unmanned aerial systems."""
     if ctx.invoked_subcommand is None:  # `aeroprim` alone: the help, on stdout, exit 0
@@ -230,6 +265,8 @@ def _root(
         typer.echo(buffer.getvalue() + (text or ""), nl=False)
         raise typer.Exit()
     ctx.obj = {"debug": debug}
+    if busy_timeout is not None:
+        _set_busy_timeout(ctx, busy_timeout)
     if verbose:
         logging.basicConfig(level=logging.INFO, stream=sys.stderr, format="%(name)s: %(message)s")
 
@@ -249,8 +286,11 @@ def _ascii_safe_streams() -> None:
 
 def main() -> None:
     """Entry point of the ``aeroprim`` console script."""
+    from aeroprim.cli._stderr import install as filter_stderr
+
     install_interrupt_handler()
     _ascii_safe_streams()
+    stderr = filter_stderr()  # Ctrl-C inside IPOPT: no CasADi warning line before "aeroprim: interrupted"
     try:
         app()
     except BrokenPipeError:  # raised while flushing after the command
@@ -259,3 +299,5 @@ def main() -> None:
     except KeyboardInterrupt:  # before or after a command (start-up, shutdown)
         sys.stderr.write("aeroprim: interrupted\n")
         sys.exit(EXIT_INTERRUPTED)
+    finally:
+        stderr.release()

@@ -15,7 +15,7 @@ from aeroprim.cli._feasibility import feasibility_entry
 from aeroprim.cli._limits import check_duration, check_fit_size
 from aeroprim.cli._names import library_path, preflight_name, resolve_primitive
 from aeroprim.cli._output import check_finite_result, emit_json, parse_names, parse_vector, print_mapping
-from aeroprim.cli._paths import check_output, staged_output, write_text_atomic
+from aeroprim.cli._paths import check_output, commit_staged, staged_output, write_text_atomic
 
 if TYPE_CHECKING:  # numpy and the primitives are imported when a command runs, not at start-up
     from aeroprim.primitives import FitResult
@@ -47,7 +47,8 @@ def imitation_summary(fit: FitResult) -> dict[str, Any]:
 
 
 def imitate(
-    path: Path = typer.Argument(..., help="Demonstration: a PX4 ULog (.ulg), CSV or NPZ file."),
+    path: Path = typer.Argument(..., help="Demonstration: a PX4 ULog (.ulg), CSV or NPZ file; - (or /dev/stdin) "
+                                "reads one piped in."),
     n_basis: int = typer.Option(30, "--n-basis", help="Number of basis functions."),
     formulation: str = typer.Option("ijspeert2013", help=f"DMP formulation: {', '.join(FORMULATION_NAMES)}."),
     fit_method: str = typer.Option(
@@ -91,8 +92,12 @@ def imitate(
     if name is not None:
         preflight_name(name, lib_path)
     field_list = None if fields is None else parse_names(fields, "--fields")
-    demo = load_demonstration(path, topic=topic, fields=field_list, window=window, resample_hz=resample_hz,
-                              nan_policy=nan_policy, instance=instance, allow_damaged=allow_damaged)
+    from aeroprim.cli._stdin import demonstration_file, is_stdin
+
+    with demonstration_file(path) as readable:  # `-` or /dev/stdin: what is piped in, within the size limit
+        demo = load_demonstration(readable, topic=topic, fields=field_list, window=window, resample_hz=resample_hz,
+                                  nan_policy=nan_policy, instance=instance, allow_damaged=allow_damaged)
+    label = "standard input" if is_stdin(path) else path.name
     params = DMPParams(n_basis=n_basis, formulation=formulation)  # type: ignore[arg-type]
     check_fit_size(demo.n_samples, demo.y.shape[1] if demo.y.ndim == 2 else 1, params.n_basis)
     intent = intended_goal(demo)
@@ -111,7 +116,7 @@ def imitate(
     if intent is not None and aimed and fit_method != "trajectory":
         fit = aim_at(fit, intent.goal)
     elif intent is not None and not aimed:
-        typer.echo(f"aeroprim: warning: {path.name} did not reach its intended goal {intent.goal.tolist()} "
+        typer.echo(f"aeroprim: warning: {label} did not reach its intended goal {intent.goal.tolist()} "
                    f"(ended {intent.miss:.4g} from it, tolerance {intent.tolerance:.4g}); the primitive ends where "
                    "the demonstration ended. Fly it again with `aeroprim mpc stabilize` (--preset default).",
                    err=True)
@@ -137,6 +142,11 @@ def imitate(
                                                "tolerance": intent.tolerance, "used": intent.reached}
             with open_library(lib_path) as lib:
                 lib.add(name, fit.dmp, system=stored_system, provenance=provenance)
+                try:  # the file's rename is the last step: if it fails, the new entry goes too
+                    commit_staged(staged, target)
+                except BaseException:
+                    lib.remove(name)  # a new name (checked before any work): only this command's entry
+                    raise
             log.info("stored %s in the library", name)
     result = {
         "name": name,
@@ -168,7 +178,7 @@ def imitate(
     shown["fit_limits"] = "not applied" if lim is None else (
         f"within {lim['system']} limits as fitted" if lim["rounds"] == 0 else
         f"constrained to the {lim['system']} limits ({lim['rounds']} convex programs, {lim['status']})")
-    print_mapping(f"imitation of {path.name}", {**shown, "feasibility": feasibility["summary"]},
+    print_mapping(f"imitation of {label}", {**shown, "feasibility": feasibility["summary"]},
                   state_units=fit.dmp.units)
     if demo.report:
         _print_repairs(demo.report)

@@ -79,7 +79,7 @@ def learn_command(
     settings = PI2Settings(n_updates=updates, n_rollouts=rollouts, n_reuse=reuse, noise_std=noise,
                            noise_fraction=noise_fraction, noise_relative_to="velocity", annealing=annealing, dt=dt,
                            control_weight=None if cost == "eq47" else r)
-    with open_library(library) as lib:
+    with open_library(library, readonly=dry_run) as lib:  # a dry run only reads
         record = lib.get(name)
         dmp = record.dmp
         check_learn_size(dmp.n_dims, dmp.n_basis, dmp.duration, dt, rollouts, reuse, updates)

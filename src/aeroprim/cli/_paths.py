@@ -28,7 +28,7 @@ from pathlib import Path
 from aeroprim._errors import ValidationError
 from aeroprim._interrupt import raise_if_interrupted
 
-__all__ = ["check_output", "check_output_dir", "staged_output", "write_text_atomic"]
+__all__ = ["check_output", "check_output_dir", "commit_staged", "staged_output", "write_text_atomic"]
 
 _SQLITE_HEADER = b"SQLite format 3\x00"
 
@@ -185,10 +185,19 @@ def staged_output(target: Path | None) -> Iterator[Path | None]:
     os.chmod(tmp, _file_mode(target))
     try:
         yield tmp
-        raise_if_interrupted()  # Ctrl-C swallowed by native code: the output is not complete
-        os.replace(tmp, target)
+        if tmp.exists():  # not committed inside the block (commit_staged)
+            commit_staged(tmp, target)
     finally:
         tmp.unlink(missing_ok=True)
+
+
+def commit_staged(tmp: Path | None, target: Path | None) -> None:
+    """Rename the staged file ``tmp`` onto ``target`` now (inside a :func:`staged_output` block), so that a
+    command can undo its other outputs when this last step fails; ``None`` does nothing."""
+    if tmp is None or target is None:
+        return
+    raise_if_interrupted()  # Ctrl-C swallowed by native code: the output is not complete
+    os.replace(tmp, target)
 
 
 def write_text_atomic(path: Path, text: str) -> Path:

@@ -2,9 +2,11 @@
 
 from __future__ import annotations
 
+import glob
 import json
 import os
 import shutil
+import socket
 import tempfile
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
@@ -76,6 +78,38 @@ def _move_in(stage: Path, out: Path) -> None:
         os.replace(p, out / p.name)
 
 
+def _stage_prefix(out: Path) -> str:
+    """Temporary folders of a run are ``.<out>.partial-<host>-<pid>-<random>``: whose they are is in the name."""
+    host = "".join(c if c.isalnum() else "_" for c in socket.gethostname())[:40] or "host"
+    return f".{out.name}.partial-{host}-"
+
+
+def _alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:  # another user's live process
+        return True
+    return True
+
+
+def remove_stale_stages(out: Path) -> list[Path]:
+    """Remove the temporary folders beside ``out`` that a killed run left (SIGKILL, power loss).
+
+    Only folders named by :func:`_stage_prefix` for this host whose process is gone are removed; a running
+    ``reproduce`` (or one on another machine sharing the folder) keeps its own. Returns what was removed.
+    """
+    prefix = _stage_prefix(out)
+    removed = []
+    for path in out.absolute().parent.glob(f"{glob.escape(prefix)}*"):
+        pid_text = path.name[len(prefix):].split("-", 1)[0]
+        if path.is_dir() and not path.is_symlink() and pid_text.isdigit() and not _alive(int(pid_text)):
+            shutil.rmtree(path, ignore_errors=True)
+            removed.append(path)
+    return removed
+
+
 def _run(out: Path, only: str | None, seed: int, reduced: bool, as_json: bool) -> dict[str, Any]:
     """Reproduce into a temporary folder beside ``out``; move the outputs in only when all are complete.
 
@@ -83,7 +117,11 @@ def _run(out: Path, only: str | None, seed: int, reduced: bool, as_json: bool) -
     of yours in ``out`` that are not outputs of this run stay.
     """
     check_output_dir(out, "--out")
-    stage = Path(tempfile.mkdtemp(dir=out.absolute().parent, prefix=f".{out.name}.partial-"))
+    removed = remove_stale_stages(out)
+    if removed:
+        typer.echo(f"aeroprim: removed {len(removed)} unfinished output folder(s) of an earlier run that was killed: "
+                   f"{', '.join(p.name for p in removed)}", err=True)
+    stage = Path(tempfile.mkdtemp(dir=out.absolute().parent, prefix=_stage_prefix(out) + f"{os.getpid()}-"))
     try:
         data, result, written = _compute(stage, out, only, seed, reduced)
         raise_if_interrupted()
