@@ -9,6 +9,7 @@ import pytest
 from typer.testing import CliRunner
 
 from aeroprim.cli import app
+from aeroprim.cli._schemas import check_json
 from aeroprim.library import open_library, read_tasks
 
 runner = CliRunner()
@@ -22,6 +23,7 @@ def test_build_then_rerun_then_coverage(tmp_path: Path) -> None:
     res = runner.invoke(app, args)
     assert res.exit_code == 0, res.output
     out = json.loads(res.stdout)
+    assert check_json("library build", out) == []  # the documented schema (cli/_schemas.py)
     assert out["n_goals"] == 4 and out["n_new"] == 4 and out["complete"] and out["workers"] == 1
     assert out["n_stored"] + out["n_failed"] == 4 and sum(out["failures"].values()) == out["n_failed"]
     assert set(out["stage_seconds"]) == {"mpc", "fit", "feasibility", "certificate", "write"}

@@ -8,6 +8,7 @@ from pathlib import Path
 from typer.testing import CliRunner
 
 from aeroprim.cli import app
+from aeroprim.cli._schemas import check_json
 
 runner = CliRunner()
 
@@ -18,6 +19,7 @@ def test_reproduce_only_json_writes_figures_results_and_report(tmp_path: Path) -
                               "--json"])
     assert res.exit_code == 0, res.output
     data = json.loads(res.stdout)
+    assert check_json("reproduce", data) == []  # the documented schema (cli/_schemas.py)
     assert list(data["figures"]) == ["fig4", "fig7"] and data["seed"] == 2 and data["reduced"] is True
     assert sorted(p.name for p in out.glob("*.png")) == ["fig4.png", "fig7.png"]
     assert data["outputs"]["figures"] == {k: str(out / f"{k}.png") for k in ("fig4", "fig7")}

@@ -12,6 +12,7 @@ from aeroprim.cli import app
 from aeroprim.cli._render import format_value
 
 runner = CliRunner()
+PX4 = Path(__file__).resolve().parents[2].parent / "shared" / "data" / "px4" / "sample_px4_events.ulg"
 
 
 @pytest.fixture(scope="module")
@@ -37,19 +38,60 @@ def _commands(m: dict[str, str]) -> list[tuple[list[str], tuple[str, ...]]]:
         (["combine", "a", "b", "--alpha", "0.5,0.5", "--name", "c", "--duration", "max", *lib],
          ("goal", " m", "duration", " s")),
         (["library", "show", "a", "--history", *lib], ("provenance", " m", "revisions of a")),
-        (["library", "list", *lib], ("duration",)),
+        (["library", "list", *lib], ("duration", " s", "created (UTC)")),
+        (["simulate", "uav2d"], ("final x", " m", " deg", "m/s", "deg/s")),
+        (["simulate", "uav2d", "a", *lib], ("primitive", " m", "final distance to goal")),
+        (["simulate", "helicopter"], (" deg", "rad/s", "n saturated")),
+        (["learn", "a", "--dry-run", "--updates", "3", *lib], ("initial cost", "dry run", "feasibility")),
+        (["certify", "a", *lib], ("rate", " 1/s", "contracting")),
+        (["certify", "dmp"], ("rate", " 1/s", "global")),
+        (["certify", "a", "--system", "uav2d", *lib], ("rate", " 1/s", "system")),
+        (["sequence", "a", "b", "--name", "s", *lib], ("junction times", " s", " m", " rad", "m/s^2")),
+        (["library", "coverage", *lib], ("reachable fraction",)),
+        (["library", "export", "a", str(Path(m["dir"]) / "x.npz"), *lib], ("sha256",)),
+        (["library", "import", str(Path(m["dir"]) / "x.npz"), "--name", "x", *lib], ("revision",)),
+        (["library", "remove", "x", *lib], ("removed x",)),
     ]
+
+
+@pytest.mark.skipif(not PX4.is_file(), reason="the PX4 sample log is in ../shared/data/px4/ (not in the repo)")
+def test_demos_commands_read_at_80_columns() -> None:
+    for argv, expected in ((["demos", "list", str(PX4)], ("samples", "Hz", "from s", " B", " s")),
+                           (["demos", "list", str(PX4), "--topic", "vehicle_local_position"], ("unit", " s")),
+                           (["demos", "segment", str(PX4), "--topic", "vehicle_local_position", "--field", "z"],
+                            ("peak at", " s", " m"))):
+        res = runner.invoke(app, argv, env={"COLUMNS": "80"})
+        assert res.exit_code == 0, (argv, res.output)
+        _check_80(argv, res.stdout, expected)
+    text = runner.invoke(app, ["demos", "list", str(PX4)], env={"COLUMNS": "80"}).stdout
+    assert "\u2026" not in text.split("topics")[1]  # no column of the topics table is cut short
+
+
+def _check_80(argv: list[str], text: str, expected: tuple[str, ...]) -> None:
+    assert "None" not in text, (argv, text)
+    assert max(len(line) for line in text.splitlines()) <= 80, (argv, text)
+    for fragment in expected:
+        assert fragment in text, (argv, fragment, text)
+
+
+def test_certify_gives_its_diagnosis_once(made: dict[str, str]) -> None:
+    res = runner.invoke(app, ["certify", "a", "--system", "uav2d", "--library", made["lib"]], env={"COLUMNS": "80"})
+    assert res.exit_code == 0, res.output
+    flat = " ".join(line.strip("│ ") for line in res.stdout.splitlines())
+    if "why not" in res.stdout:
+        assert flat.count("not contracting:") == 1, res.stdout
+    from aeroprim.cli._certify import _notes_without
+
+    why = "not contracting: mu >= 0 on t in [0, 1] s"
+    assert _notes_without(f"SDP metric, kappa 1000; {why}", why) == "SDP metric, kappa 1000"
+    assert _notes_without(why, why) is None and _notes_without("SDP", "") == "SDP"
 
 
 def test_each_command_reads_at_80_columns(made: dict[str, str]) -> None:
     for argv, expected in _commands(made):
-        res = runner.invoke(app, argv)
+        res = runner.invoke(app, argv, env={"COLUMNS": "80"})
         assert res.exit_code == 0, (argv, res.output)
-        text = res.stdout
-        assert "None" not in text, (argv, text)
-        assert max(len(line) for line in text.splitlines()) <= 80, (argv, text)
-        for fragment in expected:
-            assert fragment in text, (argv, fragment, text)
+        _check_80(argv, res.stdout, expected)
 
 
 def test_numbers_have_4_significant_digits_and_arrays_are_summarized() -> None:

@@ -47,8 +47,10 @@ def list_cmd(
     json_out: bool = _JSON,
 ) -> None:
     """List the topics of a ULog file: instances, fields, rates, time spans (s since log start), NaN counts."""
+    from rich import box
     from rich.table import Table
 
+    from aeroprim.cli._render import format_number
     from aeroprim.io import summarize_ulog
 
     summary = summarize_ulog(log)
@@ -79,23 +81,19 @@ def list_cmd(
             }
         )
         return
-    print_mapping(f"ULog {log}", head)
+    print_mapping(f"ULog {log}", head, units={"size": "B", "start_timestamp_us": "us (of the log's clock)"})
     if topic is None:
-        table = Table(title="topics (times in s since log start)")
-        table.add_column("topic", no_wrap=True)
-        for col in ("inst", "samples", "rate Hz", "t start", "t end", "fields", "NaN fields"):
-            table.add_column(col)
-        for t in topics:
-            table.add_row(
-                t.name,
-                str(t.instance),
-                str(t.n_samples),
-                f"{t.rate_hz:.4g}",
-                f"{t.t_start:.3f}",
-                f"{t.t_end:.3f}",
-                str(len(t.fields) + len(t.derived)),
-                str(len(t.nan_counts)),
-            )
+        table = Table(title="topics (times in s since log start; name #N: instance N)", box=box.SIMPLE_HEAD,
+                      pad_edge=False, collapse_padding=True)
+        rows = [(t.name + (f" #{t.instance}" if t.instance else ""), str(t.n_samples),
+                 format_number(t.rate_hz) if t.n_samples > 1 else "-", format_number(t.t_start),
+                 format_number(t.t_end), str(len(t.fields) + len(t.derived)), str(len(t.nan_counts)))
+                for t in topics]
+        table.add_column("topic", overflow="fold")  # long names wrap; the numbers never do
+        for col in ("samples", "Hz", "from s", "to s", "fields", "NaN"):
+            table.add_column(col, justify="right", no_wrap=True)
+        for row in rows:
+            table.add_row(*row)
         console.print(table)
         return
     for t in topics:
@@ -138,6 +136,7 @@ def segment_cmd(
     """
     from rich.table import Table
 
+    from aeroprim.cli._render import format_number
     from aeroprim.io import find_maneuvers, load_demonstration
 
     demo = load_demonstration(
@@ -177,10 +176,12 @@ def segment_cmd(
         emit_json(result)
         return
     table = Table(title=f"maneuvers in {field} ({demo.units[0] or 'no unit'}) of {path}")
-    for col in ("window", "duration s", "peak at s", "peak value", "rest"):
+    unit = f" {demo.units[0]}" if demo.units[0] else ""
+    for col in ("window (s)", "duration", "peak at", "peak value", "rest"):
         table.add_column(col)
     for s in segments:
-        table.add_row(s.window, f"{s.duration:.3f}", f"{s.peak_time:.3f}", f"{s.peak_value[0]:.4g}", f"{s.rest[0]:.4g}")
+        table.add_row(s.window, f"{format_number(s.duration)} s", f"{format_number(s.peak_time)} s",
+                      f"{format_number(s.peak_value[0])}{unit}", f"{format_number(s.rest[0])}{unit}")
     console.print(table)
     if not rows:
         console.print("no maneuver above the threshold" + ("" if threshold is None else f" {threshold:g}"))

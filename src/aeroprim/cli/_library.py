@@ -383,7 +383,17 @@ def sequence(
     if json_out:
         emit_json(result)
     else:
-        print_mapping(f"sequence {name}", result)
+        from aeroprim.cli._render import format_number
+
+        units = tuple(recs[0].dmp.units)
+        times = [float(v) for v in result["junction_times"]]
+        shown = dict(result)
+        for key, per in (("max_step_y", ""), ("max_step_yd", "/s"), ("max_step_ydd", "/s^2")):
+            # one value per junction: the largest change over the states, each in its own unit (+ per)
+            shown[key] = ", ".join(f"{format_number(v)} at {format_number(t)} s" for v, t in
+                                   zip(result[key], times, strict=True)) + f" ({', '.join(u + per for u in units)})" \
+                if times else "no junction"
+        print_mapping(f"sequence {name}", shown, state_units=units)
 
 
 def register(app: typer.Typer) -> None:

@@ -37,9 +37,10 @@ _MAX_CLI_STEPS = 1_000_000
 
 
 def _units(out: dict[str, Any], extra: dict[str, str]) -> dict[str, str]:
-    """Units of a simulation summary for people: ``*_deg`` in deg, ``*_x``, ``*_y`` and distances in m."""
+    """Units of a simulation summary for people: ``*_deg`` in deg, ``*_x``, ``*_y``, distances in m, ``*_dot`` rad/s."""
     units = {k: "deg" for k in out if k.endswith("_deg")}
     units.update({k: "m" for k in out if k.endswith(("_x", "_y")) or "distance" in k})
+    units.update({k: "rad/s" for k in out if k.endswith("_dot")})  # angular rates stay in SI
     return {**units, **extra}
 
 
