@@ -39,8 +39,11 @@ $(BENCH_STAMP): pyproject.toml requirements/constraints.txt requirements/bench.t
 	$(BENCH_VENV)/bin/python -m pip install --quiet -c requirements/constraints.txt -r requirements/bench.txt
 	touch $(BENCH_STAMP)
 
+# `make bench` (a few minutes on a quiet machine; FULL=1: the long sizes) saves its rows to $(BENCH_JSON);
+# `.venv-bench/bin/python -m benchmarks.table RUN1.json [RUN2.json]` prints the README's performance table.
+BENCH_JSON ?= $(OUT)/bench.json
 bench: $(BENCH_STAMP)
-	$(BENCH_VENV)/bin/python -m benchmarks
+	$(BENCH_VENV)/bin/python -m benchmarks $(if $(FULL),--full) --save $(BENCH_JSON)
 
 clean:
 	rm -rf $(VENV) $(BENCH_VENV) $(OUT) .mypy_cache .pytest_cache .ruff_cache .hypothesis

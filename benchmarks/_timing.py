@@ -2,9 +2,18 @@
 
 from __future__ import annotations
 
+import os
 import statistics
 import time
 from collections.abc import Callable
+
+#: Set by ``python -m benchmarks --full``: the long sizes instead of the quick defaults.
+FULL_ENV = "AEROPRIM_BENCH_FULL"
+
+
+def full() -> bool:
+    """Whether this run measures the full sizes (``--full``)."""
+    return os.environ.get(FULL_ENV) == "1"
 
 
 def median_seconds(fn: Callable[[], object], *, repeat: int = 21, min_time: float = 0.05) -> float:

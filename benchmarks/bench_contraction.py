@@ -13,6 +13,7 @@ import numpy as np
 from aeroprim.analysis import certify_closed_loop, certify_trajectory, find_metric, matrix_measure
 from aeroprim.control import Reference, UnicycleIOLGains, UnicycleIOLinearization
 from aeroprim.systems import get_system
+from benchmarks._record import record
 from benchmarks._timing import fmt_time, median_seconds
 
 
@@ -64,6 +65,7 @@ def main() -> None:
     print(f"{'case':<44}{'median':>12}")
     for name, sec, _ in rows:
         print(f"{name:<44}{fmt_time(sec):>12}")
+        record("", name, sec)
     print(
         f"speed-up constraint generation vs full SDP: {times['sdp-base'] / times['sdp']:.1f}x "
         f"(rates {find_metric(jacs).rate:.4f} vs {full_sdp().rate:.4f})"

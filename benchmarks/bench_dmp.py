@@ -24,6 +24,7 @@ import numpy as np
 
 from aeroprim.primitives import DMPParams, clear_operator_cache, fit_dmp, rollout_batch, rollout_buffer
 from benchmarks import _machine
+from benchmarks._record import record
 from benchmarks._timing import fmt_time, interleaved, summary
 
 N_SAMPLES, N_BASIS, DURATION, N_DIMS = 1000, 50, 1.0, 3
@@ -281,6 +282,7 @@ def main() -> None:
                 ref = summary(samples["aeroprim f32, out="])[0]
             ratio = "" if name.startswith("aeroprim") else f"{med / ref:.1f}x"
             print(f"  {name:<42s}{fmt_time(med):>11s}{spread:>7.0%}{ratio:>9s}")
+            record(title, name, med, note=ratio and f"{ratio} aeroprim's time")
             if title.startswith("batch of 1") and name.startswith("aeroprim f"):
                 n = int(title.split()[2].replace(",", ""))
                 rates[f"{n:,} {name[9:]}"] = n / med
@@ -296,6 +298,8 @@ def main() -> None:
         dtype = "float32" if "f32" in key else "float64"
         limit = mach.rollouts_limit(N_SAMPLES, N_DIMS, N_BASIS, dtype, reused="out=" in key)
         print(f"  {key:<24s}{rate:>12,.0f}/s  limit {limit:>10,.0f}/s  achieved/limit {rate / limit:5.2f}")
+        record("batched positions against the machine's limit", key, rate, "rollouts/s",
+               note=f"{rate / limit:.2f} of the limit")
     print(f"float32 against float64 (1,000 rollouts): max |error| / max |y| = {_float32_error(t, y):.1e}")
 
 

@@ -16,6 +16,7 @@ from scipy.optimize import linprog
 
 from aeroprim.library import Library, open_library, synthesize
 from aeroprim.primitives import DMP, DMPParams, combine_parallel
+from benchmarks._record import record
 from benchmarks._timing import fmt_time, median_seconds
 
 N_PRIMITIVES = 1000
@@ -104,6 +105,7 @@ def main() -> None:
     print(f"{'case':<50}{'median':>12}")
     for name, sec, _ in rows:
         print(f"{name:<50}{fmt_time(sec):>12}")
+        record("", name, sec)
     print(f"speed-up vs loading everything: {times['naive'] / times['synth-one duration']:.0f}x")
     for key in ("synth-one duration", "cold-one duration", "synth-retimed", "cold-retimed"):
         ok = "met" if times[key] < 0.01 else "MISSED"

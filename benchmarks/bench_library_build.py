@@ -11,7 +11,9 @@
 3. Synthesis quality against density: for 100 held-out goals, the synthesized maneuver's end-point error and
    its distance to an MPC demonstration flown directly to that goal, for libraries of 100 and 1,000 goals.
 
-``AEROPRIM_BENCH_GOALS=n`` builds an n-goal grid instead of 1,000 (a quick look; not the reported number).
+By default (``make bench``) the build has 100 goals, the quality comparison 20 held-out goals and libraries of 27
+and 100; ``python -m benchmarks --full`` measures the reported sizes (1,000 goals; 100 held out; 100 and 1,000).
+``AEROPRIM_BENCH_GOALS=n`` builds an n-goal grid instead.
 """
 
 from __future__ import annotations
@@ -29,7 +31,8 @@ from aeroprim.library import BuildSettings, build_library, open_library, synthes
 from aeroprim.library._build_store import write_batch
 from aeroprim.library._codec import encode_array, encode_json
 from aeroprim.primitives import DMP, DMPParams, dmp_to_record
-from benchmarks._timing import fmt_time, median_seconds
+from benchmarks._record import record
+from benchmarks._timing import fmt_time, full, median_seconds
 
 STATES = ("x", "y", "beta")
 LOW, HIGH = np.array([-1.5, -1.5, -np.pi]), np.array([1.5, 1.5, np.pi])
@@ -147,9 +150,10 @@ def _quality(tmp: Path, big: Path) -> dict[str, Any]:
     from aeroprim.control.mpc import stabilize, stabilize_preset
 
     rng = np.random.default_rng(7)
-    held_out = rng.uniform(0.8 * LOW, 0.8 * HIGH, size=(N_HELD_OUT, 3))
+    n_held_out, n_small = (N_HELD_OUT, N_SMALL) if full() else (20, 27)  # --full: the reported sizes
+    held_out = rng.uniform(0.8 * LOW, 0.8 * HIGH, size=(n_held_out, 3))
     small = tmp / "small.sqlite"
-    build_library(_grid(N_SMALL), settings=BuildSettings(certify=True), library=small)
+    build_library(_grid(n_small), settings=BuildSettings(certify=True), library=small)
     mpc = stabilize_preset("default")
     direct = [stabilize(np.zeros(3), g, mpc) for g in held_out]
     out: dict[str, Any] = {}
@@ -172,11 +176,12 @@ def _quality(tmp: Path, big: Path) -> dict[str, Any]:
                     "heading": np.percentile(head, [50, 90, 100]),
                     "dist": np.percentile(dist, [50, 90, 100])}
     out["mpc_reached"] = sum(r.reached for r in direct)
+    out["held_out"] = held_out
     return out
 
 
 def main() -> None:
-    n_goals = int(os.environ.get("AEROPRIM_BENCH_GOALS", "1000"))
+    n_goals = int(os.environ.get("AEROPRIM_BENCH_GOALS", "1000" if full() else "100"))
     with tempfile.TemporaryDirectory() as tmp_name:
         tmp = Path(tmp_name)
         b = _build_speedup(tmp, n_goals)
@@ -190,6 +195,8 @@ def main() -> None:
         print(f"2 workers: {t2:7.1f} s, {b['n'] / t2:.2f} tasks/s")
         ok = "met" if t1 / t2 >= 1.8 else "MISSED"
         print(f"speed-up 2 vs 1 worker: {t1 / t2:.2f}x (target >= 1.8x -> {ok})")
+        record(f"build of {b['n']} goals", "1 worker", t1, note=f"{b['n'] / t1:.2f} tasks/s")
+        record(f"build of {b['n']} goals", "2 workers", t2, note=f"{t1 / t2:.2f}x faster")
         for w in (1, 2):
             parts = ", ".join(f"{k} {v:.1f} s" for k, v in b["stages"][w].items())
             print(f"where the time goes, {w} worker(s) (summed over tasks): {parts}")
@@ -202,16 +209,21 @@ def main() -> None:
         scaling = _synthesis_scaling(tmp)
         for n, plain, roll, cold, op in scaling:
             print(f"{n:>10} {fmt_time(plain):>12} {fmt_time(roll):>12} {fmt_time(cold):>13} {fmt_time(op):>10}")
+            record(f"library of {n:,}", "synthesize + rollout", roll)
+            record(f"library of {n:,}", "open", op)
         ok = "met" if scaling[-1][1] < 0.01 else "MISSED"
         print(f"target: synthesis under 10 ms at 10^5 -> {ok}")
         print()
         q = _quality(tmp, b["library"])
-        print(f"synthesis quality, 100 held-out goals uniform in 80 % of the box (MPC reached {q['mpc_reached']}):")
+        print(f"synthesis quality, {len(q['held_out'])} held-out goals uniform in 80 % of the box "
+              f"(MPC reached {q['mpc_reached']}):")
         print("(median / 90th percentile / max; end: position and heading at the maneuver's end vs the goal;")
         print(" path: mean (x, y) distance to the MPC flown directly, at equal fractions of the two durations)")
         for tag in ("small", "large"):
             r = q[tag]
             e, h, d = (" / ".join(f"{v:.3g}" for v in r[k]) for k in ("end", "heading", "dist"))
+            record(f"quality, library of {r['n_primitives']}", "end position error, median", r["end"][0], "m")
+            record(f"quality, library of {r['n_primitives']}", "path distance to the MPC, median", r["dist"][0], "m")
             print(f"library of {r['n_primitives']} primitives: outside the hull {r['outside']}; end position {e} m; "
                   f"end heading {h} rad; path distance {d} m")
 

@@ -18,6 +18,7 @@ from aeroprim._threads import n_cores
 from aeroprim.learning import Eq47Cost, PI2Settings, learn
 from aeroprim.primitives import DMP, DMPParams, rollout_batch, rollout_buffer, rollout_operator
 from benchmarks._load import background_load
+from benchmarks._record import record
 from benchmarks._timing import fmt_time, per_call, summary
 
 ROUNDS = 5
@@ -92,6 +93,8 @@ def main() -> None:
         if not name.startswith("[main"):
             worst = max(worst, ratio)
         print(f"{name:<46s}{fmt_time(q):>10s}{fmt_time(lo):>10s}{ratio:>7.2f}x")
+        record("quiet", name, q)
+        record("one core busy", name, lo, note=f"{ratio:.2f}x quiet")
     print(f"worst aeroprim ratio loaded/quiet: {worst:.2f}x (target <= 1.5x) -> {'met' if worst <= 1.5 else 'MISSED'}")
 
 

@@ -21,6 +21,7 @@ import numpy as np
 
 from aeroprim.control.mpc import MPCSettings, MultipleShootingMPC
 from aeroprim.control.mpc._plant import Plant
+from benchmarks._record import record
 from benchmarks._timing import fmt_time
 
 GOAL = np.array([1.5, 1.5, 0.0])
@@ -164,6 +165,10 @@ def main() -> None:
     rows.append(("build (NLP + solver)", fmt_time(float(ours["build"])), b_other, ""))  # type: ignore[arg-type]
     for label, mine, other, ratio in rows:
         print(f"{label:32s}{mine:>14s}{other:>14s}{ratio:>18s}")
+    for key in ("solve", "step"):
+        record("aeroprim", f"{key} time per sample, median", float(np.median(np.asarray(ours[key]))))
+        if theirs is not None:
+            record("do-mpc", f"{key} time per sample, median", float(np.median(np.asarray(theirs[key]))))
     if theirs is None:
         print("do-mpc not installed (make .venv-bench/.installed); aeroprim only")
 

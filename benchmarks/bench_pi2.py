@@ -20,6 +20,7 @@ from collections.abc import Callable
 
 import numpy as np
 
+from benchmarks._record import record
 from benchmarks._timing import fmt_time, interleaved, summary
 
 DT = 0.05
@@ -136,6 +137,7 @@ def main() -> None:
         for name, sm in samples.items():
             med, spread = summary(sm)
             print(f"  {name:<56} {fmt_time(med):>10} {spread:>6.0%} {med / base:>6.1f}x  {notes.get(name, '')}")
+            record(title, name, med, note=f"{med / base:.1f}x" if med != base else "")
 
 
 if __name__ == "__main__":

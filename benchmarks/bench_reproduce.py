@@ -15,8 +15,10 @@ from pathlib import Path
 
 from aeroprim.experiments import FIGURE_KEYS, reproduce
 from aeroprim.plotting import save_figures, write_report
-from benchmarks._timing import fmt_time
+from benchmarks._record import record
+from benchmarks._timing import fmt_time, full
 
+#: Runs measured with ``--full`` (the default, ``make bench``: one run, which includes the imports).
 REPEAT = 3
 
 
@@ -32,7 +34,7 @@ def _once(out: Path) -> tuple[float, float, dict[str, float]]:
 
 def main() -> None:
     runs = []
-    for _ in range(REPEAT):
+    for _ in range(REPEAT if full() else 1):
         with tempfile.TemporaryDirectory() as tmp:
             runs.append(_once(Path(tmp)))
     compute = [r[0] for r in runs]
@@ -48,7 +50,9 @@ def main() -> None:
               f"{fmt_time(seconds[0]):>12}")
     rest = [c - sum(r[2].values()) for c, r in zip(compute, runs, strict=True)]
     print(f"{'  certificates, tube, library':<34}{fmt_time(statistics.median(rest)):>12}{fmt_time(rest[0]):>12}")
-    print(f"({REPEAT} runs in one process)")
+    print(f"({len(runs)} run(s) in one process)")
+    record("", "pipeline (compute)", statistics.median(compute))
+    record("", "total (compute + drawing)", statistics.median(total))
 
 
 if __name__ == "__main__":

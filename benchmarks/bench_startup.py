@@ -17,6 +17,8 @@ import sys
 import time
 from pathlib import Path
 
+from benchmarks._record import record
+
 _ROOT = Path(__file__).resolve().parent.parent
 _CASES = [
     ["--help"],
@@ -56,6 +58,8 @@ def main() -> None:
     for args in [["--version"], *_CASES]:
         wall, cpu, heavy = _time(args)
         print(f"{'aeroprim ' + ' '.join(args):<38} {wall:>6.3f}s {cpu:>6.3f}s  {heavy}")
+        record("wall", "aeroprim " + " ".join(args), wall)
+        record("CPU", "aeroprim " + " ".join(args), cpu)
 
 
 if __name__ == "__main__":

@@ -20,6 +20,7 @@ from aeroprim._errors import AeroprimError
 from aeroprim.analysis import certify_closed_loop, linearization_tube, reachable_tube, validate_tube
 from aeroprim.control import Reference, UnicycleIOLGains, UnicycleIOLinearization
 from aeroprim.systems import get_system
+from benchmarks._record import record
 
 
 def _setup():
@@ -53,6 +54,8 @@ def main() -> None:
             samples = n if name.startswith("linearization") else min(n, 10_000)
             check = validate_tube(tube, field.f, n_trajectories=samples, rng=1, integrator="rk38")
             finite = check.tightness[1:][np.isfinite(check.tightness[1:])]
+            record(f"half-width {half:.0e}", name, time.perf_counter() - start,
+                   note=f"{check.n_outside} of {check.n_trajectories} outside")
             print(f"{name:<28}{half:>8.0e}{check.n_trajectories:>10}{check.n_outside:>9}"
                   f"{check.median_tightness:>9.3f}{float(np.max(finite)):>9.3f}{time.perf_counter() - start:>9.1f}",
                   flush=True)
