@@ -44,8 +44,8 @@ SCHEMAS: dict[str, dict[str, str]] = {
         "units": "string[]", "start": "number[]", "goal": "number[]", "intended_goal": "number[]|null",
         "end_point_miss": "number|null", "fit": "string", "rmse": "number[]", "max_error": "number[]",
         "relative_rmse": "number[]", "error_of": "string", "demo_start_velocity": "number[]|null",
-        "forcing_rmse": "number[]|null", **_FEAS, "defects": "integer", "repairs": "object[]|array",
-        "out": "string|null",
+        "forcing_rmse": "number[]|null", "fit_limits": "object|null", **_FEAS, "defects": "integer",
+        "repairs": "object[]|array", "out": "string|null",
     },
     "rollout": {
         "n_steps": "integer", "t_end": "number", "start": "number[]", "final": "number[]", "goal": "number[]",
@@ -54,7 +54,8 @@ SCHEMAS: dict[str, dict[str, str]] = {
     "learn": {
         "name": "string", "from_revision": "integer", "revision": "integer", "stored": "boolean", "reason": "string",
         "cost": "string", "seed": "integer", "n_updates": "integer", "n_rollouts": "integer", "n_reuse": "integer",
-        "initial_cost": "number", "final_cost": "number", "costs": "number[]|array", "noise_first": "number[]|null",
+        "initial_cost": "number", "final_cost": "number", "chosen_update": "integer", "chosen_cost": "number|null",
+        "costs": "number[]|array", "noise_first": "number[]|null",
         "noise_last": "number[]|null", "skipped_updates": "integer[]|array", **_FEAS, "initial_feasibility": "object",
     },
     "certify": {**_CERT, "margin": "number", "target": "string", "why_not": "string", "stored_revision?": "integer"},
