@@ -19,7 +19,7 @@ from __future__ import annotations
 import logging
 from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import Any, Literal
+from typing import TYPE_CHECKING, Any, Literal
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -28,6 +28,9 @@ from aeroprim._checks import check_array, check_choice, check_int, check_positiv
 from aeroprim._errors import ShapeError
 from aeroprim.primitives import DMP, FORMULATIONS, DMPParams, Rollout, combine_parallel, fit_dmp, rollout_feasibility
 from aeroprim.systems import Feasibility
+
+if TYPE_CHECKING:  # at run time imported only when tracking is asked for
+    from aeroprim.experiments._figure6_figure9_mpc import Figure9Result
 
 __all__ = ["Figure8Result", "figure8_combination"]
 
@@ -71,7 +74,7 @@ class Figure8Result:
         Of the primitives' rollouts and of the combination, in that order, against the uav2d's limits.
     provenance : tuple of dict
         Per primitive: how its demonstration was made (the MPC setup and outcome, or the synthetic path).
-    tracking : object or None
+    tracking : Figure9Result or None
         The combined rollout tracked by MPC (:class:`aeroprim.experiments.Figure9Result`) when asked for.
     """
 
@@ -90,7 +93,7 @@ class Figure8Result:
     imitation_rmse: FloatArray
     feasibility: tuple[Feasibility, ...]
     provenance: tuple[dict[str, Any], ...]
-    tracking: Any = None
+    tracking: Figure9Result | None = None
 
     def summary(self) -> dict[str, Any]:
         """The numbers of Figure 8 as plain data."""
