@@ -129,6 +129,16 @@ SCHEMAS: dict[str, dict[str, str]] = {
         "n_stored": "integer", "n_failed": "integer", "failures": "object", "n_samples": "integer",
         "reachable_fraction": "number", "plot": "string|null",
     },
+    "plan": {
+        "system": "string", "world": "string", "certified": "boolean", "clearance_m": "number", "margin_m": "number",
+        "tube_radius_m": "number|null", "tube_horizon_s": "number|null", "terminal_radius_m": "number|null",
+        "tightest_at_m": "number[]|array", "tightest_time_s": "number|null", "duration_s": "number",
+        "route_length_m": "number", "route_waypoints": "number[][]|array", "pieces": "integer",
+        "extrapolated_pieces": "integer", "primitives": "string[]|array", "refine_updates": "integer",
+        "planning_seconds": "object", "wind_m_s": "number", "start": "array", "goal": "number[]",
+        "flights?": "integer", "flights_outside_tube?": "integer", "flights_touching_obstacles?": "integer",
+        "flown_clearance_min_m?": "number", "plot?": "string",
+    },
     "reproduce": {
         "schema": "integer", "aeroprim_version": "string", "paper": "string", "seed": "integer", "reduced": "boolean",
         "settings": "object", "figures": "object", "agreement": "object[]", "n_agree": "integer",
