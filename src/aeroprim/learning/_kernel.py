@@ -1,4 +1,4 @@
-"""One PI^2 update fused into a few matrix products (the same arithmetic as :mod:`aeroprim.learning._pi2`).
+"""One PI^2 update fused into a few matrix products (the arithmetic of :mod:`aeroprim.learning._pi2`, its oracle).
 
 Everything that depends only on the grid and the basis (``g``, ``g^T g``, the time weights, the step weights) is
 computed once; an update then costs a projection ``eps g^T``, two reductions and a product with ``W * g``.
@@ -12,7 +12,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-from aeroprim.learning._pi2 import cost_to_go, probabilities, time_weights
+from aeroprim.learning._pi2 import cost_to_go, gram, probabilities, projections, time_weights
 
 __all__ = ["UpdateKernel", "robust_cost_to_go"]
 
@@ -71,15 +71,13 @@ class UpdateKernel:
     def build(cls, g: FloatArray, activations: FloatArray, step_weights: FloatArray, control_weight: float,
               h: float, time_weighting: bool = True) -> UpdateKernel:
         """From the basis vectors (n, B), the raw activations (n, B) and the step weights (n,)."""
-        gg = np.einsum("nb,nb->n", g, g)
-        gg = gg + 1e-10 * max(float(gg.max(initial=0.0)), 1e-300)
+        gg = gram(g)
         wg = time_weights(activations, time_weighting) * g
         return cls(g=g, gg=gg, wg=wg, step_weights=step_weights, control_weight=float(control_weight), h=float(h))
 
     def project(self, eps: FloatArray) -> FloatArray:
         """``g_i^T eps_kd`` for every rollout, dimension and step: shape (K, D, n) from eps (K, D, B)."""
-        k, d, b = eps.shape
-        return np.asarray((eps.reshape(k * d, b) @ self.g.T).reshape(k, d, -1))
+        return projections(eps, self.g)
 
     def cost_to_go(self, theta: FloatArray, g_eps: FloatArray, running: FloatArray,
                    terminal: FloatArray) -> tuple[FloatArray, FloatArray]:

@@ -1,5 +1,10 @@
 """The arithmetic of one PI^2 update (Theodorou, Buchli & Schaal 2010; the paper's eqs. 19-24), vectorized.
 
+These functions state the equations one by one; :func:`~aeroprim.learning.learn` runs the fused
+:class:`~aeroprim.learning._kernel.UpdateKernel`, and ``tests/learning/test_pi2_kernel.py`` replays ``learn`` with
+the functions here as its oracle. :func:`probabilities` (robust to non-finite costs), :func:`time_weights`,
+:func:`gram` and :func:`projections` are shared by both: one implementation each.
+
 With exploration ``eps_k`` (constant over a rollout, as in Schaal's reference code) and the basis vector ``g_i``
 (eq. 20's ``g_t``: normalized activations times the gate) at step ``i``:
 
@@ -18,7 +23,7 @@ from numpy.typing import NDArray
 from aeroprim._checks import check_array, check_positive
 from aeroprim._errors import ShapeError
 
-__all__ = ["control_costs", "cost_to_go", "pi2_update", "probabilities", "time_weights"]
+__all__ = ["control_costs", "cost_to_go", "gram", "pi2_update", "probabilities", "projections", "time_weights"]
 
 FloatArray = NDArray[np.float64]
 
@@ -93,8 +98,8 @@ def control_costs(theta: FloatArray, eps: FloatArray, g: FloatArray, weight: flo
     k = eps.shape[0]
     if weight == 0.0:
         return np.zeros((k, g.shape[0]))
-    gg = _gram(g)
-    g_eps = _projections(eps, g)  # (K, D, n)
+    gg = gram(g)
+    g_eps = projections(eps, g)  # (K, D, n)
     g_theta = theta @ g.T  # (D, n)
     quad = (theta * theta).sum() + (2.0 * g_theta[None] * g_eps + g_eps * g_eps).sum(axis=1) / gg[None, :]
     return np.asarray(0.5 * weight * quad * step_weights[None, :])
@@ -143,16 +148,18 @@ def pi2_update(eps: FloatArray, p: FloatArray, g: FloatArray, weights: FloatArra
     if p.shape != (k, g.shape[0]) or g.shape[1] != b or weights.shape != g.shape:
         raise ShapeError(f"eps, p, g, weights: expected (K, D, B), (K, n), (n, B), (n, B), got {eps.shape}, "
                          f"{p.shape}, {g.shape}, {weights.shape}")
-    g_eps = _projections(eps, g)  # (K, D, n)
-    a = np.einsum("kn,kdn->dn", p, g_eps) / _gram(g)[None, :]  # (D, n): sum_k P g^T eps / g^T g
+    g_eps = projections(eps, g)  # (K, D, n)
+    a = np.einsum("kn,kdn->dn", p, g_eps) / gram(g)[None, :]  # (D, n): sum_k P g^T eps / g^T g
     return np.asarray(a @ (weights * g))
 
 
-def _gram(g: FloatArray) -> FloatArray:
+def gram(g: FloatArray) -> FloatArray:
+    """``g_i^T g_i`` per step (n,) from the basis vectors (n, B), with a 1e-10 relative floor (no 0 / 0)."""
     gg = np.einsum("nb,nb->n", g, g)
     return np.asarray(gg + 1e-10 * max(float(gg.max(initial=0.0)), 1e-300))
 
 
-def _projections(eps: FloatArray, g: FloatArray) -> FloatArray:
+def projections(eps: FloatArray, g: FloatArray) -> FloatArray:
+    """``g_i^T eps_kd`` for every rollout, dimension and step: shape (K, D, n) from eps (K, D, B) and g (n, B)."""
     k, d, b = eps.shape
     return np.asarray((eps.reshape(k * d, b) @ g.T).reshape(k, d, g.shape[0]))

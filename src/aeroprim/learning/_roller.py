@@ -1,8 +1,9 @@
 """Fused batched rollouts for learning: positions, velocities and accelerations of K weight sets in one product.
 
-The DMP's rollout operator (:func:`aeroprim.primitives.rollout_operator`) gives ``y`` and ``z`` as linear maps of the
-scaled weights plus a free response. Folding the derivative formulas of either formulation into those maps once
-leaves one matrix product and one addition per batch, the whole cost of a PI^2 rollout set.
+The DMP's rollout operator (:func:`aeroprim.primitives.rollout_operator`, the package's one rollout engine) gives
+``y``, ``yd`` and ``ydd`` of either formulation as affine maps of the scaled weights
+(:meth:`~aeroprim.primitives.RolloutOperator.weight_response`). This module only lays them out for PI^2: one
+matrix product and one addition per batch, with the projections on the basis vectors in the same product.
 """
 
 from __future__ import annotations
@@ -15,7 +16,7 @@ from numpy.typing import NDArray
 from aeroprim._checks import check_positive
 from aeroprim._errors import ShapeError
 from aeroprim.learning._costs import Trajectories
-from aeroprim.primitives import DMP, basis_centres, rollout_operator
+from aeroprim.primitives import DMP, gaussian_activations, rollout_operator
 
 __all__ = ["LinearRoller"]
 
@@ -65,26 +66,8 @@ class LinearRoller:
         tau = dmp.duration
         n = round(tau / dt) + 1
         op = rollout_operator(tau, dmp.params, dt=dt, n_steps=n)
-        p = dmp.params
-        az, bz = p.alpha_z, p.beta
-        gy, gz, v = op.gain[:, 0, :], op.gain[:, 1, :], op.feats.values
-        g, y0 = np.asarray(dmp.goal), np.asarray(dmp.start)
-        free_y = op.free[:, 0, 0, None] * (y0 - g)[None, :] + g[None, :]  # (n, D), z0 = 0
-        free_z = op.free[:, 1, 0, None] * (y0 - g)[None, :]
-        if p.formulation == "ijspeert2013":  # yd = z / tau, ydd = (az (bz (g - y) - z) + f) / tau^2
-            m_yd = gz / tau
-            m_ydd = (-az * bz * gy - az * gz + v) / tau**2
-        else:  # yd = (z + f) / tau, ydd = (az (bz (g - y) - z) / tau + f') / tau
-            assert op.feats.rates is not None
-            m_yd = (gz + v) / tau
-            m_ydd = ((-az * bz * gy - az * gz) / tau + op.feats.rates) / tau
-        o_yd = free_z / tau  # the free response has no forcing in either formulation
-        o_ydd = az * (bz * (g[None, :] - free_y) - free_z) / tau**2
-        maps = np.ascontiguousarray(np.concatenate([gy, m_yd, m_ydd], axis=0).T)  # (B, 3 n)
-        offset = np.ascontiguousarray(np.stack([free_y, o_yd, o_ydd]).transpose(2, 0, 1))  # (D, 3, n)
-        c, h = basis_centres(p)
-        d = op.feats.phase[:, None] - c[None, :]
-        psi = np.exp(-h[None, :] * d * d)
+        maps, offset = op.weight_response(np.asarray(dmp.start), np.asarray(dmp.goal))  # (B, 3 n), (D, 3, n)
+        psi = gaussian_activations(op.feats.phase, dmp.params)
         quad = np.zeros(n)
         if n > 1:
             quad[:-1] += 0.5 * dt
@@ -141,7 +124,10 @@ class LinearRoller:
         """
         n = self.t.size
         k, d, _ = weights.shape
-        out = np.matmul(weights.transpose(1, 0, 2), self.extended)  # (D, K, 4 n)
+        # One weight set goes through the same (gemm) product as a batch: numpy multiplies a single row by
+        # gemv, which rounds differently, and the noiseless learning curve would then depend on the batch size.
+        rows = weights if k > 1 else np.concatenate([weights, weights])
+        out = np.matmul(rows.transpose(1, 0, 2), self.extended)[:, :k]  # (D, K, 4 n)
         traj = out[:, :, :3 * n].reshape(d, k, 3, n)
         traj += self.offset[:, None]
         y = traj.transpose(2, 1, 3, 0)  # (3, K, n, D), a view

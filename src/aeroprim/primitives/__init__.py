@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from aeroprim.primitives._alpha import AlphaResult, optimize_alpha, terminal_cost, waypoint_cost
-from aeroprim.primitives._basis import Features, basis_centres, features, normalized_basis, phase
+from aeroprim.primitives._basis import Features, basis_centres, features, gaussian_activations, normalized_basis, phase
 from aeroprim.primitives._combine import check_compatible, combine_parallel, common_duration
 from aeroprim.primitives._dmp import DMP
 from aeroprim.primitives._feasibility import primitive_feasibility, rollout_feasibility
@@ -42,6 +42,7 @@ __all__ = [
     "dmp_to_record",
     "features",
     "fit_dmp",
+    "gaussian_activations",
     "integrate_reference",
     "iter_rollouts",
     "load_dmp",

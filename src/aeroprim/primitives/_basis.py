@@ -7,14 +7,14 @@ The phase of either formulation is an explicit function of ``t / tau``, so the f
 from __future__ import annotations
 
 from dataclasses import dataclass
-from functools import lru_cache
 
 import numpy as np
 from numpy.typing import NDArray
 
+from aeroprim.primitives._cache import ByteLRU
 from aeroprim.primitives._params import DMPParams
 
-__all__ = ["Features", "basis_centres", "features", "normalized_basis", "phase"]
+__all__ = ["Features", "basis_centres", "features", "gaussian_activations", "normalized_basis", "phase"]
 
 FloatArray = NDArray[np.float64]
 
@@ -63,14 +63,20 @@ def _phase_rate(t: FloatArray, tau: float, params: DMPParams) -> tuple[FloatArra
     return dx, dv
 
 
-@lru_cache(maxsize=256)
+_centres_cache: ByteLRU[tuple[FloatArray, FloatArray]] = ByteLRU(16 * 2**20, 256, lambda v: v[0].nbytes + v[1].nbytes)
+
+
 def basis_centres(params: DMPParams) -> tuple[FloatArray, FloatArray]:
-    """Centres ``c_i`` (in phase) spaced evenly in time over ``[0, tau]``, and widths ``h_i``.
+    """Centres ``c_i`` (in phase) spaced evenly in time over ``[0, tau]``, and widths ``h_i`` (cached, read-only).
 
     Returns
     -------
     centres, widths : ndarray, shape (n_basis,)
     """
+    return _centres_cache.get(params, lambda: _centres(params))
+
+
+def _centres(params: DMPParams) -> tuple[FloatArray, FloatArray]:
     n = params.n_basis
     times = np.linspace(0.0, 1.0, n) if n > 1 else np.array([0.5])
     c, _ = phase(times, 1.0, params)
@@ -101,6 +107,16 @@ class Features:
     basis: FloatArray
     values: FloatArray
     rates: FloatArray | None
+
+
+def gaussian_activations(x: FloatArray, params: DMPParams) -> FloatArray:
+    """Raw activations ``psi_i(x) = exp(-h_i (x - c_i)^2)`` at phase values ``x`` (shape (n,)) -> (n, n_basis).
+
+    Not normalized (PI^2's time weights, eq. 23, use these); :func:`normalized_basis` gives the partition of unity.
+    """
+    c, h = basis_centres(params)
+    d = np.asarray(x, dtype=np.float64).reshape(-1)[:, None] - c[None, :]
+    return np.asarray(np.exp(-h[None, :] * d * d))
 
 
 def normalized_basis(x: FloatArray, params: DMPParams) -> FloatArray:

@@ -81,6 +81,34 @@ class RolloutOperator:
         """``stacked`` in float64 or float32 (the float32 copy is made once per operator)."""
         return self._stacked32 if np.dtype(dtype) == np.float32 else self.stacked
 
+    def weight_response(self, start: FloatArray, goal: FloatArray, *,
+                        n_outputs: int = 3) -> tuple[FloatArray, FloatArray]:
+        """The rollout as an affine map of the scaled weights, for one start and goal (at rest).
+
+        ``out[d] = (s_d w_d) @ maps + offset[d]`` gives, per dimension ``d``, the first ``n_outputs`` of
+        ``y``, ``yd``, ``ydd``, ``f`` stacked (shape (n_outputs, n) after a reshape): the rows of :attr:`stacked`,
+        so every caller rolls out with the same formulas.
+
+        Parameters
+        ----------
+        start, goal : ndarray, shape (D,)
+        n_outputs : int
+            1 to 4.
+
+        Returns
+        -------
+        maps : ndarray, shape (n_basis, n_outputs n)
+            Response to a unit scaled weight of each basis function.
+        offset : ndarray, shape (D, n_outputs, n)
+            Response with all weights zero (the spring-damper's free motion towards the goal).
+        """
+        n, b = self.t.size, self.params.n_basis
+        rows = self.stacked[: n_outputs * n]
+        g = np.asarray(goal, dtype=np.float64)
+        cols = np.stack([np.asarray(start, dtype=np.float64) - g, np.zeros_like(g), g])  # [y0 - g, z0, g], (3, D)
+        offset = (rows[:, b:] @ cols).T.reshape(g.size, n_outputs, n)
+        return np.ascontiguousarray(rows[:, :b].T), np.ascontiguousarray(offset)
+
     @property
     def nbytes(self) -> int:
         """Bytes held by the operator's arrays (a float32 copy of ``stacked`` counted whether made or not)."""
