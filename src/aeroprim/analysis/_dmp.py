@@ -32,7 +32,7 @@ common metric ``M`` give a combination certified in ``M`` with the minimum of th
 from __future__ import annotations
 
 from collections.abc import Sequence
-from typing import Any
+from dataclasses import replace
 
 import numpy as np
 import scipy.linalg
@@ -43,6 +43,7 @@ from aeroprim._errors import IncompatibleError, ValidationError
 from aeroprim.analysis._certificate import ContractionCertificate
 from aeroprim.analysis._certify import certify_linear, finalize
 from aeroprim.analysis._measures import matrix_measure
+from aeroprim.primitives import DMP, DMPParams, system_matrix
 
 __all__ = ["certify_dmp", "combine_certificates", "dmp_chain_transform", "dmp_jacobian", "dmp_phase_rate"]
 
@@ -62,10 +63,9 @@ def dmp_jacobian(alpha_z: float = 25.0, beta_z: float | None = None, tau: float 
     tau : float
         Duration, s.
     """
-    a = check_positive(alpha_z, "alpha_z")
-    b = a / 4.0 if beta_z is None else check_positive(beta_z, "beta_z")
-    t = check_positive(tau, "tau")
-    return np.array([[0.0, 1.0 / t], [-a * b / t, -a / t]])
+    params = DMPParams(alpha_z=check_positive(alpha_z, "alpha_z"),
+                       beta_z=None if beta_z is None else check_positive(beta_z, "beta_z"))
+    return system_matrix(check_positive(tau, "tau"), params)
 
 
 def dmp_phase_rate(alpha_x: float, tau: float = 1.0, formulation: str = "ijspeert2013") -> float:
@@ -127,8 +127,27 @@ def dmp_chain_transform(
     return theta, d / c, float(limit)
 
 
+def _resolve(
+    dmp: DMP | DMPParams | None, alpha_z: float | None, beta_z: float | None, tau: float | None,
+    n_dims: int | None,
+) -> tuple[DMPParams, float, int, tuple[str, ...]]:
+    """Gains, duration, dimensions and state names from ``dmp`` and the keywords (which override)."""
+    if dmp is not None and not isinstance(dmp, (DMP, DMPParams)):
+        raise ValidationError(f"dmp: expected a DMP, DMPParams or None, got {type(dmp).__name__}")
+    params = dmp.params if isinstance(dmp, DMP) else (dmp if dmp is not None else DMPParams())
+    if alpha_z is not None:
+        params = replace(params, alpha_z=check_positive(alpha_z, "alpha_z"))
+    if beta_z is not None:
+        params = replace(params, beta_z=check_positive(beta_z, "beta_z"))
+    tt = check_positive(tau, "tau") if tau is not None else (dmp.duration if isinstance(dmp, DMP) else 1.0)
+    nd = check_int(n_dims if n_dims is not None else (dmp.n_dims if isinstance(dmp, DMP) else 1), "n_dims",
+                   minimum=1)
+    names = dmp.state_names if isinstance(dmp, DMP) and len(dmp.state_names) == nd else ()
+    return params, float(tt), nd, names or tuple(f"y{i}" for i in range(nd))
+
+
 def certify_dmp(
-    dmp: Any = None,
+    dmp: DMP | DMPParams | None = None,
     *,
     alpha_z: float | None = None,
     beta_z: float | None = None,
@@ -144,8 +163,8 @@ def certify_dmp(
     Parameters
     ----------
     dmp : DMP or DMPParams, optional
-        Gains (``params.alpha_z``, ``params.beta``), ``duration`` (tau) and ``n_dims`` are read from it; the
-        keyword arguments override.
+        Gains (``params.alpha_z``, ``params.beta``), ``duration`` (tau), ``n_dims`` and state names are read
+        from a DMP; DMPParams give the gains only. The keyword arguments override.
     alpha_z, beta_z, tau : float, optional
         Defaults 25, ``alpha_z / 4``, 1 when neither ``dmp`` nor the keyword gives them.
     n_dims : int, optional
@@ -161,15 +180,11 @@ def certify_dmp(
     ContractionCertificate
         ``region="global"``, ``method="dmp-<metric>"``, metric block-diagonal over dimensions.
     """
-    params = getattr(dmp, "params", dmp)
-    az = alpha_z if alpha_z is not None else getattr(params, "alpha_z", 25.0)
-    bz = beta_z if beta_z is not None else getattr(params, "beta", None)
-    tt = tau if tau is not None else getattr(dmp, "duration", 1.0)
-    nd = n_dims if n_dims is not None else getattr(dmp, "n_dims", 1)
-    nd = check_int(nd, "n_dims", minimum=1)
+    params, tt, nd, names = _resolve(dmp, alpha_z, beta_z, tau, n_dims)
+    az, bz = params.alpha_z, params.beta
     if metric not in ("jordan", "identity", "search"):
         raise ValidationError(f"metric: expected 'jordan', 'identity' or 'search', got {metric!r}")
-    a = dmp_jacobian(az, bz, tt)
+    a = system_matrix(tt, params)  # the primitive's own matrix, the one its rollouts use
     if metric == "jordan":
         block_theta, used, limit = dmp_chain_transform(az, bz, scale=scale, target_fraction=target_fraction)
         one = certify_linear(a, metric=block_theta.T @ block_theta, system="dmp")
@@ -185,14 +200,10 @@ def certify_dmp(
         notes = one.notes
     if metric == "identity" and not one.contracting:
         notes = f"identity metric fails: mu_2(A) = {float(matrix_measure(a, 2)):.6g} > 0"
-    names = getattr(dmp, "state_names", ()) or tuple(f"y{i}" for i in range(nd))
-    if len(names) != nd:
-        names = tuple(f"y{i}" for i in range(nd))
     state_names = tuple(s for nm in names for s in (nm, f"{nm}_z"))
-    formulation = getattr(params, "formulation", "ijspeert2013")
-    phase_gain = getattr(params, "phase_gain", None)
-    if phase_gain is not None:
-        notes += f"; phase (canonical) system rate {dmp_phase_rate(phase_gain, tt, formulation):.6g} (hierarchy)"
+    if dmp is not None:  # the canonical system is the given primitive's (keywords change the transformation only)
+        gain, form = (dmp.params if isinstance(dmp, DMP) else dmp).phase_gain, params.formulation
+        notes += f"; phase (canonical) system rate {dmp_phase_rate(gain, tt, form):.6g} (hierarchy)"
     theta = scipy.linalg.block_diag(*([block_theta] * nd))
     m = scipy.linalg.block_diag(*([block_m] * nd))
     cert = ContractionCertificate(
