@@ -15,15 +15,15 @@
   :class:`StateBox` constraints; :func:`validate_tube` and :func:`pairwise_convergence` measure soundness.
 """
 
-from aeroprim.analysis._certificate import CERTIFICATE_SCHEMA, REGION_KINDS, ContractionCertificate
-from aeroprim.analysis._certify import certify_box, certify_linear, certify_trajectory
-from aeroprim.analysis._closed_loop import (
+from aeroprim.analysis._certify_jacobians import certify_box, certify_linear, certify_trajectory
+from aeroprim.analysis._closed_loop_certificate import (
     ClosedLoopCertificate,
     ClosedLoopField,
     certify_closed_loop,
     closed_loop_field,
 )
 from aeroprim.analysis._constraints import ConstraintCheck, StateBox, check_boxes
+from aeroprim.analysis._contraction_certificate import CERTIFICATE_SCHEMA, REGION_KINDS, ContractionCertificate
 from aeroprim.analysis._diagnose import ClosedLoopDiagnosis, diagnose_closed_loop
 from aeroprim.analysis._dmp import certify_dmp, combine_certificates, dmp_jacobian, dmp_phase_rate
 from aeroprim.analysis._flight import FLIGHT_CONTROLLERS, certify_flight
@@ -32,9 +32,9 @@ from aeroprim.analysis._jordan import JordanMetric, jordan_metric
 from aeroprim.analysis._linear_tube import linearization_tube
 from aeroprim.analysis._measures import matrix_measure, metric_transform, normalize_norm, weighted_norm
 from aeroprim.analysis._metric_search import MetricSearchResult, find_metric, spectral_rate_bound
+from aeroprim.analysis._monte_carlo import PairConvergence, TubeValidation, pairwise_convergence, validate_tube
 from aeroprim.analysis._rates import BoxMeasure, TrajectoryMeasure, measure_along, measure_over_box
 from aeroprim.analysis._tube import TUBE_METHODS, ReachableTube, reachable_tube
-from aeroprim.analysis._validate import PairConvergence, TubeValidation, pairwise_convergence, validate_tube
 from aeroprim.analysis._verify import MAX_CONDITION, MetricVerification, verify_metric
 
 __all__ = [

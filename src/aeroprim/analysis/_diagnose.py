@@ -15,7 +15,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from aeroprim.analysis._certificate import ContractionCertificate
+from aeroprim.analysis._contraction_certificate import ContractionCertificate
 from aeroprim.analysis._measures import matrix_measure
 
 __all__ = ["ClosedLoopDiagnosis", "diagnose_closed_loop"]

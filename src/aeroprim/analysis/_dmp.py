@@ -40,8 +40,8 @@ from numpy.typing import NDArray
 
 from aeroprim._checks import check_int, check_positive, check_probability_simplex, check_range
 from aeroprim._errors import IncompatibleError, ValidationError
-from aeroprim.analysis._certificate import ContractionCertificate
-from aeroprim.analysis._certify import certify_linear, finalize
+from aeroprim.analysis._certify_jacobians import certify_linear, finalize
+from aeroprim.analysis._contraction_certificate import ContractionCertificate
 from aeroprim.analysis._measures import matrix_measure
 from aeroprim.primitives import DMP, DMPParams, system_matrix
 

@@ -24,8 +24,8 @@ import numpy as np
 
 from aeroprim._checks import check_choice, check_positive
 from aeroprim._errors import IncompatibleError
-from aeroprim.analysis._certify import MetricChoice
-from aeroprim.analysis._closed_loop import ClosedLoopCertificate, certify_closed_loop
+from aeroprim.analysis._certify_jacobians import MetricChoice
+from aeroprim.analysis._closed_loop_certificate import ClosedLoopCertificate, certify_closed_loop
 
 __all__ = ["FLIGHT_CONTROLLERS", "certify_flight"]
 

@@ -12,10 +12,10 @@ Model predictive control lives in :mod:`aeroprim.control.mpc`.
 
 from __future__ import annotations
 
-from aeroprim.control._closed_loop import ClosedLoopResult, Controller, track
 from aeroprim.control._dmp_controller import DMPController
 from aeroprim.control._helicopter_fl import HelicopterFeedbackLinearization, HelicopterFLGains
 from aeroprim.control._reference import Reference
+from aeroprim.control._track import ClosedLoopResult, Controller, track
 from aeroprim.control._uav_fl import UnicycleFeedforward, UnicycleIOLGains, UnicycleIOLinearization
 
 __all__ = [

@@ -21,15 +21,17 @@ from __future__ import annotations
 from typing import Any
 
 import numpy as np
+from numpy.typing import NDArray
 
 from aeroprim._checks import check_positive
 from aeroprim._errors import ValidationError
-from aeroprim.control._closed_loop import Controller
 from aeroprim.control._reference import Reference
+from aeroprim.control._track import Controller
 from aeroprim.systems import Policy, System
-from aeroprim.systems._base import FloatArray
 
 __all__ = ["DMPController"]
+
+FloatArray = NDArray[np.float64]
 
 
 class DMPController(Controller):

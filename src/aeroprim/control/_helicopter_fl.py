@@ -25,15 +25,17 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+from numpy.typing import NDArray
 
 from aeroprim._checks import check_positive, check_range
 from aeroprim._errors import ValidationError
-from aeroprim.control._closed_loop import Controller
 from aeroprim.control._reference import Reference
+from aeroprim.control._track import Controller
 from aeroprim.systems import Helicopter3DOF, Policy, System
-from aeroprim.systems._base import FloatArray
 
 __all__ = ["HelicopterFLGains", "HelicopterFeedbackLinearization"]
+
+FloatArray = NDArray[np.float64]
 
 
 @dataclass(frozen=True)

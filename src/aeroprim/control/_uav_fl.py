@@ -18,16 +18,17 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from numpy.typing import ArrayLike
+from numpy.typing import ArrayLike, NDArray
 
 from aeroprim._checks import check_positive, check_scalar
 from aeroprim._errors import ValidationError
-from aeroprim.control._closed_loop import Controller
 from aeroprim.control._reference import Reference
+from aeroprim.control._track import Controller
 from aeroprim.systems import Policy, System, Unicycle2D
-from aeroprim.systems._base import FloatArray
 
 __all__ = ["UnicycleFeedforward", "UnicycleIOLGains", "UnicycleIOLinearization"]
+
+FloatArray = NDArray[np.float64]
 
 
 @dataclass(frozen=True)

@@ -13,7 +13,7 @@
 
 from __future__ import annotations
 
-from aeroprim.learning._closed_loop import ClosedLoopRollouts, ClosedLoopTrajectories
+from aeroprim.learning._closed_loop_rollouts import ClosedLoopRollouts, ClosedLoopTrajectories
 from aeroprim.learning._costs import CallableCost, Cost, CostTerms, Eq47Cost, Trajectories, ViaPointCost, as_cost
 from aeroprim.learning._learn import ClosedLoop, learn
 from aeroprim.learning._pi2 import control_costs, cost_to_go, pi2_update, probabilities, time_weights

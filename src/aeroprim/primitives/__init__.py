@@ -2,18 +2,18 @@
 
 from __future__ import annotations
 
-from aeroprim.primitives._alpha import AlphaResult, optimize_alpha, terminal_cost, waypoint_cost
 from aeroprim.primitives._basis import Features, basis_centres, features, gaussian_activations, normalized_basis, phase
+from aeroprim.primitives._combination_weights import AlphaResult, optimize_alpha, terminal_cost, waypoint_cost
 from aeroprim.primitives._combine import check_compatible, combine_parallel, common_duration
 from aeroprim.primitives._dmp import DMP
-from aeroprim.primitives._feasibility import primitive_feasibility, rollout_feasibility
 from aeroprim.primitives._fit import FIT_METHODS, LIMIT_CHECK_DT, FitMethod, FitResult, fit_dmp
 from aeroprim.primitives._fit_limits import LIMIT_FIT_SYSTEMS
 from aeroprim.primitives._operator import RolloutOperator, clear_operator_cache, rollout_operator, system_matrix
 from aeroprim.primitives._params import FORMULATIONS, DMPParams, Formulation
-from aeroprim.primitives._reference import integrate_reference
+from aeroprim.primitives._reference_integrator import integrate_reference
 from aeroprim.primitives._retarget import aim_at
 from aeroprim.primitives._rollout import Rollout, iter_rollouts, rollout_batch, rollout_buffer
+from aeroprim.primitives._rollout_feasibility import primitive_feasibility, rollout_feasibility
 from aeroprim.primitives._serial import SerialResult, serial_combine, smoothstep
 from aeroprim.primitives._serialize import dmp_from_record, dmp_to_record, load_dmp, save_dmp
 

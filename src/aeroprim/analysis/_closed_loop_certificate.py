@@ -16,8 +16,8 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from aeroprim._checks import check_array, check_positive
-from aeroprim.analysis._certificate import ContractionCertificate
-from aeroprim.analysis._certify import MetricChoice, certify_trajectory, finalize
+from aeroprim.analysis._certify_jacobians import MetricChoice, certify_trajectory, finalize
+from aeroprim.analysis._contraction_certificate import ContractionCertificate
 from aeroprim.analysis._diagnose import ClosedLoopDiagnosis, diagnose_closed_loop
 from aeroprim.analysis._integrate import simulate_batch
 

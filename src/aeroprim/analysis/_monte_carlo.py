@@ -17,7 +17,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from aeroprim._checks import check_array, check_choice, check_int, check_rng
 from aeroprim._errors import DivergenceError, ShapeError, ValidationError
-from aeroprim.analysis._certificate import ContractionCertificate
+from aeroprim.analysis._contraction_certificate import ContractionCertificate
 from aeroprim.analysis._integrate import VectorField, simulate_batch
 from aeroprim.analysis._rates import box_corners
 from aeroprim.analysis._tube import ReachableTube

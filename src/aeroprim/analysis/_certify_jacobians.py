@@ -18,7 +18,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from aeroprim._checks import check_array, check_scalar
 from aeroprim._errors import NotCertifiedError, ShapeError, ValidationError
-from aeroprim.analysis._certificate import ContractionCertificate
+from aeroprim.analysis._contraction_certificate import ContractionCertificate
 from aeroprim.analysis._jordan import jordan_metric
 from aeroprim.analysis._measures import NormName, matrix_measure, metric_transform, normalize_norm
 from aeroprim.analysis._metric_search import find_metric

@@ -8,8 +8,7 @@ from numpy.typing import ArrayLike
 
 from aeroprim.primitives._dmp import DMP
 from aeroprim.primitives._rollout import Rollout
-from aeroprim.systems import System
-from aeroprim.systems._feasibility import Feasibility, check_feasibility
+from aeroprim.systems import Feasibility, System, check_feasibility
 
 __all__ = ["primitive_feasibility", "rollout_feasibility"]
 
