@@ -118,8 +118,19 @@ def _bisect(
     max_iter: int,
     upper: float,
 ) -> tuple[FloatArray, float, int, float]:
-    """Bisection on lambda with the LMIs of ``active``; returns (best metric, its rate on ``samples``, solves,
-    final upper end of the bracket, an upper bound of the optimum on ``active`` and on any superset)."""
+    """Bisection on lambda with the LMIs of ``active``.
+
+    Returns
+    -------
+    metric : ndarray, shape (n, n)
+        The best metric found (the identity if none beats it).
+    rate : float
+        Its rate on ``samples``.
+    solves : int
+        SDP solves spent.
+    upper : float
+        Final upper end of the bracket: an upper bound of the optimum on ``active`` and on any superset.
+    """
     n = active.shape[-1]
     eye = np.eye(n)
     scale = max(1.0, float(np.max(np.abs(active))))  # lambda of order one for the solver
