@@ -43,7 +43,7 @@ def test_uav_closed_loop_needs_a_metric_and_gets_one() -> None:
     # nearby closed-loop trajectories converge at least at the certified rate (in the metric)
     rng = np.random.default_rng(0)
     starts = res.x[0] + 0.01 * rng.standard_normal((50, 4))
-    from aeroprim.analysis import simulate_batch
+    from aeroprim.analysis._integrate import simulate_batch
 
     xs = simulate_batch(res.field.f, T, starts)
     d = np.linalg.norm((xs - res.x) @ cert.transform.T, axis=-1)
@@ -81,7 +81,7 @@ def test_validate_tube_over_the_whole_reference_finds_none_outside() -> None:
 
 
 def test_integrator_never_evaluates_past_the_grid() -> None:
-    from aeroprim.analysis import simulate_batch
+    from aeroprim.analysis._integrate import simulate_batch
 
     seen: list[float] = []
 

@@ -10,7 +10,8 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from aeroprim import NotCertifiedError
-from aeroprim.analysis import certify_linear, find_metric, jordan_metric, matrix_measure, spectral_rate_bound
+from aeroprim.analysis import certify_linear, find_metric, jordan_metric, matrix_measure
+from aeroprim.analysis._metric_search import spectral_rate_bound
 
 TRI = np.array([[-1.0, 5.0, 3.0], [0.0, -2.0, 7.0], [0.0, 0.0, -0.5]])
 DMP = np.array([[0.0, 1.0], [-156.25, -25.0]])  # alpha_z = 25, beta_z = 6.25, tau = 1

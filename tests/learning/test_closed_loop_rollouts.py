@@ -27,10 +27,9 @@ from aeroprim.learning import (
     PI2Settings,
     Trajectories,
     ViaPointCost,
-    cost_to_go,
     learn,
-    probabilities,
 )
+from aeroprim.learning._pi2 import cost_to_go, probabilities
 from aeroprim.primitives import DMP, DMPParams, fit_dmp
 from aeroprim.systems import Helicopter3DOF, Policy, System, Unicycle2D
 from aeroprim.systems._base import FloatArray

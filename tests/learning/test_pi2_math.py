@@ -8,7 +8,7 @@ from hypothesis import given
 from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
 
-from aeroprim.learning import control_costs, cost_to_go, pi2_update, probabilities, time_weights
+from aeroprim.learning._pi2 import control_costs, cost_to_go, pi2_update, probabilities, time_weights
 
 costs = arrays(np.float64, st.tuples(st.integers(2, 8), st.integers(1, 6)),
                elements=st.floats(-1e300, 1e300, allow_nan=False, allow_infinity=False))

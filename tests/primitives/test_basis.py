@@ -6,7 +6,8 @@ import numpy as np
 from hypothesis import given
 from hypothesis import strategies as st
 
-from aeroprim.primitives import DMPParams, basis_centres, normalized_basis, phase
+from aeroprim.primitives import DMPParams, phase
+from aeroprim.primitives._basis import basis_centres, normalized_basis
 
 
 @given(

@@ -8,7 +8,8 @@ from hypothesis import given
 from hypothesis import strategies as st
 
 from aeroprim._errors import IncompatibleError, ShapeError, ValidationError
-from aeroprim.primitives import DMP, DMPParams, serial_combine, smoothstep
+from aeroprim.primitives import DMP, DMPParams, serial_combine
+from aeroprim.primitives._serial import smoothstep
 
 DT = 0.01
 

@@ -164,6 +164,7 @@ from aeroprim._errors import (
     ValidationError,
 )
 from aeroprim.cli import app
+from aeroprim.learning._pi2 import probabilities
 
 T = np.linspace(0.0, 1.0, 101)
 Y = np.stack([np.sin(T), T**2], axis=1)
@@ -570,7 +571,7 @@ EDGE_COSTS = [np.full((6, 4), 3.0), np.full((6, 4), 1e308), np.geomspace(1.0, 1e
 
 @pytest.mark.parametrize("costs", EDGE_COSTS, ids=["equal", "huge-equal", "spread-1e300", "nan-inf"])
 def test_pi2_probabilities_stay_finite_at_the_edges(costs: np.ndarray) -> None:
-    p = lrn.probabilities(costs)
+    p = probabilities(costs)
     assert np.all(np.isfinite(p)) and np.all(p >= 0)
     assert np.allclose(p.sum(axis=0), 1.0)
     assert np.all(p[~np.isfinite(costs)] == 0.0)

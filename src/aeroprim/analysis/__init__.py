@@ -27,11 +27,10 @@ from aeroprim.analysis._contraction_certificate import CERTIFICATE_SCHEMA, REGIO
 from aeroprim.analysis._diagnose import ClosedLoopDiagnosis, diagnose_closed_loop
 from aeroprim.analysis._dmp import certify_dmp, combine_certificates, dmp_jacobian, dmp_phase_rate
 from aeroprim.analysis._flight import FLIGHT_CONTROLLERS, certify_flight
-from aeroprim.analysis._integrate import simulate_batch
 from aeroprim.analysis._jordan import JordanMetric, jordan_metric
 from aeroprim.analysis._linear_tube import linearization_tube
-from aeroprim.analysis._measures import matrix_measure, metric_transform, normalize_norm, weighted_norm
-from aeroprim.analysis._metric_search import MetricSearchResult, find_metric, spectral_rate_bound
+from aeroprim.analysis._measures import matrix_measure, metric_transform, weighted_norm
+from aeroprim.analysis._metric_search import MetricSearchResult, find_metric
 from aeroprim.analysis._monte_carlo import PairConvergence, TubeValidation, pairwise_convergence, validate_tube
 from aeroprim.analysis._rates import BoxMeasure, TrajectoryMeasure, measure_along, measure_over_box
 from aeroprim.analysis._tube import TUBE_METHODS, ReachableTube, reachable_tube
@@ -76,11 +75,8 @@ __all__ = [
     "measure_along",
     "measure_over_box",
     "metric_transform",
-    "normalize_norm",
     "pairwise_convergence",
     "reachable_tube",
-    "simulate_batch",
-    "spectral_rate_bound",
     "validate_tube",
     "verify_metric",
     "weighted_norm",

@@ -3,8 +3,8 @@
 - :func:`learn`, :class:`PI2Settings`, :class:`LearningResult`: the learner and its protocol and outcome.
 - :class:`Eq47Cost` (the paper's eq. 47), :class:`ViaPointCost`, :class:`CallableCost`: costs of
   :class:`Trajectories` batches, returning :class:`CostTerms`.
-- :func:`probabilities`, :func:`cost_to_go`, :func:`pi2_update`, :func:`time_weights`, :func:`control_costs`:
-  the arithmetic of one update.
+- the arithmetic of one update is fused in :mod:`aeroprim.learning._kernel`; the equation-by-equation
+  reference functions (:mod:`aeroprim.learning._pi2`) are its test oracle.
 - :class:`LinearRoller`: fused batched rollouts (y, yd, ydd of K weight sets in one product).
 - :class:`ClosedLoopRollouts`: a ready-made batched ``closed_loop=`` hook (a vehicle model under a controller
   of :mod:`aeroprim.control`), returning :class:`ClosedLoopTrajectories`.
@@ -16,7 +16,6 @@ from __future__ import annotations
 from aeroprim.learning._closed_loop_rollouts import ClosedLoopRollouts, ClosedLoopTrajectories
 from aeroprim.learning._costs import CallableCost, Cost, CostTerms, Eq47Cost, Trajectories, ViaPointCost, as_cost
 from aeroprim.learning._learn import ClosedLoop, learn
-from aeroprim.learning._pi2 import control_costs, cost_to_go, pi2_update, probabilities, time_weights
 from aeroprim.learning._result import LearningResult
 from aeroprim.learning._roller import LinearRoller
 from aeroprim.learning._scaled import ScaledEq47Cost, WithLimits
@@ -43,11 +42,6 @@ __all__ = [
     "WithLimits",
     "as_cost",
     "best_feasible",
-    "control_costs",
-    "cost_to_go",
     "learn",
     "noise_schedule",
-    "pi2_update",
-    "probabilities",
-    "time_weights",
 ]

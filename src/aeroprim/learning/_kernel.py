@@ -104,7 +104,7 @@ class UpdateKernel:
         return robust_cost_to_go(running, terminal, control)
 
     def probabilities(self, s: FloatArray) -> FloatArray:
-        """Eq. 21 with Schaal's scaling (K, n); the general :func:`~aeroprim.learning.probabilities` when needed."""
+        """Eq. 21 with Schaal's scaling (K, n); the robust :func:`~aeroprim.learning._pi2.probabilities` if needed."""
         lo = s.min(axis=0)
         span = s.max(axis=0) - lo
         if not np.isfinite(span).all():

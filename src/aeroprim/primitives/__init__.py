@@ -2,9 +2,9 @@
 
 from __future__ import annotations
 
-from aeroprim.primitives._basis import Features, basis_centres, features, gaussian_activations, normalized_basis, phase
+from aeroprim.primitives._basis import Features, features, gaussian_activations, phase
 from aeroprim.primitives._combination_weights import AlphaResult, optimize_alpha, terminal_cost, waypoint_cost
-from aeroprim.primitives._combine import check_compatible, combine_parallel, common_duration
+from aeroprim.primitives._combine import combine_parallel, common_duration
 from aeroprim.primitives._dmp import DMP
 from aeroprim.primitives._fit import FIT_METHODS, LIMIT_CHECK_DT, FitMethod, FitResult, fit_dmp
 from aeroprim.primitives._fit_limits import LIMIT_FIT_SYSTEMS
@@ -14,7 +14,7 @@ from aeroprim.primitives._reference_integrator import integrate_reference
 from aeroprim.primitives._retarget import aim_at
 from aeroprim.primitives._rollout import Rollout, iter_rollouts, rollout_batch, rollout_buffer
 from aeroprim.primitives._rollout_feasibility import primitive_feasibility, rollout_feasibility
-from aeroprim.primitives._serial import SerialResult, serial_combine, smoothstep
+from aeroprim.primitives._serial import SerialResult, serial_combine
 from aeroprim.primitives._serialize import dmp_from_record, dmp_to_record, load_dmp, save_dmp
 
 __all__ = [
@@ -33,8 +33,6 @@ __all__ = [
     "RolloutOperator",
     "SerialResult",
     "aim_at",
-    "basis_centres",
-    "check_compatible",
     "clear_operator_cache",
     "combine_parallel",
     "common_duration",
@@ -46,7 +44,6 @@ __all__ = [
     "integrate_reference",
     "iter_rollouts",
     "load_dmp",
-    "normalized_basis",
     "optimize_alpha",
     "phase",
     "primitive_feasibility",
@@ -56,7 +53,6 @@ __all__ = [
     "rollout_operator",
     "save_dmp",
     "serial_combine",
-    "smoothstep",
     "system_matrix",
     "terminal_cost",
     "waypoint_cost",

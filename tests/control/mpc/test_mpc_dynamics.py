@@ -7,7 +7,7 @@ import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
-from aeroprim.control.mpc import discrete_model, predict, unicycle_rhs
+from aeroprim.control.mpc._dynamics import discrete_model, predict, unicycle_rhs
 from aeroprim.systems import Unicycle2D
 
 

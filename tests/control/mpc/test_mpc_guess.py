@@ -8,7 +8,8 @@ import numpy as np
 from hypothesis import given
 from hypothesis import strategies as st
 
-from aeroprim.control.mpc import predict, turn_drive_turn
+from aeroprim.control.mpc._dynamics import predict
+from aeroprim.control.mpc._guess import turn_drive_turn
 
 _coord = st.floats(-2.0, 2.0, allow_nan=False)
 _angle = st.floats(-math.pi, math.pi, allow_nan=False)

@@ -8,7 +8,8 @@ import numpy as np
 import pytest
 
 from aeroprim._errors import ShapeError, SolverError
-from aeroprim.control.mpc import MPCSettings, MultipleShootingMPC, discrete_model
+from aeroprim.control.mpc import MPCSettings, MultipleShootingMPC
+from aeroprim.control.mpc._dynamics import discrete_model
 
 GOAL = np.array([1.5, 1.5, 0.0])
 

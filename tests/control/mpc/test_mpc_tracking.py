@@ -6,7 +6,8 @@ import numpy as np
 import pytest
 
 from aeroprim._errors import ShapeError, ValidationError
-from aeroprim.control.mpc import TrackingResult, TrackingSettings, reference_inputs, track_reference
+from aeroprim.control.mpc import TrackingResult, TrackingSettings, track_reference
+from aeroprim.control.mpc._tracking import reference_inputs
 from aeroprim.systems import Unicycle2D, simulate
 
 
