@@ -21,15 +21,19 @@ from numpy.typing import ArrayLike, NDArray
 
 from aeroprim._checks import check_array, check_increasing, check_scalar
 from aeroprim._errors import ShapeError, ValidationError
+from aeroprim.systems import Trajectories
 
 __all__ = ["Reference"]
 
 FloatArray = NDArray[np.float64]
 
 
-@dataclass(frozen=True)
-class Reference:
-    """Desired positions, velocities and accelerations of named coordinates.
+@dataclass(frozen=True, kw_only=True)
+class Reference(Trajectories):
+    """Desired positions, velocities and accelerations of named coordinates: a :class:`Trajectories` to track.
+
+    It adds to the shared trajectory type what tracking needs: validation, the derivatives always present,
+    interpolation between samples (:meth:`at`) and the lookup of its names in a model's states.
 
     Attributes
     ----------
@@ -39,10 +43,10 @@ class Reference:
         One trajectory, or a batch of ``B`` trajectories on the same times.
     names : tuple of str, length D
         The state names the columns refer to (e.g. ``("alpha", "gamma")`` or ``("x", "y")``).
+    units : tuple of str, optional
+        Their units (empty when not given).
     """
 
-    t: FloatArray
-    y: FloatArray
     yd: FloatArray
     ydd: FloatArray
     names: tuple[str, ...]
@@ -97,7 +101,8 @@ class Reference:
     def from_rollout(
         cls, rollout: Any, *, names: tuple[str, ...] | list[str] | None = None, t0: float = 0.0
     ) -> Reference:
-        """Reference from a DMP :class:`~aeroprim.primitives.Rollout`: arrays (n_steps, D), or (R, n_steps, D).
+        """Reference from a DMP :class:`~aeroprim.primitives.Rollout` (any :class:`Trajectories`, or an object with
+        ``t``, ``y``, ``yd``, ``ydd``): arrays (n_steps, D), or (R, n_steps, D).
 
         ``names`` defaults to nothing usable, so pass the state names the DMP dimensions refer to. ``t0``
         shifts the rollout's time axis.
@@ -110,7 +115,10 @@ class Reference:
         if names is None:
             raise ValidationError("names: expected the state names of the rollout's dimensions, got None")
         shift = check_scalar(t0, "t0")
-        return cls(t=np.asarray(rollout.t) + shift, y=rollout.y, yd=rollout.yd, ydd=rollout.ydd, names=tuple(names))
+        same = tuple(names) == tuple(getattr(rollout, "names", ()))
+        units = tuple(getattr(rollout, "units", ())) if same else ()
+        return cls(t=np.asarray(rollout.t) + shift, y=rollout.y, yd=rollout.yd, ydd=rollout.ydd, names=tuple(names),
+                   units=units)
 
     @property
     def n_dims(self) -> int:
@@ -137,7 +145,8 @@ class Reference:
         def pick(a: FloatArray) -> FloatArray:
             return a.reshape(-1, n, d)[sel]
 
-        return Reference(t=self.t, y=pick(self.y), yd=pick(self.yd), ydd=pick(self.ydd), names=self.names)
+        return Reference(t=self.t, y=pick(self.y), yd=pick(self.yd), ydd=pick(self.ydd), names=self.names,
+                         units=self.units)
 
     def at(self, t: float | ArrayLike) -> tuple[FloatArray, FloatArray, FloatArray]:
         """Desired ``(y, yd, ydd)`` at time(s) ``t``.

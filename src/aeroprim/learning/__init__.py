@@ -14,13 +14,14 @@
 from __future__ import annotations
 
 from aeroprim.learning._closed_loop_rollouts import ClosedLoopRollouts, ClosedLoopTrajectories
-from aeroprim.learning._costs import CallableCost, Cost, CostTerms, Eq47Cost, Trajectories, ViaPointCost, as_cost
+from aeroprim.learning._costs import CallableCost, Cost, CostTerms, Eq47Cost, ViaPointCost, as_cost
 from aeroprim.learning._learn import ClosedLoop, learn
 from aeroprim.learning._result import LearningResult
 from aeroprim.learning._roller import LinearRoller
 from aeroprim.learning._scaled import ScaledEq47Cost, WithLimits
 from aeroprim.learning._select import Selection, best_feasible
 from aeroprim.learning._settings import ANNEALING, NOISE_REFERENCES, PI2Settings, noise_schedule
+from aeroprim.systems import Trajectories  # the shared batched trajectory type, re-exported for costs
 
 __all__ = [
     "ANNEALING",

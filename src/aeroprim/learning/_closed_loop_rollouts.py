@@ -23,8 +23,7 @@ from scipy.integrate import solve_ivp
 from aeroprim._checks import check_array, check_choice, check_positive
 from aeroprim._errors import ShapeError, ValidationError
 from aeroprim.control import Controller, Reference
-from aeroprim.learning._costs import Trajectories
-from aeroprim.systems import Policy, System
+from aeroprim.systems import Policy, System, Trajectories
 
 __all__ = ["ClosedLoopRollouts", "ClosedLoopTrajectories"]
 
@@ -191,7 +190,8 @@ class ClosedLoopRollouts:
         logger.debug("closed loop %s: %d rollouts, %d saturated, %d diverged", sys.name, traj.n_rollouts,
                      int(np.count_nonzero(sat_steps)), int(diverged.sum()))
         return ClosedLoopTrajectories(
-            t=traj.t, y=grid(xs[..., pidx]), yd=grid(yd), ydd=grid(ydd), goal=traj.goal,
+            t=traj.t, y=grid(xs[..., pidx]), yd=grid(yd), ydd=grid(ydd), goal=traj.goal, names=names,
+            units=tuple(plant.state_units[i] for i in pidx),
             step_weights=traj.step_weights, x=grid(x_v), u=grid(u_v), saturated_steps=sat_steps,
             saturation_counts=sat_counts, diverged=diverged)
 

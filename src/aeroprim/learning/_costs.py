@@ -1,8 +1,9 @@
 """Cost functions of batched rollouts: the paper's eq. 47, a via-point cost, and any user callable.
 
-A cost maps a :class:`Trajectories` batch (``y``, ``yd``, ``ydd`` of shape (K, n, D)) to :class:`CostTerms`:
-a running cost per rollout and time step (already multiplied by the step, so that sums approximate integrals)
-and a terminal cost per rollout. The control cost of eq. 19 is added by the learner from ``control_weight``.
+A cost maps a :class:`~aeroprim.systems.Trajectories` batch (``y``, ``yd``, ``ydd`` of shape (K, n, D)) to
+:class:`CostTerms`: a running cost per rollout and time step (already multiplied by the step, so that sums
+approximate integrals) and a terminal cost per rollout. The control cost of eq. 19 is added by the learner from
+``control_weight``.
 """
 
 from __future__ import annotations
@@ -16,61 +17,11 @@ from numpy.typing import NDArray
 
 from aeroprim._checks import check_array, check_positive, check_range
 from aeroprim._errors import ShapeError, ValidationError
+from aeroprim.systems import Trajectories
 
-__all__ = ["CallableCost", "Cost", "CostTerms", "Eq47Cost", "Trajectories", "ViaPointCost", "as_cost"]
+__all__ = ["CallableCost", "Cost", "CostTerms", "Eq47Cost", "ViaPointCost", "as_cost"]
 
 FloatArray = NDArray[np.float64]
-
-
-@dataclass(frozen=True, eq=False)
-class Trajectories:
-    """A batch of trajectories on one time grid (a DMP rollout, or the closed loop that follows it).
-
-    Attributes
-    ----------
-    t : ndarray, shape (n,)
-        Times from the start, s.
-    y, yd, ydd : ndarray, shape (K, n, D)
-        Positions, velocities, accelerations (``yd``/``ydd`` may be None when a closed loop does not give them).
-    goal : ndarray, shape (D,)
-        The primitive's goal.
-    step_weights : ndarray, shape (n,), optional
-        Quadrature weights of the time grid (trapezoid rule when not given).
-    """
-
-    t: FloatArray
-    y: FloatArray
-    yd: FloatArray | None
-    ydd: FloatArray | None
-    goal: FloatArray
-    step_weights: FloatArray | None = None
-
-    @property
-    def n_rollouts(self) -> int:
-        """Number of rollouts K."""
-        return int(self.y.shape[0])
-
-    @property
-    def dt(self) -> FloatArray:
-        """Weight of each step in time integrals, shape (n,): the trapezoid rule's (or ``step_weights``)."""
-        if self.step_weights is not None:
-            return self.step_weights
-        if self.t.size < 2:
-            return np.ones_like(self.t)
-        h = np.diff(self.t)
-        out = np.zeros_like(self.t)
-        out[:-1] += 0.5 * h
-        out[1:] += 0.5 * h
-        return out
-
-    def take(self, index: slice | NDArray[np.intp]) -> Trajectories:
-        """The rollouts ``index`` of the batch."""
-        def sel(a: FloatArray | None) -> FloatArray | None:
-            return None if a is None else a[index]
-
-        y = self.y[index]
-        return Trajectories(t=self.t, y=y, yd=sel(self.yd), ydd=sel(self.ydd), goal=self.goal,
-                            step_weights=self.step_weights)
 
 
 @dataclass(frozen=True, eq=False)
@@ -95,6 +46,17 @@ class Cost(Protocol):
 
     def __call__(self, traj: Trajectories) -> CostTerms:
         """Costs of the batch."""
+
+
+def goal_of(traj: Trajectories, own: tuple[float, ...] | None, cost: str) -> FloatArray:
+    """The goal a cost measures against, shape (D,): its own, else the trajectories' (the primitive's)."""
+    goal = traj.goal if own is None else np.asarray(own)
+    if goal is None:
+        raise ValidationError(f"traj: {cost} needs a goal (give the cost one, or trajectories that carry it)")
+    d = traj.y.shape[-1]
+    if goal.shape != (d,):
+        raise ShapeError(f"goal: expected {d} values (one per dimension), got {goal.shape}")
+    return np.asarray(goal, dtype=np.float64)
 
 
 def _need(a: FloatArray | None, what: str, cost: str) -> FloatArray:
@@ -141,9 +103,7 @@ class Eq47Cost:
     def __call__(self, traj: Trajectories) -> CostTerms:
         """Costs of a batch; see the class docstring."""
         yd = _need(traj.yd, "velocities", "Eq47Cost")
-        goal = traj.goal if self.goal is None else np.asarray(self.goal)
-        if goal.shape != (traj.y.shape[2],):
-            raise ShapeError(f"goal: expected {traj.y.shape[2]} values (one per dimension), got {goal.shape}")
+        goal = goal_of(traj, self.goal, "Eq47Cost")
         running = (0.5 * self.q) * np.einsum("knd,knd->kn", yd, yd) * traj.dt[None, :]
         miss = traj.y[:, -1, :] - goal[None, :]
         vel = yd[:, -1, :]

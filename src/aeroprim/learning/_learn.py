@@ -18,13 +18,14 @@ from numpy.typing import NDArray
 from aeroprim._checks import check_int, check_rng
 from aeroprim._errors import ShapeError, ValidationError
 from aeroprim._threads import single_threaded
-from aeroprim.learning._costs import CallableCost, Cost, CostTerms, Trajectories, as_cost, as_terms
+from aeroprim.learning._costs import CallableCost, Cost, CostTerms, as_cost, as_terms
 from aeroprim.learning._kernel import UpdateKernel
 from aeroprim.learning._pi2 import probabilities
 from aeroprim.learning._result import LearningResult
 from aeroprim.learning._roller import LinearRoller
 from aeroprim.learning._settings import PI2Settings, noise_schedule
 from aeroprim.primitives import DMP
+from aeroprim.systems import Trajectories
 
 __all__ = ["ClosedLoop", "learn"]
 

@@ -15,8 +15,8 @@ from numpy.typing import NDArray
 
 from aeroprim._checks import check_positive
 from aeroprim._errors import ShapeError
-from aeroprim.learning._costs import Trajectories
 from aeroprim.primitives import DMP, gaussian_activations, rollout_operator
+from aeroprim.systems import Trajectories
 
 __all__ = ["LinearRoller"]
 
@@ -108,7 +108,7 @@ class LinearRoller:
         out += self.offset[None]
         out = out.transpose(2, 0, 3, 1)  # (3, K, n, D), a view
         return Trajectories(t=self.t, y=out[0], yd=out[1], ydd=out[2], goal=self.goal,
-                            step_weights=self.step_weights)
+                            step_weights=self.step_weights, names=self.dmp.state_names, units=self.dmp.units)
 
     def roll_projected(self, weights: FloatArray) -> tuple[Trajectories, FloatArray]:
         """Like :meth:`roll`, and also the projections ``g_i^T w_kd`` of the weights on the basis vectors.
@@ -131,5 +131,6 @@ class LinearRoller:
         traj = out[:, :, :3 * n].reshape(d, k, 3, n)
         traj += self.offset[:, None]
         y = traj.transpose(2, 1, 3, 0)  # (3, K, n, D), a view
-        return (Trajectories(t=self.t, y=y[0], yd=y[1], ydd=y[2], goal=self.goal, step_weights=self.step_weights),
+        return (Trajectories(t=self.t, y=y[0], yd=y[1], ydd=y[2], goal=self.goal, step_weights=self.step_weights,
+                             names=self.dmp.state_names, units=self.dmp.units),
                 out[:, :, 3 * n:].transpose(1, 0, 2))

@@ -36,8 +36,9 @@ import numpy as np
 
 from aeroprim._checks import check_array, check_choice, check_positive
 from aeroprim._errors import ShapeError, ValidationError
-from aeroprim.learning._costs import CostTerms, Trajectories
+from aeroprim.learning._costs import CostTerms, goal_of
 from aeroprim.primitives import DMP
+from aeroprim.systems import Trajectories
 
 __all__ = ["LIMIT_NORMS", "ScaledEq47Cost", "WithLimits"]
 
@@ -168,9 +169,7 @@ class ScaledEq47Cost:
         if len(self.position_scale) != d:
             raise ShapeError(f"position_scale: expected {d} values (one per dimension), got "
                              f"{len(self.position_scale)}")
-        goal = traj.goal if self.goal is None else np.asarray(self.goal)
-        if goal.shape != (d,):
-            raise ShapeError(f"goal: expected {d} values (one per dimension), got {goal.shape}")
+        goal = goal_of(traj, self.goal, "ScaledEq47Cost")
         length = np.asarray(self.position_scale)
         speed = length / self.duration
         v = traj.yd / speed

@@ -14,6 +14,7 @@ from aeroprim._errors import ShapeError, ValidationError
 from aeroprim._threads import n_cores, parallel_map, single_threaded_blas
 from aeroprim.primitives._dmp import DMP
 from aeroprim.primitives._operator import operator_nbytes, rollout_operator
+from aeroprim.systems import Trajectories
 
 __all__ = ["Rollout", "iter_rollouts", "rollout_batch", "rollout_buffer"]
 
@@ -25,9 +26,9 @@ _PARALLEL_FLOPS = 5e7  # products smaller than this run on the calling thread al
 _BLOCK_BYTES = 16 * 2**20  # output bytes per block of a parallel product at most (load balancing)
 
 
-@dataclass(frozen=True, eq=False)
-class Rollout:
-    """A DMP rollout with the internals that the paper's Figure 7 shows.
+@dataclass(frozen=True, eq=False, kw_only=True)
+class Rollout(Trajectories):
+    """A DMP rollout with the internals that the paper's Figure 7 shows (a :class:`Trajectories`).
 
     Attributes
     ----------
@@ -41,22 +42,15 @@ class Rollout:
     basis : ndarray, shape (n_steps, n_basis)
         Normalized basis activations ``psi_i / sum_j psi_j``.
     goal, start : ndarray, shape (n_dims,) or (n_rollouts, n_dims)
+    names, units : tuple of str
+        The primitive's state names and units.
     """
 
-    t: FloatArray
-    y: FloatArray
-    yd: FloatArray | None
-    ydd: FloatArray | None
     forcing: FloatArray | None
     phase: FloatArray
     basis: FloatArray
     goal: FloatArray
     start: FloatArray
-
-    @property
-    def n_steps(self) -> int:
-        """Number of time steps."""
-        return int(self.t.size)
 
     def single(self) -> Rollout:
         """The first rollout of a batch, as arrays of shape (n_steps, n_dims)."""
@@ -302,7 +296,7 @@ def rollout_batch(
 
     return Rollout(t=op.t, y=part(0), yd=part(1) if derivatives else None, ydd=part(2) if derivatives else None,
                    forcing=part(3) if n_out == 4 else None, phase=op.feats.phase, basis=op.feats.basis,
-                   goal=np.array(g), start=np.array(y0))
+                   goal=np.array(g), start=np.array(y0), names=dmp.state_names, units=dmp.units)
 
 
 def _n_batched(value: Any, trailing: int) -> int | None:

@@ -24,15 +24,16 @@ from aeroprim._checks import check_array, check_positive
 from aeroprim._errors import IncompatibleError, ShapeError, ValidationError
 from aeroprim.primitives._dmp import DMP
 from aeroprim.primitives._rollout import Rollout
+from aeroprim.systems import Trajectories
 
 __all__ = ["SerialResult", "serial_combine", "smoothstep"]
 
 FloatArray = NDArray[np.float64]
 
 
-@dataclass(frozen=True, eq=False)
-class SerialResult:
-    """A sequence of primitives stitched into one trajectory on a uniform grid.
+@dataclass(frozen=True, eq=False, kw_only=True)
+class SerialResult(Trajectories):
+    """A sequence of primitives stitched into one trajectory on a uniform grid (a :class:`Trajectories`).
 
     Attributes
     ----------
@@ -55,8 +56,6 @@ class SerialResult:
         Blending window actually used, s (a multiple of ``dt``).
     """
 
-    t: FloatArray
-    y: FloatArray
     yd: FloatArray
     ydd: FloatArray
     junctions: NDArray[np.intp]
