@@ -110,9 +110,19 @@ class Features:
 
 
 def gaussian_activations(x: FloatArray, params: DMPParams) -> FloatArray:
-    """Raw activations ``psi_i(x) = exp(-h_i (x - c_i)^2)`` at phase values ``x`` (shape (n,)) -> (n, n_basis).
+    """Raw activations ``psi_i(x) = exp(-h_i (x - c_i)^2)`` at phase values ``x``.
 
     Not normalized (PI^2's time weights, eq. 23, use these); :func:`normalized_basis` gives the partition of unity.
+
+    Parameters
+    ----------
+    x : ndarray, shape (n,)
+        Phase values.
+    params : DMPParams
+
+    Returns
+    -------
+    ndarray, shape (n, n_basis)
     """
     c, h = basis_centres(params)
     d = np.asarray(x, dtype=np.float64).reshape(-1)[:, None] - c[None, :]
