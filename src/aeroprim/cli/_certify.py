@@ -35,7 +35,7 @@ def _uav_certificate(kappa: float, metric: str) -> Any:
 
 
 def _flight_certificate(dmp: Any, system: str, controller: str | None, dt: float, kappa: float, metric: str) -> Any:
-    from aeroprim.analysis._flight import certify_flight
+    from aeroprim.analysis import certify_flight
 
     return certify_flight(dmp, system, controller, dt=dt, kappa=kappa, metric=metric)
 
@@ -91,7 +91,7 @@ def register(app: typer.Typer) -> None:
         if store and library is None:
             raise ValidationError("--store: expected --library as well (the certificate is kept with the primitive)")
         if system is not None:
-            from aeroprim.analysis._flight import FLIGHT_CONTROLLERS
+            from aeroprim.analysis import FLIGHT_CONTROLLERS
 
             check_choice(system, "--system", tuple(FLIGHT_CONTROLLERS))
             if controller is not None:

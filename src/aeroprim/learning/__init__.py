@@ -14,7 +14,7 @@
 from __future__ import annotations
 
 from aeroprim.learning._closed_loop_rollouts import ClosedLoopRollouts, ClosedLoopTrajectories
-from aeroprim.learning._costs import CallableCost, Cost, CostTerms, Eq47Cost, ViaPointCost, as_cost
+from aeroprim.learning._costs import CallableCost, Cost, CostTerms, Eq47Cost, ViaPointCost, as_cost, as_terms
 from aeroprim.learning._learn import ClosedLoop, learn
 from aeroprim.learning._result import LearningResult
 from aeroprim.learning._roller import LinearRoller
@@ -42,6 +42,7 @@ __all__ = [
     "ViaPointCost",
     "WithLimits",
     "as_cost",
+    "as_terms",
     "best_feasible",
     "learn",
     "noise_schedule",

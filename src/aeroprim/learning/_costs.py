@@ -19,7 +19,7 @@ from aeroprim._checks import check_array, check_positive, check_range
 from aeroprim._errors import ShapeError, ValidationError
 from aeroprim.systems import Trajectories
 
-__all__ = ["CallableCost", "Cost", "CostTerms", "Eq47Cost", "ViaPointCost", "as_cost"]
+__all__ = ["CallableCost", "Cost", "CostTerms", "Eq47Cost", "ViaPointCost", "as_cost", "as_terms"]
 
 FloatArray = NDArray[np.float64]
 
@@ -196,7 +196,19 @@ class CallableCost:
 
 
 def as_terms(value: Any, k: int, n: int) -> CostTerms:
-    """Normalize a cost function's answer to :class:`CostTerms` of shapes (k, n) and (k,)."""
+    """Normalize a cost function's answer to :class:`CostTerms` of shapes (k, n) and (k,).
+
+    Parameters
+    ----------
+    value : CostTerms, tuple (running, terminal), array (k, n) of running costs or array (k,) of totals
+        What a cost function returned.
+    k, n : int
+        Rollouts and time steps of the batch it was computed on.
+
+    Returns
+    -------
+    CostTerms
+    """
     if isinstance(value, CostTerms):
         running, terminal = value.running, value.terminal
     elif isinstance(value, tuple) and len(value) == 2:
