@@ -27,6 +27,7 @@ from aeroprim.analysis._contraction_certificate import CERTIFICATE_SCHEMA, REGIO
 from aeroprim.analysis._diagnose import ClosedLoopDiagnosis, diagnose_closed_loop
 from aeroprim.analysis._dmp import certify_dmp, combine_certificates, dmp_jacobian, dmp_phase_rate
 from aeroprim.analysis._flight import FLIGHT_CONTROLLERS, certify_flight
+from aeroprim.analysis._integrate import simulate_batch
 from aeroprim.analysis._jordan import JordanMetric, jordan_metric
 from aeroprim.analysis._linear_tube import linearization_tube
 from aeroprim.analysis._measures import matrix_measure, metric_transform, weighted_norm
@@ -77,6 +78,7 @@ __all__ = [
     "metric_transform",
     "pairwise_convergence",
     "reachable_tube",
+    "simulate_batch",
     "validate_tube",
     "verify_metric",
     "weighted_norm",

@@ -118,7 +118,7 @@ def show_cmd(
                 learned = [(r.revision, r.learning) for r in revs if r.learning is not None]
     path = None
     if target is not None:
-        from aeroprim.plotting._history import learned_revisions, plot_history
+        from aeroprim.plotting import learned_revisions, plot_history
 
         if not learned_revisions(learned):
             raise ValidationError(f"--plot: no revision of {name} was learned ('aeroprim learn {name}' makes one); "

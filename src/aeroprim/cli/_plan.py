@@ -89,7 +89,7 @@ def register(app: typer.Typer) -> None:
             flown = fly(result.maneuver.reference(), x0, wd, gains=settings.gains)
             payload.update(_check_flights(flown, result, w))
         if target is not None:
-            from aeroprim.plotting._plan import plot_plan
+            from aeroprim.plotting import plot_plan
 
             payload["plot"] = str(plot_plan(w, result, target, flown))
         if as_json:

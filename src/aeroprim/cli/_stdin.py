@@ -35,7 +35,7 @@ def is_stdin(path: str | os.PathLike[str]) -> bool:
 
 def _suffix(head: bytes) -> str:
     """The suffix the loaders recognize for these first bytes: ULog, NPZ (zip) or CSV."""
-    from aeroprim.io._ulog_file import is_ulog
+    from aeroprim.io import is_ulog
 
     if is_ulog(head):
         return ".ulg"

@@ -28,7 +28,7 @@ __all__ = ["Reference"]
 FloatArray = NDArray[np.float64]
 
 
-@dataclass(frozen=True, kw_only=True)
+@dataclass(frozen=True)
 class Reference(Trajectories):
     """Desired positions, velocities and accelerations of named coordinates: a :class:`Trajectories` to track.
 

@@ -17,6 +17,7 @@ from aeroprim.io._quaternion import euler_to_quaternion, quaternion_to_euler
 from aeroprim.io._segment import Segment, find_maneuvers
 from aeroprim.io._synthetic import synthetic_unicycle_demo
 from aeroprim.io._ulog import DEFAULT_FIELDS, load_ulog
+from aeroprim.io._ulog_file import is_ulog
 from aeroprim.io._ulog_summary import FieldInfo, TopicInfo, ULogSummary, summarize_ulog
 from aeroprim.io._window import parse_window
 
@@ -34,6 +35,7 @@ __all__ = [
     "euler_to_quaternion",
     "find_maneuvers",
     "intended_goal",
+    "is_ulog",
     "load_csv",
     "load_demonstration",
     "load_npz",

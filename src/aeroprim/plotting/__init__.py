@@ -24,12 +24,14 @@ from aeroprim.plotting._fig10 import plot_figure10
 from aeroprim.plotting._fig11 import plot_figure11
 from aeroprim.plotting._fig12 import plot_figure12
 from aeroprim.plotting._figures import save_figures
-from aeroprim.plotting._history import history_figure, plot_history
+from aeroprim.plotting._history import history_figure, learned_revisions, plot_history
+from aeroprim.plotting._plan import plot_plan
 from aeroprim.plotting._report import render_report, write_report
 
 __all__ = [
     "coverage_figure",
     "history_figure",
+    "learned_revisions",
     "plot_coverage",
     "plot_figure4",
     "plot_figure6",
@@ -40,6 +42,7 @@ __all__ = [
     "plot_figure11",
     "plot_figure12",
     "plot_history",
+    "plot_plan",
     "render_report",
     "save_figures",
     "write_report",
