@@ -8,6 +8,7 @@ from aeroprim.primitives._combine import combine_parallel, common_duration
 from aeroprim.primitives._dmp import DMP
 from aeroprim.primitives._fit import FIT_METHODS, LIMIT_CHECK_DT, FitMethod, FitResult, fit_dmp
 from aeroprim.primitives._fit_limits import LIMIT_FIT_SYSTEMS
+from aeroprim.primitives._higher import FlatRollout, forcing_derivatives, rollout_flat
 from aeroprim.primitives._operator import RolloutOperator, clear_operator_cache, rollout_operator, system_matrix
 from aeroprim.primitives._params import FORMULATIONS, DMPParams, Formulation
 from aeroprim.primitives._reference_integrator import integrate_reference
@@ -28,6 +29,7 @@ __all__ = [
     "Features",
     "FitMethod",
     "FitResult",
+    "FlatRollout",
     "Formulation",
     "Rollout",
     "RolloutOperator",
@@ -40,6 +42,7 @@ __all__ = [
     "dmp_to_record",
     "features",
     "fit_dmp",
+    "forcing_derivatives",
     "gaussian_activations",
     "integrate_reference",
     "iter_rollouts",
@@ -50,6 +53,7 @@ __all__ = [
     "rollout_batch",
     "rollout_buffer",
     "rollout_feasibility",
+    "rollout_flat",
     "rollout_operator",
     "save_dmp",
     "serial_combine",
