@@ -21,6 +21,7 @@ PACKAGES = [
     "aeroprim.experiments",
     "aeroprim.plotting",
     "aeroprim.planning",
+    "aeroprim.sim",
 ]
 
 

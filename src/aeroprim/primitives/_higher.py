@@ -146,7 +146,21 @@ def rollout_flat(
     start_velocity: ArrayLike | None = None,
     duration: float | None = None,
 ) -> FlatRollout:
-    """Roll out exactly with jerk and snap (arguments as :meth:`DMP.rollout`).
+    """Roll out exactly with jerk and snap.
+
+    Parameters
+    ----------
+    dmp : DMP
+    dt : float
+        Step of the uniform grid, s (ignored when ``t`` is given).
+    t : array_like, shape (n_steps,), optional
+        Output times from 0, strictly increasing.
+    t_end : float, optional
+        End of the uniform grid, s (default the duration).
+    goal, start, start_velocity : array_like, shape (n_dims,), optional
+        Retarget the primitive, or start it moving.
+    duration : float, optional
+        Temporal scaling, s.
 
     Returns
     -------

@@ -15,7 +15,21 @@ def maneuver_flat_state(
     dmp: DMP, params: QuadrotorParams | str = "crazyflie", *, dt: float = 0.01, goal: ArrayLike | None = None,
     start: ArrayLike | None = None, duration: float | None = None, t_end: float | None = None,
 ) -> tuple[PrimitiveTrajectory, FlatState]:
-    """The primitive as flown (:class:`PrimitiveTrajectory`, same arguments) and what it asks of the vehicle."""
+    """The primitive as it would be flown, and what it asks of the vehicle (differential flatness).
+
+    Parameters
+    ----------
+    dmp : DMP
+        Over (x, y, z[, yaw]).
+    params : QuadrotorParams or str
+    dt, goal, start, duration, t_end
+        As for :class:`PrimitiveTrajectory`.
+
+    Returns
+    -------
+    PrimitiveTrajectory, FlatState
+        The trajectory RotorPy would fly, and thrust, attitude, rates and rotors on its grid.
+    """
     p = quadrotor_params(params) if isinstance(params, str) else params
     traj = PrimitiveTrajectory(dmp, dt, goal=goal, start=start, duration=duration, t_end=t_end)
     tab = traj._table

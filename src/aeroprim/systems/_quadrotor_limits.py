@@ -74,6 +74,21 @@ def quadrotor_feasibility(
     yaw_rate: ArrayLike,
     yaw_acceleration: ArrayLike | None = None,
 ) -> Feasibility:
-    """:func:`flat_state` then :func:`flat_feasibility` (arguments as there; shapes (n, 3) and (n,))."""
+    """Check a flat-output trajectory against the vehicle's limits: :func:`flat_state`, then :func:`flat_feasibility`.
+
+    Parameters
+    ----------
+    params : QuadrotorParams
+    t : array_like, shape (n,)
+        Times, s.
+    acceleration, jerk, snap : array_like, shape (n, 3)
+        World ENU, m/s^2, m/s^3, m/s^4.
+    yaw, yaw_rate : array_like, shape (n,)
+    yaw_acceleration : array_like, shape (n,), optional
+
+    Returns
+    -------
+    Feasibility
+    """
     flat = flat_state(params, acceleration, jerk, snap, yaw, yaw_rate, yaw_acceleration)
     return flat_feasibility(params, t, flat)
