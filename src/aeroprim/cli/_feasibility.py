@@ -33,6 +33,17 @@ def feasibility_entry(dmp: DMP, system: str | None, rollout: Rollout | None = No
     from aeroprim.primitives import primitive_feasibility, rollout_feasibility
     from aeroprim.systems import FEASIBILITY_SYSTEMS
 
+    if system == "quadrotor":  # thrust, rotors, tilt and rates through differential flatness (aeroprim.sim)
+        from aeroprim.sim import maneuver_feasibility
+
+        try:
+            if rollout is None:
+                return maneuver_feasibility(dmp, dt=dt).to_dict()
+            return maneuver_feasibility(dmp, dt=dt, goal=rollout.goal, start=rollout.start,
+                                        t_end=float(rollout.t[-1])).to_dict()
+        except ValidationError as exc:
+            return {"system": system, "feasible": None, "violations": [], "checks": [],
+                    "summary": f"not checked: {exc}"}
     if system not in FEASIBILITY_SYSTEMS:
         return {"system": system, "feasible": None, "violations": [], "checks": [],
                 "summary": f"not checked: no vehicle limits known for system {system!r} "

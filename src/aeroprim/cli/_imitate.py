@@ -69,7 +69,8 @@ def imitate(
     instance: int = typer.Option(0, help="ULog topic instance (multi-instance topics)."),
     allow_damaged: bool = typer.Option(False, "--allow-damaged",
                                        help="A truncated ULog: imitate its intact part (reported as a repair)."),
-    system: str | None = typer.Option(None, help="Vehicle/system name recorded with the primitive."),
+    system: str | None = typer.Option(None, help="Vehicle/system name recorded with the primitive (quadrotor: a "
+                                      "PX4 log's x, y, z and yaw in RotorPy's ENU frame)."),
     name: str | None = typer.Option(None, help="Store the primitive in the maneuver library under this name."),
     library: Path | None = typer.Option(
         None, "--library", help="Library path (else $AEROPRIM_LIBRARY, else user dir)."
@@ -82,7 +83,7 @@ def imitate(
     import numpy as np
 
     from aeroprim._checks import check_choice
-    from aeroprim.io import intended_goal, load_demonstration
+    from aeroprim.io import detect_format, intended_goal, load_demonstration, load_px4_quadrotor
     from aeroprim.primitives import FIT_METHODS, FORMULATIONS, DMPParams, aim_at, fit_dmp, save_dmp
 
     check_choice(formulation, "formulation", FORMULATIONS)
@@ -95,8 +96,13 @@ def imitate(
     from aeroprim.cli._stdin import demonstration_file, is_stdin
 
     with demonstration_file(path) as readable:  # `-` or /dev/stdin: what is piped in, within the size limit
-        demo = load_demonstration(readable, topic=topic, fields=field_list, window=window, resample_hz=resample_hz,
-                                  nan_policy=nan_policy, instance=instance, allow_damaged=allow_damaged)
+        if system == "quadrotor" and topic is None and fields is None and detect_format(readable) == "ulog":
+            demo = load_px4_quadrotor(readable, window=window, resample_hz=resample_hz, nan_policy=nan_policy,
+                                      allow_damaged=allow_damaged)  # x, y, z, yaw in ENU; its frame in metadata
+        else:
+            demo = load_demonstration(readable, topic=topic, fields=field_list, window=window,
+                                      resample_hz=resample_hz, nan_policy=nan_policy, instance=instance,
+                                      allow_damaged=allow_damaged)
     label = "standard input" if is_stdin(path) else path.name
     params = DMPParams(n_basis=n_basis, formulation=formulation)  # type: ignore[arg-type]
     check_fit_size(demo.n_samples, demo.y.shape[1] if demo.y.ndim == 2 else 1, params.n_basis)

@@ -249,4 +249,5 @@ def uav2d(
 
 def register(app: typer.Typer) -> None:
     """Add ``aeroprim simulate ...`` to the root application."""
+    simulate_app.command("quadrotor")(__import__("aeroprim.cli._simulate_quadrotor", fromlist=["quadrotor"]).quadrotor)
     app.add_typer(simulate_app, name="simulate")

@@ -7,6 +7,8 @@
   ``Figure`` / written to a PNG.
 - :func:`history_figure` / :func:`plot_history`: a primitive's learning history (PI^2 cost and noise per update,
   per revision).
+- :func:`flight_figure` / :func:`plot_flight`: a quadrotor flight in RotorPy (3-D path, tracking error, tilt)
+  as a ``Figure`` / written to a PNG.
 - :func:`write_report` / :func:`render_report`: one self-contained HTML page.
 
 Helpers (``new_figure``, ``save_png`` in ``_base``; ``figure_plotter`` in ``_figures``) stay in their modules.
@@ -26,10 +28,12 @@ from aeroprim.plotting._fig12 import plot_figure12
 from aeroprim.plotting._figures import save_figures
 from aeroprim.plotting._history import history_figure, learned_revisions, plot_history
 from aeroprim.plotting._plan import plot_plan
+from aeroprim.plotting._quadrotor import flight_figure, plot_flight
 from aeroprim.plotting._report import render_report, write_report
 
 __all__ = [
     "coverage_figure",
+    "flight_figure",
     "history_figure",
     "learned_revisions",
     "plot_coverage",
@@ -41,6 +45,7 @@ __all__ = [
     "plot_figure10",
     "plot_figure11",
     "plot_figure12",
+    "plot_flight",
     "plot_history",
     "plot_plan",
     "render_report",

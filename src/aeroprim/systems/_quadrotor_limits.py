@@ -46,7 +46,7 @@ def flat_feasibility(params: QuadrotorParams, t: ArrayLike, flat: FlatState) -> 
     Returns
     -------
     Feasibility
-        Checks ``collective_thrust``, ``rotor_thrust``, ``tilt`` and ``body_rate`` (system ``"quadrotor"``).
+        Checks ``collective_thrust``, ``rotor_thrust``, ``tilt`` and ``body_rate`` (system ``"quadrotor (NAME)"``).
     """
     tt = check_array(t, "t", ndim=1)
     if tt.size != flat.thrust.size:
@@ -61,7 +61,7 @@ def flat_feasibility(params: QuadrotorParams, t: ArrayLike, flat: FlatState) -> 
         LimitCheck("tilt", float(flat.tilt[kt]), lim.tilt_max, float(tt[kt]), "rad"),
         LimitCheck("body_rate", float(rates[kr]), lim.body_rate_max, float(tt[kr]), "rad/s"),
     )
-    return Feasibility(system="quadrotor", checks=checks)
+    return Feasibility(system=f"quadrotor ({params.name})", checks=checks)
 
 
 def quadrotor_feasibility(

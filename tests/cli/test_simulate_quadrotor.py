@@ -1,0 +1,69 @@
+"""``aeroprim imitate LOG --system quadrotor`` and ``aeroprim simulate quadrotor``: a real PX4 hop, stored with
+its frame, flown in RotorPy, retargeted and in wind; the time series and the plot it writes."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+from typer.testing import CliRunner
+
+from aeroprim.cli import app
+
+runner = CliRunner()
+
+
+def _run(args):
+    res = runner.invoke(app, args)
+    assert res.exit_code == 0, res.output
+    return res
+
+
+@pytest.fixture
+def hop_library(px4_dir: Path, tmp_path: Path) -> Path:
+    lib = tmp_path / "lib.sqlite"
+    out = json.loads(_run(["imitate", str(px4_dir / "sample_px4_events.ulg"), "--system", "quadrotor",
+                           "--window", "18.5:27.5", "--n-basis", "30", "--name", "hop", "--library", str(lib),
+                           "--json"]).stdout)
+    assert out["state_names"] == ["x", "y", "z", "yaw"] and out["system"] == "quadrotor"
+    assert out["feasibility"]["feasible"] is True  # the pilot's hop is within the Crazyflie's limits
+    assert max(out["rmse"][:3]) < 0.01
+    show = json.loads(_run(["library", "show", "hop", "--library", str(lib), "--json"]).stdout)
+    assert "ENU" in json.dumps(show)  # the frame is stored with the primitive
+    return lib
+
+
+def test_the_px4_hop_flies_on_the_crazyflie_and_writes_its_series(hop_library: Path, tmp_path: Path):
+    csv, png = tmp_path / "hop.csv", tmp_path / "hop.png"
+    out = json.loads(_run(["simulate", "quadrotor", "hop", "--library", str(hop_library), "--out", str(csv),
+                           "--plot", str(png), "--json"]).stdout)
+    assert out["exit_status"] == "complete" and out["ok"]
+    assert out["rmse"] < 0.02 and out["saturation_time"] == 0.0  # measured 5.5 mm
+    assert out["predicted"]["feasible"] is True
+    data = np.genfromtxt(csv, delimiter=",", names=True)
+    assert {"t", "x", "ref_z", "qw", "rotor4", "thrust", "wind_x"} <= set(data.dtype.names)
+    err = np.sqrt((data["x"] - data["ref_x"]) ** 2 + (data["y"] - data["ref_y"]) ** 2
+                  + (data["z"] - data["ref_z"]) ** 2)
+    during = data["t"] <= out["maneuver_end"] + 1e-9
+    assert np.sqrt(np.mean(err[during] ** 2)) == pytest.approx(out["rmse"], rel=1e-6)
+    assert png.stat().st_size > 10_000
+
+
+def test_retargeted_hop_in_wind_at_80_columns(hop_library: Path):
+    res = runner.invoke(app, ["simulate", "quadrotor", "hop", "--library", str(hop_library), "--goal", "1,1,1",
+                              "--wind", "constant:1,0,0", "--deg"], env={"COLUMNS": "80"})
+    assert res.exit_code == 0, res.output
+    assert "constant (1, 0, 0) m/s" in res.stdout and "max tilt deg" in res.stdout
+    assert max(len(line) for line in res.stdout.splitlines()) <= 80
+
+
+def test_a_non_quadrotor_primitive_is_refused(tmp_path: Path):
+    t = np.linspace(0, 2, 101)
+    demo = tmp_path / "d.csv"
+    np.savetxt(demo, np.column_stack([t, t, t]), delimiter=",", header="t,x,y", comments="")
+    lib = tmp_path / "l.sqlite"
+    _run(["imitate", str(demo), "--system", "uav2d", "--name", "u", "--library", str(lib)])
+    res = runner.invoke(app, ["simulate", "quadrotor", "u", "--library", str(lib)])
+    assert res.exit_code == 2 and "uav2d" in res.output
