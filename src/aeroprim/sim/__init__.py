@@ -5,16 +5,20 @@
   with wind (:func:`parse_wind`: constant, or seeded Dryden turbulence :class:`DrydenWind`).
 - :func:`maneuver_feasibility`: a primitive's flat outputs mapped to thrust, rotors, tilt and rates, checked
   against the vehicle's limits.
+- :func:`minsnap_primitives`, :func:`store_quadrotor_primitives`: a library of quadrotor maneuvers from
+  RotorPy's minimum-snap planner, for synthesis over :data:`HULL_DIMS`.
 """
 
 from __future__ import annotations
 
 from aeroprim.sim._feasibility import maneuver_feasibility, maneuver_flat_state
 from aeroprim.sim._flight import Flight, fly
+from aeroprim.sim._maneuvers import HULL_DIMS, minsnap_primitives, store_quadrotor_primitives
 from aeroprim.sim._trajectory import QUADROTOR_STATE_NAMES, PrimitiveTrajectory, position_yaw_indices
 from aeroprim.sim._wind import DrydenWind, WindSpec, parse_wind
 
 __all__ = [
+    "HULL_DIMS",
     "QUADROTOR_STATE_NAMES",
     "DrydenWind",
     "Flight",
@@ -23,6 +27,8 @@ __all__ = [
     "fly",
     "maneuver_feasibility",
     "maneuver_flat_state",
+    "minsnap_primitives",
     "parse_wind",
     "position_yaw_indices",
+    "store_quadrotor_primitives",
 ]

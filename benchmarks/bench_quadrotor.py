@@ -1,0 +1,179 @@
+"""Quadrotor maneuvers in RotorPy: aeroprim primitives against RotorPy's own minimum-snap planner.
+
+On the same start, goals and duration (3 s; MinSnap's average speed set so that its trajectory lasts as long),
+both flown by RotorPy's Multirotor (Crazyflie parameters) under its SE3Control:
+
+- time to produce a new maneuver to a new goal: aeroprim's library synthesis (convex weights over a library of
+  8 minimum-snap primitives, then the exact rollout with jerk and snap on the simulator's grid, ready for
+  RotorPy) against solving a new MinSnap QP (RotorPy's cvxopt) -- interleaved A B A B, fresh goals each call;
+- the adapter's cost per ``update(t)`` against MinSnap's ``update(t)``;
+- flown maneuvers per second (one process; and two processes in a pool);
+- tracking RMSE, peak thrust and peak tilt in RotorPy for 6 held-out goals, without and with Dryden wind;
+- the table of 20 flights: the real PX4 hop (as flown by the pilot, and re-targeted) and synthesized
+  maneuvers, each without and with wind, every number measured in RotorPy.
+
+The issue's goals: within 10 % of MinSnap's tracking error, at >= 100x less time to produce a new maneuver.
+"""
+
+from __future__ import annotations
+
+import math
+import statistics
+import tempfile
+import time
+from concurrent.futures import ProcessPoolExecutor
+from pathlib import Path
+
+import numpy as np
+
+from aeroprim.io import minsnap_trajectory
+from aeroprim.library import open_library, synthesize
+from aeroprim.sim import (
+    HULL_DIMS,
+    PrimitiveTrajectory,
+    fly,
+    minsnap_primitives,
+    parse_wind,
+    store_quadrotor_primitives,
+)
+from benchmarks._timing import fmt_time, interleaved, ratio_of_medians
+
+START = np.array([0.0, 0.0, 1.0, 0.0])
+CORNERS = np.array([[x, y, z, 0.4] for x in (1.0, 2.0) for y in (-1.0, 1.0) for z in (0.5, 2.0)])
+DURATION = 3.0
+DT = 0.01
+WIND = "dryden:1,0,0,0.5,0.5,0.2"
+PX4_LOG = Path(__file__).resolve().parents[1] / ".." / "shared" / "data" / "px4" / "sample_px4_events.ulg"
+
+
+def _goals(rng: np.random.Generator, n: int) -> np.ndarray:
+    lo, hi = CORNERS.min(axis=0), CORNERS.max(axis=0)
+    g = lo + (hi - lo) * (0.15 + 0.7 * rng.random((n, 4)))
+    g[:, 3] = rng.uniform(-0.3, 0.3, n)
+    return g
+
+
+def _minsnap(goal: np.ndarray) -> object:
+    v_avg = float(np.linalg.norm(goal[:3] - START[:3])) / DURATION
+    return minsnap_trajectory(np.vstack([START[:3], goal[:3]]), np.array([START[3], goal[3]]), v_avg=v_avg)
+
+
+def _flown(flight: object) -> tuple[float, float, float, str]:
+    m = flight.metrics()  # type: ignore[attr-defined]
+    return m["rmse"], m["peak_thrust"], m["max_tilt"], m["exit_status"]
+
+
+def _fly_minsnap(goal: np.ndarray, wind: str | None, seed: int) -> tuple[float, float, float, str]:
+    return _flown(fly(_minsnap(goal), "crazyflie", wind=parse_wind(wind), dt=DT, maneuver_end=DURATION,
+                      t_final=DURATION + 3.0, rng=seed))
+
+
+def _fly_dmp(dmp: object, wind: str | None, seed: int, goal: np.ndarray | None = None) -> object:
+    traj = PrimitiveTrajectory(dmp, DT, goal=goal)  # type: ignore[arg-type]
+    return fly(traj, "crazyflie", wind=parse_wind(wind), dt=DT, rng=seed)
+
+
+def _row(name: str, a: list[float], b: list[float], unit: str = "") -> None:
+    ma, mb = statistics.median(a), statistics.median(b)
+    print(f"  {name:<38} aeroprim {ma:10.4g}{unit}   MinSnap {mb:10.4g}{unit}   ratio {ma / mb:6.3f}")
+
+
+def main() -> None:
+    rng = np.random.default_rng(18)
+    fits = minsnap_primitives(START, CORNERS, v_avg=1.0, n_basis=30, duration=DURATION)
+    tmp = Path(tempfile.mkdtemp(prefix="bench-quadrotor-"))
+    with open_library(tmp / "lib.sqlite") as lib:
+        store_quadrotor_primitives(lib, fits, [f"corner-{i}" for i in range(len(fits))])
+        pool_goals = iter(_goals(rng, 10_000))
+
+        def synth() -> object:
+            res = synthesize(lib, next(pool_goals), system="quadrotor", dims=HULL_DIMS, rollout=False)
+            return PrimitiveTrajectory(res.dmp, DT)
+
+        def plan() -> object:
+            return _minsnap(next(pool_goals))
+
+        print("time to produce a new maneuver to a new goal (interleaved, 7 rounds; machine shared and loaded):")
+        s = interleaved({"aeroprim": synth, "minsnap": plan}, rounds=7, min_time=0.2)
+        med_a, med_m = statistics.median(s["aeroprim"]), statistics.median(s["minsnap"])
+        print(f"  aeroprim synthesis + exact flat rollout on the 100 Hz grid  {fmt_time(med_a)}")
+        print(f"  RotorPy MinSnap QP solve                                    {fmt_time(med_m)}")
+        print(f"  ratio MinSnap / aeroprim: {ratio_of_medians(s['minsnap'], s['aeroprim']):.1f}x")
+        goal = _goals(rng, 1)[0]
+        res = synthesize(lib, goal, system="quadrotor", dims=HULL_DIMS, rollout=False)
+        traj, ms = PrimitiveTrajectory(res.dmp, DT), _minsnap(goal)
+        ts = np.arange(0, round(DURATION / DT)) * DT
+        it = {"adapter": iter(np.tile(ts, 10_000)), "minsnap": iter(np.tile(ts, 10_000))}
+        u = interleaved({"adapter": lambda: traj.update(next(it["adapter"])),
+                         "minsnap": lambda: ms.update(next(it["minsnap"]))}, rounds=7, min_time=0.1)
+        print(f"cost per update(t): adapter {fmt_time(statistics.median(u['adapter']))}, "
+              f"MinSnap {fmt_time(statistics.median(u['minsnap']))} "
+              f"(ratio {ratio_of_medians(u['minsnap'], u['adapter']):.2f}x)")
+
+        held_out = _goals(rng, 6)
+        dmps = [synthesize(lib, g, system="quadrotor", dims=HULL_DIMS, rollout=False).dmp for g in held_out]
+    t0 = time.perf_counter()
+    flights = [_fly_dmp(d, None, 0) for d in dmps[:2]]
+    serial = (time.perf_counter() - t0) / 2
+    t0 = time.perf_counter()
+    with ProcessPoolExecutor(2) as ex:
+        list(ex.map(_fly_dmp, dmps[2:6], [None] * 4, [0] * 4))
+    pooled = (time.perf_counter() - t0) / 4
+    span = float(flights[0].t[-1])
+    print(f"flown maneuvers per second ({span:.1f} s of flight each at 100 Hz): one process "
+          f"{1 / serial:.3f}/s ({serial:.2f} s each), two processes {1 / pooled:.3f}/s")
+    for wind in (None, WIND):
+        a = [_flown(_fly_dmp(d, wind, k)) for k, d in enumerate(dmps)]
+        b = [_fly_minsnap(g, wind, k) for k, g in enumerate(held_out)]
+        print(f"same 6 goals and duration {DURATION:g} s, {wind or 'no wind'} (Crazyflie, SE3Control):")
+        _row("tracking RMSE [m]", [x[0] for x in a], [x[0] for x in b])
+        _row("peak thrust [N]", [x[1] for x in a], [x[1] for x in b])
+        _row("peak tilt [deg]", [math.degrees(x[2]) for x in a], [math.degrees(x[2]) for x in b])
+        print(f"  exit: aeroprim {[x[3] for x in a]}, MinSnap {[x[3] for x in b]}")
+    flights_table()
+
+
+def flights_table() -> None:
+    """The 20 flights: PX4 hop and synthesized maneuvers, without and with wind, measured in RotorPy."""
+    from aeroprim.io import load_px4_quadrotor
+    from aeroprim.primitives import DMPParams, fit_dmp
+
+    rows: list[tuple[str, object]] = []
+    if PX4_LOG.is_file():
+        demo = load_px4_quadrotor(PX4_LOG, window="18.5:27.5")
+        hop = fit_dmp(demo.t, demo.y, params=DMPParams(n_basis=30), state_names=demo.state_names,
+                      units=demo.units).dmp
+        y0 = np.asarray(hop.start)
+        shifts = {"PX4 hop to +1 m east, +1 m up": (1.0, 0, 1.0, 0), "PX4 hop to (-1, 1) m, yaw -1 rad":
+                  (-1.0, 1.0, 0.5, -1.0), "PX4 hop to 2 m north": (0, 2.0, 0, 0)}
+        cases = [("PX4 hop as flown", None), *((k, y0 + np.array(v)) for k, v in shifts.items()),
+                 ("PX4 hop, 6 s instead of 8.9 s", "fast")]
+        for label, goal in cases:
+            rows.append((label, (hop, goal)))
+    else:
+        print(f"(PX4 log not found at {PX4_LOG}: its rows are left out)")
+    fits = minsnap_primitives(START, CORNERS, v_avg=1.0, n_basis=30, duration=DURATION)
+    tmp = Path(tempfile.mkdtemp(prefix="bench-quadrotor-table-"))
+    with open_library(tmp / "lib.sqlite") as lib:
+        store_quadrotor_primitives(lib, fits, [f"corner-{i}" for i in range(len(fits))])
+        for g in ([1.5, 0.0, 1.25, 0.0], [1.2, 0.8, 1.8, 0.3], [1.8, -0.6, 0.7, -0.3], [1.1, -0.2, 1.9, 0.2],
+                  [1.6, 0.5, 0.9, 0.0]):
+            res = synthesize(lib, np.array(g), system="quadrotor", dims=HULL_DIMS, rollout=False)
+            rows.append((f"synthesized to ({g[0]:g}, {g[1]:g}, {g[2]:g}) m, yaw {g[3]:g}", (res.dmp, None)))
+    print("\n20 flights in RotorPy (Crazyflie, SE3Control, 100 Hz; wind = " + WIND + ", seed 0):")
+    print(f"  {'maneuver':<40} {'wind':<7} {'exit':<9} {'RMSE cm':>8} {'max cm':>7} {'tilt deg':>8} "
+          f"{'thrust N':>8} {'sat s':>5}")
+    for label, (dmp, goal) in rows:
+        for wind in (None, WIND):
+            if isinstance(goal, str):
+                traj = PrimitiveTrajectory(dmp, DT, duration=6.0)  # type: ignore[arg-type]
+            else:
+                traj = PrimitiveTrajectory(dmp, DT, goal=goal)  # type: ignore[arg-type]
+            m = fly(traj, "crazyflie", wind=parse_wind(wind), dt=DT, rng=0).metrics()
+            print(f"  {label:<40} {'dryden' if wind else 'none':<7} {m['exit_status']:<9} "
+                  f"{100 * m['rmse']:8.2f} {100 * m['max_error']:7.2f} {math.degrees(m['max_tilt']):8.2f} "
+                  f"{m['peak_thrust']:8.3f} {m['saturation_time']:5.2f}", flush=True)
+
+
+if __name__ == "__main__":
+    main()
