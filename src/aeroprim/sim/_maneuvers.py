@@ -63,7 +63,17 @@ def minsnap_primitives(
 
 
 def store_quadrotor_primitives(library: Any, fits: Sequence[FitResult], names: Sequence[str]) -> None:
-    """Add fitted quadrotor primitives to ``library`` (an open :class:`aeroprim.library.Library`) by name."""
+    """Add fitted quadrotor primitives to a maneuver library (system ``"quadrotor"``).
+
+    Parameters
+    ----------
+    library : aeroprim.library.Library
+        Open for writing.
+    fits : sequence of FitResult
+        From :func:`minsnap_primitives`.
+    names : sequence of str
+        One per fit.
+    """
     for name, fit in zip(names, fits, strict=True):
         provenance = {"source": "rotorpy.MinSnap", "frame": "ENU (RotorPy world)",
                       "imitation": {"rmse": np.asarray(fit.rmse).tolist() if fit.rmse is not None else None}}
