@@ -249,5 +249,8 @@ def uav2d(
 
 def register(app: typer.Typer) -> None:
     """Add ``aeroprim simulate ...`` to the root application."""
-    simulate_app.command("quadrotor")(__import__("aeroprim.cli._simulate_quadrotor", fromlist=["quadrotor"]).quadrotor)
+    from aeroprim.cli._simulate_quadrotor import quadrotor  # ``simulate quadrotor`` (issue 18)
+
+    if "quadrotor" not in {c.name for c in simulate_app.registered_commands}:
+        simulate_app.command("quadrotor")(quadrotor)
     app.add_typer(simulate_app, name="simulate")
