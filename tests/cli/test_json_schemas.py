@@ -66,8 +66,10 @@ def test_each_command_prints_what_its_schema_documents(made: dict[str, str]) -> 
         assert res.exit_code == 0, (argv, res.output)
         assert check_json(command, json.loads(res.stdout)) == [], argv
         seen.add(command)
-    # below, in their own tests (build, reproduce), or documented from the code only (plan: needs a built library)
-    assert seen == set(SCHEMAS) - {"demos list", "demos segment", "library build", "reproduce", "plan"}
+    # below, in their own tests (build, reproduce, simulate quadrotor: test_simulate_quadrotor.py flies it), or
+    # documented from the code only (plan: needs a built library)
+    assert seen == set(SCHEMAS) - {"demos list", "demos segment", "library build", "reproduce", "plan",
+                                   "simulate quadrotor"}
 
 
 @pytest.mark.skipif(not PX4.is_file(), reason="the PX4 sample log is in ../shared/data/px4/ (not in the repo)")

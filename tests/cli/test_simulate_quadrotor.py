@@ -39,6 +39,9 @@ def test_the_px4_hop_flies_on_the_crazyflie_and_writes_its_series(hop_library: P
     csv, png = tmp_path / "hop.csv", tmp_path / "hop.png"
     out = json.loads(_run(["simulate", "quadrotor", "hop", "--library", str(hop_library), "--out", str(csv),
                            "--plot", str(png), "--json"]).stdout)
+    from aeroprim.cli._schemas import check_json
+
+    assert check_json("simulate quadrotor", out) == []
     assert out["exit_status"] == "complete" and out["ok"]
     assert out["rmse"] < 0.02 and out["saturation_time"] == 0.0  # measured 5.5 mm
     assert out["predicted"]["feasible"] is True

@@ -107,6 +107,13 @@ SCHEMAS: dict[str, dict[str, str]] = {
         "rmse_y": "number", "max_error_y": "number", **_TRACKING, "final_distance_to_goal": "number",
         "peak_v": "number", "peak_w_deg": "number",
     },
+    "simulate quadrotor": {
+        "primitive": "string", "params": "string", "wind": "object", "exit_status": "string", "ok": "boolean",
+        "flight_time": "number", "maneuver_end": "number", "rmse": "number", "max_error": "number",
+        "final_error": "number", "max_tilt?": "number", "max_tilt_deg?": "number", "peak_thrust": "number",
+        "peak_thrust_to_weight": "number", "saturation_time": "number", "goal": "number[]", "predicted": "object",
+        "plot": "string|null", "out": "string|null",
+    },
     "library list": {"library": "string", "primitives": "object[]|array", "sequences": "object[]|array"},
     "library show": {
         "name": "string", "revision": "integer", "system": "string", "created": "string|null",
