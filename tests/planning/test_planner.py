@@ -116,3 +116,18 @@ def test_same_seed_same_plan(library: Library) -> None:
 def test_library_without_straight_pieces_is_refused(tmp_path: Path) -> None:
     with open_library(tmp_path / "empty.sqlite") as lib, pytest.raises(Exception, match="library: no 3-dimensional"):
         Planner(lib, SETTINGS).plan(_wall(1.2), [1.0, 3.0], [6.5, 3.0])
+
+
+def test_a_route_that_turns_back_is_refused_as_no_plan(library: Library, monkeypatch: pytest.MonkeyPatch) -> None:
+    import aeroprim.planning._planner as planner_module
+    from aeroprim.planning import Route
+
+    def u_turn(world: World, start: object, goal: object, **kwargs: object) -> Route:
+        pts = np.array([[1.0, 3.0], [3.0, 3.0], [1.2, 3.3], [6.5, 3.0]])
+        return Route(waypoints=pts, length=0.0, inflate=0.0, clearance=0.0, planner="rrtstar", iterations=1,
+                     seconds=0.0)
+
+    monkeypatch.setattr(planner_module, "global_route", u_turn)
+    with pytest.raises(NoPlanError, match="no certified plan: waypoints: the target .* lies behind") as info:
+        Planner(library, SETTINGS).plan(_wall(1.2), [1.0, 3.0, 0.0], [6.5, 3.0])
+    assert info.value.stage == "maneuver"

@@ -55,7 +55,7 @@ class NoPlanError(NotCertifiedError):
     where : ndarray, shape (2,)
     tube_radius : float
     margin : float
-    stage : {"route", "tube"}
+    stage : {"route", "maneuver", "tube"}
     """
 
     def __init__(self, message: str, *, clearance: float, where: FloatArray, tube_radius: float, margin: float,
@@ -226,7 +226,11 @@ class Planner:
             x0[2] = math.atan2(float(d[1]), float(d[0]))
         v_start = x0[3] * np.array([math.cos(x0[2]), math.sin(x0[2])])
         t0 = time.perf_counter()
-        maneuver = build_maneuver(self.source, route.waypoints, v_start, dt=s.dt, handover=s.handover)
+        try:
+            maneuver = build_maneuver(self.source, route.waypoints, v_start, dt=s.dt, handover=s.handover)
+        except ValidationError as exc:  # e.g. a turn sharper than the pieces can fly
+            raise NoPlanError(f"no certified plan: {exc} (tube radius {r:.2f} m)", clearance=math.nan,
+                              where=route.waypoints[0], tube_radius=r, margin=s.margin, stage="maneuver") from None
         seconds["maneuver"] = time.perf_counter() - t0
         t0 = time.perf_counter()
         best: Assessment = assess(world, maneuver, x0, g, s)
