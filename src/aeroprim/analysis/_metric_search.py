@@ -24,6 +24,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from aeroprim._checks import check_array, check_int, check_positive, check_range
+from aeroprim._cvx import solve_clarabel
 from aeroprim._errors import NotCertifiedError, ShapeError, SolverError
 from aeroprim.analysis._measures import matrix_measure, metric_transform
 
@@ -146,7 +147,7 @@ def _bisect(
         mid = 0.5 * (lo + hi)
         lam.value = mid / scale
         try:
-            problem.solve(solver=cp.CLARABEL)
+            solve_clarabel(problem)
         except cp.error.SolverError as exc:
             raise SolverError(f"find_metric: Clarabel failed at lambda = {mid:.6g}: {exc}", "error") from None
         solves += 1

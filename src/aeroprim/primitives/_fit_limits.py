@@ -27,6 +27,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from aeroprim._cvx import solve_clarabel
 from aeroprim._errors import ValidationError
 from aeroprim.primitives._operator import RolloutOperator
 from aeroprim.systems import Unicycle2D, get_system
@@ -171,7 +172,7 @@ def constrained_weights(
             cons.append(cp.abs(lateral) <= shrink * tol)
         problem = cp.Problem(cp.Minimize(cp.sum_squares(u - rhs)), cons)
         try:
-            problem.solve(solver=cp.CLARABEL)
+            solve_clarabel(problem)
         except cp.error.SolverError as exc:  # numerical trouble: keep the last weights, say so
             status = f"solver error: {exc}"
             break
