@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 from collections.abc import Iterator
 from pathlib import Path
 
@@ -104,8 +105,12 @@ def test_numbers_have_4_significant_digits_and_arrays_are_summarized() -> None:
 
 def test_hints_name_cli_options_and_one_file_format_is_read_everywhere(made: dict[str, str]) -> None:
     lib = ["--library", made["lib"]]
-    res = runner.invoke(app, ["combine", "a", "b", "--alpha", "0.5,0.5", "--name", "d", *lib])
-    assert res.exit_code == 2 and "--duration max" in res.stderr and "duration=" not in res.stderr
+    # combine's default --duration is synthesize's: the alpha-weighted mean of the parts' durations
+    res = runner.invoke(app, ["combine", "a", "b", "--alpha", "0.25,0.75", "--name", "d", "--json", *lib])
+    assert res.exit_code == 0, res.output
+    durations = [json.loads(runner.invoke(app, ["library", "show", n, "--json", *lib]).stdout)["duration"]
+                 for n in ("a", "b")]
+    assert json.loads(res.stdout)["duration"] == pytest.approx(0.25 * durations[0] + 0.75 * durations[1])
     exported = str(Path(made["dir"]) / "a-export.npz")
     bare = str(Path(made["dir"]) / "a-bare.npz")
     assert runner.invoke(app, ["library", "export", "a", exported, *lib]).exit_code == 0

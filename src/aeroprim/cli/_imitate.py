@@ -183,7 +183,8 @@ def imitate(
     lim = fit.limits
     shown["fit_limits"] = "not applied" if lim is None else (
         f"within {lim['system']} limits as fitted" if lim["rounds"] == 0 else
-        f"constrained to the {lim['system']} limits ({lim['rounds']} convex programs, {lim['status']})")
+        f"constrained to the {lim['system']} limits ({lim['rounds']} convex program"
+        f"{'s' if lim['rounds'] != 1 else ''}, {lim['status']})")
     print_mapping(f"imitation of {label}", {**shown, "feasibility": feasibility["summary"]},
                   state_units=fit.dmp.units)
     if demo.report:

@@ -232,16 +232,12 @@ def import_cmd(
         print_mapping(f"imported {stored.name}", result)
 
 
-#: The library's retiming hint in the command line's terms.
-_RETIME_HINT = "pass --duration max, min, weighted or SECONDS to retime them"
-
-
 def combine(
     names: list[str] = typer.Argument(..., help="Two or more stored primitives."),
     alpha: str = typer.Option(..., help="Weights, comma-separated, each > 0, summing to 1, e.g. 0.5,0.5."),
     name: str = typer.Option(..., help="Store the combination under this name."),
-    duration: str | None = typer.Option(None, help="Retime primitives of different durations: max, min, "
-                                                   "weighted or seconds."),
+    duration: str = typer.Option("weighted", help="Common duration of primitives of different durations: max, "
+                                                 "min, weighted (alpha-weighted mean, as synthesize) or seconds."),
     library: Path | None = _lib_opt(),
     json_out: bool = _json_opt(),
 ) -> None:
@@ -260,10 +256,7 @@ def combine(
         systems = sorted({r.system for r in recs})
         if len(systems) > 1:
             raise IncompatibleError(f"names: primitives of different systems {systems} cannot be combined")
-        try:
-            dmp = combine_parallel([r.dmp for r in recs], a, duration=_duration(duration))  # type: ignore[arg-type]
-        except IncompatibleError as exc:
-            raise IncompatibleError(str(exc).replace("pass duration= to retime them", _RETIME_HINT)) from None
+        dmp = combine_parallel([r.dmp for r in recs], a, duration=_duration(duration))  # type: ignore[arg-type]
         prov = {"combined_from": [{"name": r.name, "revision": r.revision} for r in recs], "alpha": a,
                 "method": "parallel (eq. 25)"}
         stored = lib.add(name, dmp, system=systems[0], provenance=prov)

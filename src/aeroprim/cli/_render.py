@@ -28,7 +28,7 @@ UNITS: dict[str, str] = {
 STATE_VECTORS = frozenset({
     "start", "goal", "final", "final_state", "combined_goal", "intended_goal", "rmse", "max_error",
     "final_velocity", "peak", "trough", "max_step_y", "max_step_yd", "max_step_ydd", "nearest",
-    "demo_start_velocity",
+    "demo_start_velocity", "forcing_rmse",
 })
 #: State vectors that are time derivatives: their units are the state units per s (or s^2).
 _PER_TIME = {"final_velocity": "/s", "demo_start_velocity": "/s", "max_step_yd": "/s", "max_step_ydd": "/s^2"}
