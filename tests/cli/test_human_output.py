@@ -149,3 +149,12 @@ def test_velocities_carry_the_state_units_per_second() -> None:
     assert format_value("final_velocity", [0.6, 0.0, 0.7854], units) == "(0.6 m/s, 0 m/s, 0.7854 rad/s)"
     assert format_value("demo_start_velocity", [0.6, 0.0, 0.7854], units) == "(0.6 m/s, 0 m/s, 0.7854 rad/s)"
     assert format_value("max_step_ydd", [1.0, 1.0, 1.0], units) == "(1 m/s^2, 1 m/s^2, 1 rad/s^2)"
+
+
+def test_a_degree_key_says_its_unit_once() -> None:
+    from aeroprim.cli._render import render_rows
+
+    rows = render_rows({"peak_beta_deg": 61.29, "peak_w_deg": 45.0, "demo_goals_deg": [[1.0, 2.0]], "rmse_x": 0.1},
+                       units={"peak_beta_deg": "deg", "peak_w_deg": "deg/s", "rmse_x": "m"})
+    assert rows[:2] == [("peak beta", "61.29 deg"), ("peak w", "45 deg/s")]
+    assert rows[2][0] == "demo goals deg" and rows[3] == ("rmse x", "0.1 m")  # no unit after the number: kept

@@ -110,7 +110,11 @@ def render_rows(obj: Mapping[str, Any], state_units: Sequence[str] | None = None
     for key, value in obj.items():
         if value is None:
             continue
-        label = pad + str(key).replace("_", " ")
+        text = format_value(str(key), value, state_units, units) if not isinstance(value, (Mapping, list, tuple)) \
+            else None
+        # "peak_beta_deg" reads "peak beta" beside "61.29 deg": the unit is said once, after the number
+        name = str(key).removesuffix("_deg") if text is not None and text.endswith((" deg", " deg/s")) else str(key)
+        label = pad + name.replace("_", " ")
         if isinstance(value, Mapping) and indent >= _MAX_DEPTH:
             rows.append((label, f"{len(value)} entries (--json shows them)"))
             continue
@@ -123,5 +127,5 @@ def render_rows(obj: Mapping[str, Any], state_units: Sequence[str] | None = None
         if isinstance(value, (list, tuple)) and value and all(isinstance(v, Mapping) for v in value):
             rows.append((label, f"{len(value)} entries"))
             continue
-        rows.append((label, format_value(str(key), value, state_units, units)))
+        rows.append((label, text if text is not None else format_value(str(key), value, state_units, units)))
     return rows
