@@ -4,7 +4,7 @@ OpenBLAS splits every product over all its threads and spins waiting for them. O
 whose core another process holds stalls the whole product: small and skinny products (a rollout of 10
 trajectories, a PI^2 update) then take milliseconds instead of microseconds. Inside aeroprim's numerical calls
 the BLAS libraries therefore run single-threaded (:func:`single_threaded_blas`, through threadpoolctl); large
-batches are split by aeroprim itself into row blocks that a small thread pool takes one at a time
+batches are split by aeroprim itself into blocks of rollouts that a small thread pool takes one at a time
 (:func:`parallel_map`), so a busy core only slows the block it happens to hold.
 
 The BLAS thread count is a process-wide setting of the library, so the scope is shared by every thread of the

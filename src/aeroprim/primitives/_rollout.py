@@ -24,6 +24,7 @@ _MAX_BYTES = 1_600_000_000  # per call: the output it allocates, and the operato
 _BLAS_ONE_THREAD_MNK = 65536 * 4  # OpenBLAS multiplies m n k <= this on one thread (interface/gemm.c)
 _PARALLEL_FLOPS = 5e7  # products smaller than this run on the calling thread alone
 _BLOCK_BYTES = 16 * 2**20  # output bytes per block of a parallel product at most (load balancing)
+_BLOCKS_PER_WORKER = 4  # blocks per thread at least, so that a thread on a busy core takes fewer of them
 
 
 @dataclass(frozen=True, eq=False, kw_only=True)
@@ -154,27 +155,72 @@ def rollout_buffer(n_rollouts: int, n_steps: int, n_dims: int, *, n_outputs: int
     return view[0] if k == 1 else view
 
 
-def _product(stacked: NDArray[Any], cols: NDArray[Any], flat: NDArray[Any]) -> None:
-    """``flat = stacked @ cols``, in column blocks over the cores when the product is large.
+class _Rows:
+    """The product's right-hand side, one row per (rollout, dimension): ``[s w, y0 - g, z0, g]``.
 
-    A column block reads only its own parameters and the (small, cache-resident) operator, and writes its own
-    columns of every output row; blocks are taken one at a time, so a core that another process holds slows
-    the blocks it happens to run, not the whole product.
+    Filled in the product's dtype (float32 rows are rounded once from the float64 values, never built in
+    float64 and copied) and block by block, by the thread that multiplies the block, while its rows are in cache.
+
+    Parameters
+    ----------
+    w : ndarray, shape (1 or R, D, n_basis)
+    scale, start, goal : ndarray, shape (R, D)
+        Spatial scale, start and goal of every rollout.
+    z0 : ndarray, shape (1 or R, D)
+        ``tau`` times the start velocity.
+    dtype : float64 or float32
     """
-    rows, k = stacked.shape
-    n_cols = cols.shape[1]
-    flops = 2.0 * rows * k * n_cols
+
+    def __init__(self, w: FloatArray, scale: FloatArray, start: FloatArray, goal: FloatArray, z0: FloatArray,
+                 dtype: np.dtype[Any]) -> None:
+        self.w, self.scale, self.start, self.goal, self.z0 = w, scale, start, goal, z0
+        n_roll, n_dims = scale.shape
+        self.n_roll, self.n_dims, self.n_basis = n_roll, n_dims, w.shape[2]
+        self.rows = np.empty((n_roll, n_dims, self.n_basis + 3), dtype=dtype)
+
+    def columns(self, i: int, j: int) -> NDArray[Any]:
+        """Rollouts ``[i, j)`` filled, as the (n_basis + 3, (j - i) D) matrix the product reads (a transposed view)."""
+        b, rows = self.n_basis, self.rows[i:j]
+
+        def part(a: FloatArray) -> FloatArray:
+            return a if a.shape[0] == 1 else a[i:j]
+
+        np.multiply(part(self.w), self.scale[i:j, :, None], out=rows[:, :, :b])
+        np.subtract(self.start[i:j], self.goal[i:j], out=rows[:, :, b])
+        rows[:, :, b + 1] = part(self.z0)
+        rows[:, :, b + 2] = self.goal[i:j]
+        cols = rows.reshape((j - i) * self.n_dims, b + 3).T
+        if cols.shape[1] < 64:  # a few columns: BLAS is twice as fast on a row-major copy (cheap at this size)
+            cols = np.ascontiguousarray(cols)
+        return cols
+
+
+def _product(stacked: NDArray[Any], rows: _Rows, flat: NDArray[Any]) -> None:
+    """``flat = stacked @ rows``, in blocks of rollouts over the cores when the product is large.
+
+    A block fills its own rows of parameters, then multiplies them by the (small, cache-resident) operator
+    into its own columns of every output row; blocks are taken one at a time, so a core that another process
+    holds slows the blocks it happens to run, not the whole product.
+    """
+    n_roll, d = rows.n_roll, rows.n_dims
+    flops = 2.0 * stacked.shape[0] * stacked.shape[1] * n_roll * d
     workers = n_cores() if flops >= _PARALLEL_FLOPS else 1
     if workers == 1:
-        np.matmul(stacked, cols, out=flat)
+        if stacked.shape[0] * stacked.shape[1] * n_roll * d <= _BLAS_ONE_THREAD_MNK:
+            np.matmul(stacked, rows.columns(0, n_roll), out=flat)  # BLAS runs this on one thread anyway
+        else:
+            with single_threaded_blas():
+                np.matmul(stacked, rows.columns(0, n_roll), out=flat)
         return
-    n_blocks = max(4 * workers, -(-flat.nbytes // _BLOCK_BYTES))
-    step = max(64, -(-n_cols // n_blocks))
+    n_blocks = max(_BLOCKS_PER_WORKER * workers, -(-flat.nbytes // _BLOCK_BYTES))
+    step = max(-(-64 // d), -(-n_roll // n_blocks))
 
-    def block(j: int) -> None:
-        np.matmul(stacked, cols[:, j:j + step], out=flat[:, j:j + step])
+    def block(i: int) -> None:
+        j = min(i + step, n_roll)
+        np.matmul(stacked, rows.columns(i, j), out=flat[:, i * d:j * d])
 
-    parallel_map(block, range(0, n_cols, step), workers=workers)
+    with single_threaded_blas():
+        parallel_map(block, range(0, n_roll, step), workers=workers)
 
 
 def rollout_batch(
@@ -234,7 +280,7 @@ def rollout_batch(
     Notes
     -----
     The product runs on one BLAS thread per core in use (:mod:`aeroprim._threads`): a large batch is split into
-    row blocks over the cores, so another process holding a core slows one block rather than stalling all.
+    blocks of rollouts over the cores, so another process holding a core slows one block rather than stalling all.
     """
     tau = dmp.duration if duration is None else check_positive(duration, "duration")
     n_dims, n_basis = dmp.n_dims, dmp.n_basis
@@ -270,26 +316,10 @@ def rollout_batch(
         return a if a.shape[0] == n_roll else np.broadcast_to(a, (n_roll, *a.shape[1:]))
 
     g, y0 = full(g), full(y0)
-    # One row per (rollout, dimension): [s w, y0 - g, z0, g], written in place; the product below reads its
-    # transpose without copying it.
-    rows = np.empty((n_roll, n_dims, n_basis + 3))
-    np.multiply(w, dmp.spatial_scale(y0, g)[:, :, None], out=rows[:, :, :n_basis])
-    rows[:, :, n_basis] = y0 - g
-    rows[:, :, n_basis + 1] = v0 * tau
-    rows[:, :, n_basis + 2] = g
-    cols = rows.reshape(n_roll * n_dims, n_basis + 3).T
-    if fdtype != np.float64:
-        cols = cols.astype(fdtype)
-    if cols.shape[1] < 64:  # a few columns: BLAS is twice as fast on a row-major copy (cheap at this size)
-        cols = np.ascontiguousarray(cols)
     if flat is None:
         flat = np.empty((n_out * n, n_roll * n_dims), dtype=fdtype)
-    stacked = op.stacked_as(fdtype)[: n_out * n]
-    if stacked.shape[0] * stacked.shape[1] * cols.shape[1] <= _BLAS_ONE_THREAD_MNK:
-        np.matmul(stacked, cols, out=flat)  # BLAS runs this on one thread anyway; skip the scope's cost
-    else:
-        with single_threaded_blas():
-            _product(stacked, cols, flat)  # final values, no further arithmetic
+    rows = _Rows(w, dmp.spatial_scale(y0, g), y0, g, v0 * tau, fdtype)
+    _product(op.stacked_as(fdtype)[: n_out * n], rows, flat)  # final values, no further arithmetic
 
     def part(i: int) -> NDArray[Any]:
         return np.swapaxes(flat[i * n:(i + 1) * n].reshape(n, n_roll, n_dims), 0, 1)
