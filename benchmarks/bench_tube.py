@@ -1,4 +1,4 @@
-"""Reachable tubes of the UAV closed loop (IO linearization, eqs. 43-46): soundness under 10^6 Monte-Carlo
+"""Reachable tubes of the UAV closed loop (IO linearization, eqs. 43-46): soundness under Monte-Carlo
 samples and tightness against the sampled hull, for the linearization tube and the growth-bound methods.
 
 Boxes +-1e-3 (one part) and +-1e-2 (cut into 2^4 parts, ``split=2``) around the start, t in [0, 10] s
@@ -6,7 +6,8 @@ Boxes +-1e-3 (one part) and +-1e-2 (cut into 2^4 parts, ``split=2``) around the 
 Kutta's 3/8 rule with 16 steps per interval, independently of the tubes' own RK4 reference. Not a timing
 benchmark: it prints, per tube, how many of the samples lie outside and the median and largest ratio
 ``tube width / sampled hull width`` (goal: 0 outside, median <= 1.5). ``AEROPRIM_TUBE_SAMPLES`` sets the
-number of samples (default 10^6; the 2^4 box corners are always added).
+number of samples (default 10^4, about a minute of CPU; ``--full`` 10^6, most of an hour at about 1.4 ms of CPU
+per sample; the 2^4 box corners are always added).
 """
 
 from __future__ import annotations
@@ -21,6 +22,7 @@ from aeroprim.analysis import certify_closed_loop, linearization_tube, reachable
 from aeroprim.control import Reference, UnicycleIOLGains, UnicycleIOLinearization
 from aeroprim.systems import get_system
 from benchmarks._record import record
+from benchmarks._timing import full
 
 
 def _setup():
@@ -32,7 +34,8 @@ def _setup():
 
 
 def main() -> None:
-    n = int(os.environ.get("AEROPRIM_TUBE_SAMPLES", "1000000"))
+    n = int(os.environ.get("AEROPRIM_TUBE_SAMPLES", "1000000" if full() else "10000"))
+    print(f"{n:,} samples per tube" + ("" if full() else " (--full: 10^6)"))
     res, t = _setup()
     field = res.field
     print(f"{'tube':<28}{'box':>8}{'samples':>10}{'outside':>9}{'median':>9}{'max':>9}{'seconds':>9}")
