@@ -142,9 +142,12 @@ SCHEMAS: dict[str, dict[str, str]] = {
         "tightest_at_m": "number[]|array", "tightest_time_s": "number|null", "duration_s": "number",
         "route_length_m": "number", "route_waypoints": "number[][]|array", "pieces": "integer",
         "extrapolated_pieces": "integer", "primitives": "string[]|array", "refine_updates": "integer",
-        "planning_seconds": "object", "wind_m_s": "number", "start": "array", "goal": "number[]",
+        "planning_seconds": "object", "wind_m_s": "number|null", "start": "array", "goal": "number[]",
         "flights?": "integer", "flights_outside_tube?": "integer", "flights_touching_obstacles?": "integer",
         "flown_clearance_min_m?": "number", "plot?": "string",
+        "wind?": "string", "tube_rigorous?": "boolean", "tube_method?": "string", "tube_calibration_error_m?": "number",
+        "route_planner?": "string", "overlap?": "number", "stretch?": "number", "vehicle?": "string",
+        "flights_failed?": "integer", "flights_reached_goal?": "integer",
     },
     "reproduce": {
         "schema": "integer", "aeroprim_version": "string", "paper": "string", "seed": "integer", "reduced": "boolean",

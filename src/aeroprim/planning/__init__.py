@@ -16,6 +16,17 @@ from aeroprim.planning._flights import Flights, fly, sample_conditions
 from aeroprim.planning._iol_tube import Uncertainty, error_radius
 from aeroprim.planning._maneuver import Maneuver, ManeuverPart, PieceSource, build_maneuver
 from aeroprim.planning._planner import NoPlanError, Plan, Planner, plan
+from aeroprim.planning._quad_maneuver import QuadManeuver, QuadPiece, SampledTrajectory, build_quad_maneuver
+from aeroprim.planning._quad_pieces import PLANNING_PIECES_START, QuadPieceSource, store_planning_pieces
+from aeroprim.planning._quad_planner import QuadPlanSettings, QuadrotorPlan, QuadrotorPlanner
+from aeroprim.planning._quad_tube import (
+    QuadFlights,
+    QuadUncertainty,
+    TubeCalibration,
+    calibrate_tube,
+    fly_plan,
+    judge_flights,
+)
 from aeroprim.planning._route import ROUTE_PLANNERS, Route, global_route
 from aeroprim.planning._settings import PlanSettings
 from aeroprim.planning._world import Box, Cylinder, World
@@ -29,6 +40,7 @@ from aeroprim.planning._world_io import (
 )
 
 __all__ = [
+    "PLANNING_PIECES_START",
     "ROUTE_PLANNERS",
     "WORLD_FORMAT",
     "Bottleneck",
@@ -42,18 +54,33 @@ __all__ = [
     "Plan",
     "PlanSettings",
     "Planner",
+    "QuadFlights",
+    "QuadManeuver",
+    "QuadPiece",
+    "QuadPieceSource",
+    "QuadPlanSettings",
+    "QuadUncertainty",
+    "QuadrotorPlan",
+    "QuadrotorPlanner",
     "Route",
+    "SampledTrajectory",
+    "TubeCalibration",
     "Uncertainty",
     "World",
     "build_maneuver",
+    "build_quad_maneuver",
+    "calibrate_tube",
     "error_radius",
     "fly",
+    "fly_plan",
     "global_route",
+    "judge_flights",
     "load_world",
     "plan",
     "random_forest",
     "sample_conditions",
     "save_world",
+    "store_planning_pieces",
     "tightest_passage",
     "world_from_dict",
     "world_to_dict",

@@ -24,7 +24,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from aeroprim._checks import check_array, check_choice, check_int, check_positive, check_rng
 from aeroprim._errors import NotCertifiedError
-from aeroprim.planning._world import World
+from aeroprim.planning._world import Box, Cylinder, World
 
 __all__ = ["ROUTE_PLANNERS", "Route", "global_route"]
 
@@ -36,6 +36,55 @@ ROUTE_PLANNERS = ("rrtstar", "informed-rrtstar", "rrtconnect")
 _GRID_CELLS = 200
 _MAX_NODES = 2_000_000
 _GRIDS: weakref.WeakKeyDictionary[World, tuple[float, FloatArray]] = weakref.WeakKeyDictionary()
+_FREE: weakref.WeakKeyDictionary[World, dict[float, tuple[float, NDArray[np.bool_]]]] = weakref.WeakKeyDictionary()
+
+
+def grid_axes(world: World) -> tuple[float, list[FloatArray]]:
+    """``(h, axes)``: the spacing and the node coordinates along each axis of the world's grid."""
+    ext = world.high - world.low
+    h = float(np.max(ext)) / _GRID_CELLS
+    while np.prod(np.floor(ext / h) + 1) > _MAX_NODES:
+        h *= 1.25
+    return h, [world.low[i] + h * np.arange(int(np.floor(ext[i] / h)) + 1) for i in range(world.dims)]
+
+
+def free_grid(world: World, inflate: float) -> tuple[float, NDArray[np.bool_]]:
+    """``(h, free)``: whether each node of the grid (:func:`grid_axes`) is at least ``inflate`` from every
+    obstacle, cached.
+
+    Each obstacle marks only the nodes of its bounding box widened by ``inflate``, with its exact distance
+    there, so the cost goes with the obstacles' volume, not the world's (the full distance grid,
+    :func:`distance_grid`, is only needed to explain a refusal).
+    """
+    per_world = _FREE.setdefault(world, {})
+    key = round(float(inflate), 9)
+    hit = per_world.get(key)
+    if hit is not None:
+        return hit
+    h, axes = grid_axes(world)
+    free = np.ones(tuple(a.size for a in axes), dtype=bool)
+    r = float(inflate)
+    obstacles: tuple[Box | Cylinder, ...] = (*world.boxes, *world.cylinders)
+    for ob in obstacles:
+        if isinstance(ob, Box):
+            lo, hi = ob.low, ob.high
+        else:
+            lo = np.concatenate([ob.center - ob.radius, [ob.z_low] if ob.z_low is not None else []])
+            hi = np.concatenate([ob.center + ob.radius, [ob.z_high] if ob.z_high is not None else []])
+        idx = []
+        for i, ax in enumerate(axes):
+            a = max(0, int(np.floor((lo[i] - r - ax[0]) / h)))
+            b = min(ax.size, int(np.ceil((hi[i] + r - ax[0]) / h)) + 1)
+            idx.append(slice(a, b))
+        if any(sl.start >= sl.stop for sl in idx):
+            continue
+        sub = np.stack(np.meshgrid(*[ax[sl] for ax, sl in zip(axes, idx, strict=True)], indexing="ij"), axis=-1)
+        one = World(world.low, world.high, (ob,) if isinstance(ob, Box) else (), (ob,) if isinstance(ob, Cylinder)
+                    else ())
+        free[tuple(idx)] &= one.signed_distance(sub) >= r
+    out = (h, free)
+    per_world[key] = out
+    return out
 
 
 def distance_grid(world: World) -> tuple[float, FloatArray]:
@@ -43,11 +92,7 @@ def distance_grid(world: World) -> tuple[float, FloatArray]:
     hit = _GRIDS.get(world)
     if hit is not None:
         return hit
-    ext = world.high - world.low
-    h = float(np.max(ext)) / _GRID_CELLS
-    while np.prod(np.floor(ext / h) + 1) > _MAX_NODES:
-        h *= 1.25
-    axes = [world.low[i] + h * np.arange(int(np.floor(ext[i] / h)) + 1) for i in range(world.dims)]
+    h, axes = grid_axes(world)
     nodes = np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1)
     out = (h, world.signed_distance(nodes))
     _GRIDS[world] = out
@@ -165,9 +210,9 @@ def global_route(
     space.setBounds(bounds)
     ss = og.SimpleSetup(space)
     dims = world.dims
-    h, grid = distance_grid(world)
-    free = (grid >= r).ravel().tolist()
-    shape = grid.shape
+    h, free_nodes = free_grid(world, r)
+    free = free_nodes.ravel().tolist()
+    shape = free_nodes.shape
     x0, inv = world.low.tolist(), 1.0 / h
     if dims == 2:
         ny = shape[1]

@@ -9,7 +9,7 @@ import numpy as np
 
 from aeroprim.plotting._base import PALETTE, new_figure, save_png
 
-__all__ = ["plan_figure", "plot_plan"]
+__all__ = ["plan_figure", "plot_plan", "plot_quadrotor_plan", "quadrotor_plan_figure"]
 
 
 def plan_figure(world: Any, plan: Any, flights: Any | None = None, *, title: str | None = None) -> Any:
@@ -23,7 +23,7 @@ def plan_figure(world: Any, plan: Any, flights: Any | None = None, *, title: str
         Flown trajectories drawn thin.
     title : str, optional
     """
-    from matplotlib.patches import Circle, Rectangle
+    from matplotlib.patches import Circle, Patch, Rectangle
 
     head = title or (f"{world.name}: certified clearance {plan.clearance:.2f} m (margin {plan.margin:.2f} m, "
                      f"tube radius {plan.tube_radius:.2f} m)")
@@ -56,7 +56,10 @@ def plan_figure(world: Any, plan: Any, flights: Any | None = None, *, title: str
     ax.set_aspect("equal")
     ax.set_xlabel("x (m)")
     ax.set_ylabel("y (m)")
-    ax.legend(loc="upper left", fontsize=7)
+    handles, labels = ax.get_legend_handles_labels()
+    handles.append(Patch(color=PALETTE["combined"], alpha=0.3, lw=0))
+    labels.append("tube (error bound, not rigorous)")
+    ax.legend(handles, labels, loc="upper left", fontsize=7)
     return fig
 
 
@@ -71,3 +74,80 @@ def plot_plan(world: Any, plan: Any, path: str | Path, flights: Any | None = Non
     flights : Flights, optional
     """
     return save_png(plan_figure(world, plan, flights), path)
+
+
+def quadrotor_plan_figure(world: Any, plan: Any, flights: Any | None = None, *, title: str | None = None) -> Any:
+    """A 3-D world from above and the altitude over time, with a :class:`aeroprim.planning.QuadrotorPlan`.
+
+    Parameters
+    ----------
+    world : World
+        3-D (boxes drawn by their footprints and labelled with their tops).
+    plan : QuadrotorPlan
+    flights : QuadFlights, optional
+        RotorPy flights drawn thin.
+    title : str, optional
+    """
+    from matplotlib.patches import Circle, Patch, Rectangle
+
+    head = title or (f"{world.name}: certified clearance {plan.clearance:.2f} m (margin {plan.margin:.2f} m, "
+                     f"tube radius {plan.tube_radius:.2f} m, measured)")
+    fig, (ax, az) = new_figure(1, 2, width=11.0, height=5.6, title=head)
+    for b in world.boxes:
+        ax.add_patch(Rectangle(tuple(b.low[:2]), *(b.high[:2] - b.low[:2]), color="0.35", zorder=2))
+    for c in world.cylinders:
+        ax.add_patch(Circle(tuple(c.center), c.radius, color="0.35", zorder=2))
+    m, r = plan.maneuver, plan.tube_radius
+    for k in range(0, m.t.size, max(1, m.t.size // 300)):
+        ax.add_patch(Circle(tuple(m.y[k, :2]), r, color=PALETTE["combined"], alpha=0.06, lw=0, zorder=3))
+    wp = plan.route.waypoints
+    ax.plot(wp[:, 0], wp[:, 1], "o--", color="0.55", ms=3, lw=1, label=f"OMPL route ({plan.route.planner})",
+            zorder=4)
+    ax.plot(m.y[:, 0], m.y[:, 1], color=PALETTE["combined"], lw=1.6, label="maneuver (library pieces)", zorder=5)
+    t_ref = m.t
+    if flights is not None and flights.t[-1] > m.t[-1]:  # after the end: at rest at its last point
+        t_ref = np.concatenate([m.t, flights.t[flights.t > m.t[-1]]])
+    z_ref = np.concatenate([m.y[:, 2], np.full(t_ref.size - m.t.size, m.y[-1, 2])])
+    az.fill_between(t_ref, z_ref - r, z_ref + r, color=PALETTE["combined"], alpha=0.25, lw=0)
+    az.plot(t_ref, z_ref, color=PALETTE["combined"], lw=1.6)
+    if flights is not None:
+        for i in range(flights.position.shape[0]):
+            lab = "RotorPy flights (wind, start draws)" if i == 0 else None
+            ax.plot(flights.position[i, :, 0], flights.position[i, :, 1], color=PALETTE["vehicle"], lw=0.6,
+                    alpha=0.6, zorder=6, label=lab)
+            az.plot(flights.t, flights.position[i, :, 2], color=PALETTE["vehicle"], lw=0.6, alpha=0.6)
+    ax.plot(*plan.where[:2], "x", color="black", ms=8, zorder=7, label="least clearance")
+    ax.plot(*plan.start[:2], "s", color="black", ms=5, zorder=7)
+    ax.plot(*plan.goal[:2], "*", color="black", ms=10, zorder=7)
+    ax.set_xlim(world.low[0], world.high[0])
+    ax.set_ylim(world.low[1], world.high[1])
+    ax.set_aspect("equal")
+    ax.set_xlabel("x (m)")
+    ax.set_ylabel("y (m)")
+    ax.set_title("from above (trees in grey)", fontsize=9)
+    handles, labels = ax.get_legend_handles_labels()
+    handles.append(Patch(color=PALETTE["combined"], alpha=0.3, lw=0))
+    labels.append("tube (RotorPy Monte-Carlo, not rigorous)")
+    ax.legend(handles, labels, loc="upper left", fontsize=7)
+    tops = sorted({round(float(b.high[2]), 2) for b in world.boxes})
+    for z in tops[:3]:
+        az.axhline(z, color="0.35", lw=0.8, ls=":")
+    az.set_xlabel("t (s)")
+    az.set_ylabel("z (m)")
+    az.set_title("altitude: tube, flights" + (f"; tree tops dotted ({', '.join(f'{z:g}' for z in tops[:3])} m)"
+                                              if tops else ""), fontsize=9)
+    az.set_ylim(world.low[2], world.high[2])
+    return fig
+
+
+def plot_quadrotor_plan(world: Any, plan: Any, path: str | Path, flights: Any | None = None) -> Path:
+    """Save :func:`quadrotor_plan_figure` as a PNG at ``path``.
+
+    Parameters
+    ----------
+    world : World
+    plan : QuadrotorPlan
+    path : path-like
+    flights : QuadFlights, optional
+    """
+    return save_png(quadrotor_plan_figure(world, plan, flights), path)

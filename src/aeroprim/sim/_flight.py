@@ -179,6 +179,7 @@ def fly(
     t_final: float | None = None,
     maneuver_end: float | None = None,
     rng: np.random.Generator | int | None = None,
+    start_offset: Any = None,
 ) -> Flight:
     """Fly ``trajectory`` in RotorPy with its SE3 controller.
 
@@ -198,6 +199,9 @@ def fly(
         End of the maneuver, s (default the trajectory's ``t_end``, else ``t_final - 3``).
     rng : numpy.random.Generator, int or None
         Seeds the Dryden gusts.
+    start_offset : array_like, shape (3,) or (6,), optional
+        The flight starts this far off the trajectory's start: position (m)[, then velocity (m/s)], for
+        Monte-Carlo draws of the initial state.
 
     Returns
     -------
@@ -227,6 +231,13 @@ def fly(
     x0 = {"x": np.array(first["x"], dtype=np.float64), "v": np.array(first["x_dot"], dtype=np.float64),
           "q": np.array([0.0, 0.0, np.sin(yaw0 / 2), np.cos(yaw0 / 2)]), "w": np.zeros(3),
           "wind": np.zeros(3), "rotor_speeds": np.full(p.n_rotors, hover)}
+    if start_offset is not None:
+        off = np.asarray(start_offset, dtype=np.float64).ravel()
+        if off.shape not in ((3,), (6,)) or not np.all(np.isfinite(off)):
+            raise ValidationError(f"start_offset: expected 3 or 6 finite numbers, got shape {off.shape}")
+        x0["x"] = x0["x"] + off[:3]
+        if off.size == 6:
+            x0["v"] = x0["v"] + off[3:]
     vehicle = Multirotor(p.rotorpy, initial_state=x0, control_abstraction="cmd_motor_speeds")
     controller = SE3Control(p.rotorpy)
     world = World({"bounds": {"extents": [-1e4, 1e4, -1e4, 1e4, -1e4, 1e4]}, "blocks": []})

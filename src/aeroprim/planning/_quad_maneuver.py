@@ -1,0 +1,215 @@
+"""A quadrotor maneuver through 3-D waypoints from library pieces, by superposition, and its RotorPy trajectory.
+
+Route segments are cut into equal pieces whose displacements lie inside the library's box
+(:class:`QuadPieceSource`). Piece ``k`` is the library's convex combination for its displacement ``d_k``: the
+weighted sum of the stored primitives' exact flat rollouts (jerk and snap included), started from rest at
+``t_k``. Primitives from rest of one duration combine linearly, so the maneuver is their sum,
+``y(t) = start + sum_k D_k(t - t_k)`` (``D_k`` zero before ``t_k``, its settled displacement after ``1.5``
+durations): a serial combination that is smooth to the snap, with ``t_{k+1} = t_k + overlap * duration``.
+``overlap = 1`` stops at every vertex (the reference keeps to the route's segments); less overlaps the pieces
+and rounds the route's corners. All pieces are slowed by one exact temporal scaling (``stretch``, from a fixed
+ladder so that the rollouts are cached) until the sum keeps a speed and an acceleration limit. The yaw is held
+at the library's.
+"""
+
+from __future__ import annotations
+
+import itertools
+import math
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from aeroprim._checks import check_positive, check_range
+from aeroprim._errors import ValidationError
+from aeroprim.planning._quad_pieces import QuadPieceSource
+
+__all__ = ["STRETCHES", "QuadManeuver", "QuadPiece", "SampledTrajectory", "build_quad_maneuver"]
+
+FloatArray = NDArray[np.float64]
+
+
+@dataclass(frozen=True, eq=False)
+class QuadPiece:
+    """One library piece of a quadrotor maneuver.
+
+    Attributes
+    ----------
+    names : tuple of str
+        The library primitives combined.
+    alpha : ndarray, shape (n_primitives,)
+        Their convex weights (zeros included).
+    delta : ndarray, shape (3,)
+        The piece's displacement (m).
+    origin : ndarray, shape (3,)
+        The route vertex it starts from (m).
+    t_start, t_end : float
+        When it moves (s).
+    """
+
+    names: tuple[str, ...]
+    alpha: FloatArray
+    delta: FloatArray
+    origin: FloatArray
+    t_start: float
+    t_end: float
+
+
+@dataclass(frozen=True, eq=False)
+class QuadManeuver:
+    """A quadrotor reference stitched from pieces, on a uniform grid.
+
+    Attributes
+    ----------
+    t : ndarray, shape (N,)
+        From 0 (s), step ``dt``.
+    y, yd, ydd, yddd, ydddd : ndarray, shape (N, 3)
+        Position (m, world ENU) and its derivatives up to snap.
+    yaw : float
+        Held (rad).
+    parts : tuple of QuadPiece
+    stretch : float
+        The pieces' temporal scaling (their duration over the library's).
+    overlap : float
+    """
+
+    t: FloatArray
+    y: FloatArray
+    yd: FloatArray
+    ydd: FloatArray
+    yddd: FloatArray
+    ydddd: FloatArray
+    yaw: float
+    parts: tuple[QuadPiece, ...]
+    stretch: float
+    overlap: float
+
+    @property
+    def duration(self) -> float:
+        """s."""
+        return float(self.t[-1])
+
+    @property
+    def dt(self) -> float:
+        """s."""
+        return float(self.t[1] - self.t[0]) if self.t.size > 1 else 0.0
+
+    def trajectory(self) -> SampledTrajectory:
+        """The RotorPy trajectory of this maneuver."""
+        return SampledTrajectory(self)
+
+
+class SampledTrajectory:
+    """A :class:`QuadManeuver` as RotorPy's trajectory (duck-typed ``update(t) -> dict`` of flat outputs).
+
+    At a grid time ``update`` is a look-up; between grid times the values are interpolated linearly; after the
+    end (and at ``t = inf``) it is the last position at rest. ``t_end`` is the maneuver's end.
+    """
+
+    def __init__(self, maneuver: QuadManeuver) -> None:
+        self.maneuver = maneuver
+        self.t_end = maneuver.duration
+        self._dt = maneuver.dt
+        self._cols = (maneuver.y, maneuver.yd, maneuver.ydd, maneuver.yddd, maneuver.ydddd)
+        self._rest = {"x": maneuver.y[-1].copy(), "x_dot": np.zeros(3), "x_ddot": np.zeros(3),
+                      "x_dddot": np.zeros(3), "x_ddddot": np.zeros(3), "yaw": maneuver.yaw, "yaw_dot": 0.0,
+                      "yaw_ddot": 0.0}
+
+    def update(self, t: float) -> dict[str, Any]:
+        """Flat outputs at ``t`` (s): ``x``, ``x_dot``, ..., ``x_ddddot`` (3,), ``yaw``, ``yaw_dot``, ``yaw_ddot``."""
+        if not t < self.t_end:
+            return {k: (v.copy() if isinstance(v, np.ndarray) else v) for k, v in self._rest.items()}
+        s = max(float(t), 0.0) / self._dt
+        k = int(s)
+        f = s - k
+        keys = ("x", "x_dot", "x_ddot", "x_dddot", "x_ddddot")
+        if f < 1e-9:
+            out = {name: col[k].copy() for name, col in zip(keys, self._cols, strict=True)}
+        else:
+            out = {name: (1.0 - f) * col[k] + f * col[k + 1] for name, col in zip(keys, self._cols, strict=True)}
+        out.update(yaw=self.maneuver.yaw, yaw_dot=0.0, yaw_ddot=0.0)
+        return out
+
+
+#: Temporal scalings tried, in order (the rollouts of each are cached by the piece source).
+STRETCHES = (1.0, 1.25, 1.5, 2.0, 2.5, 3.0, 4.0, 5.0, 6.0, 8.0, 10.0)
+
+
+def build_quad_maneuver(
+    source: QuadPieceSource,
+    waypoints: FloatArray,
+    *,
+    overlap: float = 0.6,
+    speed_limit: float = 1.0,
+    accel_limit: float = 1.5,
+) -> QuadManeuver:
+    """Superpose library pieces along ``waypoints`` (K, 3), from rest to rest; see the module docstring.
+
+    Parameters
+    ----------
+    source : QuadPieceSource
+        Its ``dt`` is the maneuver's step.
+    waypoints : ndarray, shape (K, 3)
+        Start first, goal last (e.g. an OMPL route).
+    overlap : float
+        In (0, 1]: the next piece starts this fraction of a piece's duration after the previous one.
+    speed_limit, accel_limit : float
+        m/s, m/s^2.
+
+    Returns
+    -------
+    QuadManeuver
+
+    Raises
+    ------
+    ValidationError
+        If no stretch on the ladder keeps the limits.
+    """
+    overlap = check_range(overlap, "overlap", 0.0, 1.0)
+    if overlap <= 0.0:
+        raise ValidationError("overlap: expected a value in (0, 1]")
+    check_positive(speed_limit, "speed_limit")
+    check_positive(accel_limit, "accel_limit")
+    start4, lo, hi = source.frame()
+    wp = np.asarray(waypoints, dtype=np.float64)
+    pts = [wp[:1]]
+    for a, b in itertools.pairwise(wp):
+        d = b - a
+        n = max(1, math.ceil(float(np.max(np.where(d >= 0, d / hi, d / lo))) - 1e-9))
+        pts.append(a + d * (np.arange(1, n + 1) / n)[:, None])
+    verts = np.concatenate(pts)
+    deltas = np.diff(verts, axis=0)
+    keep = np.linalg.norm(deltas, axis=1) > 1e-9
+    deltas, origins = deltas[keep], verts[:-1][keep]
+    if deltas.shape[0] == 0:
+        raise ValidationError("waypoints: expected a route with a positive length")
+    weights = [source.weights(d) for d in deltas]
+    alpha = np.stack([w[1] for w in weights])  # (P, n_prim)
+    dt = source.dt
+    for stretch in STRETCHES:
+        tab = source.tables(stretch)  # (n_prim, 5, M, 3)
+        m = tab.shape[2]
+        shift = round(overlap * stretch * source.duration / dt)
+        n_total = shift * (deltas.shape[0] - 1) + m
+        out = np.zeros((5, n_total, 3))
+        piece = np.einsum("pi,ikmd->pkmd", alpha, tab)  # (P, 5, M, 3)
+        for k in range(deltas.shape[0]):
+            a = k * shift
+            out[:, a : a + m] += piece[k]
+            out[0, a + m :] += piece[k, 0, -1]  # settled: its displacement stays
+        speed = float(np.max(np.linalg.norm(out[1], axis=1)))
+        accel = float(np.max(np.linalg.norm(out[2], axis=1)))
+        if speed <= speed_limit and accel <= accel_limit:
+            break
+    else:
+        raise ValidationError(f"speed_limit, accel_limit: no temporal scaling up to {STRETCHES[-1]:g} keeps "
+                              f"{speed_limit:g} m/s and {accel_limit:g} m/s^2 (reached {speed:.3g} m/s, "
+                              f"{accel:.3g} m/s^2)")
+    out[0] += wp[0]
+    t = dt * np.arange(n_total, dtype=np.float64)
+    parts = tuple(QuadPiece(names=weights[k][0], alpha=alpha[k], delta=deltas[k], origin=origins[k],
+                            t_start=k * shift * dt, t_end=k * shift * dt + (m - 1) * dt) for k in range(len(deltas)))
+    return QuadManeuver(t=t, y=out[0], yd=out[1], ydd=out[2], yddd=out[3], ydddd=out[4], yaw=float(start4[3]),
+                        parts=parts, stretch=stretch, overlap=overlap)
