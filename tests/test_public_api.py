@@ -278,6 +278,7 @@ SURFACE: dict[str, tuple[str, ...]] = {
         "random_forest",
         "sample_conditions",
         "save_world",
+        "start_offsets",
         "store_planning_pieces",
         "tightest_passage",
         "world_from_dict",

@@ -128,6 +128,21 @@ def test_a_route_that_turns_back_is_refused_as_no_plan(library: Library, monkeyp
                      seconds=0.0)
 
     monkeypatch.setattr(planner_module, "global_route", u_turn)
+    from dataclasses import replace
+
+    uncut = replace(SETTINGS, max_turn=np.pi)  # no corner cutting: the route keeps its turn back
     with pytest.raises(NoPlanError, match="no certified plan: waypoints: the target .* lies behind") as info:
-        Planner(library, SETTINGS).plan(_wall(1.2), [1.0, 3.0, 0.0], [6.5, 3.0])
+        Planner(library, uncut).plan(_wall(1.2), [1.0, 3.0, 0.0], [6.5, 3.0])
     assert info.value.stage == "maneuver"
+
+
+def test_nominal_flight_read_from_the_maneuver_matches_the_integrated_one(library: Library) -> None:
+    from aeroprim.planning._certify import NOMINAL_ALLOWANCE, nominal_on_reference
+
+    plan = Planner(library, SETTINGS).plan(_wall(1.2), [1, 3], [6.5, 4.5], rng=0)
+    exact = nominal_on_reference(plan.maneuver, plan.start)
+    assert exact is not None
+    integrated = fly(plan.maneuver.reference(), plan.start[None], np.zeros((1, 2)), gains=SETTINGS.gains)
+    assert float(np.max(np.abs(integrated.x[0, :, :2] - exact.x[0, :, :2]))) < NOMINAL_ALLOWANCE
+    on = plan.tube.t <= plan.horizon  # after the horizon: the terminal ball around the goal
+    np.testing.assert_allclose(plan.tube.center[on], exact.x[0, on, :2])

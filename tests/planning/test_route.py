@@ -46,3 +46,20 @@ def test_same_seed_same_route() -> None:
     b = global_route(world, [1, 1], [19, 19], inflate=0.3, iterations=400, time_limit=60, rng=5)
     np.testing.assert_array_equal(a.waypoints, b.waypoints)
     assert a.iterations == 400
+
+
+def test_round_corners_splits_sharp_turns_and_keeps_the_inflation() -> None:
+    import math
+
+    from aeroprim.planning._smooth import round_corners, turn_angles
+
+    world = World([0, 0], [10, 10], (Box([4, 4], [5, 5]),))
+    wp = np.array([[1.0, 1.0], [8.0, 1.0], [8.0, 8.0], [2.0, 8.0]])  # two right angles
+    out = round_corners(world, wp, 0.3, max_turn=math.radians(30))
+    assert np.max(turn_angles(out)) <= math.radians(30) + 1e-9 and out.shape[0] > wp.shape[0]
+    np.testing.assert_array_equal(out[[0, -1]], wp[[0, -1]])
+    dense = densify(out, 0.01)
+    assert float(np.min(np.minimum(world.signed_distance(dense), world.bounds_distance(dense)))) >= 0.3 - 1e-9
+    blocked = World([0, 0], [10, 10], (Box([6.5, 1.5], [7.9, 2.9]),))  # fills the corner at (8, 1)
+    kept = round_corners(blocked, wp[:3], 0.3, max_turn=math.radians(30))
+    np.testing.assert_array_equal(kept, wp[:3])

@@ -26,6 +26,7 @@ from aeroprim.planning._quad_tube import (
     calibrate_tube,
     fly_plan,
     judge_flights,
+    start_offsets,
 )
 from aeroprim.planning._route import ROUTE_PLANNERS, Route, global_route
 from aeroprim.planning._settings import PlanSettings
@@ -80,6 +81,7 @@ __all__ = [
     "random_forest",
     "sample_conditions",
     "save_world",
+    "start_offsets",
     "store_planning_pieces",
     "tightest_passage",
     "world_from_dict",

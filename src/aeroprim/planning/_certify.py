@@ -1,6 +1,13 @@
 """The certified clearance of a maneuver: its closed loop's tube (under the stated box and wind) against a world.
 
-The nominal flight (from the nominal start, no wind) is the tube's centre; its radius is
+The nominal flight (from the nominal start, no wind) is the tube's centre. When the nominal start lies on the
+maneuver (its position and velocity are the reference's first sample, as the planner makes it), input-output
+linearization makes ``d/dt (v cos b, v sin b) = x_d''`` from the same initial state, so the nominal flight *is*
+the reference while no input saturates: :func:`nominal_on_reference` reads it from the maneuver's samples, with
+its inputs ``a = (x' x'' + y' y'') / v``, ``w = (x' y'' - y' x'') / v^2``, and no integration
+(``tests/planning`` checks it against the integrated closed loop; the integrated flights depart from it by a few
+millimetres, :data:`NOMINAL_ALLOWANCE` is added to the radius). Otherwise the nominal flight is integrated. Its
+radius is
 :func:`aeroprim.planning._iol_tube.error_radius`. The tube holds on the horizon where the nominal flight keeps
 its inputs within ``input_fraction`` of their limits and its speed, widened by the tube's speed spread, inside
 ``[zeta_min, v_max)``; after it (the final approach, where the UAV slows down to its goal) every state lies in a
@@ -27,7 +34,12 @@ from aeroprim.planning._settings import PlanSettings
 from aeroprim.planning._world import World
 from aeroprim.systems import Unicycle2D
 
-__all__ = ["Assessment", "assess"]
+__all__ = ["NOMINAL_ALLOWANCE", "Assessment", "assess", "nominal_on_reference"]
+
+#: Added to the tube's radius per axis (m): the integrated flights (RK4 at the maneuver's step on the sampled
+#: reference) depart from the exact nominal flight by a few millimetres (<= 3.1 mm measured on the benchmark's
+#: forests), which the error bound, written for the exact closed loop, does not cover.
+NOMINAL_ALLOWANCE = 0.01
 
 FloatArray = NDArray[np.float64]
 
@@ -72,6 +84,23 @@ def _clear(world: World, p: FloatArray) -> tuple[FloatArray, NDArray[np.intp]]:
     return np.minimum(sd, env), np.where(env < sd, -1, idx)
 
 
+def nominal_on_reference(maneuver: Maneuver, x0: FloatArray) -> Flights | None:
+    """The nominal flight when ``x0`` (4,) starts on the maneuver (else None); see the module docstring."""
+    y, yd, ydd = maneuver.y, maneuver.yd, maneuver.ydd
+    v0 = x0[3] * np.array([np.cos(x0[2]), np.sin(x0[2])])
+    if not (np.allclose(y[0], x0[:2], rtol=0.0, atol=1e-9) and np.allclose(yd[0], v0, rtol=0.0, atol=1e-9)):
+        return None
+    v = np.hypot(yd[:, 0], yd[:, 1])
+    if np.any(v <= 0.0):
+        return None
+    beta = np.unwrap(np.arctan2(yd[:, 1], yd[:, 0]))
+    beta += x0[2] - beta[0]
+    a = (yd[:, 0] * ydd[:, 0] + yd[:, 1] * ydd[:, 1]) / v
+    w = (yd[:, 0] * ydd[:, 1] - yd[:, 1] * ydd[:, 0]) / (v * v)
+    x = np.stack([y[:, 0], y[:, 1], beta, v], axis=1)[None]
+    return Flights(t=maneuver.t, x=x, u=np.stack([a, w], axis=1)[None], wind=np.zeros((1, 2)))
+
+
 def assess(world: World, maneuver: Maneuver, x0: FloatArray, goal: FloatArray, settings: PlanSettings) -> Assessment:
     """Fly the nominal closed loop from ``x0`` (4,), bound its tube and measure its clearance from ``world``.
 
@@ -91,9 +120,12 @@ def assess(world: World, maneuver: Maneuver, x0: FloatArray, goal: FloatArray, s
     system = Unicycle2D()
     gains = settings.gains
     unc = settings.uncertainty
-    nominal = fly(maneuver.reference(), x0[None], np.zeros((1, 2)), gains=gains, system=system)
+    nominal = nominal_on_reference(maneuver, x0)
+    if nominal is None:
+        nominal = fly(maneuver.reference(), x0[None], np.zeros((1, 2)), gains=gains, system=system)
     t = nominal.t
     pos_r, vel_r = error_radius(t, gains, unc, float(abs(x0[3])))
+    pos_r = pos_r + NOMINAL_ALLOWANCE
     spread = np.hypot(vel_r[:, 0], vel_r[:, 1])
     v = nominal.x[0, :, 3]
     bad = nominal.saturated(system, gains, settings.input_fraction)[0]

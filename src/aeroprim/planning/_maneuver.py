@@ -9,9 +9,10 @@ in that frame, ``(a_k, b_k)``, heading towards it. It is rolled out
 in that frame from the handed-over velocity (rotated into it), and the positions, velocities and accelerations
 are rotated back. Hand-over (serial combination, position and velocity continuous): when the piece's reference
 comes within ``handover`` times its length of its target, except for the last piece, which runs to its end.
-Route segments are cut into equal pieces short enough that the next target stays within the library's reach
-after a hand-over; a target outside the hull of the library's goals is reached by a goal change of the
-nearest combination (``extrapolated``). Each piece is slowed down (exact temporal scaling) until its reference
+Route segments are cut into equal pieces ``(1 - handover)`` times the library's reach long, so that the next
+target stays within the reach after a hand-over (lengths obey ``L' <= handover L + spacing``); a target
+outside the hull of the library's goals is reached by a goal change of the nearest combination
+(``extrapolated``). Each piece is slowed down (exact temporal scaling) until its reference
 keeps a speed and acceleration limit.
 
 Optional weight offsets (one ``(n_dims, n_basis)`` array per piece) are added to the synthesized weights: that
@@ -220,8 +221,9 @@ def build_maneuver(
     dt = check_positive(dt, "dt")
     handover = check_range(handover, "handover", 0.0, 1.0)
     _, longest = source.reach()
-    # after a hand-over the next target is up to (1 + handover) spacings away: keep it within the reach
-    pts = targets(np.asarray(waypoints, dtype=np.float64), longest / (1.0 + handover))
+    # a piece of length L hands over at most handover * L from its target, so the next one is at most
+    # handover * L + spacing long: with spacing = (1 - handover) * longest every length stays within the reach
+    pts = targets(np.asarray(waypoints, dtype=np.float64), longest * (1.0 - handover))
     pos, vel = pts[0].copy(), np.asarray(start_velocity, dtype=np.float64).copy()
     ys: list[FloatArray] = []
     yds: list[FloatArray] = []

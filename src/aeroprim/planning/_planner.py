@@ -4,7 +4,8 @@
    ``r`` is known first; OMPL routes through the free space inflated by ``r + margin (+ route_slack)``
    (:func:`global_route`). No route: refused, naming the tightest passage of the widest path
    (:func:`tightest_passage`).
-2. Pieces synthesized from the library are stitched along the route (:func:`build_maneuver`; no optimization,
+2. Corners sharper than ``max_turn`` are cut where the cut keeps the inflation (:func:`round_corners`), then
+   pieces synthesized from the library are stitched along the route (:func:`build_maneuver`; no optimization,
    no MPC: the library's primitives are combined).
 3. The nominal closed loop is flown and its tube's clearance measured (:func:`assess`). Below ``margin``: a few
    sampling updates of the pieces' weights on a cost with a clearance term (:func:`refine_offsets`), and the
@@ -29,13 +30,14 @@ from aeroprim._checks import check_array, check_rng
 from aeroprim._errors import NotCertifiedError, ShapeError, ValidationError
 from aeroprim.analysis import ReachableTube
 from aeroprim.planning._bottleneck import tightest_passage
-from aeroprim.planning._certify import Assessment, assess
+from aeroprim.planning._certify import NOMINAL_ALLOWANCE, Assessment, assess
 from aeroprim.planning._flights import Flights
 from aeroprim.planning._iol_tube import error_radius
 from aeroprim.planning._maneuver import Maneuver, PieceSource, build_maneuver
 from aeroprim.planning._refine import refine_offsets
 from aeroprim.planning._route import Route, global_route
 from aeroprim.planning._settings import PlanSettings
+from aeroprim.planning._smooth import round_corners
 from aeroprim.planning._world import World
 
 __all__ = ["NoPlanError", "Plan", "Planner", "plan"]
@@ -162,6 +164,7 @@ class Planner:
         s = self.settings
         t = np.arange(0.0, 60.0, s.dt)
         pos, _ = error_radius(t, s.gains, s.uncertainty, speed)
+        pos = pos + NOMINAL_ALLOWANCE
         return float(np.max(np.hypot(pos[:, 0], pos[:, 1])))
 
     def plan(self, world: World, start: ArrayLike, goal: ArrayLike, *, margin: float | None = None,
@@ -221,6 +224,11 @@ class Planner:
                 f"{b.where[1]:.1f}), tube radius {r:.2f} m (a passage must be at least 2 x (tube radius + margin "
                 f"{s.margin:.2f} m) = {need:.2f} m wide)", clearance=b.clearance, where=b.where, tube_radius=r,
                 margin=s.margin, stage="route")
+        waypoints = round_corners(world, route.waypoints, r + s.margin, max_turn=s.max_turn)
+        if waypoints.shape != route.waypoints.shape or not np.array_equal(waypoints, route.waypoints):
+            logger.info("route: %d corners cut", waypoints.shape[0] - route.waypoints.shape[0])
+            route = replace(route, waypoints=waypoints,
+                            length=float(np.sum(np.linalg.norm(np.diff(waypoints, axis=0), axis=1))))
         if math.isnan(x0[2]):
             d = route.waypoints[1] - route.waypoints[0]
             x0[2] = math.atan2(float(d[1]), float(d[0]))

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 
 from aeroprim._checks import check_choice, check_int, check_positive, check_range
@@ -36,6 +37,10 @@ class PlanSettings:
         Extra clearance (m) asked of the OMPL route first (room for the maneuver's deviation from the
         polyline); dropped when no route keeps it.
     planner : {"rrtstar", "informed-rrtstar", "rrtconnect"}
+        Default RRT-Connect: a first route in tens of milliseconds, shortened by OMPL's simplifier (RRT*'s
+        1,500 iterations take about 0.7 s for routes about 5 % shorter).
+    max_turn : float
+        Route corners turning by more than this (rad) are cut into two where the cut keeps the inflation.
     iterations : int
         OMPL planner iterations.
     time_limit : float
@@ -56,7 +61,8 @@ class PlanSettings:
     dt: float = 0.1
     handover: float = 0.5
     route_slack: float = 0.1
-    planner: str = "rrtstar"
+    planner: str = "rrtconnect"
+    max_turn: float = math.radians(15.0)
     iterations: int = 1500
     time_limit: float = 5.0
     input_fraction: float = 0.9
@@ -69,7 +75,7 @@ class PlanSettings:
 
         for name in ("margin", "route_slack"):
             object.__setattr__(self, name, check_positive(getattr(self, name), name, allow_zero=True))
-        for name in ("dt", "time_limit", "refine_noise"):
+        for name in ("dt", "time_limit", "refine_noise", "max_turn"):
             object.__setattr__(self, name, check_positive(getattr(self, name), name))
         if not isinstance(self.uncertainty, Uncertainty):
             raise ValidationError(f"uncertainty: expected an Uncertainty, got {type(self.uncertainty).__name__}")

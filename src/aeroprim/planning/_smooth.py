@@ -1,0 +1,95 @@
+"""Rounding a route's sharp corners inside the inflated free space, so that pieces that fly forward can follow it.
+
+OMPL's simplified route is a shortest polyline; its corners can turn by more than a vehicle that cannot fly
+backwards takes in one piece (the 2-D UAV: a target behind its direction of flight is refused). A corner
+``v`` between the unit directions ``u_in`` and ``u_out`` that turns by more than ``max_turn`` is cut: it is
+replaced by ``v - d u_in`` and ``v + d u_out`` (``d`` a fraction of the shorter adjacent segment), which splits
+the turn into two of half the angle, when the new segment keeps the inflation (densely checked against the
+exact signed distance and the envelope). Passes repeat until no corner is sharper or none can be cut.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numpy.typing import NDArray
+
+from aeroprim._checks import check_int, check_positive
+from aeroprim.planning._route import densify
+from aeroprim.planning._world import World
+
+__all__ = ["round_corners", "turn_angles"]
+
+FloatArray = NDArray[np.float64]
+
+
+def turn_angles(waypoints: FloatArray) -> FloatArray:
+    """Turn (rad, in [0, pi]) at each interior vertex of a polyline (K, dims), shape (K - 2,)."""
+    d = np.diff(waypoints, axis=0)
+    u = d / np.maximum(np.linalg.norm(d, axis=1, keepdims=True), 1e-12)
+    return np.asarray(np.arccos(np.clip(np.sum(u[:-1] * u[1:], axis=1), -1.0, 1.0)))
+
+
+def _clear(world: World, a: FloatArray, b: FloatArray, inflate: float, spacing: float) -> bool:
+    pts = densify(np.stack([a, b]), spacing)
+    return bool(np.min(np.minimum(world.signed_distance(pts), world.bounds_distance(pts))) >= inflate)
+
+
+def round_corners(world: World, waypoints: FloatArray, inflate: float, *, max_turn: float = math.radians(60.0),
+                  fraction: float = 0.35, passes: int = 4, spacing: float = 0.02) -> FloatArray:
+    """Cut the corners sharper than ``max_turn`` where the cut keeps ``inflate``; see the module docstring.
+
+    Parameters
+    ----------
+    world : World
+    waypoints : ndarray, shape (K, dims)
+        Start first, goal last; both are kept.
+    inflate : float
+        Clearance (m) every new segment keeps.
+    max_turn : float
+        rad.
+    fraction : float
+        ``d`` as a fraction of the shorter adjacent segment (of its part left by earlier cuts), in (0, 0.5].
+    passes : int
+    spacing : float
+        Of the dense check (m).
+
+    Returns
+    -------
+    ndarray, shape (K', dims)
+    """
+    r = check_positive(inflate, "inflate", allow_zero=True)
+    check_positive(max_turn, "max_turn")
+    check_int(passes, "passes", minimum=0)
+    if not 0.0 < fraction <= 0.5:
+        raise ValueError(f"fraction: expected a value in (0, 0.5], got {fraction}")
+    pts = np.asarray(waypoints, dtype=np.float64)
+    for _ in range(passes):
+        if pts.shape[0] < 3:
+            break
+        turns = turn_angles(pts)
+        if not np.any(turns > max_turn):
+            break
+        out = [pts[0]]
+        changed = False
+        for k in range(1, pts.shape[0] - 1):
+            v = pts[k]
+            if turns[k - 1] <= max_turn:
+                out.append(v)
+                continue
+            a, b = out[-1], pts[k + 1]
+            la, lb = float(np.linalg.norm(v - a)), float(np.linalg.norm(b - v))
+            d = fraction * min(la, lb)
+            p1 = v + (a - v) * (d / la)
+            p2 = v + (b - v) * (d / lb)
+            if d > 1e-3 and _clear(world, p1, p2, r, spacing):
+                out.extend([p1, p2])
+                changed = True
+            else:
+                out.append(v)
+        out.append(pts[-1])
+        pts = np.array(out)
+        if not changed:
+            break
+    return pts
