@@ -199,22 +199,14 @@ WIND_3D = "dryden:0.5,0,0,0.3,0.3,0.1"
 
 
 def _worlds_3d(n: int) -> list[tuple[World, np.ndarray, np.ndarray]]:
-    from rotorpy.world import World as RotorPyWorld
-
-    from aeroprim.planning import world_from_dict
+    from aeroprim.planning import rotorpy_forest
 
     out = []
     for i, trees in enumerate(np.linspace(10, 40, n).round().astype(int)):
         rng = np.random.default_rng(2000 + i)
         start = np.concatenate([rng.uniform(0.6, 1.6, 2), rng.uniform(0.8, 2.0, 1)])
         goal = np.concatenate([rng.uniform(8.4, 9.4, 2), rng.uniform(0.8, 2.0, 1)])
-        # RotorPy seeds numpy's global generator itself (np.random.seed) when given a seed
-        rw = RotorPyWorld.random_forest(world_dims=(10, 10, 4), tree_width=0.5, tree_height=3.0,
-                                        num_trees=int(trees), seed=3000 + i)
-        w = world_from_dict(rw.world, dims=3, name=f"rotorpy-forest-{i}-{trees}")
-        keep = tuple(b for b in w.boxes
-                     if float(np.min(World(w.low, w.high, (b,)).signed_distance(np.stack([start, goal])))) > 1.0)
-        out.append((World(w.low, w.high, keep, (), name=w.name), start, goal))
+        out.append((rotorpy_forest(3000 + i, int(trees), keep_clear=[start, goal], clear_radius=1.0), start, goal))
     return out
 
 

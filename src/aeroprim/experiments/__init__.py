@@ -17,6 +17,7 @@ One function per figure, named ``figure<N>_<topic>``, returning a ``Figure<N>Res
 
 from __future__ import annotations
 
+from aeroprim.experiments._beyond_planning import PlanningForestResult, planning_forest_2d, planning_forest_3d
 from aeroprim.experiments._figure4_helicopter import Figure4Result, figure4_helicopter
 from aeroprim.experiments._figure6_figure9_mpc import (
     Figure6Result,
@@ -50,6 +51,7 @@ __all__ = [
     "Figure9Result",
     "Figure10Result",
     "FigureOutcome",
+    "PlanningForestResult",
     "PrimitiveLearning",
     "ReproduceResult",
     "ReproduceSettings",
@@ -60,6 +62,8 @@ __all__ = [
     "figure9_from_rollout",
     "figure9_tracking",
     "figure10_pi2_transfer",
+    "planning_forest_2d",
+    "planning_forest_3d",
     "reproduce",
     "uav_demonstrations",
 ]

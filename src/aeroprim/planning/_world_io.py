@@ -29,7 +29,8 @@ from aeroprim._checks import check_array, check_int, check_positive, check_rng
 from aeroprim._errors import DataError
 from aeroprim.planning._world import Box, Cylinder, World
 
-__all__ = ["WORLD_FORMAT", "load_world", "random_forest", "save_world", "world_from_dict", "world_to_dict"]
+__all__ = ["WORLD_FORMAT", "load_world", "random_forest", "rotorpy_forest", "save_world", "world_from_dict",
+           "world_to_dict"]
 
 WORLD_FORMAT = "aeroprim-world"
 _VERSION = 1
@@ -169,3 +170,42 @@ def random_forest(
         if clear.shape[0] == 0 or np.all(World(lo, hi, (box,)).signed_distance(clear) >= r):
             boxes.append(box)
     return World(lo, hi, tuple(boxes), (), name=name)
+
+
+def rotorpy_forest(seed: int, n_trees: int, *, size: Sequence[float] = (10.0, 10.0, 4.0), tree_width: float = 0.5,
+                   tree_height: float = 3.0, keep_clear: Sequence[ArrayLike] = (), clear_radius: float = 1.0,
+                   name: str | None = None) -> World:
+    """RotorPy's own ``World.random_forest`` (seeded), as a 3-D :class:`World`, trees near given points removed.
+
+    RotorPy draws the trees' corners from numpy's global generator after ``np.random.seed(seed)``; the global
+    state is restored afterwards.
+
+    Parameters
+    ----------
+    seed : int
+    n_trees : int
+    size : sequence of 3 floats
+        ``(x_max, y_max, z_max)`` (m); the envelope starts at 0.
+    tree_width, tree_height : float
+        m.
+    keep_clear : sequence of array_like, shape (3,)
+        Trees closer than ``clear_radius`` to one of these points are removed.
+    clear_radius : float
+    name : str, optional
+    """
+    from rotorpy.world import World as RotorPyWorld
+
+    state = np.random.get_state()  # noqa: NPY002 -- RotorPy seeds the global generator; it is put back
+    try:
+        rw = RotorPyWorld.random_forest(world_dims=tuple(float(v) for v in size), tree_width=float(tree_width),
+                                        tree_height=float(tree_height), num_trees=check_int(n_trees, "n_trees",
+                                                                                            minimum=0),
+                                        seed=check_int(seed, "seed", minimum=0))
+    finally:
+        np.random.set_state(state)  # noqa: NPY002
+    w = world_from_dict(rw.world, dims=3, name=name or f"rotorpy-forest-{seed}-{n_trees}")
+    pts = np.array([check_array(p, "keep_clear", shape=(3,)) for p in keep_clear]).reshape(-1, 3)
+    r = check_positive(clear_radius, "clear_radius", allow_zero=True)
+    keep = tuple(b for b in w.boxes if pts.shape[0] == 0 or float(np.min(World(w.low, w.high, (b,)).signed_distance(
+        pts))) >= r)
+    return World(w.low, w.high, keep, (), name=w.name)

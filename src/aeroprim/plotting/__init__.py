@@ -27,7 +27,7 @@ from aeroprim.plotting._fig11 import plot_figure11
 from aeroprim.plotting._fig12 import plot_figure12
 from aeroprim.plotting._figures import save_figures
 from aeroprim.plotting._history import history_figure, learned_revisions, plot_history
-from aeroprim.plotting._plan import plot_plan, plot_quadrotor_plan
+from aeroprim.plotting._plan import planning_forest_figure, plot_plan, plot_quadrotor_plan
 from aeroprim.plotting._quadrotor import flight_figure, plot_flight
 from aeroprim.plotting._report import render_report, write_report
 
@@ -36,6 +36,7 @@ __all__ = [
     "flight_figure",
     "history_figure",
     "learned_revisions",
+    "planning_forest_figure",
     "plot_coverage",
     "plot_figure4",
     "plot_figure6",

@@ -9,7 +9,7 @@ import numpy as np
 
 from aeroprim.plotting._base import PALETTE, new_figure, save_png
 
-__all__ = ["plan_figure", "plot_plan", "plot_quadrotor_plan", "quadrotor_plan_figure"]
+__all__ = ["plan_figure", "planning_forest_figure", "plot_plan", "plot_quadrotor_plan", "quadrotor_plan_figure"]
 
 
 def plan_figure(world: Any, plan: Any, flights: Any | None = None, *, title: str | None = None) -> Any:
@@ -151,3 +151,19 @@ def plot_quadrotor_plan(world: Any, plan: Any, path: str | Path, flights: Any | 
     flights : QuadFlights, optional
     """
     return save_png(quadrotor_plan_figure(world, plan, flights), path)
+
+
+def planning_forest_figure(result: Any) -> Any:
+    """The figure of a beyond-the-paper planning scenario (:class:`aeroprim.experiments.PlanningForestResult`).
+
+    Parameters
+    ----------
+    result : PlanningForestResult
+    """
+    n = result.numbers
+    head = (f"{result.kind} (beyond the paper): certified clearance {n['certified_clearance_m']:.2f} m, tube "
+            f"{n['tube_radius_m']:.2f} m; {int(n['flights'])} flights, {int(n['flights_outside_tube'])} left the "
+            f"tube, flown clearance {n['flown_clearance_min_m']:.2f} m")
+    if result.kind.startswith("3-D"):
+        return quadrotor_plan_figure(result.world, result.plan, result.flights, title=head)
+    return plan_figure(result.world, result.plan, result.flights, title=head)
