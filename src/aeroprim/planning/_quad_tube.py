@@ -64,8 +64,19 @@ class QuadUncertainty:
 
 
 def start_offsets(uncertainty: QuadUncertainty, n: int, rng: np.random.Generator) -> FloatArray:
-    """``n`` initial offsets (position, velocity), shape (n, 6): the box's corners first (random order), then
-    uniform draws."""
+    """``n`` initial offsets (position, velocity): the box's corners first (random order), then uniform draws.
+
+    Parameters
+    ----------
+    uncertainty : QuadUncertainty
+    n : int
+    rng : Generator
+
+    Returns
+    -------
+    ndarray, shape (n, 6)
+        m, then m/s.
+    """
     corners = np.array(np.meshgrid(*[[-1.0, 1.0]] * 6, indexing="ij")).reshape(6, -1).T
     unit = np.concatenate([rng.permutation(corners), rng.uniform(-1.0, 1.0, (max(0, n - 64), 6))])[:n]
     hw = np.array([uncertainty.position] * 3 + [uncertainty.velocity] * 3)

@@ -161,9 +161,9 @@ def planning_forest_figure(result: Any) -> Any:
     result : PlanningForestResult
     """
     n = result.numbers
-    head = (f"{result.kind} (beyond the paper): certified clearance {n['certified_clearance_m']:.2f} m, tube "
-            f"{n['tube_radius_m']:.2f} m; {int(n['flights'])} flights, {int(n['flights_outside_tube'])} left the "
-            f"tube, flown clearance {n['flown_clearance_min_m']:.2f} m")
+    head = (f"{result.world.name}, {result.kind} (beyond the paper)\ncertified clearance "
+            f"{n['certified_clearance_m']:.2f} m, tube {n['tube_radius_m']:.2f} m; {int(n['flights'])} flights, "
+            f"{int(n['flights_outside_tube'])} left the tube, flown clearance {n['flown_clearance_min_m']:.2f} m")
     if result.kind.startswith("3-D"):
         return quadrotor_plan_figure(result.world, result.plan, result.flights, title=head)
     return plan_figure(result.world, result.plan, result.flights, title=head)
