@@ -132,3 +132,40 @@ def test_a_terminal_weight_makes_the_primitive_arrive_at_a_given_goal() -> None:
     assert loose.reproduction is not None and firm.reproduction is not None
     miss = [float(np.linalg.norm(f.reproduction.y[-1] - target)) for f in (loose, firm)]
     assert miss[1] < 0.2 * miss[0] and miss[1] < 2e-3
+
+
+@settings(max_examples=20, deadline=None)
+@given(n=st.integers(20, 300), n_basis=st.integers(3, 25), vw=st.sampled_from([0.0, 0.3]),
+       tw=st.sampled_from([0.0, 1.0]), seed=st.integers(0, 10_000),
+       form=st.sampled_from(["ijspeert2013", "perk2022"]))
+def test_the_cached_factored_fit_is_the_regularized_least_squares_solution(n: int, n_basis: int, vw: float,
+                                                                           tw: float, seed: int, form: str) -> None:
+    """The trajectory fit solves with a cached Cholesky factor: its weights are those of the normal equations built
+    from the rollout operator directly, on a first fit (cache cold) and on a second demonstration (cache warm)."""
+    from aeroprim.primitives import clear_operator_cache, rollout_operator
+
+    p = DMPParams(n_basis=min(n_basis, n), formulation=form)  # type: ignore[arg-type]
+    t = np.linspace(0.0, 2.0, n)
+    rng = np.random.default_rng(seed)
+    clear_operator_cache()
+    for _ in range(2):
+        y = np.cumsum(rng.normal(size=(n, 2)), axis=0) * 0.01
+        fit = fit_dmp(t, y, params=p, velocity_weight=vw, terminal_weight=tw, evaluate=False)
+        op, b = rollout_operator(2.0, p, t=t), p.n_basis
+        fixed = np.stack([y[0] - y[-1], np.zeros(2), y[-1]])
+        rows, target = [op.stacked[:n, :b]], [y - op.stacked[:n, b:] @ fixed]
+        yd = np.gradient(y, t[1] - t[0], axis=0, edge_order=2)
+        if vw > 0:
+            rows.append(vw * op.stacked[n:2 * n, :b])
+            target.append(vw * (yd - op.stacked[n:2 * n, b:] @ fixed))
+        if tw > 0:
+            k = np.sqrt(n) * tw
+            end = np.vstack([op.stacked[n - 1], 2.0 * op.stacked[2 * n - 1]])
+            rows.append(k * end[:, :b])
+            target.append(k * (np.stack([y[-1], np.zeros(2)]) - end[:, b:] @ fixed))
+        a, rhs = np.vstack(rows), np.vstack(target)
+        gram = a.T @ a
+        gram[np.diag_indices(b)] += p.ridge * np.trace(gram) / b
+        want = np.linalg.solve(gram, a.T @ rhs).T
+        scale = max(1.0, float(np.abs(want).max()))
+        np.testing.assert_allclose(fit.dmp.weights, want, rtol=0, atol=1e-7 * scale)

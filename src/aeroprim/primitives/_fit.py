@@ -29,8 +29,9 @@ from scipy.signal import lfilter
 
 from aeroprim._checks import check_array, check_choice, check_increasing, check_positive
 from aeroprim._errors import ShapeError, ValidationError
-from aeroprim.primitives._basis import features
+from aeroprim._threads import single_threaded
 from aeroprim.primitives._dmp import DMP
+from aeroprim.primitives._fit_design import fit_features, trajectory_design
 from aeroprim.primitives._operator import rollout_operator
 from aeroprim.primitives._params import DMPParams
 from aeroprim.primitives._rollout import Rollout
@@ -100,13 +101,19 @@ class FitResult:
         return int(self.t.size)
 
 
-def _derivative(y: FloatArray, t: FloatArray) -> FloatArray:
-    """Second-order finite differences along time (a scalar step where the grid is uniform: fewer operations)."""
+def _uniform_step(t: FloatArray) -> float | None:
+    """The step of a uniform grid (to 1e-9 relative), else None."""
     h = np.diff(t)
+    h0 = float(h[0])
+    return h0 if float(np.max(np.abs(h - h0))) <= 1e-9 * abs(h0) else None
+
+
+def _derivative(y: FloatArray, t: FloatArray, step: float | None) -> FloatArray:
+    """Second-order finite differences along time (a scalar ``step`` where the grid is uniform: fewer operations)."""
     if y.shape[0] < 3:
         return np.asarray(np.gradient(y, t, axis=0))
-    if np.allclose(h, h[0], rtol=1e-9, atol=0.0):
-        return np.asarray(np.gradient(y, float(h[0]), axis=0, edge_order=2))
+    if step is not None:
+        return np.asarray(np.gradient(y, step, axis=0, edge_order=2))
     return np.asarray(np.gradient(y, t, axis=0, edge_order=2))
 
 
@@ -152,24 +159,18 @@ def _trajectory_weights(tt: FloatArray, ya: FloatArray, yda: FloatArray, y0: Flo
                         ) -> tuple[FloatArray, dict[str, Any] | None]:
     """Weights of the rollout from ``y0`` at rest that best matches the demonstration (spatial scale 1 on the
     primitive's own start and goal), within ``limits``' vehicle limits when given (and how that went)."""
-    op = rollout_operator(tau, p, t=tt)
-    n, b = tt.size, p.n_basis
+    n = tt.size
+    prob = trajectory_design(tt, tau, p, velocity_weight, terminal_weight)
     # Columns [y0 - g, z0 = 0, g] of the stacked operator give the weight-free part of each row.
     fixed = np.stack([y0 - g, np.zeros_like(g), g])  # (3, D)
-    design = op.stacked[:n, :b]
-    target = ya - op.stacked[:n, b:] @ fixed
+    parts = [ya]
     if velocity_weight > 0:
-        design = np.vstack([design, velocity_weight * op.stacked[n:2 * n, :b]])
-        target = np.vstack([target, velocity_weight * (yda - op.stacked[n:2 * n, b:] @ fixed)])
+        parts.append(velocity_weight * yda)
     if terminal_weight > 0:
-        # Arrive: y(tau) = g and yd(tau) = 0 (times tau, in m), weighted like sqrt(n) samples.
-        k = np.sqrt(n) * terminal_weight
-        rows = np.vstack([op.stacked[n - 1, :b], tau * op.stacked[2 * n - 1, :b]])
-        fixed_end = np.vstack([op.stacked[n - 1, b:], tau * op.stacked[2 * n - 1, b:]]) @ fixed
-        design = np.vstack([design, k * rows])
-        target = np.vstack([target, k * (np.stack([g, np.zeros_like(g)]) - fixed_end)])
-    design = np.ascontiguousarray(design)
-    weights = _solve(design, target, p.ridge, "trajectory")
+        parts.append(np.sqrt(n) * terminal_weight * np.stack([g, np.zeros_like(g)]))
+    target = (parts[0] if len(parts) == 1 else np.vstack(parts)) - prob.fixed @ fixed
+    weights = prob.solve(target)
+    design = prob.design
     if limits is None:
         return weights, None
     from aeroprim.primitives._fit_limits import constrained_weights
@@ -179,10 +180,11 @@ def _trajectory_weights(tt: FloatArray, ya: FloatArray, yda: FloatArray, y0: Flo
     try:
         return constrained_weights(weights, design, target, p.ridge, check, fixed, limits, state_names)
     except np.linalg.LinAlgError:
-        raise ValidationError(f"y: the trajectory regression is singular for n_basis = {b}; use fewer basis "
-                              "functions or a positive ridge") from None
+        raise ValidationError(f"y: the trajectory regression is singular for n_basis = {p.n_basis}; use fewer "
+                              "basis functions or a positive ridge") from None
 
 
+@single_threaded  # small products: one BLAS thread (aeroprim._threads); the caller's setting comes back
 def fit_dmp(
     t: ArrayLike,
     y: ArrayLike,
@@ -254,18 +256,19 @@ def fit_dmp(
     tau = float(tt[-1])
     if not tau > 0:
         raise ValidationError(f"t: expected a demonstration of positive duration, got {tau} s")
+    step = _uniform_step(tt)
     if yd is None:
-        yda = _derivative(ya, tt)
+        yda = _derivative(ya, tt, step)
     else:
         yda = check_array(yd, "yd", shape=ya.shape if np.ndim(yd) == 2 else (n,)).reshape(n, n_dims)
     if ydd is None:
-        ydda = _derivative(yda, tt) if n > 2 else np.zeros_like(ya)
+        ydda = _derivative(yda, tt, step) if n > 2 else np.zeros_like(ya)
     else:
         ydda = check_array(ydd, "ydd", shape=ya.shape if np.ndim(ydd) == 2 else (n,)).reshape(n, n_dims)
 
     y0 = ya[0].copy()
     g = ya[-1].copy() if goal is None else check_array(goal, "goal", shape=(n_dims,)).copy()
-    feats = features(tt, tau, p).values  # (n, B)
+    feats = fit_features(tt, tau, p)  # (n, B), cached per grid
     if p.formulation == "ijspeert2013":
         target = tau**2 * ydda - p.alpha_z * (p.beta * (g[None, :] - ya) - tau * yda)
     else:

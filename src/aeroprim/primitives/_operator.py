@@ -219,9 +219,13 @@ def _cached_grid(t_bytes: bytes, tau: float, params: DMPParams) -> RolloutOperat
 
 
 def clear_operator_cache() -> None:
-    """Forget every cached operator (the next rollout on each grid builds its operator again)."""
+    """Forget every cached operator (the next rollout on each grid builds its operator again), and the fits'
+    factored problems built from them."""
+    from aeroprim.primitives._fit_design import clear_design_cache
+
     _uniform_cache.clear()
     _grid_cache.clear()
+    clear_design_cache()
 
 
 def rollout_operator(
