@@ -82,3 +82,33 @@ def test_wrong_model_or_names_are_typed_errors():
     with pytest.raises(ValidationError, match="zeta_min"):
         UnicycleIOLGains(zeta_min=0.0)
     assert math.isfinite(UnicycleIOLGains().a_max)
+
+
+def _law(gains: UnicycleIOLGains, ref: Reference):  # type: ignore[no-untyped-def]
+    return UnicycleIOLinearization(gains).policy(Unicycle2D(), ref)
+
+
+@pytest.mark.parametrize("t", [0.0, 1.3, 7.5, 19.0])
+def test_heading_regulation_leaves_eqs_44_46_where_the_reference_moves_and_takes_over_where_it_stops(t: float):
+    tt = np.linspace(0.0, 20.0, 401)
+    s = np.clip(tt / 15.0, 0.0, 1.0)
+    sm = 10 * s**3 - 15 * s**4 + 6 * s**5
+    ref = Reference.from_samples(tt, np.stack([1.5 * sm, 1.5 * sm, 0.4 * sm], axis=1), names=("x", "y", "beta"))
+    x = np.array([0.02, -0.01, 0.3, 0.2])  # (x, y, beta, v) of the extended plant
+    plain = _law(UnicycleIOLGains(), ref)(t, x)
+    regulated = _law(UnicycleIOLGains(k_beta=2.0, heading_speed=0.05), ref)(t, x)
+    np.testing.assert_array_equal(_law(UnicycleIOLGains(k_beta=0.0), ref)(t, x), plain)  # k_beta = 0: eqs. 44-46
+    assert regulated[0] == plain[0]  # the acceleration is eq. 44's either way
+    y, yd, _ = ref.at(t)
+    share = min(1.0, float(np.hypot(yd[0], yd[1])) / 0.05)
+    heading = yd[2] + 2.0 * (y[2] - x[2])
+    assert regulated[1] == pytest.approx(share * plain[1] + (1.0 - share) * heading, rel=1e-12, abs=1e-12)
+    if t >= 15.0:  # at rest: heading regulation alone
+        assert regulated[1] == pytest.approx(heading, abs=1e-12)
+
+
+def test_heading_gains_are_validated():
+    with pytest.raises(ValidationError, match="k_beta"):
+        UnicycleIOLGains(k_beta=-1.0)
+    with pytest.raises(ValidationError, match="heading_speed"):
+        UnicycleIOLGains(heading_speed=0.0)

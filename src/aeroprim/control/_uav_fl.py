@@ -11,6 +11,18 @@ Output ``eta = (x, y)``; an integrator ``zeta = v`` with input ``a`` is added, s
 ``zeta_min`` with the sign of ``zeta`` (``+`` at exactly zero): ``a = cos b u1 + sin b u2`` is regular and
 accelerates the vehicle along the demanded direction, and ``w`` stays bounded (and is clipped to the turn-rate
 limit). The integrator stops at the speed limits (no wind-up) and the vehicle receives ``v = zeta``.
+
+The output is ``(x, y)`` only: the heading is whatever the path makes it, and where the vehicle slows to a stop
+(the end of a point-to-point maneuver) the regularized ``w = (-sin b u1 + cos b u2) / zeta_min`` turns it by the
+residual lateral error, so a flight to ``(x, y, 0)`` can end at any heading (-70.7 deg measured to (1, 1, 0)).
+With ``k_beta > 0`` (:class:`UnicycleIOLGains`) and a reference that names ``beta``, the turn rate is blended
+with heading regulation where the reference slows down::
+
+    s = min(1, |(x_d', y_d')| / heading_speed)
+    w = s w_IO + (1 - s) (beta_d' + k_beta wrap(beta_d - beta))
+
+so the vehicle is steered by its path while it moves and turns to the reference's heading where the reference
+stops (at the start and the end of a maneuver). ``k_beta = 0`` (the default) is eqs. 44-46 as above.
 """
 
 from __future__ import annotations
@@ -45,6 +57,10 @@ class UnicycleIOLGains:
         Bound on the commanded acceleration ``a``, m/s^2.
     v0 : float
         Initial speed of the added integrator, m/s.
+    k_beta : float
+        Heading gain, 1/s, where the reference slows down (see the module docstring); 0 (default): none.
+    heading_speed : float
+        Reference speed below which heading regulation takes over (linearly), m/s.
     """
 
     kp1: float = 1.0
@@ -54,11 +70,14 @@ class UnicycleIOLGains:
     zeta_min: float = 0.05
     a_max: float = 2.0
     v0: float = 0.0
+    k_beta: float = 0.0
+    heading_speed: float = 0.1
 
     def __post_init__(self) -> None:
-        for name in ("kp1", "kd1", "kp2", "kd2", "zeta_min", "a_max"):
+        for name in ("kp1", "kd1", "kp2", "kd2", "zeta_min", "a_max", "heading_speed"):
             object.__setattr__(self, name, check_positive(getattr(self, name), name))
         object.__setattr__(self, "v0", check_scalar(self.v0, "v0"))
+        object.__setattr__(self, "k_beta", check_positive(self.k_beta, "k_beta", allow_zero=True))
 
 
 class _ExtendedUnicycle(System):
@@ -148,6 +167,7 @@ class UnicycleIOLinearization(Controller):
         p = _unicycle(system).params
         ix, iy = _xy(reference)
         g = self.gains
+        ib = reference.names.index("beta") if g.k_beta > 0 and "beta" in reference.names else None
 
         def law(t: float, x: FloatArray) -> FloatArray:
             y, yd, ydd = reference.at(t)
@@ -158,7 +178,12 @@ class UnicycleIOLinearization(Controller):
             u2 = ydd[..., iy] + g.kp2 * (y[..., iy] - x[..., 1]) + g.kd2 * (yd[..., iy] - v * sb)
             sign = np.where(zeta < 0, -1.0, 1.0)
             zeta_eff = np.where(np.abs(zeta) < g.zeta_min, sign * g.zeta_min, zeta)
-            return np.stack([cb * u1 + sb * u2, (-sb * u1 + cb * u2) / zeta_eff], axis=-1)
+            w = (-sb * u1 + cb * u2) / zeta_eff
+            if ib is not None:
+                s = np.minimum(1.0, np.hypot(yd[..., ix], yd[..., iy]) / g.heading_speed)
+                err = np.angle(np.exp(1j * (y[..., ib] - b)))
+                w = s * w + (1.0 - s) * (yd[..., ib] + g.k_beta * err)
+            return np.stack([cb * u1 + sb * u2, w], axis=-1)
 
         return law
 
