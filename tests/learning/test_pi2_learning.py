@@ -179,4 +179,5 @@ def test_projected_roll_matches_roll_and_projection(minjerk: DMP) -> None:
     assert plain.yd is not None and traj.yd is not None
     np.testing.assert_allclose(traj.y, plain.y, rtol=1e-12, atol=1e-12)
     np.testing.assert_allclose(traj.yd, plain.yd, rtol=1e-12, atol=1e-10)
-    np.testing.assert_allclose(gw, np.einsum("kdb,nb->kdn", w, roller.features), rtol=1e-12)
+    want = np.einsum("kdb,nb->kdn", w, roller.features)
+    np.testing.assert_allclose(gw, want, rtol=1e-12, atol=1e-13 * np.abs(want).max())  # sums that cancel: atol

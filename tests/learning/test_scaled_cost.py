@@ -63,3 +63,47 @@ def test_bad_scales_are_refused() -> None:
         ScaledEq47Cost(position_scale=(0.0,), duration=1.0, weight_scale=1.0)
     with pytest.raises(ValidationError, match="system"):
         ScaledEq47Cost(position_scale=(1.0,), duration=1.0, weight_scale=1.0, system="boat")
+
+
+def _lateral_batch() -> tuple[Trajectories, Trajectories]:
+    """A reference sliding sideways at 0.3 m/s (infeasible) and what a unicycle flies instead (no lateral speed)."""
+    t = np.linspace(0.0, 1.0, 101)
+    dt = np.full(101, 0.01)
+    y = np.zeros((1, 101, 3))
+    ref_yd = np.zeros((1, 101, 3))
+    ref_yd[0, :, 1] = 0.3  # along y with heading 0: all of it lateral
+    flown_yd = np.zeros((1, 101, 3))
+    flown_yd[0, :, 0] = 0.3  # along its heading
+    ref = Trajectories(t=t, y=y, yd=ref_yd, ydd=np.zeros_like(y), goal=np.zeros(3), step_weights=dt)
+    flown = Trajectories(t=t, y=y, yd=flown_yd, ydd=np.zeros_like(y), goal=np.zeros(3), step_weights=dt)
+    return ref, flown
+
+
+def test_closed_loop_trajectories_are_penalized_on_the_reference_they_were_asked_to_fly() -> None:
+    from aeroprim.learning import ClosedLoopTrajectories
+
+    ref, flown = _lateral_batch()
+    cost = ScaledEq47Cost(position_scale=(1.0, 1.0, 1.0), duration=1.0, weight_scale=1.0, q=0.0, terminal=0.0,
+                          system="uav2d", state_names=("x", "y", "beta"), limit_weight=100.0, limit_norm="exact")
+    assert cost(flown).total()[0] == 0.0  # what the vehicle flies has no lateral velocity
+    closed = ClosedLoopTrajectories(t=flown.t, y=flown.y, yd=flown.yd, ydd=flown.ydd, goal=flown.goal,
+                                    step_weights=flown.step_weights, reference=ref)
+    e = (0.3 - 0.06) / 0.06  # relative excess over the 0.06 m/s lateral tolerance
+    assert cost(closed).total()[0] == pytest.approx(100.0 * (e + e**2) * 1.01)
+    assert cost(closed).total()[0] == pytest.approx(cost(ref).total()[0])
+
+
+@settings(max_examples=25, deadline=None)
+@given(speed=st.floats(0.3, 0.7), margin=st.floats(0.0, 0.4))
+def test_the_margin_starts_the_penalty_inside_the_limit(speed: float, margin: float) -> None:
+    t = np.linspace(0.0, 1.0, 11)
+    yd = np.zeros((1, 11, 3))
+    yd[0, :, 0] = speed  # along the heading: speed only
+    traj = Trajectories(t=t, y=np.zeros_like(yd), yd=yd, ydd=np.zeros_like(yd), goal=np.zeros(3),
+                        step_weights=np.full(11, 0.1))
+    cost = ScaledEq47Cost(position_scale=(1.0, 1.0, 1.0), duration=1.0, weight_scale=1.0, q=0.0, terminal=0.0,
+                          system="uav2d", state_names=("x", "y", "beta"), limit_weight=1.0, limit_margin=margin)
+    over = max(0.0, speed - (1.0 - margin) * 0.6) / 0.6
+    assert cost(traj).total()[0] == pytest.approx(over**2 * 1.1, abs=1e-12)
+    with pytest.raises(ValidationError, match="limit_margin"):
+        ScaledEq47Cost(position_scale=(1.0,), duration=1.0, weight_scale=1.0, limit_margin=0.5)

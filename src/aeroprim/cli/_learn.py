@@ -47,8 +47,12 @@ def learn_command(
     via: str | None = typer.Option(None, "--via", help="via: the point, comma-separated (one value per dim)."),
     via_time: float | None = typer.Option(None, "--via-time", help="via: when to pass the point, s."),
     limit_weight: float = typer.Option(
-        1.0e5, "--limit-weight",
+        1.0e6, "--limit-weight",
         help="Penalty e + e^2 on the relative excess e over the vehicle's limits (0: none; known systems only).",
+    ),
+    limit_margin: float = typer.Option(
+        0.01, "--limit-margin",
+        help="The limits penalty starts this fraction inside each limit (headroom for the learned result).",
     ),
     force: bool = typer.Option(
         False, "--force", help="Store the result even if it is infeasible or not better than the stored revision."
@@ -93,6 +97,7 @@ def learn_command(
             first = lib.history(name)[0].dmp
             fn = ScaledEq47Cost.for_primitive(dmp, system=record.system if known else None, q=q, r=r,
                                               terminal=terminal, limit_weight=limit_weight, limit_norm="exact",
+                                              limit_margin=limit_margin,
                                               reference=first if first.weights.shape == dmp.weights.shape else None)
         else:
             if cost == "eq47-raw":
@@ -104,7 +109,7 @@ def learn_command(
                 fn = ViaPointCost(point=tuple(point.tolist()), time=via_time, control_weight=r)
             if known:
                 fn = WithLimits(fn, system=record.system, duration=dmp.duration, state_names=dmp.state_names,
-                                limit_weight=limit_weight, limit_norm="exact")
+                                limit_weight=limit_weight, limit_norm="exact", limit_margin=limit_margin)
         res = learn(dmp, fn, settings, rng=seed)
         if not (math.isfinite(res.initial_cost) and math.isfinite(res.final_cost)):
             raise DivergenceError(f"learn: no finite cost (initial {res.initial_cost:g}, final {res.final_cost:g}); "

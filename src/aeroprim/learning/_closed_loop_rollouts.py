@@ -52,6 +52,11 @@ class ClosedLoopTrajectories(Trajectories):
         Steps at which each plant input was clipped.
     diverged : ndarray of bool, shape (K,)
         Rollouts whose state became non-finite.
+    reference : Trajectories or None
+        The DMP rollouts the vehicle was asked to fly (K, n, D). A cost that penalizes the vehicle's limits
+        (:class:`~aeroprim.learning.ScaledEq47Cost`) checks them on it: the flown trajectories are within the
+        input limits by saturation and have no lateral velocity by construction, so only the reference can show
+        that a primitive asks for more than the vehicle can fly.
     """
 
     x: FloatArray = field(default_factory=_empty)
@@ -59,6 +64,7 @@ class ClosedLoopTrajectories(Trajectories):
     saturated_steps: NDArray[np.int64] = field(default_factory=lambda: np.zeros((0,), dtype=np.int64))
     saturation_counts: NDArray[np.int64] = field(default_factory=lambda: np.zeros((0, 0), dtype=np.int64))
     diverged: NDArray[np.bool_] = field(default_factory=lambda: np.zeros((0,), dtype=bool))
+    reference: Trajectories | None = None
 
 
 def _policy(ctrl: Controller, system: System, ref: Reference) -> Policy:
@@ -193,7 +199,7 @@ class ClosedLoopRollouts:
             t=traj.t, y=grid(xs[..., pidx]), yd=grid(yd), ydd=grid(ydd), goal=traj.goal, names=names,
             units=tuple(plant.state_units[i] for i in pidx),
             step_weights=traj.step_weights, x=grid(x_v), u=grid(u_v), saturated_steps=sat_steps,
-            saturation_counts=sat_counts, diverged=diverged)
+            saturation_counts=sat_counts, diverged=diverged, reference=traj)
 
     def _integrate(self, plant: System, law: Policy, tt: FloatArray,
                    x0: FloatArray) -> tuple[FloatArray, FloatArray, FloatArray]:

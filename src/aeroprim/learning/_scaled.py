@@ -24,8 +24,12 @@ has the slope ``limit_weight`` at the limit, so beyond a finite weight the penal
 primitives imitated within the uav2d limits (``fit_dmp(limits="uav2d")``) from the default MPC preset's flights
 to (1, 1, 0), (1.5, 1.5, 0), (0, 0.6, 0) and (-1.2, 1.2, pi/2), both formulations, 30 bases: with the squared
 penalty at ``limit_weight = 1e4`` only 2-39 of the 101 noiseless iterates of a run stayed within the limits and
-the best of those was 0.5-16 % cheaper than the imitation; with ``e + e^2`` at 1e5 (what ``for_primitive`` and
-``aeroprim learn`` use) 38-100 of 101 did and the best was 12-27 % cheaper.
+the best of those was 0.5-16 % cheaper than the imitation; with ``e + e^2`` at 1e5 38-100 of 101 did and the best
+was 12-27 % cheaper. Learning through the closed loop (Figure 10's primitive to (1.5, 1.5, 0), 10 bases, flown under
+IO linearization) needs more: at 1e5 only 9 of 101 iterates stayed within the limits (the closed loop gains a
+little from asking for slightly more than the vehicle can do), 21 with the penalty starting 2.5 % inside the limits,
+63 at 1e6, and 96 at 1e6 with the penalty starting 1 % inside (``limit_margin = 0.01``), which ``for_primitive`` and
+``aeroprim learn`` use (:data:`DEFAULT_LIMIT_WEIGHT`, :data:`DEFAULT_LIMIT_MARGIN`).
 """
 
 from __future__ import annotations
@@ -40,10 +44,23 @@ from aeroprim.learning._costs import CostTerms, goal_of
 from aeroprim.primitives import DMP
 from aeroprim.systems import Trajectories
 
-__all__ = ["LIMIT_NORMS", "ScaledEq47Cost", "WithLimits"]
+__all__ = ["DEFAULT_LIMIT_MARGIN", "DEFAULT_LIMIT_WEIGHT", "LIMIT_NORMS", "ScaledEq47Cost", "WithLimits"]
 
 #: How the excess ``e`` over a vehicle limit is penalized: ``e^2``, or ``e + e^2`` (an exact penalty).
 LIMIT_NORMS: tuple[str, ...] = ("squared", "exact")
+
+#: ``limit_weight`` of :meth:`ScaledEq47Cost.for_primitive` and ``aeroprim learn`` (see the module docstring).
+DEFAULT_LIMIT_WEIGHT = 1.0e6
+
+#: ``limit_margin`` of :meth:`ScaledEq47Cost.for_primitive` and ``aeroprim learn``: the penalty starts 1 % inside.
+DEFAULT_LIMIT_MARGIN = 0.01
+
+
+def _margin(value: float) -> float:
+    margin = check_positive(value, "limit_margin", allow_zero=True)
+    if margin >= 0.5:
+        raise ValidationError(f"limit_margin: expected a fraction in [0, 0.5), got {margin:g}")
+    return margin
 
 
 @dataclass(frozen=True)
@@ -70,6 +87,10 @@ class ScaledEq47Cost:
         Weight of the relative excess over the limits (squared or not, ``limit_norm``), per unit of ``t / tau``.
     limit_norm : {"squared", "exact"}
         ``sum_c e_c^2`` or the exact penalty ``sum_c e_c`` (see the module docstring).
+    limit_margin : float
+        The penalty starts this fraction inside each limit (``e_c`` is the excess over ``(1 - limit_margin)`` times
+        the bound), in [0, 0.5): headroom, so that the noiseless iterates PI^2 averages from exploring rollouts
+        stay within the limits themselves (0: the penalty starts at the limit).
     """
 
     position_scale: tuple[float, ...]
@@ -84,9 +105,11 @@ class ScaledEq47Cost:
     state_names: tuple[str, ...] = ()
     limit_weight: float = 1.0e4
     limit_norm: str = "squared"
+    limit_margin: float = 0.0
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "limit_norm", check_choice(self.limit_norm, "limit_norm", LIMIT_NORMS))
+        object.__setattr__(self, "limit_margin", _margin(self.limit_margin))
         scale = check_array(self.position_scale, "position_scale", ndim=1, min_size=1)
         if np.any(scale <= 0):
             raise ValidationError(f"position_scale: expected values > 0, got {scale.tolist()}")
@@ -107,9 +130,10 @@ class ScaledEq47Cost:
 
     @classmethod
     def for_primitive(cls, dmp: DMP, *, system: str | None = None, q: float = 1000.0, r: float = 1.0,
-                      terminal: float = 1.0e4, terminal_velocity: float = 1.0, limit_weight: float = 1.0e5,
-                      goal: tuple[float, ...] | None = None, reference: DMP | None = None,
-                      limit_norm: str = "exact") -> ScaledEq47Cost:
+                      terminal: float = 1.0e4, terminal_velocity: float = 1.0,
+                      limit_weight: float = DEFAULT_LIMIT_WEIGHT, goal: tuple[float, ...] | None = None,
+                      reference: DMP | None = None, limit_norm: str = "exact",
+                      limit_margin: float = DEFAULT_LIMIT_MARGIN) -> ScaledEq47Cost:
         """The scales of ``dmp`` (its demonstration's range, duration and weights); limits of ``system`` if known.
 
         Parameters
@@ -120,8 +144,8 @@ class ScaledEq47Cost:
             every revision learned from it is scored by the same cost). It must have ``dmp``'s weights' shape.
         system : str, optional
             Penalized when it is a vehicle with known limits; any other name (e.g. ``"unknown"``) is not.
-        q, r, terminal, terminal_velocity, limit_weight, goal, limit_norm
-            See the class (here the exact penalty with weight 1e5 by default).
+        q, r, terminal, terminal_velocity, limit_weight, goal, limit_norm, limit_margin
+            See the class (here the exact penalty, :data:`DEFAULT_LIMIT_WEIGHT` and :data:`DEFAULT_LIMIT_MARGIN`).
         """
         from aeroprim.systems import FEASIBILITY_SYSTEMS
 
@@ -136,7 +160,8 @@ class ScaledEq47Cost:
         return cls(position_scale=tuple(length.tolist()), duration=dmp.duration,
                    weight_scale=w_scale if w_scale > 0 else 1.0, q=q, r=r, terminal=terminal,
                    terminal_velocity=terminal_velocity, goal=goal, limit_weight=limit_weight, limit_norm=limit_norm,
-                   system=system if system in FEASIBILITY_SYSTEMS else None, state_names=dmp.state_names)
+                   limit_margin=limit_margin, system=system if system in FEASIBILITY_SYSTEMS else None,
+                   state_names=dmp.state_names)
 
     @property
     def control_weight(self) -> float:
@@ -145,11 +170,19 @@ class ScaledEq47Cost:
 
     def limit_excess(self, traj: Trajectories) -> np.ndarray:
         """``sum_c e_c^2`` (``sum_c (e_c + e_c^2)`` with ``limit_norm="exact"``) per rollout and step, shape
-        (K, n) (zeros without a system)."""
+        (K, n) (zeros without a system).
+
+        Closed-loop trajectories (:class:`~aeroprim.learning.ClosedLoopTrajectories`) are checked on their
+        ``reference``, the primitive's rollouts the vehicle was asked to fly: what the vehicle flies is within its
+        input limits by saturation and has no lateral velocity, whatever the primitive asks for.
+        """
         k, n = traj.y.shape[:2]
         out = np.zeros((k, n))
         if self.system is None:
             return out
+        reference = getattr(traj, "reference", None)
+        if isinstance(reference, Trajectories) and reference.y.shape[:2] == (k, n):
+            traj = reference
         from aeroprim.systems import limit_quantities
 
         if traj.yd is None:
@@ -157,6 +190,9 @@ class ScaledEq47Cost:
         for _, values, lo, hi, _ in limit_quantities(self.system, traj.y, traj.yd, traj.ydd,
                                                      state_names=self.state_names):
             half = 0.5 * (hi - lo) if lo < 0 < hi else max(abs(hi), abs(lo))
+            if self.limit_margin > 0:
+                mid = 0.5 * (hi + lo)  # tightened towards the middle of the allowed range
+                lo, hi = mid + (1.0 - self.limit_margin) * (lo - mid), mid + (1.0 - self.limit_margin) * (hi - mid)
             over = np.maximum(values - hi, 0.0) + np.maximum(lo - values, 0.0)
             out += (over / half) ** 2 if self.limit_norm == "squared" else over / half + (over / half) ** 2
         return out
@@ -199,6 +235,8 @@ class WithLimits:
     state_names : tuple of str
     limit_weight : float
     limit_norm : {"squared", "exact"}
+    limit_margin : float
+        As in :class:`ScaledEq47Cost`.
     """
 
     base: object
@@ -207,9 +245,11 @@ class WithLimits:
     state_names: tuple[str, ...] = ()
     limit_weight: float = 1.0e4
     limit_norm: str = "squared"
+    limit_margin: float = 0.0
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "limit_norm", check_choice(self.limit_norm, "limit_norm", LIMIT_NORMS))
+        object.__setattr__(self, "limit_margin", _margin(self.limit_margin))
         if not callable(self.base):
             raise ValidationError(f"base: expected a cost, got {type(self.base).__name__}")
         object.__setattr__(self, "duration", check_positive(self.duration, "duration"))
@@ -219,7 +259,7 @@ class WithLimits:
     def _penalty(self) -> ScaledEq47Cost:
         return ScaledEq47Cost(position_scale=(1.0,), duration=self.duration, weight_scale=1.0, system=self.system,
                               state_names=self.state_names, limit_weight=self.limit_weight,
-                              limit_norm=self.limit_norm)
+                              limit_norm=self.limit_norm, limit_margin=self.limit_margin)
 
     @property
     def control_weight(self) -> float:
