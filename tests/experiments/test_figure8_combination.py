@@ -20,14 +20,17 @@ def test_the_combined_goal_is_the_weighted_goal(fig8: Figure8Result) -> None:
     np.testing.assert_array_equal(fig8.combined_goal, [1.25, 1.25, 0.0])
     # the combined primitive gets there: it starts at the shared start and ends at its goal
     np.testing.assert_allclose(fig8.combined_rollout.y[0], [0.0, 0.0, 0.0], atol=1e-12)
-    assert fig8.final_error < 1e-3
+    assert fig8.final_error < 3e-3  # within the limits the fits arrive to 2 mm (1.7 mrad in beta)
 
 
 def test_demonstrations_are_mpc_flights_that_reach_their_goals(fig8: Figure8Result) -> None:
     for states, goal, prov in zip(fig8.demo_states, fig8.goals, fig8.provenance, strict=True):
         assert np.linalg.norm(states[-1] - goal) <= 1e-2 and prov["kind"] == "mpc_point_stabilization"
         assert prov["reached"] and prov["mpc"]["dt"] == 0.2
-    assert np.all(fig8.imitation_rmse < 0.03)  # 10 basis functions imitate the flights to centimetres
+    # 10 basis functions kept within the uav2d limits imitate the flights to centimetres (2.3 / 4.8 cm, 0.064 rad
+    # for the flight to (1.5, 1.5, 0); 4 / 1.5 mm without the limits, but then 0.65 m/s and 0.97 rad/s)
+    assert np.all(fig8.imitation_rmse[:, :2] < 0.05) and np.all(fig8.imitation_rmse[:, 2] < 0.07)
+    assert all(f.feasible for f in fig8.feasibility[:2])
 
 
 def test_the_combined_trajectory_is_the_weighted_sum_of_the_retimed_ones(fig8: Figure8Result) -> None:

@@ -25,6 +25,7 @@ from aeroprim.control.mpc import (
     TrackingResult,
     TrackingSettings,
     stabilize,
+    stabilize_preset,
     track_reference,
 )
 
@@ -40,9 +41,11 @@ __all__ = [
 
 logger = logging.getLogger(__name__)
 
-#: Settings that reach both demonstration goals of Figure 8 within the tolerance: the reference setup with
-#: a 20-sample horizon and a terminal weight (the reference setup stalls 2.5 cm short of (1, 1, 0)).
-DEMONSTRATION_SETTINGS = MPCSettings(horizon=20, q_terminal=(50.0, 50.0, 5.0))
+#: The demonstrations of Figures 7, 8 and 10-12: the default preset of ``aeroprim mpc stabilize``
+#: (:func:`aeroprim.control.mpc.stabilize_preset`), which reaches its goals and ramps its inputs from rest within
+#: 95 % of the limits, so that a primitive imitated from rest can follow it within the vehicle's limits (ref. [43]'s
+#: setup starts at full speed and stalls 2.5 cm short of (1, 1, 0)).
+DEMONSTRATION_SETTINGS = stabilize_preset()
 
 
 @dataclass(frozen=True, eq=False)

@@ -60,8 +60,10 @@ def figure7_dmp_internals(
     n_basis: int = 10,
     axis: int = 0,
     state_names: tuple[str, ...] = ("x", "y", "beta"),
-    formulation: str = "perk2022",
+    formulation: str = "ijspeert2013",
     method: str = "trajectory",
+    goal: FloatArray | None = None,
+    limits: str | None = None,
 ) -> Figure7Result:
     """Imitate a UAV demonstration and return the internals of one axis (x by default).
 
@@ -76,11 +78,15 @@ def figure7_dmp_internals(
     axis : int
         Which coordinate to show (0: x).
     state_names : tuple of str
-    formulation : {"perk2022", "ijspeert2013"}
-        The DMP form; the paper's own (Appendix A: second-order phase rising to 1, forcing gated by its velocity)
-        by default.
+    formulation : {"ijspeert2013", "perk2022"}
+        The DMP form: ``aeroprim imitate``'s default (Ijspeert 2013), or the paper's Appendix A form (second-order
+        phase rising to 1, forcing gated by its velocity).
     method : {"trajectory", "forcing"}
         How the weights are fitted (see :func:`aeroprim.primitives.fit_dmp`).
+    goal : ndarray, shape (n_dims,), optional
+        The primitive's goal (an MPC's target); the primitive is fitted to arrive there (terminal weight 1).
+    limits : {"uav2d"}, optional
+        Keep the stored primitive within the vehicle's limits (``aeroprim imitate``'s default for a uav2d flight).
     """
     check_int(axis, "axis", minimum=0, maximum=np.shape(states)[1] - 1 if np.ndim(states) == 2 else 0)
     names = state_names if len(state_names) == np.shape(states)[1] else ()
@@ -91,6 +97,9 @@ def figure7_dmp_internals(
         state_names=names,
         units=("m", "m", "rad")[: np.shape(states)[1]] if names else (),
         method=check_choice(method, "method", FIT_METHODS),  # type: ignore[arg-type]
+        goal=goal,
+        terminal_weight=1.0 if goal is not None and method == "trajectory" else 0.0,
+        limits=limits,
     )
     rep = fit.reproduction
     assert rep is not None and rep.forcing is not None and fit.rmse is not None

@@ -146,7 +146,8 @@ def figure8_combination(
     dt: float = 0.01,
     t_end: float | None = None,
     track: bool = False,
-    formulation: str = "perk2022",
+    formulation: str = "ijspeert2013",
+    fit_limits: bool = True,
 ) -> Figure8Result:
     """Run Figure 8: imitate two demonstrations and combine the primitives in parallel.
 
@@ -170,8 +171,11 @@ def figure8_combination(
         Roll the combination out until this time (default its duration).
     track : bool
         Also fly the combined rollout with tracking MPC (Figure 9).
-    formulation : {"perk2022", "ijspeert2013"}
-        The DMP form; the paper's own (Appendix A) by default.
+    formulation : {"ijspeert2013", "perk2022"}
+        The DMP form: ``aeroprim imitate``'s default (Ijspeert 2013) or the paper's Appendix A form.
+    fit_limits : bool
+        Keep each primitive imitated from an MPC flight within the uav2d limits (``fit_dmp(limits="uav2d")``,
+        ``aeroprim imitate``'s default). The synthetic paths are faster than the limits and are fitted without.
 
     Returns
     -------
@@ -194,7 +198,8 @@ def figure8_combination(
         # The MPC stops within 1 cm of its target: the primitive is asked to arrive there at its duration.
         to_target = goal_from == "target"
         fit = fit_dmp(t, y, params=params, goal=target if to_target else None,
-                      terminal_weight=1.0 if to_target else 0.0, state_names=STATE_NAMES, units=UNITS)
+                      terminal_weight=1.0 if to_target else 0.0, state_names=STATE_NAMES, units=UNITS,
+                      limits="uav2d" if fit_limits and source == "mpc" else None)
         assert fit.rmse is not None
         rmse.append(fit.rmse)
         prims.append(fit.dmp)

@@ -4,13 +4,16 @@ from __future__ import annotations
 
 from typing import Any
 
+import numpy as np
+
 from aeroprim.plotting._base import PALETTE, new_figure
 
 __all__ = ["plot_figure10"]
 
 
 def plot_figure10(result: Any) -> Any:
-    """Draw the first primitive of :class:`~aeroprim.experiments.Figure10Result` before and after PI^2.
+    """Draw the first primitive of :class:`~aeroprim.experiments.Figure10Result` before and after PI^2 (and, when
+    learned through the closed loop, the learned maneuver as the UAV flies it, with its heading).
 
     Returns
     -------
@@ -27,6 +30,9 @@ def plot_figure10(result: Any) -> Any:
                 label=f"demonstration ({result.source})")
         ax.plot(p.t, p.y_initial[:, i], "--", color=PALETTE["demo_low"], lw=1.5, label="imitated (before PI^2)")
         ax.plot(p.t, p.y_learned[:, i], color=PALETTE["vehicle"], lw=1.8, label="learned (after PI^2)")
+        if p.flown_learned is not None:
+            ax.plot(p.t, p.flown_learned[:, i], ":", color=PALETTE["reference"], lw=1.4,
+                    label="learned, flown by the UAV (IO lin.)")
         ax.axhline(p.goal[i], color=PALETTE["combined"], lw=0.8, ls=":")
         ax.set_xlabel("time t [s]")
         ax.set_ylabel(f"{name} [m]")
@@ -37,6 +43,12 @@ def plot_figure10(result: Any) -> Any:
     ax.plot(p.demo_states[:, 0], p.demo_states[:, 1], color=PALETTE["grey"], lw=3.0, alpha=0.5)
     ax.plot(p.y_initial[:, 0], p.y_initial[:, 1], "--", color=PALETTE["demo_low"], lw=1.5)
     ax.plot(p.y_learned[:, 0], p.y_learned[:, 1], color=PALETTE["vehicle"], lw=1.8)
+    if p.flown_learned is not None:
+        ax.plot(p.flown_learned[:, 0], p.flown_learned[:, 1], ":", color=PALETTE["reference"], lw=1.4)
+        step = max(1, p.t.size // 12)  # the flown heading, every ~1/12 of the maneuver
+        b = p.flown_learned[::step, 2]
+        ax.quiver(p.flown_learned[::step, 0], p.flown_learned[::step, 1], np.cos(b), np.sin(b), angles="xy",
+                  scale=25, width=0.004, color=PALETTE["reference"], alpha=0.6, label="flown heading")
     ax.plot([p.goal[0]], [p.goal[1]], "o", color=PALETTE["combined"], label="goal")
     ax.set_xlabel("x [m]")
     ax.set_ylabel("y [m]")

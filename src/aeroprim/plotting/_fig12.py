@@ -7,6 +7,7 @@ from typing import Any
 import numpy as np
 
 from aeroprim.plotting._base import PALETTE, new_figure
+from aeroprim.plotting._fig11 import _cost_label
 
 __all__ = ["plot_figure12"]
 
@@ -31,7 +32,7 @@ def plot_figure12(result: Any) -> Any:
                      f"{result.updates_from_unlearned} updates)")
     ax.set_yscale("log")
     ax.set_xlabel("update [-]")
-    ax.set_ylabel("cost J of the noiseless rollout (eq. 47) [-]")
+    ax.set_ylabel(_cost_label(result))
     ax.grid(True, which="both", alpha=0.3)
     ax.legend(fontsize=8)
     return fig

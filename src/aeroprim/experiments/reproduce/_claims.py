@@ -24,6 +24,7 @@ from aeroprim.experiments._figure8_combination import Figure8Result
 from aeroprim.experiments._figure10_pi2_transfer import Figure10Result
 from aeroprim.experiments.reproduce._types import AgreementRow
 from aeroprim.learning import LearningResult
+from aeroprim.primitives import DMP
 
 __all__ = ["PAPER", "claims_fig4", "claims_fig6", "claims_fig8", "claims_fig9", "claims_fig10", "claims_fig11",
            "claims_fig12"]
@@ -70,6 +71,15 @@ def _demo_setup(provenance: Mapping[str, Any]) -> str:
     if q_terminal is not None and any(float(v) != 0.0 for v in q_terminal):
         differs.append("terminal weight diag(" + ", ".join(f"{float(v):g}" for v in q_terminal)
                        + ") (paper: none)")
+    if mpc.get("terminal_constraint"):
+        differs.append("terminal constraint x_N = goal (paper: none)")
+    r_delta = mpc.get("r_delta")
+    if r_delta is not None and any(float(v) != 0.0 for v in r_delta):
+        differs.append("input-rate weight diag(" + ", ".join(f"{float(v):g}" for v in r_delta)
+                       + ") from rest (paper: none)")
+    v_lim = mpc.get("v_limits")
+    if v_lim is not None and not math.isclose(float(max(abs(float(v)) for v in v_lim)), 0.6):
+        differs.append(f"|v| <= {max(abs(float(v)) for v in v_lim):.3g} m/s (paper 0.6)")
     return ("MPC differs from ref. [43]: " + ", ".join(differs)) if differs else "MPC as in ref. [43]"
 
 
@@ -186,14 +196,37 @@ def _protocol(figure: str, res: LearningResult) -> list[AgreementRow]:
     ]
 
 
+def _how(r: Figure10Result) -> str:
+    """How the costs were measured (closed loop or DMP only), for the rows' notes."""
+    return ("costs of the UAV flying each rollout under IO linearization (eqs. 43-46), scaled eq. 47 with the uav2d "
+            "limits penalized on the primitive" if r.closed_loop else "costs of the DMP rollouts alone")
+
+
+def _flyable(figure: str, what: str, dmp: DMP, flown: object) -> AgreementRow:
+    """A row: the primitive's rollout keeps the uav2d limits (worst value over its limit <= 1)."""
+    from aeroprim.primitives import primitive_feasibility
+
+    f = primitive_feasibility(dmp, "uav2d")
+    ratios = [abs(c.maximum) / c.limit for c in f.checks]
+    worst = max(f.checks, key=lambda c: abs(c.maximum) / c.limit)
+    return AgreementRow(figure, f"{what} is flyable by the 2D UAV (speed, turn rate, heading along the path)", 1.0,
+                        float(max(ratios)), 1e-9, comparison="at_most", unit="worst value / limit",
+                        note=f"{f.summary()}; worst: {worst.describe()}; {flown}")
+
+
 def claims_fig10(r: Figure10Result) -> list[AgreementRow]:
     """Figure 10's rows."""
     p = r.primitives[0]
+    flown = "" if p.flown_learned is None else (
+        f"flown under IO linearization it ends at ({p.flown_learned[-1, 0]:.3f}, {p.flown_learned[-1, 1]:.3f}) m, "
+        f"heading {p.flown_learned[-1, 2]:.3f} rad")
     return [
         *_protocol("fig10", p.learning),
         AgreementRow("fig10", "learned maneuver ends at the goal (1.5, 1.5)", (1.5, 1.5),
                      _tuple(p.y_learned[-1, :2]), POSITION_TOL, unit="m",
-                     note="final (x, y) of the noiseless learned rollout"),
+                     note=f"final (x, y) of the noiseless learned rollout (update {p.chosen_update}, the cheapest "
+                          "within the uav2d limits, as `aeroprim learn` keeps it)"),
+        _flyable("fig10", "the learned maneuver", p.learned, flown),
     ]
 
 
@@ -203,11 +236,13 @@ def claims_fig11(r: Figure10Result) -> list[AgreementRow]:
     for p in r.primitives:
         g = f"({p.goal[0]:g}, {p.goal[1]:g})"
         res = p.learning
+        kept = float(res.curve[p.chosen_update]) if p.chosen_update is not None else res.final_cost
         rows.append(AgreementRow("fig11", f"learning lowers the cost of the primitive to {g}", 1.0,
-                                 res.final_cost / res.initial_cost, 0.0, comparison="below",
-                                 unit="cost ratio final / initial",
-                                 note=f"cost {res.initial_cost:.4g} -> {res.final_cost:.4g} in {res.n_updates} "
-                                      "updates"))
+                                 kept / res.initial_cost, 0.0, comparison="below",
+                                 unit="cost ratio kept / initial",
+                                 note=f"cost {res.initial_cost:.4g} -> {kept:.4g} (update {p.chosen_update} of "
+                                      f"{res.n_updates}, the cheapest within the uav2d limits; final "
+                                      f"{res.final_cost:.4g}); {_how(r)}"))
     return rows
 
 
@@ -230,5 +265,10 @@ def claims_fig12(r: Figure10Result) -> list[AgreementRow]:
                      note=f"initial cost {r.cost_from_learned:.4g} vs {r.cost_from_unlearned:.4g}"),
         AgreementRow("fig12", "learning is transferred: the combined learned primitive needs fewer updates", 1.0,
                      ratio, 0.0, comparison="below", unit="update ratio learned / un-learned",
-                     note=f"updates to reach {r.target_cost:.4g} (the un-learned run's final cost): {n_l} vs {n_u}"),
+                     note=f"updates to reach {r.target_cost:.4g} (the un-learned run's final cost): {n_l} vs {n_u}; "
+                          f"{_how(r)}"),
+        *([] if r.chosen_from_learned is None else
+          [_flyable("fig12", "the combination of learned primitives, learned further", r.chosen_from_learned[0],
+                    f"update {r.chosen_from_learned[1]} of {r.from_learned.n_updates}, the cheapest within the "
+                    "limits")]),
     ]

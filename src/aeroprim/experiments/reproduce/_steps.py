@@ -69,11 +69,16 @@ class PipelineContext:
         return result
 
     def fig7(self) -> Figure7Result:
-        """Figure 7: the DMP imitating Figure 6's flight, x-axis internals."""
-        run = self.fig6().run
+        """Figure 7: the DMP imitating the flight to Figure 6's goal (1.5, 1.5, 0), x-axis internals.
+
+        The flight is Figure 8's demonstration (the default MPC preset, which ramps up from rest), not Figure 6's
+        ref. [43] flight, which starts at full speed: a primitive starts from rest, as ``aeroprim imitate`` fits it.
+        """
+        fig8 = self.fig8()
+        i = int(np.argmin([np.linalg.norm(d[-1, :2] - (1.5, 1.5)) for d in fig8.demo_states]))
         n = self.settings.dmp_n_basis
-        result: Figure7Result = self.once("fig7", lambda: figure7_dmp_internals(run.plant_t, run.plant_states,
-                                                                               n_basis=n))
+        result: Figure7Result = self.once("fig7", lambda: figure7_dmp_internals(
+            fig8.demo_t[i], fig8.demo_states[i], n_basis=n, goal=np.asarray(fig8.goals[i]), limits="uav2d"))
         return result
 
     def fig8(self) -> Figure8Result:
@@ -105,13 +110,14 @@ def _feasibility(dmps: dict[str, DMP], system: str) -> dict[str, Any]:
             "feasibility_detail": {name: f.to_dict() for name, f in verdicts.items()}}
 
 
-def _flown(dmps: dict[str, DMP], ctx: PipelineContext) -> dict[str, Any]:
-    """Each primitive flown by the UAV under IO linearization: DMP-only and flown cost, tracking error."""
+def _flown(dmps: dict[str, DMP], cost: Any, dt: float) -> dict[str, Any]:
+    """Each primitive flown by the UAV under IO linearization: DMP-only and flown cost (``cost``, the one it was
+    learned with), tracking error."""
     from aeroprim.experiments._flight_check import flight_check
 
     out: dict[str, Any] = {}
     for name, d in dmps.items():
-        fc = flight_check(d, dt=ctx.pi2().primitives[0].learning.settings.dt)
+        fc = flight_check(d, cost, dt=dt)
         out[f"{name}_dmp_cost"] = fc.dmp_cost
         out[f"{name}_flown_cost"] = fc.flown_cost
         out[f"{name}_flown_tracking_rmse_m"] = fc.tracking_rmse
@@ -227,10 +233,12 @@ def step_fig10(ctx: PipelineContext) -> tuple[FigureResult, dict[str, Any]]:
     r = ctx.pi2()
     p = r.primitives[0]
     numbers = {"goal": p.goal, "source": r.source, **_learning_numbers(p.learning),
+               "closed_loop": r.closed_loop, "chosen_update": p.chosen_update,
+               "imitation_rmse": p.fit_rmse,
                "final_state_initial": p.y_initial[-1], "final_state_learned": p.y_learned[-1],
                "duration_s": float(p.t[-1]),
-               **_feasibility({"initial": p.learning.initial_dmp, "learned": p.learning.dmp}, "uav2d"),
-               **_flown({"initial": p.learning.initial_dmp, "learned": p.learning.dmp}, ctx)}
+               **_feasibility({"initial": p.learning.initial_dmp, "learned": p.learned}, "uav2d"),
+               **_flown({"initial": p.learning.initial_dmp, "learned": p.learned}, p.cost, r.settings.dt)}
     return r, numbers
 
 
@@ -242,6 +250,9 @@ def step_fig11(ctx: PipelineContext) -> tuple[FigureResult, dict[str, Any]]:
         tag = "goal_" + "_".join(f"{v:g}" for v in p.goal[:2])
         numbers[f"{tag}_initial_cost"] = p.learning.initial_cost
         numbers[f"{tag}_final_cost"] = p.learning.final_cost
+        numbers[f"{tag}_chosen_update"] = p.chosen_update
+        numbers[f"{tag}_chosen_cost"] = float(p.learning.curve[p.chosen_update]) if p.chosen_update is not None \
+            else None
         numbers[f"{tag}_curve"] = p.learning.curve
     return r, numbers
 
@@ -254,9 +265,14 @@ def step_fig12(ctx: PipelineContext) -> tuple[FigureResult, dict[str, Any]]:
     numbers["combined_goal"] = r.from_learned.dmp.goal
     numbers["curve_from_learned"] = r.from_learned.curve
     numbers["curve_from_unlearned"] = r.from_unlearned.curve
+    further = r.from_learned.dmp if r.chosen_from_learned is None else r.chosen_from_learned[0]
+    unlearned = r.from_unlearned.dmp if r.chosen_from_unlearned is None else r.chosen_from_unlearned[0]
+    numbers["chosen_update_from_learned"] = None if r.chosen_from_learned is None else r.chosen_from_learned[1]
+    numbers["chosen_update_from_unlearned"] = None if r.chosen_from_unlearned is None else r.chosen_from_unlearned[1]
     numbers.update(_feasibility({"learned primitives combined": r.from_learned.initial_dmp,
-                                 "that combination learned further": r.from_learned.dmp,
-                                 "imitations combined, then learned": r.from_unlearned.dmp}, "uav2d"))
+                                 "that combination learned further": further,
+                                 "imitations combined, then learned": unlearned}, "uav2d"))
     numbers.update(_flown({"combined_learned": r.from_learned.initial_dmp,
-                           "combined_learned_further": r.from_learned.dmp}, ctx))
+                           "combined_learned_further": further,
+                           "combined_unlearned_learned": unlearned}, r.combined_cost, r.settings.dt))
     return r, numbers
