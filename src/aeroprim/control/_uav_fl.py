@@ -102,11 +102,19 @@ class _ExtendedUnicycle(System):
         return np.array([self.a_max, self.base.params.w_max])
 
     def _f(self, x: FloatArray, u: FloatArray) -> FloatArray:
+        # The closed loops' inner loop (four calls per RK4 step): minimum/maximum and one output array instead of
+        # clip and stack, the same numbers with less overhead.
         p = self.base.params
-        v = np.clip(x[..., 3], p.v_min, p.v_max)
-        a = u[..., 0]
-        stop = ((x[..., 3] >= p.v_max) & (a > 0)) | ((x[..., 3] <= p.v_min) & (a < 0))
-        return np.stack([v * np.cos(x[..., 2]), v * np.sin(x[..., 2]), u[..., 1], np.where(stop, 0.0, a)], axis=-1)
+        zeta, a = x[..., 3], u[..., 0]
+        v = np.minimum(np.maximum(zeta, p.v_min), p.v_max)
+        stop = ((zeta >= p.v_max) & (a > 0)) | ((zeta <= p.v_min) & (a < 0))
+        lead = x.shape[:-1] if x.shape[:-1] == u.shape[:-1] else np.broadcast_shapes(x.shape[:-1], u.shape[:-1])
+        out = np.empty((*lead, 4))
+        out[..., 0] = v * np.cos(x[..., 2])
+        out[..., 1] = v * np.sin(x[..., 2])
+        out[..., 2] = u[..., 1]
+        out[..., 3] = np.where(stop, 0.0, a)
+        return out
 
     def _dfdx(self, x: FloatArray, u: FloatArray) -> FloatArray:  # inside the speed limits
         b, v = x[..., 2], x[..., 3]
@@ -172,7 +180,7 @@ class UnicycleIOLinearization(Controller):
         def law(t: float, x: FloatArray) -> FloatArray:
             y, yd, ydd = reference.at(t)
             b, zeta = x[..., 2], x[..., 3]
-            v = np.clip(zeta, p.v_min, p.v_max)
+            v = np.minimum(np.maximum(zeta, p.v_min), p.v_max)  # np.clip's numbers, less overhead
             cb, sb = np.cos(b), np.sin(b)
             u1 = ydd[..., ix] + g.kp1 * (y[..., ix] - x[..., 0]) + g.kd1 * (yd[..., ix] - v * cb)
             u2 = ydd[..., iy] + g.kp2 * (y[..., iy] - x[..., 1]) + g.kd2 * (yd[..., iy] - v * sb)
@@ -183,7 +191,10 @@ class UnicycleIOLinearization(Controller):
                 s = np.minimum(1.0, np.hypot(yd[..., ix], yd[..., iy]) / g.heading_speed)
                 err = np.angle(np.exp(1j * (y[..., ib] - b)))
                 w = s * w + (1.0 - s) * (yd[..., ib] + g.k_beta * err)
-            return np.stack([cb * u1 + sb * u2, w], axis=-1)
+            out = np.empty((*np.shape(w), 2))
+            out[..., 0] = cb * u1 + sb * u2
+            out[..., 1] = w
+            return out
 
         return law
 
