@@ -48,7 +48,8 @@ def plot_figure10(result: Any) -> Any:
         step = max(1, p.t.size // 12)  # the flown heading, every ~1/12 of the maneuver
         b = p.flown_learned[::step, 2]
         ax.quiver(p.flown_learned[::step, 0], p.flown_learned[::step, 1], np.cos(b), np.sin(b), angles="xy",
-                  scale=25, width=0.004, color=PALETTE["reference"], alpha=0.6, label="flown heading")
+                  scale_units="xy", scale=8.0, width=0.006, color=PALETTE["horizon"], zorder=3,
+                  label="flown heading (UAV, IO lin.)")
     ax.plot([p.goal[0]], [p.goal[1]], "o", color=PALETTE["combined"], label="goal")
     ax.set_xlabel("x [m]")
     ax.set_ylabel("y [m]")
