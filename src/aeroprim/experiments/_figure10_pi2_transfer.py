@@ -55,9 +55,10 @@ STATE_NAMES = ("x", "y", "beta")
 UNITS = ("m", "m", "rad")
 
 #: The IO linearization of the closed loop: the default gains, plus heading regulation (``k_beta`` 2 1/s) where the
-#: reference slows below 0.2 m/s. Without it a flight to (1.5, 1.5, 0) of the imitated primitive ended at
-#: beta = 0.06 rad still turning at 0.11 rad/s (that of the classic Ijspeert fit, 10 bases), and at 1.09 rad for
-#: the Appendix A form's: the regularized law turns the vehicle by its residual lateral error as it stops.
+#: reference slows below 0.2 m/s. Without it the flight of the imitated primitive to (1.5, 1.5, 0) (10 bases)
+#: ended at beta = 0.074 rad still turning at 0.12 rad/s (0.004 rad, -0.003 rad/s with it), and at 0.89 rad turning
+#: at 0.55 rad/s for the Appendix A form's: the regularized law turns the vehicle by its residual lateral error as
+#: it stops.
 HEADING_GAINS = UnicycleIOLGains(k_beta=2.0, heading_speed=0.2)
 
 
@@ -256,8 +257,8 @@ def figure10_pi2_transfer(
     formulation : {"ijspeert2013", "perk2022"}
         ``aeroprim imitate``'s default, the Ijspeert 2013 form. The paper's Appendix A form gates its forcing by
         the phase velocity, which is zero at the start: with 10 bases and the limits kept its imitation of the
-        MPC flight to (1.5, 1.5, 0) misses by 8.8 cm RMSE in x (2.3 cm for the Ijspeert form) and the UAV flies
-        it 7.4 cm off (2.2 cm).
+        MPC flight to (1.5, 1.5, 0) misses by 7.1 cm RMSE in x (1.3 cm for the Ijspeert form) and the UAV flies
+        it 7.9 cm off (2.4 cm).
     fit_limits : bool
         Fit the MPC demonstrations within the uav2d limits (``aeroprim imitate``'s default). The synthetic paths
         are faster than the limits and are fitted without.

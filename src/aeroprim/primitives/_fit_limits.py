@@ -41,11 +41,14 @@ FloatArray = NDArray[np.float64]
 #: Systems whose limits the constrained fit knows.
 LIMIT_FIT_SYSTEMS: tuple[str, ...] = ("uav2d",)
 
-#: Relative tightening of every limit in the fit: headroom for PI^2 to explore without leaving the limits at once
-#: (measured on MPC demonstrations to (1, 1, 0), (1.5, 1.5, 0), (0, 0.6, 0) and (-1.2, 1.2, pi/2), both formulations,
-#: 30 bases: with 0.01 nearly every exploring update of ``aeroprim learn`` broke a limit; with 0.05, 52-99 of its 101
-#: noiseless iterates were feasible and the best of them 8-27 % cheaper than the imitation).
-LIMIT_MARGIN = 0.05
+#: Relative tightening of every limit in the fit: headroom for PI^2 to explore without leaving the limits at once.
+#: With the former limits penalty of ``aeroprim learn`` (weight 1e5, starting at the limit) 0.01 was too little
+#: (nearly every exploring update broke a limit) and 0.05 was used. The penalty now starts 1 % inside the limits
+#: (``aeroprim.learning.ScaledEq47Cost.limit_margin``), so the fit keeps 2 %: on the default preset's flight to
+#: (1.5, 1.5, 0) with 10 bases the imitation misses by 1.27 / 2.51 cm RMSE in x / y (2.33 / 4.81 cm with 0.05, 0.87
+#: / 1.25 cm with none; the best fit without limits, 0.39 / 0.15 cm, flies 0.65 m/s and 0.97 rad/s), and PI^2
+#: through the closed loop kept 71 of its 101 iterates within the limits, its final one included.
+LIMIT_MARGIN = 0.02
 
 
 def _index(names: tuple[str, ...], name: str, default: int, n_dims: int) -> int | None:

@@ -43,7 +43,7 @@ from aeroprim.control.mpc._settings import MPCSettings
 __all__ = ["DEMO_LIMIT_FRACTION", "STABILIZE_PRESETS", "stabilize_preset"]
 
 #: ``"default"`` flies within this fraction of the vehicle's speed and turn-rate limits (0.6 m/s, pi/4 rad/s):
-#: the headroom that the limit-constrained fit (``aeroprim.primitives.LIMIT_MARGIN``, the same 5 %) and PI^2 need.
+#: headroom for the limit-constrained fit (``aeroprim.primitives.LIMIT_MARGIN``, 2 %) and PI^2.
 DEMO_LIMIT_FRACTION = 0.95
 
 #: Point-stabilization presets by name (see the module notes); ``"default"`` is what ``mpc stabilize`` uses.
