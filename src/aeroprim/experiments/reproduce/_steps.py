@@ -1,8 +1,8 @@
 """The figures of the ``reproduce`` pipeline: each step runs its experiment and measures its numbers.
 
-Steps share intermediate results through :class:`PipelineContext` (Figure 7 imitates Figure 6's flight, Figure 9
-flies Figure 8's combination, ...), so that ``only=("fig9",)`` still computes what Figure 9 needs but reports
-and draws only Figure 9.
+Steps share intermediate results through :class:`PipelineContext` (Figure 7 imitates Figure 8's flight to
+(1.5, 1.5, 0), Figure 9 flies Figure 8's combination, ...), so that ``only=("fig9",)`` still computes what Figure 9
+needs but reports and draws only Figure 9.
 """
 
 from __future__ import annotations
