@@ -13,6 +13,7 @@ import pytest
 from aeroprim._errors import ValidationError
 from aeroprim.experiments import FIGURE_KEYS, AgreementRow, ReproduceResult, reproduce
 from aeroprim.experiments.reproduce import FIGURES, FigureResult
+from aeroprim.primitives import primitive_feasibility
 
 
 @pytest.fixture(scope="module")
@@ -138,9 +139,14 @@ def test_pi2_rows_match_the_learning_results(run: ReproduceResult) -> None:
     end = rows["learned maneuver ends at the goal (1.5, 1.5)"]
     np.testing.assert_allclose(end.measured, r.primitives[0].y_learned[-1, :2])
     assert end.agrees
+    flyable = rows["the learned maneuver is flyable by the 2D UAV (speed, turn rate, heading along the path)"]
+    feas = primitive_feasibility(r.primitives[0].learned, "uav2d")
+    assert flyable.measured == pytest.approx(max(abs(c.maximum) / c.limit for c in feas.checks))
+    assert flyable.agrees == feas.feasible
     for p, row in zip(r.primitives, _rows(run, "fig11").values(), strict=True):
-        assert row.measured == pytest.approx(p.learning.curve[-1] / p.learning.curve[0])
-        assert row.agrees == (p.learning.curve[-1] < p.learning.curve[0])
+        kept = p.learning.curve[p.chosen_update]  # the cheapest update within the limits, as `learn` keeps
+        assert row.measured == pytest.approx(kept / p.learning.curve[0])
+        assert row.agrees == (kept < p.learning.curve[0])
     rows12 = _rows(run, "fig12")
     goal = rows12["combined primitive has the goal (1.25, 1.25, 0)"]
     np.testing.assert_allclose(goal.measured, 0.5 * (r.primitives[0].learning.dmp.goal
