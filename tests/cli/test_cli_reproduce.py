@@ -50,3 +50,25 @@ def test_reproduce_lists_failed_certificates_after_the_table(tmp_path: Path) -> 
     assert res.exit_code == 0, res.output
     assert "failed:" in res.stdout and "fig4/closed loop" in res.stdout and "not contracting" in res.stdout
     assert "deg" in res.stdout and "16.7" in res.stdout
+
+
+def test_reproduce_prints_the_beyond_the_paper_table_apart(tmp_path: Path) -> None:
+    res = runner.invoke(app, ["reproduce", "--out", str(tmp_path), "--only", "beyond_quadrotor_synthesis",
+                              "--reduced"], env={"COLUMNS": "80"})
+    assert res.exit_code == 0, res.output
+    out = res.stdout
+    assert "Beyond the paper" in out and "not in Perk & Inalhan 2022" in out.replace("\n", " ").replace("  ", " ")
+    assert "measured claims agree" not in out  # no paper figure ran: no paper table
+    assert "beyond_quadrotor_synthesis" in out and "tracking RMSE / max" in out and " m" in out
+    assert max(len(line) for line in out.splitlines()) <= 80
+    data = json.loads((tmp_path / "results.json").read_text())
+    assert check_json("reproduce", data) == []
+    assert list(data["beyond_paper"]["entries"]) == ["beyond_quadrotor_synthesis"] and data["figures"] == {}
+    png = str(tmp_path / "beyond_quadrotor_synthesis.png")
+    assert data["outputs"]["figures"] == {"beyond_quadrotor_synthesis": png}
+
+
+def test_reproduce_refuses_a_missing_px4_log(tmp_path: Path) -> None:
+    res = runner.invoke(app, ["reproduce", "--out", str(tmp_path / "o"), "--only", "beyond_quadrotor_hop",
+                              "--px4-log", str(tmp_path / "absent.ulg")])
+    assert res.exit_code != 0 and "px4_log" in res.output and not (tmp_path / "o" / "results.json").exists()

@@ -41,7 +41,7 @@ def test_every_figure_is_computed_with_its_registered_title(run: ReproduceResult
         assert isinstance(outcome.result, FigureResult.__args__)  # type: ignore[attr-defined]
         assert outcome.numbers and outcome.seconds > 0
         assert "available" not in outcome.to_dict() and "reason" not in outcome.to_dict()
-    assert run.to_dict()["schema"] == 2
+    assert run.to_dict()["schema"] == 3
 
 
 def test_figure4_rows_match_the_helicopter_result(run: ReproduceResult) -> None:

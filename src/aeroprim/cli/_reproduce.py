@@ -60,6 +60,26 @@ def _summary_table(result: ReproduceResult, written: dict[str, Path]) -> Table:
     return table
 
 
+def _beyond_table(result: ReproduceResult, written: dict[str, Path]) -> Table | None:
+    """aeroprim's own experiments, apart from the paper's figures (None when none was asked for)."""
+    from rich.table import Table
+
+    if not result.beyond:
+        return None
+    table = Table(title="Beyond the paper (aeroprim's own experiments; not in Perk & Inalhan 2022, not counted "
+                        "above)")
+    table.add_column("entry", style="bold")
+    table.add_column("measured")
+    for key, outcome in result.beyond.items():
+        if outcome.skipped:
+            table.add_row(key, f"[yellow]skipped[/yellow]: {outcome.skipped}")
+            continue
+        lines = [f"{r.quantity}: {_measured_text(r.value, r.unit)}" for r in outcome.rows]
+        status = written[key].name if key in written else "computed"
+        table.add_row(f"{key}\n{status}", "\n".join(lines))
+    return table
+
+
 def _print_failures(data: dict[str, Any]) -> None:
     """Every certificate or tube that failed, with its reason (as at the top of report.html)."""
     from aeroprim.experiments.reproduce import failures
@@ -110,7 +130,8 @@ def remove_stale_stages(out: Path) -> list[Path]:
     return removed
 
 
-def _run(out: Path, only: str | None, seed: int, reduced: bool, as_json: bool) -> dict[str, Any]:
+def _run(out: Path, only: str | None, seed: int, reduced: bool, as_json: bool,
+         px4_log: Path | None = None) -> dict[str, Any]:
     """Reproduce into a temporary folder beside ``out``; move the outputs in only when all are complete.
 
     An interrupted or failed run leaves ``out`` exactly as it was (the temporary folder is removed); files
@@ -123,20 +144,24 @@ def _run(out: Path, only: str | None, seed: int, reduced: bool, as_json: bool) -
                    f"{', '.join(p.name for p in removed)}", err=True)
     stage = Path(tempfile.mkdtemp(dir=out.absolute().parent, prefix=_stage_prefix(out) + f"{os.getpid()}-"))
     try:
-        data, result, written = _compute(stage, out, only, seed, reduced)
+        data, result, written = _compute(stage, out, only, seed, reduced, px4_log)
         raise_if_interrupted()
         _move_in(stage, out)
     finally:
         shutil.rmtree(stage, ignore_errors=True)
     if not as_json:
-        console.print(_summary_table(result, written))
+        if result.figures:
+            console.print(_summary_table(result, written))
         _print_failures(data)
+        beyond = _beyond_table(result, written)
+        if beyond is not None:
+            console.print(beyond)
         console.print(f"wrote {len(written)} figures, {out / 'results.json'} and {out / 'report.html'}")
     return data
 
 
-def _compute(stage: Path, out: Path, only: str | None, seed: int,
-             reduced: bool) -> tuple[dict[str, Any], ReproduceResult, dict[str, Path]]:
+def _compute(stage: Path, out: Path, only: str | None, seed: int, reduced: bool,
+             px4_log: Path | None = None) -> tuple[dict[str, Any], ReproduceResult, dict[str, Path]]:
     from rich.console import Console
     from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
 
@@ -152,7 +177,8 @@ def _compute(stage: Path, out: Path, only: str | None, seed: int,
         def progress(description: str, completed: int, total: int) -> None:
             bar.update(task, description=description, completed=completed, total=total)
 
-        result = reproduce(only=only, seed=seed, reduced=reduced, library_path=library, progress=progress)
+        result = reproduce(only=only, seed=seed, reduced=reduced, library_path=library, progress=progress,
+                           px4_log=px4_log)
         bar.update(task, description="drawing figures")
         written = save_figures(result, stage, on_figure=lambda k: bar.update(task, description=f"drawing {k}"))
         data = result.to_dict()
@@ -175,14 +201,19 @@ def register(app: typer.Typer) -> None:
     def reproduce_cmd(
         out: Path = typer.Option(Path("out"), "--out", help="Folder for the PNGs, results.json, report.html "
                                                              "and the maneuver library library.sqlite."),
-        only: str | None = typer.Option(None, "--only", help="Comma-separated figures, e.g. fig6,fig8 "
-                                                             "(default: all of fig4, fig6-fig12)."),
+        only: str | None = typer.Option(None, "--only", help="Comma-separated figures, e.g. fig6,fig8, or "
+                                                             "'beyond' / beyond_quadrotor_hop (default: all of "
+                                                             "fig4, fig6-fig12 and the beyond-the-paper entries)."),
         seed: int = typer.Option(0, "--seed", help="Seed of PI^2 exploration and Monte-Carlo checks."),
         reduced: bool = typer.Option(False, "--reduced", help="Small sizes (quick check; not the paper's "
                                                               "protocol)."),
         as_json: bool = typer.Option(False, "--json", help="Print the results object as one JSON object."),
+        px4_log: Path | None = typer.Option(None, "--px4-log", help="PX4 ULog with the hop flown beyond the paper "
+                                                                   "(default: $AEROPRIM_PX4_LOG or "
+                                                                   "../shared/data/px4/sample_px4_events.ulg)."),
     ) -> None:
-        """Reproduce the paper's section 3 (Figures 4, 6-12): figures, agreement table, certificates."""
-        data = _run(out, only, seed, reduced, as_json)
+        """Reproduce the paper's section 3 (Figures 4, 6-12): figures, agreement table, certificates; then
+        aeroprim's own quadrotor experiments beyond the paper, reported apart."""
+        data = _run(out, only, seed, reduced, as_json, px4_log)
         if as_json:
             emit_json(data)

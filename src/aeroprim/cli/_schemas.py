@@ -151,9 +151,10 @@ SCHEMAS: dict[str, dict[str, str]] = {
     },
     "reproduce": {
         "schema": "integer", "aeroprim_version": "string", "paper": "string", "seed": "integer", "reduced": "boolean",
-        "settings": "object", "figures": "object", "agreement": "object[]", "n_agree": "integer",
+        "settings": "object", "figures": "object", "agreement": "object[]|array", "n_agree": "integer",
         "n_claims": "integer", "n_settings": "integer", "n_by_construction": "integer", "headline": "string",
         "certificates": "object[]|array", "library": "object", "seconds": "number", "outputs": "object",
+        "beyond_paper": "object",
     },
 }
 

@@ -10,6 +10,9 @@ One function per figure, named ``figure<N>_<topic>``, returning a ``Figure<N>Res
 - Figure 8: :func:`figure8_combination` -> :class:`Figure8Result` (with :class:`aeroprim.systems.Feasibility`).
 - Figures 10-12 (one PI^2 run): :func:`figure10_pi2_transfer` -> :class:`Figure10Result`
   (:class:`PrimitiveLearning` per primitive).
+- Beyond the paper, in 3-D on RotorPy: :func:`quadrotor_px4_hop` -> :class:`QuadrotorHopResult` (a real PX4 hop,
+  re-targeted, flown in wind) and :func:`quadrotor_synthesized` -> :class:`QuadrotorSynthesisResult` (a maneuver
+  synthesized from a minimum-snap library, flown beside RotorPy's MinSnap).
 - The whole section 3: :func:`reproduce` -> :class:`ReproduceResult` (:class:`FigureOutcome` per figure,
   :class:`AgreementRow`, :class:`CertificateEntry`, :class:`ReproduceSettings`); the pipeline's parts are in
   :mod:`aeroprim.experiments.reproduce`.
@@ -18,6 +21,13 @@ One function per figure, named ``figure<N>_<topic>``, returning a ``Figure<N>Res
 from __future__ import annotations
 
 from aeroprim.experiments._beyond_planning import PlanningForestResult, planning_forest_2d, planning_forest_3d
+from aeroprim.experiments._beyond_quadrotor import (
+    QuadrotorHopResult,
+    QuadrotorSynthesisResult,
+    find_px4_log,
+    quadrotor_px4_hop,
+    quadrotor_synthesized,
+)
 from aeroprim.experiments._figure4_helicopter import Figure4Result, figure4_helicopter
 from aeroprim.experiments._figure6_figure9_mpc import (
     Figure6Result,
@@ -53,6 +63,8 @@ __all__ = [
     "FigureOutcome",
     "PlanningForestResult",
     "PrimitiveLearning",
+    "QuadrotorHopResult",
+    "QuadrotorSynthesisResult",
     "ReproduceResult",
     "ReproduceSettings",
     "figure4_helicopter",
@@ -62,8 +74,11 @@ __all__ = [
     "figure9_from_rollout",
     "figure9_tracking",
     "figure10_pi2_transfer",
+    "find_px4_log",
     "planning_forest_2d",
     "planning_forest_3d",
+    "quadrotor_px4_hop",
+    "quadrotor_synthesized",
     "reproduce",
     "uav_demonstrations",
 ]

@@ -9,6 +9,8 @@
   per revision).
 - :func:`flight_figure` / :func:`plot_flight`: a quadrotor flight in RotorPy (3-D path, tracking error, tilt)
   as a ``Figure`` / written to a PNG.
+- :func:`plot_beyond_quadrotor_hop`, :func:`plot_beyond_quadrotor_synthesis`: the beyond-the-paper entries of a
+  ``reproduce`` run (``plot_<key>`` for entry ``<key>``).
 - :func:`write_report` / :func:`render_report`: one self-contained HTML page.
 
 Helpers (``new_figure``, ``save_png`` in ``_base``; ``figure_plotter`` in ``_figures``) stay in their modules.
@@ -16,6 +18,7 @@ Helpers (``new_figure``, ``save_png`` in ``_base``; ``figure_plotter`` in ``_fig
 
 from __future__ import annotations
 
+from aeroprim.plotting._beyond_quadrotor import plot_beyond_quadrotor_hop, plot_beyond_quadrotor_synthesis
 from aeroprim.plotting._coverage import coverage_figure, plot_coverage
 from aeroprim.plotting._fig4 import plot_figure4
 from aeroprim.plotting._fig6 import plot_figure6
@@ -37,6 +40,8 @@ __all__ = [
     "history_figure",
     "learned_revisions",
     "planning_forest_figure",
+    "plot_beyond_quadrotor_hop",
+    "plot_beyond_quadrotor_synthesis",
     "plot_coverage",
     "plot_figure4",
     "plot_figure6",

@@ -8,6 +8,7 @@ from pathlib import Path
 from typing import Any
 
 from aeroprim.plotting._base import save_png
+from aeroprim.plotting._beyond_quadrotor import plot_beyond_quadrotor_hop, plot_beyond_quadrotor_synthesis
 from aeroprim.plotting._fig4 import plot_figure4
 from aeroprim.plotting._fig6 import plot_figure6
 from aeroprim.plotting._fig7 import plot_figure7
@@ -25,13 +26,20 @@ logger = logging.getLogger(__name__)
 _PLOT_FUNCTIONS: dict[str, Callable[[Any], Any]] = {f.__name__: f for f in (
     plot_figure4, plot_figure6, plot_figure7, plot_figure8, plot_figure9, plot_figure10, plot_figure11, plot_figure12)}
 
+#: The functions drawing the beyond-the-paper entries: entry ``beyond_<topic>`` is drawn by ``plot_beyond_<topic>``.
+_BEYOND_PLOT_FUNCTIONS: dict[str, Callable[[Any], Any]] = {f.__name__: f for f in (
+    plot_beyond_quadrotor_hop, plot_beyond_quadrotor_synthesis)}
+
 
 def figure_plotter(key: str) -> Callable[[Any], Any] | None:
-    """The function drawing figure ``key`` (``"fig<N>"`` -> ``plot_figure<N>``), or None if there is none.
+    """The function drawing figure ``key`` (``"fig<N>"`` -> ``plot_figure<N>``; a beyond-the-paper entry
+    ``"beyond_<topic>"`` -> ``plot_beyond_<topic>``), or None if there is none.
 
     Figure keys are registered once, in :data:`aeroprim.experiments.reproduce.FIGURES`; a figure is drawn by
     the function named after its number, so there is no second list of keys to keep in step.
     """
+    if key.startswith("beyond_"):
+        return _BEYOND_PLOT_FUNCTIONS.get("plot_" + key)
     return _PLOT_FUNCTIONS.get("plot_figure" + key.removeprefix("fig"))
 
 
@@ -50,7 +58,7 @@ def save_figures(result: Any, out_dir: str | Path, *, on_figure: Callable[[str],
     Returns
     -------
     dict of str to Path
-        Key -> written PNG, in the figures' order.
+        Key -> written PNG, in the figures' order, then the beyond-the-paper entries'.
     """
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
@@ -65,5 +73,17 @@ def save_figures(result: Any, out_dir: str | Path, *, on_figure: Callable[[str],
             on_figure(key)
         fig = plot(outcome.result)
         written[key] = save_png(fig, out / f"{key}.png")
+        logger.info("wrote %s", written[key])
+    beyond: Mapping[str, Any] = getattr(result, "beyond", {})
+    for key, outcome in beyond.items():
+        if outcome.result is None:  # skipped (its reason is in the results)
+            continue
+        plot = figure_plotter(key)
+        if plot is None:
+            logger.warning("%s: no plot_%s in aeroprim.plotting; not drawn", key, key)
+            continue
+        if on_figure is not None:
+            on_figure(key)
+        written[key] = save_png(plot(outcome.result), out / f"{key}.png")
         logger.info("wrote %s", written[key])
     return written

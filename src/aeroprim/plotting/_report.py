@@ -132,6 +132,42 @@ def _certificates(data: Mapping[str, Any]) -> str:
                    "overshoot sqrt(cond M)", "details"], rows)
 
 
+def _beyond_value(row: Mapping[str, Any]) -> str:
+    value, unit = row["value"], row["unit"]
+    units = [u.strip() for u in unit.split(",")] if unit else []
+    if isinstance(value, list) and len(units) == len(value) > 1:
+        return ", ".join(f"{format_short(v, 4)} {u}" for v, u in zip(value, units, strict=True))
+    if isinstance(value, list):
+        return " / ".join(format_short(v, 4) for v in value) + (f" {unit}" if unit else "")
+    if isinstance(value, (int, float)) and not isinstance(value, bool):
+        return f"{format_short(value, 4)} {unit}".rstrip()
+    return f"{value} {unit}".rstrip()
+
+
+def _beyond(data: Mapping[str, Any], pngs: Mapping[str, str | Path]) -> str:
+    """The beyond-the-paper section: aeroprim's own experiments, each with its figure and measured rows."""
+    section = data.get("beyond_paper") or {}
+    entries = section.get("entries") or {}
+    if not entries:
+        return ""
+    parts = ["<h2 id='beyond'>Beyond the paper</h2>",
+             f"<p><b>Not the paper's figures.</b> {html.escape(section.get('note', ''))}.</p>"]
+    for key, entry in entries.items():
+        parts.append(f"<h3 id='{html.escape(key)}'>{html.escape(entry['title'])}</h3>")
+        if entry.get("skipped"):
+            parts.append(f"<p class='skipped'><b>skipped:</b> {html.escape(entry['skipped'])}</p>")
+            continue
+        if key in pngs:
+            encoded = base64.b64encode(Path(pngs[key]).read_bytes()).decode("ascii")
+            parts.append(f"<img alt='{html.escape(key)}' data-figure='{html.escape(key)}' "
+                         f"src='data:image/png;base64,{encoded}'>")
+        parts.append(f"<p>computed in {entry['seconds']:.2f} s</p>")
+        rows = [[_td(html.escape(r["quantity"])), _td(html.escape(_beyond_value(r))), _td(html.escape(r["note"]))]
+                for r in entry["rows"]]
+        parts.append(_table(["quantity (aeroprim's own, not the paper's)", "measured", "how measured"], rows))
+    return "".join(parts)
+
+
 def _summary(data: Mapping[str, Any]) -> str:
     headline = data.get("headline") or f"{data['n_agree']} of {data['n_claims']} measured claims agree"
     from aeroprim.experiments.reproduce import failures  # the experiments load on first use, not on import
@@ -149,6 +185,11 @@ def _summary(data: Mapping[str, Any]) -> str:
         parts.append(f"<p>Certificates and tubes that failed:</p><ul class='failed'>{items}</ul>")
     else:
         parts.append("<p>Every certificate is contracting and rigorous and every tube is sound.</p>")
+    beyond = (data.get("beyond_paper") or {}).get("entries") or {}
+    if beyond:
+        ran = sum(not e.get("skipped") for e in beyond.values())
+        parts.append(f"<p>Apart from the paper: <a href='#beyond'>{ran} of {len(beyond)} experiments beyond the "
+                     "paper</a> (aeroprim's own; not counted above).</p>")
     return "".join(parts)
 
 
@@ -186,6 +227,7 @@ def render_report(data: Mapping[str, Any], pngs: Mapping[str, str | Path]) -> st
         parts.append(f"<p>computed in {fig['seconds']:.2f} s</p>")
         parts.append(_numbers(fig["numbers"]))
     parts += ["<h2>Contraction certificates and reachable tubes</h2>", _certificates(data)]
+    parts.append(_beyond(data, pngs))
     lib = data["library"]
     if lib["path"] is not None:
         parts.append(f"<h2>Maneuver library</h2><p>{html.escape(str(lib['path']))}: "

@@ -33,6 +33,8 @@ class ReproduceSettings:
         Time step of the reachable-tube grid, s.
     tube_samples : int
         Monte-Carlo trajectories that check each tube's soundness.
+    quadrotor_dt : float
+        RotorPy's step in the beyond-the-paper quadrotor flights, s (RotorPy's own 100 Hz by default).
     """
 
     helicopter_dt: float = 0.01
@@ -43,10 +45,12 @@ class ReproduceSettings:
     pi2_reuse: int = 5
     tube_step: float = 0.05
     tube_samples: int = 500
+    quadrotor_dt: float = 0.01
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "helicopter_dt", check_positive(self.helicopter_dt, "helicopter_dt"))
         object.__setattr__(self, "tube_step", check_positive(self.tube_step, "tube_step"))
+        object.__setattr__(self, "quadrotor_dt", check_positive(self.quadrotor_dt, "quadrotor_dt"))
         for name, low in (("helicopter_n_basis", 2), ("dmp_n_basis", 2), ("pi2_updates", 1),
                           ("pi2_rollouts", 2), ("pi2_reuse", 0), ("tube_samples", 1)):
             object.__setattr__(self, name, check_int(getattr(self, name), name, minimum=low))
@@ -64,7 +68,8 @@ class ReproduceSettings:
     @classmethod
     def reduced(cls) -> ReproduceSettings:
         """Small sizes for tests (seconds, not the paper's protocol: its agreement rows then disagree)."""
-        return cls(helicopter_dt=0.02, helicopter_n_basis=20, pi2_updates=8, tube_step=0.1, tube_samples=100)
+        return cls(helicopter_dt=0.02, helicopter_n_basis=20, pi2_updates=8, tube_step=0.1, tube_samples=100,
+                   quadrotor_dt=0.02)
 
     def to_dict(self) -> dict[str, Any]:
         """Plain mapping of the fields."""

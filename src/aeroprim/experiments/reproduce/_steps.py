@@ -8,6 +8,7 @@ needs but reports and draws only Figure 9.
 from __future__ import annotations
 
 from collections.abc import Callable
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -42,11 +43,15 @@ class PipelineContext:
     ----------
     settings : ReproduceSettings
     seed : int
+    px4_log : str or Path, optional
+        The PX4 log of the beyond-the-paper hop (default: looked for, see
+        :func:`aeroprim.experiments._beyond_quadrotor.find_px4_log`).
     """
 
-    def __init__(self, settings: ReproduceSettings, seed: int) -> None:
+    def __init__(self, settings: ReproduceSettings, seed: int, px4_log: str | Path | None = None) -> None:
         self.settings = settings
         self.seed = seed
+        self.px4_log = px4_log
         self._cache: dict[str, Any] = {}
 
     def once(self, key: str, make: Callable[[], Any]) -> Any:
