@@ -97,3 +97,19 @@ def test_certify_what_flies(tmp_path: Path) -> None:
     assert bad.exit_code != 0 and "--controller" in bad.output
     lonely = runner.invoke(app, ["certify", str(path), "--controller", "fl", "--json"])
     assert lonely.exit_code != 0 and "--system" in lonely.output
+
+
+def test_quadrotor_closed_loop_of_a_library_primitive(tmp_path: Path) -> None:
+    from aeroprim.cli._schemas import check_json
+    from aeroprim.library import open_library
+    from aeroprim.sim import minsnap_primitives, store_quadrotor_primitives
+
+    fits = minsnap_primitives(np.array([0.0, 0.0, 1.0, 0.0]), np.array([[1.0, -0.5, 1.5, 0.2]]), duration=3.0)
+    lib_path = tmp_path / "lib.sqlite"
+    with open_library(lib_path) as lib:
+        store_quadrotor_primitives(lib, fits, ["hop"])
+    out = _run("hop", "--library", str(lib_path), "--system", "quadrotor")
+    assert check_json("certify", out) == []
+    assert out["target"] == "library:hop flown on quadrotor" and out["subject"] == "closed_loop"
+    assert out["region"] == "tube" and out["contracting"] and out["rate"] > 0 and out["why_not"] == ""
+    assert "SE3Control" in out["system"] and "initial deviations within" in out["notes"]

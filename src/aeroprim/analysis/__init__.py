@@ -10,6 +10,8 @@
 * :func:`certify_flight` — what flies: vehicle + controller tracking a primitive's rollout, with
   :func:`diagnose_closed_loop` saying where and why it is not contracting.
 * :func:`certify_closed_loop` — a model + controller + reference closed loop along its trajectory.
+* :func:`certify_quadrotor` -> :class:`QuadrotorCertificate` — the quadrotor under RotorPy's SE3Control along a
+  primitive, over a tube (:class:`DeviationBox`) in reduced attitude coordinates (MRP).
 * :func:`linearization_tube` — a tight tube: the linearization along the reference plus a remainder bound.
 * :func:`reachable_tube` (growth bound, as TIRA) -> :class:`ReachableTube`, checked against
   :class:`StateBox` constraints; :func:`validate_tube` and :func:`pairwise_convergence` measure soundness.
@@ -33,6 +35,7 @@ from aeroprim.analysis._linear_tube import linearization_tube
 from aeroprim.analysis._measures import matrix_measure, metric_transform, weighted_norm
 from aeroprim.analysis._metric_search import MetricSearchResult, find_metric
 from aeroprim.analysis._monte_carlo import PairConvergence, TubeValidation, pairwise_convergence, validate_tube
+from aeroprim.analysis._quadrotor_certificate import DeviationBox, QuadrotorCertificate, certify_quadrotor
 from aeroprim.analysis._rates import BoxMeasure, TrajectoryMeasure, measure_along, measure_over_box
 from aeroprim.analysis._tube import TUBE_METHODS, ReachableTube, reachable_tube
 from aeroprim.analysis._verify import MAX_CONDITION, MetricVerification, verify_metric
@@ -49,10 +52,12 @@ __all__ = [
     "ClosedLoopField",
     "ConstraintCheck",
     "ContractionCertificate",
+    "DeviationBox",
     "JordanMetric",
     "MetricSearchResult",
     "MetricVerification",
     "PairConvergence",
+    "QuadrotorCertificate",
     "ReachableTube",
     "StateBox",
     "TrajectoryMeasure",
@@ -62,6 +67,7 @@ __all__ = [
     "certify_dmp",
     "certify_flight",
     "certify_linear",
+    "certify_quadrotor",
     "certify_trajectory",
     "check_boxes",
     "closed_loop_field",

@@ -25,7 +25,7 @@ FloatArray = NDArray[np.float64]
 #: Version of the dict layout written by :meth:`ContractionCertificate.to_dict`.
 CERTIFICATE_SCHEMA = 1
 #: Where a certificate holds: at one point (a linearization), along a sampled trajectory, over a box, everywhere.
-REGION_KINDS = ("point", "trajectory", "box", "global")
+REGION_KINDS = ("point", "trajectory", "box", "tube", "global")
 #: What a certificate is about: a given system, a DMP's transformation system alone (not what flies), or the
 #: closed loop vehicle + controller tracking a primitive's rollout (what flies).
 SUBJECTS = ("system", "transformation_system", "closed_loop")
@@ -64,7 +64,8 @@ class ContractionCertificate:
     region : str
         One of :data:`REGION_KINDS`.
     region_low, region_high : ndarray, shape (n,), optional
-        Box bounds for ``region == "box"`` (also the hull of a trajectory for ``"trajectory"``).
+        Box bounds for ``region == "box"`` (also the hull of a trajectory for ``"trajectory"``; for ``"tube"``
+        the box of deviations from the nominal trajectory).
     t_span : tuple of float, optional
         Time interval covered (trajectory certificates).
     sampled_rate : float

@@ -13,6 +13,9 @@ saturated inputs and which limit, eigenvalues that no constant metric can fix).
   direction from its start to its goal.
 * ``helicopter`` (eqs. 29-31): the primitive's ``alpha`` (pitch) and ``gamma`` (travel), by name, else its
   first two dimensions, are tracked by feedback linearization (``controller="fl"``, eqs. 32-33) from rest.
+* ``quadrotor``: the primitive's x, y, z (and yaw) are tracked by RotorPy's SE3Control (``controller="se3"``)
+  on the Crazyflie, certified over a tube around the nominal in reduced attitude coordinates
+  (:func:`~aeroprim.analysis.certify_quadrotor`).
 """
 
 from __future__ import annotations
@@ -23,14 +26,16 @@ from typing import Any
 import numpy as np
 
 from aeroprim._checks import check_choice, check_positive
-from aeroprim._errors import IncompatibleError
+from aeroprim._errors import IncompatibleError, ValidationError
 from aeroprim.analysis._certify_jacobians import MetricChoice
 from aeroprim.analysis._closed_loop_certificate import ClosedLoopCertificate, certify_closed_loop
+from aeroprim.analysis._quadrotor_certificate import QuadrotorCertificate
 
 __all__ = ["FLIGHT_CONTROLLERS", "certify_flight"]
 
 #: Controllers :func:`certify_flight` knows per system; the first is the default.
-FLIGHT_CONTROLLERS: dict[str, tuple[str, ...]] = {"uav2d": ("iol", "feedforward"), "helicopter": ("fl",)}
+FLIGHT_CONTROLLERS: dict[str, tuple[str, ...]] = {"uav2d": ("iol", "feedforward"), "helicopter": ("fl",),
+                                                   "quadrotor": ("se3",)}
 
 
 def _dims(names: tuple[str, ...], wanted: tuple[str, str]) -> list[int]:
@@ -82,14 +87,14 @@ def certify_flight(
     kappa: float = 1e3,
     required_rate: float = 0.0,
     require: bool = False,
-) -> ClosedLoopCertificate:
+) -> ClosedLoopCertificate | QuadrotorCertificate:
     """Certify the closed loop that flies ``dmp`` on ``system`` with ``controller`` along its rollout.
 
     Parameters
     ----------
     dmp : DMP
         The primitive; rolled out over its duration on the grid ``dt``.
-    system : {"uav2d", "helicopter"} or System
+    system : {"uav2d", "helicopter", "quadrotor"} or System
         A name (default model parameters) or a model instance of that kind (its limits are used).
     controller : str or Controller, optional
         One of :data:`FLIGHT_CONTROLLERS` for the system (default: the first, default gains), or a
@@ -101,11 +106,21 @@ def certify_flight(
 
     Returns
     -------
-    ClosedLoopCertificate
+    ClosedLoopCertificate or QuadrotorCertificate
         ``certificate.subject == "closed_loop"``; ``why_not`` says where and why it is not contracting.
     """
     from aeroprim.systems import get_system
 
+    if system == "quadrotor" or getattr(system, "name", None) == "quadrotor":
+        from aeroprim.analysis._quadrotor_certificate import certify_quadrotor
+
+        if controller not in (None, "se3"):
+            check_choice(controller, "controller", FLIGHT_CONTROLLERS["quadrotor"])
+        if not (isinstance(metric, str) and metric in ("auto", "search")):
+            raise ValidationError(f"metric: the quadrotor's certificate searches its metric (auto or search), "
+                                  f"got {metric!r}")
+        params = getattr(system, "params", "crazyflie")
+        return certify_quadrotor(dmp, params, dt=dt, kappa=kappa, require=require)
     model = get_system(system) if isinstance(system, str) else system
     name = str(getattr(model, "name", ""))
     check_choice(name, "system", tuple(FLIGHT_CONTROLLERS))

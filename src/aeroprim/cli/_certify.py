@@ -72,11 +72,13 @@ def register(app: typer.Typer) -> None:
         alpha_z: float = typer.Option(25.0, "--alpha-z", help="alpha_z of the 'dmp' target."),
         tau: float = typer.Option(1.0, help="tau (s) of the 'dmp' target."),
         system: str | None = typer.Option(
-            None, "--system", help="Certify what flies: the closed loop of this vehicle (uav2d | helicopter) and "
-            "--controller tracking the primitive's rollout. Without it, only the DMP transformation system."
+            None, "--system", help="Certify what flies: the closed loop of this vehicle (uav2d | helicopter | "
+            "quadrotor) and --controller tracking the primitive's rollout. Without it, only the DMP transformation "
+            "system."
         ),
         controller: str | None = typer.Option(
-            None, "--controller", help="With --system: uav2d: iol (default) | feedforward; helicopter: fl."
+            None, "--controller", help="With --system: uav2d: iol (default) | feedforward; helicopter: fl; "
+            "quadrotor: se3."
         ),
         dt: float = typer.Option(0.05, "--dt", help="With --system: grid of the rollout and certificate, s."),
         as_json: bool = typer.Option(False, "--json", help="Print one JSON object."),

@@ -1,0 +1,118 @@
+"""The quadrotor under RotorPy's SE3Control, certified over a tube in MRP coordinates."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from aeroprim.analysis import DeviationBox, certify_flight, certify_quadrotor, simulate_batch
+from aeroprim.analysis._quadrotor_certificate import _rotorpy_gains, _SE3ClosedLoop, mrp_to_matrix, quaternion_to_mrp
+from aeroprim.sim import PrimitiveTrajectory, minsnap_primitives
+from aeroprim.systems import Quadrotor, quadrotor_params, quaternion_to_matrix
+
+quaternions = st.lists(st.floats(-1.0, 1.0), min_size=4, max_size=4).filter(
+    lambda v: float(np.linalg.norm(v)) > 0.1).map(lambda v: np.asarray(v) / np.linalg.norm(v))
+
+
+@pytest.fixture(scope="module")
+def slow() -> object:
+    return minsnap_primitives(np.array([0.0, 0.0, 1.0, 0.0]), np.array([[1.2, 0.8, 1.8, 0.3]]), v_avg=1.0,
+                              duration=3.0)[0].dmp
+
+
+@pytest.fixture(scope="module")
+def loop(slow: object) -> _SE3ClosedLoop:
+    p = quadrotor_params("crazyflie")
+    return _SE3ClosedLoop(p, PrimitiveTrajectory(slow, 0.01), _rotorpy_gains(p))  # type: ignore[arg-type]
+
+
+@given(quaternions)
+def test_mrp_gives_the_quaternions_rotation(q: np.ndarray) -> None:
+    np.testing.assert_allclose(mrp_to_matrix(quaternion_to_mrp(q)), quaternion_to_matrix(q), atol=1e-12)
+    assert np.linalg.norm(quaternion_to_mrp(q)) <= 1.0 + 1e-12  # the short way: |s| <= 1
+
+
+def _state(rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
+    q = rng.normal(size=4)
+    q[3] = abs(q[3]) + 2.0  # within ~60 deg of level
+    q /= np.linalg.norm(q)
+    x13 = np.concatenate([rng.normal(size=3), 0.3 * rng.normal(size=3), q, rng.normal(size=3)])
+    x12 = np.concatenate([x13[:6], quaternion_to_mrp(q), x13[10:]])
+    return x13, x12
+
+
+@settings(max_examples=20)
+@given(st.integers(0, 10_000), st.floats(0.0, 3.7))
+def test_the_controller_is_rotorpys_se3control(loop: _SE3ClosedLoop, seed: int, t: float) -> None:
+    from rotorpy.controllers.quadrotor_control import SE3Control
+
+    x13, x12 = _state(np.random.default_rng(seed))
+    ctrl = SE3Control(quadrotor_params("crazyflie").rotorpy)
+    out = ctrl.update(t, {"x": x13[:3], "v": x13[3:6], "q": x13[6:10], "w": x13[10:]}, loop.ref.update(t))
+    ours = loop.wrench(x12, loop.reference(t))
+    np.testing.assert_allclose(ours, np.concatenate([[out["cmd_thrust"]], out["cmd_moment"]]), rtol=1e-9,
+                               atol=1e-12)
+
+
+@settings(max_examples=20)
+@given(st.integers(0, 10_000), st.floats(0.0, 3.7))
+def test_the_field_is_the_quadrotor_model_in_mrp(loop: _SE3ClosedLoop, seed: int, t: float) -> None:
+    x13, x12 = _state(np.random.default_rng(seed))
+    p = loop.p
+    thrusts = loop.rotor_thrusts(x12, loop.reference(t))
+    speeds = np.sqrt(np.clip(thrusts, 0, None) / p.k_eta)
+    if np.any(thrusts < 0) or np.any(speeds > p.limits.rotor_speed_max):
+        return  # outside the rotors' range the model cannot apply the wrench
+    f13 = Quadrotor(p).f(x13, speeds)
+    f12 = loop.f(x12, t)
+    np.testing.assert_allclose(f12[:6], f13[:6], rtol=1e-9, atol=1e-9)
+    np.testing.assert_allclose(f12[9:], f13[10:], rtol=1e-8, atol=1e-6)
+    eps = 1e-7  # MRP rate = d/dt of the quaternion's MRP
+    q1 = x13[6:10] + eps * f13[6:10]
+    ds = (quaternion_to_mrp(q1 / np.linalg.norm(q1)) - quaternion_to_mrp(x13[6:10])) / eps
+    np.testing.assert_allclose(f12[6:9], ds, atol=1e-5)
+
+
+@pytest.fixture(scope="module")
+def cert(slow: object) -> object:
+    return certify_quadrotor(slow)
+
+
+def test_a_slow_maneuver_is_certified_over_its_tube(cert: object) -> None:
+    c = cert.certificate  # type: ignore[attr-defined]
+    assert c.contracting and c.rate > 0 and c.subject == "closed_loop" and c.region == "tube"
+    assert c.verified_rate == pytest.approx(c.sampled_rate, rel=1e-6) and c.condition_number < 1e8
+    np.testing.assert_allclose(c.region_high, DeviationBox().half_widths)
+    assert not c.rigorous and "not an interval enclosure" in c.notes  # sampled, said so
+    assert cert.why_not == "" and cert.max_rotor_thrust < cert.rotor_thrust_range[1]  # type: ignore[attr-defined]
+    assert 0 < cert.initial_scale < 1  # type: ignore[attr-defined]
+
+
+def test_flights_from_the_initial_box_contract_at_the_certified_rate(cert: object, slow: object) -> None:
+    c = cert.certificate  # type: ignore[attr-defined]
+    t, nominal = cert.t, cert.x  # type: ignore[attr-defined]
+    half = cert.initial_box  # type: ignore[attr-defined]
+    rng = np.random.default_rng(0)
+    dist = cert.metric_distance  # type: ignore[attr-defined]
+    p = quadrotor_params("crazyflie")
+    fine = PrimitiveTrajectory(slow, (t[1] - t[0]) / 4)  # type: ignore[arg-type]  # the certificate's grid
+    field = _SE3ClosedLoop(p, fine, _rotorpy_gains(p))
+    for _ in range(4):
+        d0 = half * rng.choice([-1.0, 1.0], size=12)
+        xs = simulate_batch(field.f, t, nominal[0] + d0, substeps=2)
+        d = dist(xs - nominal)
+        assert np.all(d <= dist(d0) * np.exp(-c.rate * t) * (1 + 1e-6) + 1e-12)
+        assert np.all(d <= cert.rho)  # type: ignore[attr-defined]  # stays in the tube
+
+
+def test_a_maneuver_beyond_the_rotors_is_not_certified(slow: object) -> None:
+    fast = slow.with_(duration=0.5)  # type: ignore[attr-defined]
+    c = certify_flight(fast, "quadrotor")
+    assert not c.certificate.contracting and "rotors saturate" in c.why_not
+
+
+def test_certify_flight_refuses_a_metric_it_cannot_use(slow: object) -> None:
+    with pytest.raises(Exception, match="metric"):
+        certify_flight(slow, "quadrotor", metric="identity")
