@@ -3,9 +3,12 @@
 On the same start, goals and duration (3 s; MinSnap's average speed set so that its trajectory lasts as long),
 both flown by RotorPy's Multirotor (Crazyflie parameters) under its SE3Control:
 
-- time to produce a new maneuver to a new goal: aeroprim's library synthesis (convex weights over a library of
-  8 minimum-snap primitives, then the exact rollout with jerk and snap on the simulator's grid, ready for
-  RotorPy) against solving a new MinSnap QP (RotorPy's cvxopt) -- interleaved A B A B, fresh goals each call;
+- time to produce a new maneuver to a new goal, interleaved A B C A B C, fresh goals each call, each ending with
+  an object whose ``update(t)`` RotorPy can fly: aeroprim's :class:`~aeroprim.sim.QuadrotorSynthesizer` (the
+  barycentric weights of the goal's simplex among 8 minimum-snap primitives held in memory; a lazy maneuver,
+  exact, evaluated when asked), aeroprim's library synthesis from SQLite (``synthesize`` then the eager exact
+  rollout with jerk and snap, :class:`~aeroprim.sim.PrimitiveTrajectory`), and solving a new MinSnap QP
+  (RotorPy's cvxopt);
 - the adapter's cost per ``update(t)`` against MinSnap's ``update(t)``;
 - flown maneuvers per second (one process; and two processes in a pool);
 - tracking RMSE, peak thrust and peak tilt in RotorPy for 6 held-out goals, without and with Dryden wind;
@@ -31,6 +34,7 @@ from aeroprim.library import open_library, synthesize
 from aeroprim.sim import (
     HULL_DIMS,
     PrimitiveTrajectory,
+    QuadrotorSynthesizer,
     fly,
     minsnap_primitives,
     parse_wind,
@@ -86,6 +90,11 @@ def main() -> None:
         store_quadrotor_primitives(lib, fits, [f"corner-{i}" for i in range(len(fits))])
         pool_goals = iter(_goals(rng, 10_000))
 
+        synthesizer = QuadrotorSynthesizer([f.dmp for f in fits], DT)
+
+        def lazy() -> object:
+            return synthesizer.maneuver(next(pool_goals))
+
         def synth() -> object:
             res = synthesize(lib, next(pool_goals), system="quadrotor", dims=HULL_DIMS, rollout=False)
             return PrimitiveTrajectory(res.dmp, DT)
@@ -94,21 +103,25 @@ def main() -> None:
             return _minsnap(next(pool_goals))
 
         print("time to produce a new maneuver to a new goal (interleaved, 7 rounds; machine shared and loaded):")
-        s = interleaved({"aeroprim": synth, "minsnap": plan}, rounds=7, min_time=0.2)
-        med_a, med_m = statistics.median(s["aeroprim"]), statistics.median(s["minsnap"])
-        print(f"  aeroprim synthesis + exact flat rollout on the 100 Hz grid  {fmt_time(med_a)}")
+        s = interleaved({"aeroprim": lazy, "aeroprim_library": synth, "minsnap": plan}, rounds=7, min_time=0.2)
+        med_a, med_l, med_m = (statistics.median(s[k]) for k in ("aeroprim", "aeroprim_library", "minsnap"))
+        print(f"  aeroprim QuadrotorSynthesizer.maneuver (lazy, exact)       {fmt_time(med_a)}")
+        print(f"  aeroprim synthesize from SQLite + eager exact flat rollout  {fmt_time(med_l)}")
         print(f"  RotorPy MinSnap QP solve                                    {fmt_time(med_m)}")
-        print(f"  ratio MinSnap / aeroprim: {ratio_of_medians(s['minsnap'], s['aeroprim']):.1f}x")
+        print(f"  ratio MinSnap / aeroprim: {ratio_of_medians(s['minsnap'], s['aeroprim']):.1f}x (goal 100x); "
+              f"MinSnap / library synthesis: {ratio_of_medians(s['minsnap'], s['aeroprim_library']):.1f}x")
         goal = _goals(rng, 1)[0]
         res = synthesize(lib, goal, system="quadrotor", dims=HULL_DIMS, rollout=False)
-        traj, ms = PrimitiveTrajectory(res.dmp, DT), _minsnap(goal)
+        traj, ms, lz = PrimitiveTrajectory(res.dmp, DT), _minsnap(goal), synthesizer.maneuver(goal)
         ts = np.arange(0, round(DURATION / DT)) * DT
-        it = {"adapter": iter(np.tile(ts, 10_000)), "minsnap": iter(np.tile(ts, 10_000))}
+        it = {k: iter(np.tile(ts, 10_000)) for k in ("adapter", "lazy", "minsnap")}
         u = interleaved({"adapter": lambda: traj.update(next(it["adapter"])),
+                         "lazy": lambda: lz.update(next(it["lazy"])),
                          "minsnap": lambda: ms.update(next(it["minsnap"]))}, rounds=7, min_time=0.1)
-        print(f"cost per update(t): adapter {fmt_time(statistics.median(u['adapter']))}, "
-              f"MinSnap {fmt_time(statistics.median(u['minsnap']))} "
-              f"(ratio {ratio_of_medians(u['minsnap'], u['adapter']):.2f}x)")
+        print(f"cost per update(t): adapter {fmt_time(statistics.median(u['adapter']))}, lazy maneuver "
+              f"{fmt_time(statistics.median(u['lazy']))}, MinSnap {fmt_time(statistics.median(u['minsnap']))} "
+              f"(MinSnap / adapter {ratio_of_medians(u['minsnap'], u['adapter']):.2f}x, MinSnap / lazy "
+              f"{ratio_of_medians(u['minsnap'], u['lazy']):.2f}x)")
 
         held_out = _goals(rng, 6)
         dmps = [synthesize(lib, g, system="quadrotor", dims=HULL_DIMS, rollout=False).dmp for g in held_out]

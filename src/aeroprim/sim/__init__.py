@@ -7,6 +7,8 @@
   against the vehicle's limits.
 - :func:`minsnap_primitives`, :func:`store_quadrotor_primitives`: a library of quadrotor maneuvers from
   RotorPy's minimum-snap planner, for synthesis over :data:`HULL_DIMS`.
+- :class:`QuadrotorSynthesizer` -> :class:`LazyManeuver`: a new maneuver to a new goal in microseconds (the
+  barycentric weights of the goal's simplex; ``update(t)`` evaluated only when asked, exactly).
 """
 
 from __future__ import annotations
@@ -14,6 +16,7 @@ from __future__ import annotations
 from aeroprim.sim._feasibility import maneuver_feasibility, maneuver_flat_state
 from aeroprim.sim._flight import Flight, fly
 from aeroprim.sim._maneuvers import HULL_DIMS, minsnap_primitives, store_quadrotor_primitives
+from aeroprim.sim._synthesizer import LazyManeuver, QuadrotorSynthesizer
 from aeroprim.sim._trajectory import QUADROTOR_STATE_NAMES, PrimitiveTrajectory, position_yaw_indices
 from aeroprim.sim._wind import DrydenWind, WindSpec, parse_wind
 
@@ -22,7 +25,9 @@ __all__ = [
     "QUADROTOR_STATE_NAMES",
     "DrydenWind",
     "Flight",
+    "LazyManeuver",
     "PrimitiveTrajectory",
+    "QuadrotorSynthesizer",
     "WindSpec",
     "fly",
     "maneuver_feasibility",

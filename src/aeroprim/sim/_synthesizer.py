@@ -1,0 +1,187 @@
+"""New quadrotor maneuvers to new goals in microseconds: convex weights and a lazy, exact maneuver.
+
+A :class:`QuadrotorSynthesizer` holds a library's primitives that share a start and a duration (e.g. the
+minimum-snap library of :func:`~aeroprim.sim.minsnap_primitives`) with their exact flat outputs on the
+simulator's grid, and the Delaunay triangulation of their goals over x, y, z. A new goal costs one small solve
+(the barycentric weights alpha of the simplex holding it) and returns a :class:`LazyManeuver`: nothing is
+rolled out. Its ``update(t)`` is the alpha-weighted sum of the primitives' flat outputs at ``t`` (exact: the
+combination's rollout from the shared start *is* that sum, see :func:`~aeroprim.primitives.combine_parallel`),
+with the dimensions outside the hull (the yaw) sent to their goal by the DMP's goal change, which scales the
+motion from the start by ``(g - y0) / (g_comb - y0)`` (exact for the spatially scaled formulation). The
+maneuver is the same as :meth:`LazyManeuver.dmp` (``combine_parallel(...).with_(goal=g)``) flown through
+:class:`~aeroprim.sim.PrimitiveTrajectory`; the tests check it to rounding.
+
+The weights are the Delaunay simplex's barycentric coordinates: a different convex combination than
+:func:`aeroprim.library.synthesize`'s (nearest primitives first); both reach the goal.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from typing import Any
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from aeroprim._checks import check_array, check_positive
+from aeroprim._errors import IncompatibleError, ValidationError
+from aeroprim.primitives import DMP, combine_parallel, rollout_flat
+from aeroprim.sim._trajectory import position_yaw_indices
+
+__all__ = ["LazyManeuver", "QuadrotorSynthesizer"]
+
+FloatArray = NDArray[np.float64]
+_KEYS = ("x", "x_dot", "x_ddot", "x_dddot", "x_ddddot")
+
+
+class QuadrotorSynthesizer:
+    """Primitives sharing a start and a duration, ready to make maneuvers to goals inside their goals' hull.
+
+    Parameters
+    ----------
+    dmps : sequence of DMP
+        Over x, y, z, yaw (:data:`~aeroprim.sim.QUADROTOR_STATE_NAMES`); the same start, duration and basis.
+    dt : float
+        The simulator's step, s: ``update(t)`` answers at ``t = k dt`` from the tables, elsewhere exactly.
+    """
+
+    def __init__(self, dmps: Sequence[DMP], dt: float = 0.01) -> None:
+        from scipy.spatial import Delaunay
+
+        if len(dmps) < 4:
+            raise ValidationError(f"dmps: expected at least 4 primitives (a 3-D hull), got {len(dmps)}")
+        self.dmps = tuple(dmps)
+        self.dt = check_positive(dt, "dt")
+        first = self.dmps[0]
+        for d in self.dmps:
+            if d.duration != first.duration or not np.allclose(d.start, first.start, rtol=0, atol=1e-9) \
+                    or d.n_dims != 4:
+                raise IncompatibleError("dmps: expected 4-D primitives sharing one start and one duration")
+        pos, yaw = position_yaw_indices(first.state_names)
+        self.pos_idx = slice(pos[0], pos[0] + 3) if pos == list(range(pos[0], pos[0] + 3)) else pos
+        if yaw is None:
+            raise IncompatibleError("dmps: expected a yaw dimension")
+        self.yaw_idx = yaw
+        self.starts = np.stack([np.asarray(d.start, dtype=np.float64) for d in self.dmps])
+        self.goals = np.stack([np.asarray(d.goal, dtype=np.float64) for d in self.dmps])
+        self.demo_ranges = np.stack([np.asarray(d.demo_range, dtype=np.float64) for d in self.dmps])
+        self.min_amplitude_ratio = float(first.params.min_amplitude_ratio)
+        self.spatial_scaling = bool(first.params.spatial_scaling)
+        self.t_end = 1.25 * float(first.duration)
+        flats = [rollout_flat(d, self.dt, t_end=self.t_end) for d in self.dmps]
+        self.n_steps = flats[0].t.size
+        # (P, N, 5, 4): position, velocity, acceleration, jerk, snap of every primitive on the grid
+        self.tables = np.stack([np.stack([f.y, f.yd, f.ydd, f.yddd, f.ydddd], axis=1) for f in flats])
+        tri = Delaunay(self.goals[:, self.pos_idx])
+        self._simplices = np.asarray(tri.simplices)
+        inv = np.asarray(tri.transform[:, :3, :])  # (S, 3, 3): barycentric coordinates of x - r
+        origin = np.asarray(tri.transform[:, 3, :])  # (S, 3)
+        n_s = inv.shape[0]
+        # all four barycentric coordinates of every simplex as one affine map of the position: (4S, 3), (4S,)
+        lin = np.concatenate([inv, -inv.sum(axis=1, keepdims=True)], axis=1)  # (S, 4, 3)
+        off = -np.einsum("sij,sj->si", lin, origin) + np.concatenate([np.zeros((n_s, 3)), np.ones((n_s, 1))], 1)
+        self._lin, self._off, self._n_simplices = lin.reshape(4 * n_s, 3), off.reshape(4 * n_s), n_s
+        simp = self._simplices  # per simplex, what a maneuver needs of its 4 primitives (basic indexing later)
+        self._s_starts = self.starts[simp]  # (S, 4, 4)
+        self._s_goal_yaw = self.goals[simp, yaw]  # (S, 4)
+        self._s_range_yaw = self.demo_ranges[simp, yaw]  # (S, 4)
+
+    @classmethod
+    def from_library(cls, library: Any, names: Sequence[str] | None = None, *, dt: float = 0.01
+                     ) -> QuadrotorSynthesizer:
+        """The library's quadrotor primitives (``names``, default all of system ``"quadrotor"``)."""
+        chosen = names if names is not None else [r.name for r in library.list(system="quadrotor")]
+        return cls([library.get(n).dmp for n in chosen], dt)
+
+    def maneuver(self, goal: ArrayLike) -> LazyManeuver:
+        """A maneuver to ``goal`` = x, y, z (m), yaw (rad); x, y, z inside the hull of the goals.
+
+        Raises
+        ------
+        ValidationError
+            When the goal's position lies outside the hull.
+        """
+        g = np.asarray(goal, dtype=np.float64)
+        if g.shape != (4,):
+            g = check_array(goal, "goal", shape=(4,))
+        p = g[self.pos_idx]
+        full = (self._lin @ p + self._off).reshape(self._n_simplices, 4)  # barycentric coordinates per simplex
+        worst = full.min(axis=1)
+        s = int(worst.argmax())
+        if worst[s] < -1e-9:
+            raise ValidationError(f"goal: position {p.tolist()} m is outside the hull of the primitives' goals")
+        if not np.isfinite(worst[s]) or not np.isfinite(g[self.yaw_idx]):
+            g = check_array(goal, "goal", shape=(4,))  # says which value is not finite
+        alpha = np.maximum(full[s], 0.0)
+        alpha /= alpha.sum()
+        return LazyManeuver(self, s, alpha, g)
+
+
+class LazyManeuver:
+    """A synthesized maneuver as a RotorPy trajectory, evaluated only when ``update(t)`` asks (exact).
+
+    Attributes
+    ----------
+    indices : ndarray, shape (4,)
+        The primitives combined.
+    alpha : ndarray, shape (4,)
+        Their weights (>= 0, summing to 1).
+    goal : ndarray, shape (4,)
+    t_end : float
+        s; after it the goal at rest.
+    """
+
+    def __init__(self, source: QuadrotorSynthesizer, simplex: int, alpha: FloatArray, goal: FloatArray) -> None:
+        self._src, self.alpha, self._goal = source, alpha, goal
+        self.indices = source._simplices[simplex]
+        self.t_end = source.t_end
+        y = source.yaw_idx
+        self._start = start = alpha @ source._s_starts[simplex]
+        y0 = float(start[y])
+        amp = float(alpha @ source._s_goal_yaw[simplex]) - y0
+        self._scale = scale = np.ones(4)
+        self._exact: Any = None
+        # The goal change is this scaling when the combination's spatial scale is (g - y0) / (g_comb - y0)
+        # (DMP.spatial_scale of combine_parallel's result); else the exact primitive is built and used.
+        demo_range = max(float(alpha @ source._s_range_yaw[simplex]), abs(amp))
+        if source.spatial_scaling and abs(amp) > 1e-12 and abs(amp) >= source.min_amplitude_ratio * demo_range:
+            scale[y] = (float(goal[y]) - y0) / amp
+        else:
+            self._exact = self._trajectory()
+
+    def dmp(self) -> DMP:
+        """The primitive this maneuver flies: ``combine_parallel`` of the chosen primitives, sent to the goal."""
+        combined = combine_parallel([self._src.dmps[i] for i in self.indices], self.alpha)
+        return combined.with_(goal=np.asarray(self._goal))
+
+    def _trajectory(self) -> Any:
+        from aeroprim.sim._trajectory import PrimitiveTrajectory
+
+        return PrimitiveTrajectory(self.dmp(), self._src.dt)
+
+    def update(self, t: float) -> dict[str, Any]:
+        """RotorPy's flat outputs at ``t`` (s): arrays (3,) and floats (world ENU, m, rad)."""
+        if self._exact is not None:
+            return dict(self._exact.update(t))
+        src = self._src
+        t = float(t)
+        if t != t:
+            raise ValidationError("t: expected a time, got nan")
+        if not t <= self.t_end:
+            g = self._goal
+            z = np.zeros(3)
+            return {"x": g[src.pos_idx].copy(), "x_dot": z, "x_ddot": z.copy(), "x_dddot": z.copy(),
+                    "x_ddddot": z.copy(), "yaw": float(g[src.yaw_idx]), "yaw_dot": 0.0, "yaw_ddot": 0.0}
+        t = max(t, 0.0)
+        i = round(t / src.dt)
+        if not (i < src.n_steps and abs(t - i * src.dt) <= 1e-9 * max(1.0, t)):
+            return dict(self._trajectory().update(t))
+        rows = self.alpha @ src.tables[self.indices, i].reshape(4, 20)  # (20,) = 5 derivatives x 4 dims
+        rows = rows.reshape(5, 4)
+        rows[0] -= self._start
+        rows *= self._scale
+        rows[0] += self._start
+        p, k = src.pos_idx, src.yaw_idx
+        out: dict[str, Any] = {key: rows[j, p] for j, key in enumerate(_KEYS)}
+        out |= {"yaw": float(rows[0, k]), "yaw_dot": float(rows[1, k]), "yaw_ddot": float(rows[2, k])}
+        return out
