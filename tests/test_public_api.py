@@ -216,6 +216,7 @@ SURFACE: dict[str, tuple[str, ...]] = {
         "LinearRoller",
         "NOISE_REFERENCES",
         "PI2Settings",
+        "QuadrotorCost",
         "ScaledEq47Cost",
         "Selection",
         "Trajectories",

@@ -60,3 +60,31 @@ def test_the_default_helicopter_workflow_learns_a_feasible_improvement(tmp_path:
     imitated = _run("imitate", str(demo), "--system", "helicopter", "--name", "pitch", "--library", str(lib))
     assert imitated["feasibility"]["feasible"] is True, imitated["feasibility"]["summary"]
     _learn_and_check("pitch", lib)
+
+
+PX4_HOP = Path(__file__).resolve().parents[2].parent / "shared" / "data" / "px4" / "sample_px4_events.ulg"
+
+
+@pytest.mark.skipif(not PX4_HOP.is_file(), reason="the PX4 sample log is in ../shared/data/px4/ (not in the repo)")
+def test_the_default_quadrotor_workflow_learns_a_feasible_improvement(tmp_path: Path) -> None:
+    # The pilot's hop from the PX4 log, in 4-D: learn uses the quadrotor cost (jerk effort, thrust and tilt).
+    lib = tmp_path / "lib.sqlite"
+    imitated = _run("imitate", str(PX4_HOP), "--system", "quadrotor", "--window", "18.5:27.5", "--n-basis", "30",
+                    "--name", "hop", "--library", str(lib))
+    assert imitated["feasibility"]["feasible"] is True, imitated["feasibility"]["summary"]
+    out = _run("learn", "hop", "--library", str(lib))
+    assert out["cost"] == "QuadrotorCost"
+    _learn_and_check_stored(out)
+
+
+def _learn_and_check_stored(out: dict[str, Any]) -> None:
+    assert out["stored"] is True and out["revision"] == 2, out["reason"]
+    assert out["feasibility"]["feasible"] is True and out["chosen_cost"] < 0.95 * out["initial_cost"]
+
+
+def test_the_quadrotor_cost_refuses_another_vehicle(tmp_path: Path) -> None:
+    demo, lib = tmp_path / "to-1.npz", tmp_path / "lib.sqlite"
+    _run("mpc", "stabilize", "--goal", "1,1,0", "--out", str(demo))
+    _run("imitate", str(demo), "--name", "to-1", "--library", str(lib))
+    res = runner.invoke(app, ["learn", "to-1", "--cost", "quadrotor", "--library", str(lib)])
+    assert res.exit_code == 2 and "quadrotor primitive" in res.output

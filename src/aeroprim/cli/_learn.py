@@ -17,7 +17,7 @@ __all__ = ["register"]
 
 log = logging.getLogger(__name__)
 
-_COSTS = ("eq47", "eq47-raw", "via")
+_COSTS = ("eq47", "eq47-raw", "via", "quadrotor")
 
 
 def learn_command(
@@ -36,10 +36,11 @@ def learn_command(
     ),
     annealing: str = typer.Option("linear", "--annealing", help="Noise schedule: linear, exponential or constant."),
     dt: float = typer.Option(0.01, "--dt", help="Rollout step, s."),
-    cost: str = typer.Option(
-        "eq47", "--cost",
+    cost: str | None = typer.Option(
+        None, "--cost",
         help="Cost: eq47 (the paper's eq. 47, each term scaled by the primitive: costs of order Q), eq47-raw "
-             "(eq. 47 in SI units as printed) or via (a via point).",
+             "(eq. 47 in SI units as printed), via (a via point) or quadrotor (jerk effort, thrust and tilt "
+             "limits, the goal). Default: quadrotor for a quadrotor primitive, else eq47.",
     ),
     q: float = typer.Option(1000.0, "--q", help="eq47: weight Q of the squared velocity."),
     r: float = typer.Option(1.0, "--r", help="Weight R of the squared weights (control cost)."),
@@ -67,6 +68,7 @@ def learn_command(
     from aeroprim.learning import (
         Eq47Cost,
         PI2Settings,
+        QuadrotorCost,
         ScaledEq47Cost,
         ViaPointCost,
         WithLimits,
@@ -76,13 +78,14 @@ def learn_command(
     from aeroprim.library import open_library
     from aeroprim.systems import FEASIBILITY_SYSTEMS
 
-    check_choice(cost, "--cost", _COSTS)
+    if cost is not None:
+        check_choice(cost, "--cost", _COSTS)
     if cost != "via" and (via is not None or via_time is not None):
         given = "--via" if via is not None else "--via-time"
         raise ValidationError(f"{given}: applies to --cost via only (the cost is {cost}); add --cost via or drop it")
     settings = PI2Settings(n_updates=updates, n_rollouts=rollouts, n_reuse=reuse, noise_std=noise,
                            noise_fraction=noise_fraction, noise_relative_to="velocity", annealing=annealing, dt=dt,
-                           control_weight=None if cost == "eq47" else r)
+                           control_weight=None if cost in (None, "eq47", "quadrotor") else r)
     with open_library(library, readonly=dry_run) as lib:  # a dry run only reads
         record = lib.get(name)
         dmp = record.dmp
@@ -91,8 +94,15 @@ def learn_command(
             raise ValidationError(f"--via-time: expected a time within the primitive, 0 to {dmp.duration:g} s, "
                                   f"got {via_time:g}")
         known = record.system in FEASIBILITY_SYSTEMS and limit_weight > 0
+        if cost is None:
+            cost = "quadrotor" if record.system == "quadrotor" else "eq47"
         fn: Any
-        if cost == "eq47":
+        if cost == "quadrotor":
+            if record.system != "quadrotor":
+                raise ValidationError(f"--cost quadrotor: expected a quadrotor primitive, {name!r} is of system "
+                                      f"{record.system!r}")
+            fn = QuadrotorCost.for_primitive(dmp)
+        elif cost == "eq47":
             # Scaled by the first revision (the imitation), so that every revision is scored by the same cost.
             first = lib.history(name)[0].dmp
             fn = ScaledEq47Cost.for_primitive(dmp, system=record.system if known else None, q=q, r=r,

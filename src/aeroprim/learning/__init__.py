@@ -16,6 +16,7 @@ from __future__ import annotations
 from aeroprim.learning._closed_loop_rollouts import ClosedLoopRollouts, ClosedLoopTrajectories
 from aeroprim.learning._costs import CallableCost, Cost, CostTerms, Eq47Cost, ViaPointCost, as_cost, as_terms
 from aeroprim.learning._learn import ClosedLoop, learn
+from aeroprim.learning._quadrotor_cost import QuadrotorCost
 from aeroprim.learning._result import LearningResult
 from aeroprim.learning._roller import LinearRoller
 from aeroprim.learning._scaled import ScaledEq47Cost, WithLimits
@@ -36,6 +37,7 @@ __all__ = [
     "LearningResult",
     "LinearRoller",
     "PI2Settings",
+    "QuadrotorCost",
     "ScaledEq47Cost",
     "Selection",
     "Trajectories",
