@@ -143,6 +143,7 @@ def test_nominal_flight_read_from_the_maneuver_matches_the_integrated_one(librar
     exact = nominal_on_reference(plan.maneuver, plan.start)
     assert exact is not None
     integrated = fly(plan.maneuver.reference(), plan.start[None], np.zeros((1, 2)), gains=SETTINGS.gains)
-    assert float(np.max(np.abs(integrated.x[0, :, :2] - exact.x[0, :, :2]))) < NOMINAL_ALLOWANCE
     on = plan.tube.t <= plan.horizon  # after the horizon: the terminal ball around the goal
+    gap = float(np.max(np.abs(integrated.x[0, on, :2] - exact.x[0, on, :2])))
+    assert gap < NOMINAL_ALLOWANCE, gap
     np.testing.assert_allclose(plan.tube.center[on], exact.x[0, on, :2])

@@ -6,7 +6,7 @@ linearization makes ``d/dt (v cos b, v sin b) = x_d''`` from the same initial st
 the reference while no input saturates: :func:`nominal_on_reference` reads it from the maneuver's samples, with
 its inputs ``a = (x' x'' + y' y'') / v``, ``w = (x' y'' - y' x'') / v^2``, and no integration
 (``tests/planning`` checks it against the integrated closed loop; the integrated flights depart from it by a few
-millimetres, :data:`NOMINAL_ALLOWANCE` is added to the radius). Otherwise the nominal flight is integrated. Its
+millimetres: :data:`NOMINAL_ALLOWANCE` is added to the radius). Otherwise the nominal flight is integrated. Its
 radius is
 :func:`aeroprim.planning._iol_tube.error_radius`. The tube holds on the horizon where the nominal flight keeps
 its inputs within ``input_fraction`` of their limits and its speed, widened by the tube's speed spread, inside
@@ -37,9 +37,10 @@ from aeroprim.systems import Unicycle2D
 __all__ = ["NOMINAL_ALLOWANCE", "Assessment", "assess", "nominal_on_reference"]
 
 #: Added to the tube's radius per axis (m): the integrated flights (RK4 at the maneuver's step on the sampled
-#: reference) depart from the exact nominal flight by a few millimetres (<= 3.1 mm measured on the benchmark's
-#: forests), which the error bound, written for the exact closed loop, does not cover.
-NOMINAL_ALLOWANCE = 0.01
+#: reference, whose acceleration jumps at every hand-over) depart from the exact nominal flight by millimetres
+#: (3.1 mm measured with hand-overs at 0.5, 10.6 mm at 0.8 in ``tests/planning``), which the error bound,
+#: written for the exact closed loop, does not cover.
+NOMINAL_ALLOWANCE = 0.02
 
 FloatArray = NDArray[np.float64]
 

@@ -7,7 +7,9 @@
 2. Corners sharper than ``max_turn`` are cut where the cut keeps the inflation (:func:`round_corners`), then
    pieces synthesized from the library are stitched along the route (:func:`build_maneuver`; no optimization,
    no MPC: the library's primitives are combined).
-3. The nominal closed loop is flown and its tube's clearance measured (:func:`assess`). Below ``margin``: a few
+3. The nominal closed loop is flown and its tube's clearance measured (:func:`assess`). When the nominal flight
+   saturates an input before the end (the tube's horizon ends there), the same pieces are slowed (exact temporal
+   scaling, to 0.6 and 0.35 of the speed limit) and assessed again. Below ``margin``: a few
    sampling updates of the pieces' weights on a cost with a clearance term (:func:`refine_offsets`), and the
    best maneuver is assessed again. Still below: refused, naming where the tube comes closest.
 
@@ -45,6 +47,13 @@ __all__ = ["NoPlanError", "Plan", "Planner", "plan"]
 logger = logging.getLogger(__name__)
 
 FloatArray = NDArray[np.float64]
+
+
+#: The pieces' speed and acceleration limits (m/s, m/s^2; :func:`build_maneuver`'s defaults) and the slower
+#: versions tried, as fractions of the speed (the acceleration goes with its square), when the nominal flight
+#: saturates an input before the maneuver's end (the tube ends there).
+_SPEED, _ACCEL = 0.45, 0.3
+_SLOWER = (0.6, 0.35)
 
 
 class NoPlanError(NotCertifiedError):
@@ -242,6 +251,17 @@ class Planner:
         seconds["maneuver"] = time.perf_counter() - t0
         t0 = time.perf_counter()
         best: Assessment = assess(world, maneuver, x0, g, s)
+        for slower in _SLOWER:  # the nominal flight saturates before the end: the same pieces, slower
+            if best.clearance >= s.margin or best.horizon >= maneuver.duration - 1e-9:
+                break
+            try:
+                m2 = build_maneuver(self.source, route.waypoints, v_start, dt=s.dt, handover=s.handover,
+                                    speed_limit=slower * _SPEED, accel_limit=slower**2 * _ACCEL)
+            except ValidationError:
+                break
+            second = assess(world, m2, x0, g, s)
+            if second.clearance > best.clearance:
+                best, maneuver = second, m2
         seconds["tube"] = time.perf_counter() - t0
         used = 0
         t0 = time.perf_counter()

@@ -17,6 +17,7 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import NDArray
 
+from aeroprim._errors import ValidationError
 from aeroprim.planning._maneuver import Maneuver, PieceSource, build_maneuver
 from aeroprim.planning._world import World
 
@@ -30,6 +31,10 @@ def _score(world: World, m: Maneuver, need: float, a_lim: float) -> float:
     short = np.maximum(0.0, need - clear)
     over = np.maximum(0.0, np.linalg.norm(m.ydd, axis=1) - a_lim)
     return float(1e4 * np.sum(short**2) + np.sum(over**2))
+
+
+#: Score of a candidate whose maneuver cannot be built.
+_FAILED = 1e12
 
 
 def refine_offsets(
@@ -83,8 +88,12 @@ def refine_offsets(
         for j in range(rollouts):
             for i, s in enumerate(shapes):
                 eps[j][i][:2] = rng.normal(0.0, sigma * scales[i], size=(2, s[1]))
-            cand = build_maneuver(source, waypoints, start_velocity, dt=dt, handover=handover,
-                                  offsets=[o + e for o, e in zip(offsets, eps[j], strict=True)])
+            try:
+                cand = build_maneuver(source, waypoints, start_velocity, dt=dt, handover=handover,
+                                      offsets=[o + e for o, e in zip(offsets, eps[j], strict=True)])
+            except ValidationError:  # a perturbed piece the next cannot follow (a target behind): the worst
+                scores[j] = _FAILED
+                continue
             reg = sum(float(np.sum((e / max(sigma * sc, 1e-12)) ** 2)) for e, sc in zip(eps[j], scales, strict=True))
             scores[j] = _score(world, cand, need, a_lim) + 1e-3 * reg
             if scores[j] < best_score:
@@ -93,7 +102,10 @@ def refine_offsets(
         p = np.exp(-10.0 * (scores - scores.min()) / span) if span > 0 else np.ones(rollouts)
         p /= p.sum()
         offsets = [o + sum(p[j] * eps[j][i] for j in range(rollouts)) for i, o in enumerate(offsets)]
-        mean = build_maneuver(source, waypoints, start_velocity, dt=dt, handover=handover, offsets=offsets)
+        try:
+            mean = build_maneuver(source, waypoints, start_velocity, dt=dt, handover=handover, offsets=offsets)
+        except ValidationError:
+            continue
         score = _score(world, mean, need, a_lim)
         if score < best_score:
             best, best_score = mean, score
