@@ -1,13 +1,18 @@
 """aeroprim's calls with and without a background process that keeps one core busy, in alternating rounds.
 
-Each round times every call once without the load generator ("quiet": only whatever else runs on the machine)
-and once with it (one pure-Python spinner from :mod:`benchmarks._load`, started and stopped here, bounded in
-time). Target: no call more than 1.5x slower under the load. For contrast, the same products as main did them
-before (NumPy's product with OpenBLAS at its default thread count) are timed alike.
+Each round times every call once without the load generator ("quiet": only whatever else runs on the machine),
+once with it (one pure-Python spinner from :mod:`benchmarks._load`, started and stopped here, bounded in
+time, in a session of its own as another program's process is) and once with the spinner in the benchmark's
+own session (the kernel's autogroup scheduler then takes its CPU from this process's share: on an otherwise idle
+machine 1.5x is the floor for a product that uses both cores, and on a busy one even single-threaded calls
+slow down by up to 2x). Target: no call more than 1.5x slower under the other session's load.
+For contrast, the same products as main did them before (NumPy's product with OpenBLAS at its default thread
+count) are timed alike.
 """
 
 from __future__ import annotations
 
+import contextlib
 import time
 from collections.abc import Callable
 
@@ -74,27 +79,29 @@ def main() -> None:
     cases = _cases()
     for fn in cases.values():
         fn()
-    quiet: dict[str, list[float]] = {k: [] for k in cases}
-    loaded: dict[str, list[float]] = {k: [] for k in cases}
+    passes = {"quiet": None, "one core busy": False, "one core busy, same session": True}
+    times: dict[str, dict[str, list[float]]] = {p: {k: [] for k in cases} for p in passes}
     for _ in range(ROUNDS):
-        for name, fn in cases.items():
-            quiet[name].append(per_call(fn, 0.05))
-        with background_load(1, max_seconds=120.0):
-            time.sleep(0.2)  # let the spinner take its core
-            for name, fn in cases.items():
-                loaded[name].append(per_call(fn, 0.05))
-    print(f"{ROUNDS} rounds; 'loaded' = one extra process spinning on one of the {n_cores()} cores "
-          "(besides whatever else runs here)")
-    print(f"{'call':<46s}{'quiet':>10s}{'loaded':>10s}{'ratio':>8s}")
+        for label, same in passes.items():
+            with contextlib.ExitStack() as stack:
+                if same is not None:
+                    stack.enter_context(background_load(1, max_seconds=120.0, same_session=same))
+                    time.sleep(0.2)  # let the spinner take its core
+                for name, fn in cases.items():
+                    times[label][name].append(per_call(fn, 0.05))
+    print(f"{ROUNDS} rounds; 'loaded' = one extra process spinning on one of the {n_cores()} cores, in a session\n"
+          "of its own (besides whatever else runs here); 'same sess.' = that spinner in this benchmark's session")
+    print(f"{'call':<46s}{'quiet':>10s}{'loaded':>10s}{'ratio':>7s}{'same sess.':>11s}")
     worst = 0.0
     for name in cases:
-        q, lo = summary(quiet[name])[0], summary(loaded[name])[0]
+        q, lo, ss = (summary(times[p][name])[0] for p in passes)
         ratio = lo / q
         if not name.startswith("[main"):
             worst = max(worst, ratio)
-        print(f"{name:<46s}{fmt_time(q):>10s}{fmt_time(lo):>10s}{ratio:>7.2f}x")
+        print(f"{name:<46s}{fmt_time(q):>10s}{fmt_time(lo):>10s}{ratio:>6.2f}x{ss / q:>10.2f}x")
         record("quiet", name, q)
         record("one core busy", name, lo, note=f"{ratio:.2f}x quiet")
+        record("one core busy, same session", name, ss, note=f"{ss / q:.2f}x quiet")
     print(f"worst aeroprim ratio loaded/quiet: {worst:.2f}x (target <= 1.5x) -> {'met' if worst <= 1.5 else 'MISSED'}")
 
 

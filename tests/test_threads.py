@@ -90,3 +90,18 @@ def test_parallel_map_calls_every_item_once_and_reraises() -> None:
 
     with pytest.raises(ValueError, match="block 7"):
         parallel_map(boom, range(20), workers=2)
+
+
+def test_parallel_map_runs_blocks_on_the_calling_thread_too() -> None:
+    ran_on: dict[int, int] = {}
+    both = threading.Barrier(2, timeout=30)
+
+    def block(i: int) -> None:
+        if i < 2:  # the first two blocks wait for each other: two threads must hold one each
+            both.wait()
+        ran_on[i] = threading.get_ident()
+
+    parallel_map(block, range(10), workers=2)
+    assert sorted(ran_on) == list(range(10))
+    assert threading.get_ident() in {ran_on[0], ran_on[1]}
+    assert ran_on[0] != ran_on[1]

@@ -102,8 +102,10 @@ def parallel_map(fn: Callable[[T], object], items: Iterable[T], *, workers: int)
     """Call ``fn`` on every item, with up to ``workers`` threads taking the next item as each one finishes.
 
     Meant for blocks of one large product that release the GIL (NumPy's ``matmul`` into ``out=``); each block
-    runs on one BLAS thread when called inside :func:`single_threaded_blas`. With ``workers <= 1`` (or one
-    item) everything runs inline. The first exception is re-raised after the running blocks have finished.
+    runs on one BLAS thread when called inside :func:`single_threaded_blas`. The calling thread is one of the
+    workers (it takes blocks too, so only ``workers - 1`` pool threads are woken, and it is already running when
+    the last block ends). With ``workers <= 1`` (or one item) everything runs inline. The first exception is
+    re-raised after the running blocks have finished.
     """
     global _pool
     todo = list(items)
@@ -132,8 +134,13 @@ def parallel_map(fn: Callable[[T], object], items: Iterable[T], *, workers: int)
                 failed.set()
                 raise
 
-    futures = [pool.submit(worker) for _ in range(workers)]
-    errors = [f.exception() for f in futures]
+    futures = [pool.submit(worker) for _ in range(workers - 1)]
+    mine: BaseException | None = None
+    try:
+        worker()
+    except BaseException as exc:  # the pool's blocks still finish before anything is raised
+        mine = exc
+    errors = [mine] + [f.exception() for f in futures]
     for err in errors:
         if err is not None:
             raise err
