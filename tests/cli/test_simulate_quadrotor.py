@@ -4,6 +4,7 @@ its frame, flown in RotorPy, retargeted and in wind; the time series and the plo
 from __future__ import annotations
 
 import json
+import re
 from pathlib import Path
 
 import numpy as np
@@ -58,7 +59,8 @@ def test_retargeted_hop_in_wind_at_80_columns(hop_library: Path):
     res = runner.invoke(app, ["simulate", "quadrotor", "hop", "--library", str(hop_library), "--goal", "1,1,1",
                               "--wind", "constant:1,0,0", "--deg"], env={"COLUMNS": "80"})
     assert res.exit_code == 0, res.output
-    assert "constant (1, 0, 0) m/s" in res.stdout and "max tilt deg" in res.stdout
+    assert "constant (1, 0, 0) m/s" in res.stdout
+    assert re.search(r"max tilt\s.*[0-9.]+ deg", res.stdout)  # the label drops _deg, the value says deg
     assert max(len(line) for line in res.stdout.splitlines()) <= 80
 
 
