@@ -208,3 +208,17 @@ def test_figure8_and_9_rows_match_the_combination_and_tracking(run: ReproduceRes
     follow = _rows(run, "fig9")["MPC follows the combined trajectory to (1.25, 1.25, 0)"]
     np.testing.assert_allclose(follow.measured, r9.tracking.states[-1])
     assert follow.agrees == bool(np.all(np.abs(r9.tracking.states[-1] - [1.25, 1.25, 0.0]) <= 1e-2))
+
+
+def test_the_library_keeps_the_learned_update_learn_would_store(run: ReproduceResult) -> None:
+    from aeroprim.experiments.reproduce._library_store import primitives_of
+
+    r = run.figures["fig10"].result
+    entries = {name: dmp for name, dmp, *_ in primitives_of(run.figures)}
+    for p in r.primitives:
+        tag = "-".join(f"{v:g}" for v in p.goal)
+        np.testing.assert_array_equal(entries[f"paper/fig11/learned-to-{tag}"].weights, p.learned.weights)
+        assert primitive_feasibility(entries[f"paper/fig11/learned-to-{tag}"], "uav2d").feasible
+    assert r.chosen_from_learned is not None
+    np.testing.assert_array_equal(entries["paper/fig12/combined-learned-to-1.25-1.25-0"].weights,
+                                  r.chosen_from_learned[0].weights)

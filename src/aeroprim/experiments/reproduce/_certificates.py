@@ -79,7 +79,7 @@ def certificate_entries(figures: Mapping[str, FigureOutcome], ctx: PipelineConte
                                           r8.combined, r8.alpha))
     if (r12 := figure_result(figures, "fig12", Figure10Result)) is not None:
         out.extend(primitive_certificates("fig12", ("learned to (1.5, 1.5)", "learned to (1, 1)"),
-                                          [p.learning.dmp for p in r12.primitives], r12.from_learned.initial_dmp,
+                                          [p.learned for p in r12.primitives], r12.from_learned.initial_dmp,
                                           r12.alpha))
     logger.info("%d certificates", len(out))
     return out

@@ -40,7 +40,8 @@ def primitives_of(figures: Mapping[str, FigureOutcome]) -> list[Entry]:
                     None))
     if (r7 := figure_result(figures, "fig7", Figure7Result)) is not None:
         out.append(("paper/fig7/mpc-to-1.5-1.5-0", r7.fit.dmp, "uav2d",
-                    {"experiment": "figure7_dmp_internals", "demonstration": "figure 6 MPC point stabilization"},
+                    {"experiment": "figure7_dmp_internals",
+                     "demonstration": "figure 8 MPC point stabilization (default preset) to (1.5, 1.5, 0)"},
                     None))
     if (r8 := figure_result(figures, "fig8", Figure8Result)) is not None:
         names = []
@@ -56,10 +57,11 @@ def primitives_of(figures: Mapping[str, FigureOutcome]) -> list[Entry]:
         for p in r10.primitives:
             tag = "-".join(f"{v:g}" for v in p.goal)
             names.append(f"paper/fig11/learned-to-{tag}")
-            out.append((names[-1], p.learning.dmp, "uav2d",
+            out.append((names[-1], p.learned, "uav2d",  # the kept update, as `aeroprim learn` stores it
                         {"experiment": "figure10_pi2_transfer", "demonstration": f"{r10.source} to {tag}"},
                         p.learning.history()))
-        out.append(("paper/fig12/combined-learned-to-1.25-1.25-0", r10.from_learned.dmp, "uav2d",
+        kept = r10.from_learned.dmp if r10.chosen_from_learned is None else r10.chosen_from_learned[0]
+        out.append(("paper/fig12/combined-learned-to-1.25-1.25-0", kept, "uav2d",
                     {"experiment": "figure10_pi2_transfer", "combination": {"alpha": r10.alpha, "of": names}},
                     r10.from_learned.history()))
     return out
