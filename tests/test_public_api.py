@@ -309,6 +309,8 @@ SURFACE: dict[str, tuple[str, ...]] = {
         "history_figure",
         "learned_revisions",
         "planning_forest_figure",
+        "plot_beyond_planning_2d",
+        "plot_beyond_planning_3d",
         "plot_beyond_quadrotor_hop",
         "plot_beyond_quadrotor_synthesis",
         "plot_coverage",

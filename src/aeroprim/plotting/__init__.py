@@ -30,7 +30,13 @@ from aeroprim.plotting._fig11 import plot_figure11
 from aeroprim.plotting._fig12 import plot_figure12
 from aeroprim.plotting._figures import save_figures
 from aeroprim.plotting._history import history_figure, learned_revisions, plot_history
-from aeroprim.plotting._plan import planning_forest_figure, plot_plan, plot_quadrotor_plan
+from aeroprim.plotting._plan import (
+    planning_forest_figure,
+    plot_beyond_planning_2d,
+    plot_beyond_planning_3d,
+    plot_plan,
+    plot_quadrotor_plan,
+)
 from aeroprim.plotting._quadrotor import flight_figure, plot_flight
 from aeroprim.plotting._report import render_report, write_report
 
@@ -40,6 +46,8 @@ __all__ = [
     "history_figure",
     "learned_revisions",
     "planning_forest_figure",
+    "plot_beyond_planning_2d",
+    "plot_beyond_planning_3d",
     "plot_beyond_quadrotor_hop",
     "plot_beyond_quadrotor_synthesis",
     "plot_coverage",

@@ -17,6 +17,7 @@ from aeroprim.plotting._fig9 import plot_figure9
 from aeroprim.plotting._fig10 import plot_figure10
 from aeroprim.plotting._fig11 import plot_figure11
 from aeroprim.plotting._fig12 import plot_figure12
+from aeroprim.plotting._plan import plot_beyond_planning_2d, plot_beyond_planning_3d
 
 __all__ = ["figure_plotter", "save_figures"]
 
@@ -28,7 +29,7 @@ _PLOT_FUNCTIONS: dict[str, Callable[[Any], Any]] = {f.__name__: f for f in (
 
 #: The functions drawing the beyond-the-paper entries: entry ``beyond_<topic>`` is drawn by ``plot_beyond_<topic>``.
 _BEYOND_PLOT_FUNCTIONS: dict[str, Callable[[Any], Any]] = {f.__name__: f for f in (
-    plot_beyond_quadrotor_hop, plot_beyond_quadrotor_synthesis)}
+    plot_beyond_quadrotor_hop, plot_beyond_quadrotor_synthesis, plot_beyond_planning_2d, plot_beyond_planning_3d)}
 
 
 def figure_plotter(key: str) -> Callable[[Any], Any] | None:

@@ -9,7 +9,8 @@ import numpy as np
 
 from aeroprim.plotting._base import PALETTE, new_figure, save_png
 
-__all__ = ["plan_figure", "planning_forest_figure", "plot_plan", "plot_quadrotor_plan", "quadrotor_plan_figure"]
+__all__ = ["plan_figure", "planning_forest_figure", "plot_beyond_planning_2d", "plot_beyond_planning_3d", "plot_plan",
+           "plot_quadrotor_plan", "quadrotor_plan_figure"]
 
 
 def plan_figure(world: Any, plan: Any, flights: Any | None = None, *, title: str | None = None) -> Any:
@@ -167,3 +168,23 @@ def planning_forest_figure(result: Any) -> Any:
     if result.kind.startswith("3-D"):
         return quadrotor_plan_figure(result.world, result.plan, result.flights, title=head)
     return plan_figure(result.world, result.plan, result.flights, title=head)
+
+
+def plot_beyond_planning_2d(result: Any) -> Any:
+    """The ``beyond_planning_2d`` entry of ``reproduce``: :func:`planning_forest_figure`.
+
+    Parameters
+    ----------
+    result : PlanningForestResult
+    """
+    return planning_forest_figure(result)
+
+
+def plot_beyond_planning_3d(result: Any) -> Any:
+    """The ``beyond_planning_3d`` entry of ``reproduce``: :func:`planning_forest_figure`.
+
+    Parameters
+    ----------
+    result : PlanningForestResult
+    """
+    return planning_forest_figure(result)

@@ -191,12 +191,63 @@ def step_beyond_quadrotor_synthesis(ctx: PipelineContext) -> tuple[Any, dict[str
     return r, numbers, rows
 
 
+def _planning_rows(key: str, r: Any) -> list[BeyondRow]:
+    n = r.numbers
+    how = f"{int(n['flights'])} Monte-Carlo flights of the plan"
+    return [
+        BeyondRow(key, "world", f"{r.world.name}: {r.world.n_obstacles} obstacles", "", "seeded random forest"),
+        BeyondRow(key, "certified clearance / margin", (n["certified_clearance_m"], r.plan.margin), "m",
+                  "the tube's least clearance from every obstacle and the envelope"),
+        BeyondRow(key, "tube radius", n["tube_radius_m"], "m",
+                  "not rigorous: " + ("RotorPy Monte-Carlo calibration" if r.kind.startswith("3-D")
+                                      else "exact error dynamics, conditions checked on the nominal flight")),
+        BeyondRow(key, "flown clearance min", n["flown_clearance_min_m"], "m", how),
+        BeyondRow(key, "flights outside the tube / touching an obstacle",
+                  (int(n["flights_outside_tube"]), int(n["flights_touching_obstacles"])), "", how),
+        BeyondRow(key, "planning time (warm library)", n["planning_seconds"], "s",
+                  f"after {n['setup_seconds']:.1f} s of library (and calibration) set-up; machine shared"),
+        BeyondRow(key, "path time", n["path_seconds"], "s", "the maneuver's duration"),
+    ]
+
+
+def step_beyond_planning_2d(ctx: PipelineContext) -> tuple[Any, dict[str, Any], list[BeyondRow]]:
+    """The 2-D UAV planned across a seeded forest with a certified tube, flown under Monte-Carlo draws."""
+    import tempfile
+    from pathlib import Path
+
+    from aeroprim.experiments._beyond_planning import planning_forest_2d
+
+    if ctx.settings.planning_flights == 0:
+        raise BeyondSkipped("planning_flights is 0 (the reduced size): it builds a 6-primitive MPC library first")
+    r = planning_forest_2d(Path(tempfile.mkdtemp(prefix="aeroprim-plan2d-")), seed=ctx.seed)
+    return r, dict(r.numbers), _planning_rows("beyond_planning_2d", r)
+
+
+def step_beyond_planning_3d(ctx: PipelineContext) -> tuple[Any, dict[str, Any], list[BeyondRow]]:
+    """RotorPy's Crazyflie planned across RotorPy's seeded forest, tube measured and flights flown in RotorPy."""
+    import tempfile
+    from pathlib import Path
+
+    from aeroprim.experiments._beyond_planning import planning_forest_3d
+
+    n = ctx.settings.planning_flights
+    if n == 0:
+        raise BeyondSkipped("planning_flights is 0 (the reduced size): it flies RotorPy for about two minutes")
+    r = planning_forest_3d(Path(tempfile.mkdtemp(prefix="aeroprim-plan3d-")), seed=ctx.seed, flights=n,
+                           calibration_flights=n)
+    return r, dict(r.numbers), _planning_rows("beyond_planning_3d", r)
+
+
 #: aeroprim's own experiments beyond the paper, in the order they run (after the paper's figures).
 BEYOND: dict[str, BeyondSpec] = {spec.key: spec for spec in (
     BeyondSpec("beyond_quadrotor_hop", "Beyond the paper: the real PX4 hop, re-targeted, flown by a Crazyflie "
                "in RotorPy in Dryden wind", step_beyond_quadrotor_hop),
     BeyondSpec("beyond_quadrotor_synthesis", "Beyond the paper: a 3-D maneuver synthesized from a minimum-snap "
                "library, flown by a Crazyflie in RotorPy in Dryden wind", step_beyond_quadrotor_synthesis),
+    BeyondSpec("beyond_planning_2d", "Beyond the paper: the 2-D UAV planned through a seeded forest from library "
+               "pieces, its tube's clearance certified, flown under Monte-Carlo draws", step_beyond_planning_2d),
+    BeyondSpec("beyond_planning_3d", "Beyond the paper: a Crazyflie planned through RotorPy's seeded forest from "
+               "library pieces, its tube measured and its flights flown in RotorPy", step_beyond_planning_3d),
 )}
 
 #: Keys of :data:`BEYOND`, in order.

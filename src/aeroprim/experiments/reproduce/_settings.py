@@ -35,6 +35,9 @@ class ReproduceSettings:
         Monte-Carlo trajectories that check each tube's soundness.
     quadrotor_dt : float
         RotorPy's step in the beyond-the-paper quadrotor flights, s (RotorPy's own 100 Hz by default).
+    planning_flights : int
+        RotorPy flights of the beyond-the-paper 3-D plan (and its tube's calibration flights); 0 skips both
+        planning entries (the reduced size: they build an MPC library and fly RotorPy for about two minutes).
     """
 
     helicopter_dt: float = 0.01
@@ -46,11 +49,13 @@ class ReproduceSettings:
     tube_step: float = 0.05
     tube_samples: int = 500
     quadrotor_dt: float = 0.01
+    planning_flights: int = 2
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "helicopter_dt", check_positive(self.helicopter_dt, "helicopter_dt"))
         object.__setattr__(self, "tube_step", check_positive(self.tube_step, "tube_step"))
         object.__setattr__(self, "quadrotor_dt", check_positive(self.quadrotor_dt, "quadrotor_dt"))
+        object.__setattr__(self, "planning_flights", check_int(self.planning_flights, "planning_flights", minimum=0))
         for name, low in (("helicopter_n_basis", 2), ("dmp_n_basis", 2), ("pi2_updates", 1),
                           ("pi2_rollouts", 2), ("pi2_reuse", 0), ("tube_samples", 1)):
             object.__setattr__(self, name, check_int(getattr(self, name), name, minimum=low))
@@ -69,7 +74,7 @@ class ReproduceSettings:
     def reduced(cls) -> ReproduceSettings:
         """Small sizes for tests (seconds, not the paper's protocol: its agreement rows then disagree)."""
         return cls(helicopter_dt=0.02, helicopter_n_basis=20, pi2_updates=8, tube_step=0.1, tube_samples=100,
-                   quadrotor_dt=0.02)
+                   quadrotor_dt=0.02, planning_flights=0)
 
     def to_dict(self) -> dict[str, Any]:
         """Plain mapping of the fields."""
