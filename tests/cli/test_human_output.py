@@ -151,10 +151,16 @@ def test_velocities_carry_the_state_units_per_second() -> None:
     assert format_value("max_step_ydd", [1.0, 1.0, 1.0], units) == "(1 m/s^2, 1 m/s^2, 1 rad/s^2)"
 
 
-def test_a_degree_key_says_its_unit_once() -> None:
+def test_a_unit_in_a_key_is_said_once_after_the_number() -> None:
     from aeroprim.cli._render import render_rows
 
-    rows = render_rows({"peak_beta_deg": 61.29, "peak_w_deg": 45.0, "demo_goals_deg": [[1.0, 2.0]], "rmse_x": 0.1},
-                       units={"peak_beta_deg": "deg", "peak_w_deg": "deg/s", "rmse_x": "m"})
-    assert rows[:2] == [("peak beta", "61.29 deg"), ("peak w", "45 deg/s")]
-    assert rows[2][0] == "demo goals deg" and rows[3] == ("rmse x", "0.1 m")  # no unit after the number: kept
+    rows = dict(render_rows(
+        {"peak_beta_deg": 61.29, "peak_w_deg": 45.0, "rmse_x": 0.1, "clearance_m": 0.154, "wind_m_s": 0.0,
+         "tightest_at_m": [6.1, 5.4], "tube_horizon_s": 60.0, "n_flights": 20, "certified": True, "world_s": "w",
+         "planning_seconds": {"route": 0.1, "total": 0.6}},
+        units={"peak_beta_deg": "deg", "peak_w_deg": "deg/s", "rmse_x": "m"}))
+    assert rows["peak beta"] == "61.29 deg" and rows["peak w"] == "45 deg/s" and rows["rmse x"] == "0.1 m"
+    assert rows["clearance"] == "0.154 m" and rows["wind"] == "0 m/s" and rows["tightest at"] == "(6.1, 5.4) m"
+    assert rows["tube horizon"] == "60 s" and rows["n flights"] == "20" and rows["certified"] == "yes"
+    assert rows["world s"] == "w"  # not a number: the key is not a unit
+    assert rows["planning"] == "" and rows["  route"] == "0.1 s" and rows["  total"] == "0.6 s"

@@ -102,24 +102,58 @@ def format_value(key: str, value: Any, state_units: Sequence[str] | None = None,
     return _array_summary(shape, flat, unit)
 
 
+#: Unit suffixes of --json keys (``clearance_m``, ``wind_m_s``, ``peak_beta_deg``): in a table the unit follows
+#: the number instead ("clearance 0.154 m"); longest first, so ``_m_s`` is m/s, not s.
+_KEY_UNITS: tuple[tuple[str, str], ...] = (
+    ("_m_s", "m/s"), ("_seconds", "s"), ("_deg", "deg"), ("_ms", "ms"), ("_m", "m"), ("_s", "s"),
+)
+
+
+def _key_unit(key: str) -> tuple[str, str] | None:
+    """``(name without the suffix, unit)`` for a key ending in a unit suffix, else None."""
+    for suffix, unit in _KEY_UNITS:
+        if key.endswith(suffix) and len(key) > len(suffix):
+            return key[: -len(suffix)], unit
+    return None
+
+
+def _with_key_unit(key: str, value: Any, state_units: Sequence[str] | None,
+                   units: Mapping[str, str] | None) -> tuple[str, str]:
+    """The label and text of a number (or numeric vector), its key's unit suffix moved after the number."""
+    text = format_value(key, value, state_units, units)
+    found = _key_unit(key)
+    if found is None or isinstance(value, (bool, str)) or _flat(value) is None:
+        return key, text
+    name, unit = found
+    if text != format_value(key, value):  # a unit is already given (e.g. "deg/s" for peak_w_deg): keep it
+        return (name, text) if unit in text else (key, text)
+    return name, format_value(key, value, state_units, {**(units or {}), key: unit})
+
+
 def render_rows(obj: Mapping[str, Any], state_units: Sequence[str] | None = None,
                 units: Mapping[str, str] | None = None, indent: int = 0) -> list[tuple[str, str]]:
-    """``(label, text)`` rows of ``obj``: ``None`` left out, nested mappings indented under their key."""
+    """``(label, text)`` rows of ``obj``: ``None`` left out, nested mappings indented under their key.
+
+    A key's unit suffix (``_m``, ``_s``, ``_m_s``, ``_deg``, ``_ms``, ``_seconds``) is said once, after the number;
+    a mapping under such a key (``planning_seconds``) gives its numbers that unit.
+    """
     rows: list[tuple[str, str]] = []
     pad = "  " * indent
     for key, value in obj.items():
         if value is None:
             continue
-        text = format_value(str(key), value, state_units, units) if not isinstance(value, (Mapping, list, tuple)) \
-            else None
-        # "peak_beta_deg" reads "peak beta" beside "61.29 deg": the unit is said once, after the number
-        name = str(key).removesuffix("_deg") if text is not None and text.endswith((" deg", " deg/s")) else str(key)
+        name, text = _with_key_unit(str(key), value, state_units, units)
         label = pad + name.replace("_", " ")
         if isinstance(value, Mapping) and indent >= _MAX_DEPTH:
             rows.append((label, f"{len(value)} entries (--json shows them)"))
             continue
         if isinstance(value, Mapping):
-            sub = render_rows(value, state_units, units, indent + 1)
+            found = _key_unit(str(key))
+            sub_units = dict(units or {})
+            if found is not None:
+                label = pad + found[0].replace("_", " ")
+                sub_units.update({str(k): found[1] for k in value if str(k) not in sub_units})
+            sub = render_rows(value, state_units, sub_units, indent + 1)
             if sub:
                 rows.append((label, ""))
                 rows.extend(sub)
@@ -127,5 +161,5 @@ def render_rows(obj: Mapping[str, Any], state_units: Sequence[str] | None = None
         if isinstance(value, (list, tuple)) and value and all(isinstance(v, Mapping) for v in value):
             rows.append((label, f"{len(value)} entries"))
             continue
-        rows.append((label, text if text is not None else format_value(str(key), value, state_units, units)))
+        rows.append((label, text))
     return rows
