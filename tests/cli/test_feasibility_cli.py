@@ -78,3 +78,13 @@ def test_combine_and_synthesize_report_feasibility(library: Path) -> None:
 def test_human_output_has_one_feasibility_line(library: Path) -> None:
     res = runner.invoke(app, ["library", "show", "fast", "--library", str(library)])
     assert res.exit_code == 0 and "infeasible for uav2d: speed" in " ".join(res.stdout.split())
+
+
+def test_an_unknown_system_is_not_checked_and_the_known_ones_are_named() -> None:
+    from aeroprim.cli._feasibility import feasibility_entry
+
+    t, y = _path((1.0, 1.0), 6.0)
+    dmp = fit_dmp(t, y, params=DMPParams(n_basis=10), state_names=NAMES, units=UNITS).dmp
+    entry = feasibility_entry(dmp, "glider")
+    assert entry["feasible"] is None and entry["violations"] == []
+    assert "'glider'" in entry["summary"] and all(s in entry["summary"] for s in ("uav2d", "helicopter", "quadrotor"))

@@ -24,7 +24,7 @@ def feasibility_entry(dmp: DMP, system: str | None, rollout: Rollout | None = No
     dmp : DMP
         The primitive (its state names say which coordinate is which).
     system : str or None
-        The vehicle it is for (``"uav2d"``, ``"helicopter"``; anything else is not checked).
+        The vehicle it is for (``"uav2d"``, ``"helicopter"``, ``"quadrotor"``; anything else is not checked).
     rollout : Rollout, optional
         The rollout to check (e.g. retargeted); by default the primitive rolled out from rest over its duration.
     dt : float
@@ -47,7 +47,7 @@ def feasibility_entry(dmp: DMP, system: str | None, rollout: Rollout | None = No
     if system not in FEASIBILITY_SYSTEMS:
         return {"system": system, "feasible": None, "violations": [], "checks": [],
                 "summary": f"not checked: no vehicle limits known for system {system!r} "
-                           f"(known: {', '.join(FEASIBILITY_SYSTEMS)})"}
+                           f"(known: {', '.join((*FEASIBILITY_SYSTEMS, 'quadrotor'))})"}
     try:
         if rollout is None:
             f = primitive_feasibility(dmp, system, dt=dt)
