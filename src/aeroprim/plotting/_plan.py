@@ -162,12 +162,14 @@ def planning_forest_figure(result: Any) -> Any:
     result : PlanningForestResult
     """
     n = result.numbers
-    head = (f"{result.world.name}, {result.kind} (beyond the paper)\ncertified clearance "
-            f"{n['certified_clearance_m']:.2f} m, tube {n['tube_radius_m']:.2f} m; {int(n['flights'])} flights, "
-            f"{int(n['flights_outside_tube'])} left the tube, flown clearance {n['flown_clearance_min_m']:.2f} m")
+    clearance = f"certified clearance {n['certified_clearance_m']:.2f} m, tube {n['tube_radius_m']:.2f} m"
+    flown = (f"{int(n['flights'])} flights, {int(n['flights_outside_tube'])} left the tube, flown clearance "
+             f"{n['flown_clearance_min_m']:.2f} m")
+    name = f"{result.world.name}, {result.kind} (beyond the paper)"
     if result.kind.startswith("3-D"):
-        return quadrotor_plan_figure(result.world, result.plan, result.flights, title=head)
-    return plan_figure(result.world, result.plan, result.flights, title=head)
+        return quadrotor_plan_figure(result.world, result.plan, result.flights, title=f"{name}\n{clearance}; {flown}")
+    # the 2-D figure is square and narrower: one line each, so the title fits its width
+    return plan_figure(result.world, result.plan, result.flights, title=f"{name}\n{clearance}\n{flown}")
 
 
 def plot_beyond_planning_2d(result: Any) -> Any:
