@@ -178,10 +178,26 @@ def test_the_random_scan_sees_legacy_calls() -> None:
     assert len(global_random_uses(ast.parse(code))) == 5
 
 
+#: Files that touch numpy's global state only to put it back: RotorPy's ``World.random_forest`` seeds the global
+#: generator, so ``planning.rotorpy_forest`` saves it before the call and restores it after (it draws nothing).
+_RESTORES_GLOBAL_STATE = {"planning/_world_io.py": ["np.random.get_state", "np.random.set_state"]}
+
+
 def test_no_global_random_state_in_src() -> None:
     report = {}
     for path in sorted(SRC.rglob("*.py")):
         uses = global_random_uses(ast.parse(path.read_text(encoding="utf-8")))
+        name = str(path.relative_to(SRC))
+        uses = [u for u in uses if u not in _RESTORES_GLOBAL_STATE.get(name, [])]
         if uses:
-            report[str(path.relative_to(SRC))] = uses
+            report[name] = uses
     assert report == {}
+
+
+def test_rotorpy_forest_leaves_the_global_generator_as_it_was() -> None:
+    from aeroprim.planning import rotorpy_forest
+
+    np.random.seed(12345)  # noqa: NPY002 -- the state the call must leave as it found
+    before = np.random.get_state()[1].copy()  # noqa: NPY002
+    rotorpy_forest(seed=3, n_trees=10)
+    assert np.array_equal(np.random.get_state()[1], before)  # noqa: NPY002
