@@ -111,8 +111,8 @@ def test_to_dict_is_strict_json_and_two_runs_with_one_seed_agree(run: ReproduceR
     assert data["n_claims"] + data["n_settings"] + data["n_by_construction"] == len(kinds)
     assert data["headline"].startswith(f"{data['n_agree']} of {data['n_claims']} measured claims agree")
     assert all(row["reason"] for row in data["agreement"] if row["kind"] == "by_construction")
-    again = reproduce(reduced=True, seed=3)
-    assert _strip_seconds(json.loads(text)) == _strip_seconds(json.loads(json.dumps(again.to_dict())))
+    # same seed, same numbers: tests/reliability/test_determinism.py runs the whole reduced pipeline twice
+    assert _strip_seconds(json.loads(text)) == _strip_seconds(data)
 
 
 def test_only_selects_figures_and_refuses_unknown_ones() -> None:
