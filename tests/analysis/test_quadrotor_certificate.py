@@ -12,6 +12,8 @@ from aeroprim.analysis._quadrotor_certificate import _rotorpy_gains, _SE3ClosedL
 from aeroprim.sim import PrimitiveTrajectory, minsnap_primitives
 from aeroprim.systems import Quadrotor, quadrotor_params, quaternion_to_matrix
 
+pytestmark = pytest.mark.slow  # a module fixture flies or certifies for ~30 s
+
 quaternions = st.lists(st.floats(-1.0, 1.0), min_size=4, max_size=4).filter(
     lambda v: float(np.linalg.norm(v)) > 0.1).map(lambda v: np.asarray(v) / np.linalg.norm(v))
 

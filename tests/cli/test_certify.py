@@ -99,6 +99,7 @@ def test_certify_what_flies(tmp_path: Path) -> None:
     assert lonely.exit_code != 0 and "--system" in lonely.output
 
 
+@pytest.mark.slow
 def test_quadrotor_closed_loop_of_a_library_primitive(tmp_path: Path) -> None:
     from aeroprim.cli._schemas import check_json
     from aeroprim.library import open_library

@@ -52,6 +52,7 @@ def cluster() -> Iterator[Any]:
         yield c, client
 
 
+@pytest.mark.slow
 def test_a_two_worker_build_equals_the_one_worker_build_bit_for_bit(tmp_path: Path, reference: Any) -> None:
     one, a = reference
     two = build_library(GRID, settings=SETTINGS, library=tmp_path / "two.sqlite", workers=2, batch_size=4)
@@ -67,6 +68,7 @@ def test_a_two_worker_build_equals_the_one_worker_build_bit_for_bit(tmp_path: Pa
             assert task_key(SETTINGS.to_dict(), rec.dmp.start, rec.dmp.goal) == key
 
 
+@pytest.mark.slow
 def test_a_killed_worker_loses_nothing_and_duplicates_nothing(tmp_path: Path, cluster: Any, reference: Any) -> None:
     c, client = cluster
     pids = list(client.run(os.getpid).values())
@@ -90,6 +92,7 @@ def test_a_killed_worker_loses_nothing_and_duplicates_nothing(tmp_path: Path, cl
     assert _content(tmp_path / "lib.sqlite") == reference[1]
 
 
+@pytest.mark.slow
 def test_an_interrupted_build_resumed_stores_exactly_the_missing_goals(tmp_path: Path, reference: Any) -> None:
     path = tmp_path / "lib.sqlite"
 
@@ -200,6 +203,7 @@ if __name__ == "__main__":
 """
 
 
+@pytest.mark.slow
 def test_a_killed_client_loses_at_most_its_batch_and_a_rerun_completes(tmp_path: Path, reference: Any) -> None:
     import subprocess
     import sys

@@ -29,7 +29,8 @@ from aeroprim.planning import (
 )
 from aeroprim.planning._route import densify
 
-pytestmark = pytest.mark.filterwarnings("ignore::DeprecationWarning", "ignore::ResourceWarning")
+pytestmark = [pytest.mark.slow,  # a module fixture calibrates the tube in RotorPy for ~30 s
+              pytest.mark.filterwarnings("ignore::DeprecationWarning", "ignore::ResourceWarning")]
 
 SETTINGS = QuadPlanSettings(margin=0.1, uncertainty=QuadUncertainty(wind="dryden:0.3,0,0,0.2,0.2,0.1"),
                             calibration_flights=1)

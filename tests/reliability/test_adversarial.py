@@ -398,6 +398,7 @@ def _run_cli(args: list[str], **kw: Any) -> subprocess.CompletedProcess[bytes]:
     return subprocess.run([sys.executable, "-c", code, *args], capture_output=True, env=env, timeout=300, **kw)
 
 
+@pytest.mark.slow
 def test_a_closed_pipe_ends_quietly_with_exit_0(files: dict[str, str]) -> None:
     env = {**os.environ, "PYTHONPATH": str(REPO / "src"), "AEROPRIM_LIBRARY": files["lib"]}
     code = "import sys; from aeroprim.cli import main; sys.argv = ['aeroprim', *sys.argv[1:]]; main()"

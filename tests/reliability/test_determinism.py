@@ -139,6 +139,7 @@ def test_mpc_tracking_is_bit_equal() -> None:
 
 
 # ---------------------------------------------------------------------------------------------------- reproduce
+@pytest.mark.slow
 def test_reproduce_is_bit_equal() -> None:
     from aeroprim.experiments.reproduce._pipeline import reproduce
 
