@@ -144,17 +144,9 @@ def main_2d() -> None:
             # heading offsets around 0: added to the plan's (or the route's) initial heading below
             x0, wind = sample_conditions(np.array([*start, 0.0, SETTINGS.start_speed]), SETTINGS.uncertainty,
                                          n_flights, gen)
-            ours["n"] += 1
-            t0 = time.perf_counter()
-            try:
-                plan = planner.plan(world, start, goal, rng=i)
-            except AeroprimError as exc:
-                ours["times"].append(time.perf_counter() - t0)
-                print(f"  {world.name}: aeroprim refused: {exc}", flush=True)
-                plan = None
+            t0 = time.perf_counter()  # the progress line below times planning and flights together
+            plan = _timed_plan(planner, world, start, goal, i, ours)
             if plan is not None:
-                ours["times"].append(time.perf_counter() - t0)
-                ours["cert"] += 1
                 xa = x0.copy()
                 xa[:, 2] += plan.start[2]
                 flights = fly(plan.maneuver.reference(), xa, wind, gains=SETTINGS.gains)
@@ -221,6 +213,20 @@ def _minsnap_path(points: np.ndarray) -> np.ndarray:
     return np.array([*keep, points[-1]])
 
 
+
+def _timed_plan(planner: Any, world: Any, start: Any, goal: Any, seed: int, ours: dict[str, Any]) -> Any:
+    """``planner.plan(...)`` timed into ``ours`` (``n``, ``times``, ``cert``); None, said on stdout, if refused."""
+    ours["n"] += 1
+    t0 = time.perf_counter()
+    try:
+        plan = planner.plan(world, start, goal, rng=seed)
+    except AeroprimError as exc:
+        print(f"  {world.name}: aeroprim refused: {exc}", flush=True)
+        plan = None
+    ours["times"].append(time.perf_counter() - t0)
+    ours["cert"] += plan is not None
+    return plan
+
 def _fly_baseline(traj: Any, offsets: np.ndarray, seeds: np.ndarray, t_end: float) -> Any:
     from aeroprim.planning import QuadFlights
     from aeroprim.sim import fly, parse_wind
@@ -268,17 +274,9 @@ def main_3d() -> None:
             gen = np.random.default_rng(i)
             offsets = start_offsets(settings.uncertainty, n_flights, gen)
             seeds = gen.integers(0, 2**31 - 1, n_flights)
-            ours["n"] += 1
-            t0 = time.perf_counter()
-            try:
-                plan = planner.plan(world, start, goal, rng=i)
-            except AeroprimError as exc:
-                ours["times"].append(time.perf_counter() - t0)
-                print(f"  {world.name}: aeroprim refused: {exc}", flush=True)
-                plan = None
+            t0 = time.perf_counter()  # the progress line below times planning and flights together
+            plan = _timed_plan(planner, world, start, goal, i, ours)
             if plan is not None:
-                ours["times"].append(time.perf_counter() - t0)
-                ours["cert"] += 1
                 flights = fly_plan(plan.maneuver, settings.uncertainty, n_flights, rng=i)
                 v = judge_flights(world, flights, plan.tube_radius, goal)
                 ok = v["flights_reached_goal"] == v["flights"] and v["flights_touching_obstacles"] == 0
