@@ -65,10 +65,14 @@ def check_array(
     -------
     ndarray of float64
     """
-    try:
-        arr = np.asarray(value, dtype=np.float64)
-    except (TypeError, ValueError) as exc:
-        raise ValidationError(f"{name}: expected an array of numbers, got {type(value).__name__} ({exc})") from None
+    if type(value) is np.ndarray and value.dtype == np.float64:
+        arr = value  # already what np.asarray would return
+    else:
+        try:
+            arr = np.asarray(value, dtype=np.float64)
+        except (TypeError, ValueError) as exc:
+            raise ValidationError(f"{name}: expected an array of numbers, got {type(value).__name__} "
+                                  f"({exc})") from None
     if ndim is not None:
         allowed = (ndim,) if isinstance(ndim, int) else ndim
         if arr.ndim not in allowed:
@@ -80,7 +84,7 @@ def check_array(
         raise ShapeError(f"{name}: expected shape {_describe_shape(shape)}, got {arr.shape}")
     if arr.size < min_size:
         raise ShapeError(f"{name}: expected at least {min_size} element(s), got {arr.size}")
-    if finite and not np.all(np.isfinite(arr)):
+    if finite and not np.isfinite(arr).all():
         bad = np.argwhere(~np.isfinite(arr))
         first = tuple(int(i) for i in bad[0]) if arr.ndim else ()
         raise ValidationError(
