@@ -169,3 +169,15 @@ def test_the_cached_factored_fit_is_the_regularized_least_squares_solution(n: in
         want = np.linalg.solve(gram, a.T @ rhs).T
         scale = max(1.0, float(np.abs(want).max()))
         np.testing.assert_allclose(fit.dmp.weights, want, rtol=0, atol=1e-7 * scale)
+
+
+@settings(max_examples=40, deadline=None)
+@given(n=st.integers(3, 400), dims=st.integers(1, 4), step=st.floats(1e-4, 0.5), seed=st.integers(0, 10_000))
+def test_the_uniform_grid_derivative_is_numpys_gradient_bit_for_bit(n: int, dims: int, step: float,
+                                                                    seed: int) -> None:
+    """The fit's finite differences on a uniform grid are written out; they equal ``np.gradient`` exactly."""
+    from aeroprim.primitives._fit import _derivative
+
+    y = np.random.default_rng(seed).normal(size=(n, dims))
+    t = np.arange(n) * step
+    np.testing.assert_array_equal(_derivative(y, t, step), np.gradient(y, step, axis=0, edge_order=2))

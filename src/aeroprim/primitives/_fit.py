@@ -109,12 +109,20 @@ def _uniform_step(t: FloatArray) -> float | None:
 
 
 def _derivative(y: FloatArray, t: FloatArray, step: float | None) -> FloatArray:
-    """Second-order finite differences along time (a scalar ``step`` where the grid is uniform: fewer operations)."""
+    """Second-order finite differences along time: ``np.gradient(y, t, axis=0, edge_order=2)``.
+
+    Where the grid is uniform (a scalar ``step``) the same formulas as ``np.gradient``'s uniform case, written out
+    (equal to it bit for bit; a test checks it), without its generic bookkeeping.
+    """
     if y.shape[0] < 3:
         return np.asarray(np.gradient(y, t, axis=0))
-    if step is not None:
-        return np.asarray(np.gradient(y, step, axis=0, edge_order=2))
-    return np.asarray(np.gradient(y, t, axis=0, edge_order=2))
+    if step is None:
+        return np.asarray(np.gradient(y, t, axis=0, edge_order=2))
+    out = np.empty_like(y)
+    out[1:-1] = (y[2:] - y[:-2]) / (2.0 * step)
+    out[0] = (-1.5 / step) * y[0] + (2.0 / step) * y[1] + (-0.5 / step) * y[2]
+    out[-1] = (0.5 / step) * y[-3] + (-2.0 / step) * y[-2] + (1.5 / step) * y[-1]
+    return out
 
 
 def _filter_z(tt: FloatArray, y: FloatArray, g: FloatArray, z0: FloatArray, tau: float, p: DMPParams) -> FloatArray:

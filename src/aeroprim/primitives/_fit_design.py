@@ -3,9 +3,10 @@
 The rows of the trajectory fit (:func:`aeroprim.primitives.fit_dmp`, ``method="trajectory"``) depend only on the
 demonstration's times, the duration, the DMP's shape and the velocity and terminal weights, not on the
 demonstrated positions. :func:`trajectory_design` builds them once per such key, with the Cholesky factor of the
-regularized normal matrix ``D^T D + lambda I`` (``B x B``), and keeps them in a least-recently-used cache bounded by
-bytes; a fit then costs one ``B x m`` by ``m x n_dims`` product and two triangular solves. Fitting many
-demonstrations recorded on the same clock (a library build, a benchmark, a retry) reuses the factor.
+regularized normal matrix ``D^T D + lambda I`` (``B x B``) and the solution operator
+``P = (D^T D + lambda I)^-1 D^T`` (``B x m``, from that factor), and keeps them in a least-recently-used cache
+bounded by bytes; a fit then costs one ``B x m`` by ``m x n_dims`` product. Fitting many demonstrations recorded on
+the same clock (a library build, a benchmark, a retry) reuses them.
 """
 
 from __future__ import annotations
@@ -42,6 +43,8 @@ class TrajectoryDesign:
         The same rows' response to ``[y0 - g, z0, g]`` (the weight-free part, subtracted from the target).
     factor : tuple
         ``scipy.linalg.cho_factor`` of ``design^T design + lambda I``.
+    solution : ndarray, shape (n_basis, m)
+        ``(design^T design + lambda I)^-1 design^T``, by two triangular solves with ``factor`` (C-contiguous).
     n_samples : int
     """
 
@@ -49,16 +52,17 @@ class TrajectoryDesign:
     design: FloatArray
     fixed: FloatArray
     factor: tuple[FloatArray, bool]
+    solution: FloatArray
     n_samples: int
 
     @property
     def nbytes(self) -> int:
         """Bytes held besides the (separately cached) operator."""
-        return int(self.design.nbytes + self.fixed.nbytes + self.factor[0].nbytes)
+        return int(self.design.nbytes + self.fixed.nbytes + self.factor[0].nbytes + self.solution.nbytes)
 
     def solve(self, target: FloatArray) -> FloatArray:
         """``argmin ||design w - target||^2 + lambda ||w||^2`` per column: shape (n_dims, n_basis)."""
-        return np.asarray(cho_solve(self.factor, self.design.T @ target, check_finite=False).T)
+        return np.asarray((self.solution @ target).T)
 
 
 _cache: ByteLRU[TrajectoryDesign] = ByteLRU(64 * 2**20, 32, lambda d: d.nbytes)
@@ -104,10 +108,11 @@ def _build(tt: FloatArray, tau: float, p: DMPParams, velocity_weight: float,
     except np.linalg.LinAlgError:
         raise ValidationError(f"y: the trajectory regression is singular for n_basis = {b}; use fewer basis "
                               "functions or a positive ridge") from None
-    for a in (design, fixed, factor[0]):
+    solution = np.ascontiguousarray(cho_solve(factor, design.T, check_finite=False))
+    for a in (design, fixed, factor[0], solution):
         a.setflags(write=False)
     return TrajectoryDesign(operator=op, design=design, fixed=np.ascontiguousarray(fixed), factor=factor,
-                            n_samples=n)
+                            solution=solution, n_samples=n)
 
 
 def trajectory_design(tt: FloatArray, tau: float, params: DMPParams, velocity_weight: float,
