@@ -420,7 +420,23 @@ def test_an_ascii_terminal_gets_ascii(files: dict[str, str]) -> None:
     res.stdout.decode("ascii")  # every byte is ASCII
 
 
-@pytest.mark.parametrize("delay", [1.0, 6.0])
+def _wait_until_mapped(pid: int, library: str, timeout: float = 120.0) -> None:
+    """Wait until a shared library whose path contains ``library`` is mapped into process ``pid`` (Linux)."""
+    maps = Path(f"/proc/{pid}/maps")
+    if not maps.exists():  # pragma: no cover - not Linux: fall back on the fixed delay alone
+        return
+    end = time.monotonic() + timeout
+    while time.monotonic() < end:
+        try:
+            if library in maps.read_text():
+                return
+        except OSError:  # the process ended
+            return
+        time.sleep(0.01)
+    raise AssertionError(f"{library} was not loaded within {timeout:g} s")
+
+
+@pytest.mark.parametrize("delay", [0.0, 1.0, 6.0])
 def test_ctrl_c_ends_with_130_and_one_line(tmp_path: Path, delay: float) -> None:
     env = {**os.environ, "PYTHONPATH": str(REPO / "src")}
     code = "import sys; from aeroprim.cli import main; sys.argv = ['aeroprim', *sys.argv[1:]]; main()"
@@ -430,6 +446,10 @@ def test_ctrl_c_ends_with_130_and_one_line(tmp_path: Path, delay: float) -> None
                             env=env, start_new_session=True)
     # The paper's preset never meets a 1e-9 tolerance, so the run lasts its 600 s (3,000 solves) unless
     # interrupted; the default preset reaches this goal exactly in under a second on a quiet machine.
+    # The clock starts once numpy is mapped into the process: aeroprim.cli.main has installed its handler and is
+    # importing the commands. Before that, the interpreter itself is starting (Python's own start-up, the same for
+    # every console script; on a loaded machine it can take over a second).
+    _wait_until_mapped(proc.pid, "_multiarray_umath")
     time.sleep(delay)  # anywhere: importing, building the NLP or (mostly, after 6 s) inside IPOPT
     proc.send_signal(signal.SIGINT)
     out, err = proc.communicate(timeout=300)
