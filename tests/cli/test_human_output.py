@@ -6,6 +6,7 @@ import json
 from collections.abc import Iterator
 from pathlib import Path
 
+import numpy as np
 import pytest
 from typer.testing import CliRunner
 
@@ -111,6 +112,12 @@ def test_hints_name_cli_options_and_one_file_format_is_read_everywhere(made: dic
     durations = [json.loads(runner.invoke(app, ["library", "show", n, "--json", *lib]).stdout)["duration"]
                  for n in ("a", "b")]
     assert json.loads(res.stdout)["duration"] == pytest.approx(0.25 * durations[0] + 0.75 * durations[1])
+    # and its default --alpha is equal weights: the combination's goal is the mean of the parts' goals
+    res = runner.invoke(app, ["combine", "a", "b", "--name", "e", "--json", *lib])
+    assert res.exit_code == 0, res.output
+    goals = [json.loads(runner.invoke(app, ["library", "show", n, "--json", *lib]).stdout)["goal"] for n in "ab"]
+    assert json.loads(res.stdout)["alpha"] == [0.5, 0.5]
+    assert json.loads(res.stdout)["goal"] == pytest.approx(np.mean(goals, axis=0).tolist())
     exported = str(Path(made["dir"]) / "a-export.npz")
     bare = str(Path(made["dir"]) / "a-bare.npz")
     assert runner.invoke(app, ["library", "export", "a", exported, *lib]).exit_code == 0
@@ -164,3 +171,7 @@ def test_a_unit_in_a_key_is_said_once_after_the_number() -> None:
     assert rows["tube horizon"] == "60 s" and rows["n flights"] == "20" and rows["certified"] == "yes"
     assert rows["world s"] == "w"  # not a number: the key is not a unit
     assert rows["planning"] == "" and rows["  route"] == "0.1 s" and rows["  total"] == "0.6 s"
+    from aeroprim.cli._render import UNITS
+
+    rows = dict(render_rows({"solve_ms_median": 28.71, "solve_ms_max": 51.9, "n_steps": 3}, units=UNITS))
+    assert rows == {"solve median": "28.71 ms", "solve max": "51.9 ms", "n steps": "3"}  # the unit once

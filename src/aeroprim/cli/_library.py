@@ -234,7 +234,8 @@ def import_cmd(
 
 def combine(
     names: list[str] = typer.Argument(..., help="Two or more stored primitives."),
-    alpha: str = typer.Option(..., help="Weights, comma-separated, each > 0, summing to 1, e.g. 0.5,0.5."),
+    alpha: str | None = typer.Option(None, help="Weights, comma-separated, each > 0, summing to 1, e.g. 0.25,0.75 "
+                                                "(default: equal weights, 1/n each)."),
     name: str = typer.Option(..., help="Store the combination under this name."),
     duration: str = typer.Option("weighted", help="Common duration of primitives of different durations: max, "
                                                  "min, weighted (alpha-weighted mean, as synthesize) or seconds."),
@@ -242,6 +243,8 @@ def combine(
     json_out: bool = _json_opt(),
 ) -> None:
     """Combine stored primitives in parallel (eq. 25) and store the result."""
+    import numpy as np
+
     from aeroprim.library import open_library
     from aeroprim.primitives import combine_parallel
 
@@ -250,7 +253,8 @@ def combine(
                               f"({', '.join(names)}); a single one would only be a copy")
     if len(set(names)) != len(names):
         raise ValidationError(f"NAMES: each primitive once, got {', '.join(names)} (raise its weight instead)")
-    a = parse_vector(alpha, "--alpha", size=len(names))
+    n = len(names)
+    a = parse_vector(alpha, "--alpha", size=n) if alpha is not None else np.full(n, 1.0 / n)
     with open_library(library) as lib:
         recs = [lib.get(n) for n in names]
         systems = sorted({r.system for r in recs})

@@ -109,11 +109,19 @@ _KEY_UNITS: tuple[tuple[str, str], ...] = (
 )
 
 
+#: Unit words that may also sit inside a key (``solve_ms_median``): said after the number, not in the label.
+_INNER_UNITS = {"_ms_": "ms", "_deg_": "deg", "_seconds_": "s"}
+
+
 def _key_unit(key: str) -> tuple[str, str] | None:
-    """``(name without the suffix, unit)`` for a key ending in a unit suffix, else None."""
+    """``(name without the suffix, unit)`` for a key ending in a unit suffix (or with one of the unambiguous unit
+    words inside it, ``solve_ms_median`` -> ``solve_median``), else None."""
     for suffix, unit in _KEY_UNITS:
         if key.endswith(suffix) and len(key) > len(suffix):
             return key[: -len(suffix)], unit
+    for word, unit in _INNER_UNITS.items():
+        if word in key:
+            return key.replace(word, "_", 1), unit
     return None
 
 
