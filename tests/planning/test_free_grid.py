@@ -33,3 +33,26 @@ def test_free_grid_is_the_distance_grid_thresholded(world: World, inflate: float
     h2, sd = distance_grid(world)
     assert h == h2
     np.testing.assert_array_equal(free, sd >= inflate)
+
+
+
+@settings(max_examples=20, deadline=None)
+@given(dims=st.sampled_from([2, 3]), k=st.integers(0, 30), lo=st.integers(20, 60), size=st.integers(1, 40),
+       cyl=st.booleans())
+def test_free_grid_matches_on_nodes_exactly_at_the_inflation(dims: int, k: int, lo: int, size: int,
+                                                             cyl: bool) -> None:
+    """Obstacle faces on grid nodes and an inflation of whole cells: many nodes at exactly ``inflate``."""
+    h = 4.0 / 200
+    a, b = lo * h, (lo + size) * h
+    high = np.array([4.0, 4.0, 0.4][:dims])  # thin in z: a grid of 201 x 201 x 21 nodes
+    zl, zh = 5 * h, 12 * h
+    if cyl:
+        z = {} if dims == 2 else {"z_low": zl, "z_high": zh}
+        obstacle: Box | Cylinder = Cylinder([0.5 * (a + b)] * 2, 0.5 * (b - a), **z)
+        world = World(np.zeros(dims), high, (), (obstacle,))
+    else:
+        world = World(np.zeros(dims), high, (Box([a, a, zl][:dims], [b, b, zh][:dims]),))
+    h1, free = free_grid(world, k * h)
+    _, sd = distance_grid(world)
+    assert h1 == h
+    np.testing.assert_array_equal(free, sd >= k * h)

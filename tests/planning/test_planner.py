@@ -127,7 +127,7 @@ def test_a_route_that_turns_back_is_refused_as_no_plan(library: Library, monkeyp
         return Route(waypoints=pts, length=0.0, inflate=0.0, clearance=0.0, planner="rrtstar", iterations=1,
                      seconds=0.0)
 
-    monkeypatch.setattr(planner_module, "global_route", u_turn)
+    monkeypatch.setattr(planner_module, "plan_route", u_turn)
     from dataclasses import replace
 
     uncut = replace(SETTINGS, max_turn=np.pi)  # no corner cutting: the route keeps its turn back

@@ -65,8 +65,8 @@ def _uav2d(world: Path, s: Any, g: Any, margin: float, wind: str | None, lib_fil
 
 
 def _quadrotor(world: Path, s: Any, g: Any, margin: float, wind: str | None, lib_file: Path, n_flights: int,
-               seed: int, target: Path | None, params: str, calibration: int, add_pieces: bool) -> tuple[
-                   dict[str, Any], str]:
+               seed: int, target: Path | None, params: str, calibration: int, add_pieces: bool,
+               recalibrate: bool) -> tuple[dict[str, Any], str]:
     from aeroprim.library import open_library
     from aeroprim.planning import (
         QuadPlanSettings,
@@ -89,8 +89,14 @@ def _quadrotor(world: Path, s: Any, g: Any, margin: float, wind: str | None, lib
             if not [r for r in lib.list(system="quadrotor") if r.name.startswith("plan-piece-")]:
                 store_planning_pieces(lib)
     with open_library(lib_file, readonly=True) as lib:
-        log.info("measuring the quadrotor's tube: %d RotorPy flights (about 20 s of flight each)", calibration)
-        result = QuadrotorPlanner(lib, settings).plan(w, s, g, rng=seed)
+        planner = QuadrotorPlanner(lib, settings, cache=True, recalibrate=recalibrate)
+        cal = planner.calibration()
+        if cal.origin == "cache":
+            log.info("the quadrotor's tube from the calibration cache %s", cal.cache_file)
+        else:
+            log.info("the quadrotor's tube measured in %d RotorPy flights (%.0f s), cached in %s", calibration,
+                     cal.flights.seconds, cal.cache_file)
+        result = planner.plan(w, s, g, rng=seed)
     payload: dict[str, Any] = {"system": "quadrotor", "world": str(world), **result.summary()}
     flown = None
     if n_flights:
@@ -127,7 +133,10 @@ def register(app: typer.Typer) -> None:
         deg: bool = typer.Option(False, "--deg", help="The heading in --start is in degrees."),
         params: str = typer.Option("crazyflie", "--params", help="quadrotor: crazyflie | px4-sih (RotorPy's)."),
         calibration: int = typer.Option(3, "--calibration-flights", help="quadrotor: RotorPy flights that "
-                                        "measure the tube's radius."),
+                                        "measure the tube's radius (cached on disk, in $AEROPRIM_CACHE or "
+                                        "~/.cache/aeroprim, for the same library, vehicle, wind and flights)."),
+        recalibrate: bool = typer.Option(False, "--recalibrate", help="quadrotor: fly the calibration again "
+                                         "even if the cache has it."),
         add_pieces: bool = typer.Option(False, "--add-pieces", help="quadrotor: first store the 8 minimum-snap "
                                         "planning pieces in the library (writes to it)."),
         plot: Path | None = typer.Option(None, "--plot", help="Write a figure of the plan (.png)."),
@@ -161,10 +170,11 @@ def register(app: typer.Typer) -> None:
                 raise ValidationError(f"--library: no library at {lib_file}; make one with 'aeroprim plan --system "
                                       "quadrotor --add-pieces ...' (it stores 8 minimum-snap planning pieces)")
             payload, name = _quadrotor(world, s, g, margin, wind, lib_file, n_flights, seed, target, params, n_cal,
-                                       add_pieces)
+                                       add_pieces, recalibrate)
         if as_json:
             emit_json(payload)
             return
         shown = {k: v for k, v in payload.items() if k not in ("route_waypoints", "primitives")}
         shown["route_waypoints"] = len(payload["route_waypoints"])
-        print_mapping(f"certified plan through {name}", shown)
+        start_unit = "m" if system == "quadrotor" else "(x, y m; heading rad; speed m/s)"
+        print_mapping(f"certified plan through {name}", shown, units={"start": start_unit, "goal": "m"})

@@ -29,15 +29,16 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from aeroprim._checks import check_array, check_rng
-from aeroprim._errors import NotCertifiedError, ShapeError, ValidationError
+from aeroprim._errors import ShapeError, ValidationError
 from aeroprim.analysis import ReachableTube
-from aeroprim.planning._bottleneck import tightest_passage
 from aeroprim.planning._certify import NOMINAL_ALLOWANCE, Assessment, assess
 from aeroprim.planning._flights import Flights
 from aeroprim.planning._iol_tube import error_radius
 from aeroprim.planning._maneuver import Maneuver, PieceSource, build_maneuver
+from aeroprim.planning._no_plan import NoPlanError
 from aeroprim.planning._refine import refine_offsets
-from aeroprim.planning._route import Route, global_route
+from aeroprim.planning._route import Route
+from aeroprim.planning._route_plan import plan_route
 from aeroprim.planning._settings import PlanSettings
 from aeroprim.planning._smooth import round_corners
 from aeroprim.planning._world import World
@@ -54,26 +55,6 @@ FloatArray = NDArray[np.float64]
 #: saturates an input before the maneuver's end (the tube ends there).
 _SPEED, _ACCEL = 0.45, 0.3
 _SLOWER = (0.6, 0.35)
-
-
-class NoPlanError(NotCertifiedError):
-    """No plan whose tube keeps the margin: where it fails and by how much.
-
-    Attributes
-    ----------
-    clearance : float
-        The tightest passage's clearance (m; its width is twice that), or the best tube's clearance.
-    where : ndarray, shape (2,)
-    tube_radius : float
-    margin : float
-    stage : {"route", "maneuver", "tube"}
-    """
-
-    def __init__(self, message: str, *, clearance: float, where: FloatArray, tube_radius: float, margin: float,
-                 stage: str) -> None:
-        super().__init__(message)
-        self.clearance, self.where, self.tube_radius, self.margin, self.stage = (clearance, where, tube_radius,
-                                                                                  margin, stage)
 
 
 @dataclass(frozen=True, eq=False)
@@ -216,23 +197,10 @@ class Planner:
         seconds: dict[str, float] = {}
         r = self.tube_radius(float(x0[3]))
         t0 = time.perf_counter()
-        route = None
-        for slack in ((s.route_slack, 0.0) if s.route_slack > 0 else (0.0,)):
-            try:
-                route = global_route(world, x0[:2], g, inflate=r + s.margin + slack, planner=s.planner,
-                                     iterations=s.iterations, time_limit=s.time_limit, rng=gen)
-                break
-            except NotCertifiedError as exc:
-                logger.info("route with slack %.3g m: %s", slack, exc)
+        route = plan_route(world, x0[:2], g, radius=r, margin=s.margin,
+                           slacks=(s.route_slack, 0.0) if s.route_slack > 0 else (0.0,), planner=s.planner,
+                           iterations=s.iterations, time_limit=s.time_limit, rng=gen)
         seconds["route"] = time.perf_counter() - t0
-        if route is None:
-            b = tightest_passage(world, x0[:2], g)
-            need = 2.0 * (r + s.margin)
-            raise NoPlanError(
-                f"no certified plan: tightest passage {2 * b.clearance:.2f} m at ({b.where[0]:.1f}, "
-                f"{b.where[1]:.1f}), tube radius {r:.2f} m (a passage must be at least 2 x (tube radius + margin "
-                f"{s.margin:.2f} m) = {need:.2f} m wide)", clearance=b.clearance, where=b.where, tube_radius=r,
-                margin=s.margin, stage="route")
         waypoints = round_corners(world, route.waypoints, r + s.margin, max_turn=s.max_turn)
         if waypoints.shape != route.waypoints.shape or not np.array_equal(waypoints, route.waypoints):
             logger.info("route: %d corners cut", waypoints.shape[0] - route.waypoints.shape[0])

@@ -185,31 +185,59 @@ def build_quad_maneuver(
     deltas, origins = deltas[keep], verts[:-1][keep]
     if deltas.shape[0] == 0:
         raise ValidationError("waypoints: expected a route with a positive length")
-    weights = [source.weights(d) for d in deltas]
-    alpha = np.stack([w[1] for w in weights])  # (P, n_prim)
+    names, alpha = source.weights_many(deltas)  # (P, n_prim)
     dt = source.dt
-    for stretch in STRETCHES:
-        tab = source.tables(stretch)  # (n_prim, 5, M, 3)
-        m = tab.shape[2]
+    n_pieces = deltas.shape[0]
+
+    def superpose(stretch: float, orders: slice) -> tuple[FloatArray, int, int]:
+        tab = source.by_order(stretch)[orders]  # (orders, n_prim, M * 3)
+        m = tab.shape[2] // 3
         shift = round(overlap * stretch * source.duration / dt)
-        n_total = shift * (deltas.shape[0] - 1) + m
-        out = np.zeros((5, n_total, 3))
-        piece = np.einsum("pi,ikmd->pkmd", alpha, tab)  # (P, 5, M, 3)
-        for k in range(deltas.shape[0]):
-            a = k * shift
-            out[:, a : a + m] += piece[k]
-            out[0, a + m :] += piece[k, 0, -1]  # settled: its displacement stays
-        speed = float(np.max(np.linalg.norm(out[1], axis=1)))
-        accel = float(np.max(np.linalg.norm(out[2], axis=1)))
+        out = np.zeros((tab.shape[0], shift * (n_pieces - 1) + m, 3))
+        piece = np.matmul(alpha, tab).reshape(tab.shape[0], n_pieces, m, 3)  # (orders, P, M, 3)
+        # overlap-add in blocks of ``shift`` samples: block j of every piece at once (ceil(M / shift) adds)
+        q = -(-m // shift)
+        blocks = np.zeros((tab.shape[0], n_pieces + q - 1, shift, 3))
+        padded = np.zeros((tab.shape[0], n_pieces, q * shift, 3))
+        padded[:, :, :m] = piece
+        padded = padded.reshape(tab.shape[0], n_pieces, q, shift, 3)
+        for j in range(q):
+            blocks[:, j : j + n_pieces] += padded[:, :, j]
+        out[:] = blocks.reshape(tab.shape[0], -1, 3)[:, : out.shape[1]]
+        if orders.start == 0:  # settled: a piece's displacement stays after it ends
+            steps = np.zeros((out.shape[1] + 1, 3))
+            np.add.at(steps, np.arange(n_pieces) * shift + m, piece[0, :, -1])
+            out[0] += np.cumsum(steps, axis=0)[: out.shape[1]]
+        return out, shift, m
+
+    # The sum at stretch s is the sum at 1 slowed down s times (up to rounding of the shift): speed ~ 1/s,
+    # acceleration ~ 1/s^2; the ladder is walked from one step below that estimate, each step checked exactly.
+    fast, _, _ = superpose(STRETCHES[0], slice(1, 3))
+    v1 = float(np.max(np.linalg.norm(fast[0], axis=1)))
+    a1 = float(np.max(np.linalg.norm(fast[1], axis=1)))
+    guess = max(1.0, v1 / speed_limit, math.sqrt(a1 / accel_limit))
+    first = max(0, int(np.searchsorted(STRETCHES, guess * (1 - 1e-9))) - 1)
+    speed, accel = v1, a1
+    for stretch in STRETCHES[first:]:
+        if stretch == STRETCHES[0] and (v1 > speed_limit or a1 > accel_limit):
+            continue  # checked already
+        full = stretch >= guess * (1 - 1e-9)  # expected to pass: all orders at once
+        out, shift, m = superpose(stretch, slice(0, 5) if full else slice(1, 3))
+        va = out[1:3] if full else out
+        speed = float(np.max(np.linalg.norm(va[0], axis=1)))
+        accel = float(np.max(np.linalg.norm(va[1], axis=1)))
         if speed <= speed_limit and accel <= accel_limit:
+            if not full:
+                out, shift, m = superpose(stretch, slice(0, 5))
             break
     else:
         raise ValidationError(f"speed_limit, accel_limit: no temporal scaling up to {STRETCHES[-1]:g} keeps "
                               f"{speed_limit:g} m/s and {accel_limit:g} m/s^2 (reached {speed:.3g} m/s, "
                               f"{accel:.3g} m/s^2)")
+    n_total = out.shape[1]
     out[0] += wp[0]
     t = dt * np.arange(n_total, dtype=np.float64)
-    parts = tuple(QuadPiece(names=weights[k][0], alpha=alpha[k], delta=deltas[k], origin=origins[k],
+    parts = tuple(QuadPiece(names=names, alpha=alpha[k], delta=deltas[k], origin=origins[k],
                             t_start=k * shift * dt, t_end=k * shift * dt + (m - 1) * dt) for k in range(len(deltas)))
     return QuadManeuver(t=t, y=out[0], yd=out[1], ydd=out[2], yddd=out[3], ydddd=out[4], yaw=float(start4[3]),
                         parts=parts, stretch=stretch, overlap=overlap)

@@ -93,6 +93,7 @@ class QuadPieceSource:
     _dmps: tuple[DMP, ...] = field(default=(), repr=False)
     _signs: FloatArray | None = field(default=None, repr=False)
     _tables: dict[float, FloatArray] = field(default_factory=dict, repr=False)
+    _by_order: dict[float, FloatArray] = field(default_factory=dict, repr=False)
     syntheses: int = 0
 
     def frame(self) -> tuple[FloatArray, FloatArray, FloatArray]:
@@ -145,6 +146,16 @@ class QuadPieceSource:
             alpha[self._names.index(name)] = a
         return self._names, alpha
 
+    def weights_many(self, deltas: FloatArray) -> tuple[tuple[str, ...], FloatArray]:
+        """``(names, alpha)`` for displacements (P, 3): alpha (P, n_primitives), as :meth:`weights` row by row."""
+        _, lo, hi = self.frame()
+        d = np.asarray(deltas, dtype=np.float64).reshape(-1, 3)
+        if self._signs is None:
+            return self._names, np.stack([self.weights(row)[1] for row in d]) if d.shape[0] else np.zeros(
+                (0, len(self._names)))
+        u = np.clip((d - lo) / (hi - lo), 0.0, 1.0)[:, None, :]  # (P, 1, 3)
+        return self._names, np.prod(np.where(self._signs > 0, u, 1.0 - u), axis=2)
+
     def inside(self, delta: FloatArray) -> bool:
         """Whether the displacement is inside the library's box (reached without extrapolation)."""
         _, lo, hi = self.frame()
@@ -170,4 +181,20 @@ class QuadPieceSource:
                                       f.ydddd[:, :3]]))
             hit = np.stack(rows)
             self._tables[key] = hit
+        return hit
+
+    def by_order(self, stretch: float) -> FloatArray:
+        """:meth:`tables` laid out for a matrix product with the weights, cached.
+
+        Returns
+        -------
+        ndarray, shape (5, n_primitives, N * 3)
+            C-contiguous: ``by_order(s)[o, i]`` is primitive ``i``'s derivative ``o``, flattened.
+        """
+        key = round(float(stretch), 6)
+        hit = self._by_order.get(key)
+        if hit is None:
+            tab = self.tables(stretch)
+            hit = np.ascontiguousarray(tab.transpose(1, 0, 2, 3)).reshape(5, tab.shape[0], -1)
+            self._by_order[key] = hit
         return hit

@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import logging
 import math
+import os
 import time
 from dataclasses import dataclass, field, replace
 from typing import Any
@@ -25,13 +26,14 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from aeroprim._checks import check_array, check_choice, check_int, check_positive, check_range, check_rng
-from aeroprim._errors import NotCertifiedError, ValidationError
-from aeroprim.planning._bottleneck import tightest_passage
-from aeroprim.planning._planner import NoPlanError
-from aeroprim.planning._quad_maneuver import QuadManeuver, build_quad_maneuver
+from aeroprim._errors import ValidationError
+from aeroprim.planning._no_plan import NoPlanError
+from aeroprim.planning._quad_cache import cached_calibration
+from aeroprim.planning._quad_maneuver import STRETCHES, QuadManeuver, build_quad_maneuver
 from aeroprim.planning._quad_pieces import QuadPieceSource
 from aeroprim.planning._quad_tube import QuadUncertainty, TubeCalibration, calibrate_tube
-from aeroprim.planning._route import ROUTE_PLANNERS, Route, densify, global_route
+from aeroprim.planning._route import ROUTE_PLANNERS, Route
+from aeroprim.planning._route_plan import plan_route
 from aeroprim.planning._world import World
 
 __all__ = ["QuadPlanSettings", "QuadrotorPlan", "QuadrotorPlanner"]
@@ -65,6 +67,10 @@ class QuadPlanSettings:
         Extra clearance (m) asked of the route first (room for rounded corners); dropped to 0.05 m (the
         distance grid's tolerance) when none keeps it.
     planner : {"rrtstar", "informed-rrtstar", "rrtconnect"}
+    simplify : {"shortcut", "ompl"}
+        How OMPL's path is shortened (:func:`aeroprim.planning.global_route`): ``"shortcut"`` (default) drops
+        vertices on the free-space grid in well under a millisecond; ``"ompl"``, OMPL's path simplifier, takes
+        20-50 ms in a forest for routes a few per cent shorter.
     iterations : int
         OMPL iterations.
     time_limit : float
@@ -84,6 +90,7 @@ class QuadPlanSettings:
     accel_limit: float = 1.5
     route_slack: float = 0.15
     planner: str = "rrtconnect"
+    simplify: str = "shortcut"
     iterations: int = 1500
     time_limit: float = 5.0
     calibration_flights: int = 4
@@ -101,6 +108,7 @@ class QuadPlanSettings:
         if self.overlap <= 0:
             raise ValidationError("overlap: expected a value in (0, 1]")
         check_choice(self.planner, "planner", ROUTE_PLANNERS)
+        check_choice(self.simplify, "simplify", ("shortcut", "ompl"))
         check_int(self.iterations, "iterations", minimum=1)
         check_int(self.calibration_flights, "calibration_flights", minimum=1)
 
@@ -157,6 +165,7 @@ class QuadrotorPlan:
             "tube_method": f"RotorPy Monte-Carlo: {self.settings.safety:g} x the largest error of "
                            f"{self.settings.calibration_flights} calibration flights",
             "tube_calibration_error_m": self.calibration.max_error,
+            "tube_calibration": self.calibration.origin, "tube_cache_file": self.calibration.cache_file,
             "tightest_at_m": self.where.tolist(), "tightest_time_s": self.when, "duration_s": m.duration,
             "route_length_m": self.route.length, "route_waypoints": self.route.waypoints.tolist(),
             "route_planner": self.route.planner, "pieces": len(m.parts), "overlap": m.overlap,
@@ -168,26 +177,49 @@ class QuadrotorPlan:
         }
 
 
-def _straight(world: World, a: FloatArray, b: FloatArray, inflate: float, resolution: float) -> Route | None:
-    pts = densify(np.stack([a, b]), resolution)
-    clear = np.minimum(world.signed_distance(pts), world.bounds_distance(pts))
-    c = float(np.min(clear))
-    if c < inflate:
-        return None
-    return Route(waypoints=np.stack([a, b]), length=float(np.linalg.norm(b - a)), inflate=inflate, clearance=c,
-                 planner="straight", iterations=0, seconds=0.0)
+def least_clearance(world: World, points: FloatArray, stride: int = 8) -> tuple[FloatArray, int, int]:
+    """The least of ``min(signed distance, envelope distance)`` over ``points`` (N, dims), exactly, with the
+    obstacle distance evaluated on every ``stride``-th point and only where the minimum can be.
+
+    Every point's clearance is at least its nearest evaluated point's less the distance between them (the
+    clearance is 1-Lipschitz), so only the points whose bound is at most the least evaluated clearance are
+    evaluated too; the others cannot be the minimum. The result is the same as evaluating every point
+    (ties: the first index).
+
+    Returns
+    -------
+    clear : ndarray, shape (N,)
+        Exact where evaluated, ``+inf`` elsewhere (never the minimum).
+    k : int
+        The index of the minimum.
+    obstacle : int
+        The nearest obstacle there (-1: the envelope).
+    """
+    n = points.shape[0]
+    env = world.bounds_distance(points)
+    coarse = np.unique(np.concatenate([np.arange(0, n, stride), [n - 1]]))
+    sd = np.full(n, np.inf)
+    idx = np.full(n, -1, dtype=np.intp)
+    sd[coarse], idx[coarse] = world.nearest_obstacle(points[coarse])
+    clear_c = np.minimum(sd[coarse], env[coarse])
+    nearest = coarse[np.clip(np.rint(np.arange(n) / stride).astype(np.intp), 0, coarse.size - 1)]
+    bound = np.minimum(sd[nearest], env[nearest]) - np.linalg.norm(points - points[nearest], axis=1)
+    todo = np.flatnonzero(bound <= float(np.min(clear_c)))
+    todo = todo[~np.isin(todo, coarse)]
+    if todo.size:
+        sd[todo], idx[todo] = world.nearest_obstacle(points[todo])
+    clear = np.full(n, np.inf)
+    done = np.concatenate([coarse, todo])
+    clear[done] = np.minimum(sd[done], env[done])
+    k = int(np.argmin(clear))
+    return clear, k, int(-1 if env[k] < sd[k] else idx[k])
 
 
 def tube_clearance(world: World, maneuver: QuadManeuver, radius: float) -> tuple[float, int, int]:
     """``(clearance, k, obstacle)``: the tube's least clearance (m), at sample ``k``, from obstacle (-1: envelope)."""
-    y = maneuver.y
-    sd, idx = world.nearest_obstacle(y)
-    env = world.bounds_distance(y)
-    clear = np.minimum(sd, env)
+    clear, k, obstacle = least_clearance(world, maneuver.y)
     speed = 2.0 * float(np.max(np.linalg.norm(maneuver.yd, axis=1)))
-    tube = clear - radius - speed * maneuver.dt / 2  # between samples too (1-Lipschitz distance)
-    k = int(np.argmin(tube))
-    return float(tube[k]), k, int(-1 if env[k] < sd[k] else idx[k])
+    return float(clear[k]) - radius - speed * maneuver.dt / 2, k, obstacle  # between samples too (1-Lipschitz)
 
 
 class QuadrotorPlanner:
@@ -199,25 +231,50 @@ class QuadrotorPlanner:
         Open, with ``quadrotor`` primitives from one start whose goals surround it
         (:func:`store_planning_pieces`).
     settings : QuadPlanSettings, optional
+    cache : bool or path
+        Keep the tube's calibration on disk too (:func:`cached_calibration`): ``True`` in the default folder
+        (``$AEROPRIM_CACHE`` or ``~/.cache/aeroprim``), a path in that folder; ``False`` (default): in memory
+        only, measured once per planner.
+    recalibrate : bool
+        Fly the calibration once even if the disk cache has it (the file is replaced).
     """
 
-    def __init__(self, library: Any, settings: QuadPlanSettings | None = None) -> None:
+    def __init__(self, library: Any, settings: QuadPlanSettings | None = None, *,
+                 cache: bool | str | os.PathLike[str] = False, recalibrate: bool = False) -> None:
         self.settings = settings if settings is not None else QuadPlanSettings()
         if not isinstance(self.settings, QuadPlanSettings):
             raise ValidationError(f"settings: expected QuadPlanSettings, got {type(self.settings).__name__}")
         self.source = QuadPieceSource(library, dt=self.settings.dt)
         self.source.frame()
+        self.cache = cache
+        self._recalibrate = bool(recalibrate)
         self._calibrations: dict[tuple[Any, ...], TubeCalibration] = {}
 
+    def warm(self) -> QuadrotorPlanner:
+        """Make every later plan pay for planning only: the tube's calibration and the pieces' rollouts at every
+        temporal scaling of the ladder (:data:`STRETCHES`). Returns ``self``."""
+        self.calibration()
+        for stretch in STRETCHES:
+            self.source.by_order(stretch)
+        return self
+
     def calibration(self, settings: QuadPlanSettings | None = None) -> TubeCalibration:
-        """The tube's calibration for ``settings`` (measured in RotorPy on first use, then cached)."""
+        """The tube's calibration for ``settings``: in memory after first use; before, from the disk cache when
+        one is kept and holds it, else measured in RotorPy."""
         s = settings or self.settings
         key = (s.uncertainty, s.params, s.overlap, s.speed_limit, s.accel_limit, s.calibration_flights, s.safety)
         hit = self._calibrations.get(key)
         if hit is None:
-            hit = calibrate_tube(self.source, s.uncertainty, flights=s.calibration_flights, safety=s.safety,
-                                 overlap=s.overlap, speed_limit=s.speed_limit, accel_limit=s.accel_limit,
-                                 params=s.params, rng=0)
+            if self.cache is False:
+                hit = calibrate_tube(self.source, s.uncertainty, flights=s.calibration_flights, safety=s.safety,
+                                     overlap=s.overlap, speed_limit=s.speed_limit, accel_limit=s.accel_limit,
+                                     params=s.params, rng=0)
+            else:
+                hit = cached_calibration(self.source, s.uncertainty, flights=s.calibration_flights,
+                                         safety=s.safety, overlap=s.overlap, speed_limit=s.speed_limit,
+                                         accel_limit=s.accel_limit, params=s.params, seed=0,
+                                         folder=None if self.cache is True else self.cache,
+                                         recalibrate=self._recalibrate)
             self._calibrations[key] = hit
         return hit
 
@@ -258,27 +315,10 @@ class QuadrotorPlanner:
         r = cal.radius
         seconds["calibration"] = time.perf_counter() - t0
         t0 = time.perf_counter()
-        route = None
         slacks = (s.route_slack, _GRID_SLACK) if s.route_slack > _GRID_SLACK else (_GRID_SLACK,)
-        for slack in slacks:
-            route = _straight(world, p0, p1, r + s.margin + slack, 0.02)
-            if route is not None:
-                break
-            try:
-                route = global_route(world, p0, p1, inflate=r + s.margin + slack, planner=s.planner,
-                                     iterations=s.iterations, time_limit=s.time_limit, rng=gen)
-                break
-            except NotCertifiedError as exc:
-                logger.info("route with slack %.3g m: %s", slack, exc)
+        route = plan_route(world, p0, p1, radius=r, margin=s.margin, slacks=slacks, planner=s.planner,
+                           iterations=s.iterations, time_limit=s.time_limit, rng=gen, simplify=s.simplify)
         seconds["route"] = time.perf_counter() - t0
-        if route is None:
-            b = tightest_passage(world, p0, p1)
-            need = 2.0 * (r + s.margin)
-            where = ", ".join(f"{v:.1f}" for v in b.where)
-            raise NoPlanError(
-                f"no certified plan: tightest passage {2 * b.clearance:.2f} m at ({where}), tube radius {r:.2f} m "
-                f"(a passage must be at least 2 x (tube radius + margin {s.margin:.2f} m) = {need:.2f} m wide)",
-                clearance=b.clearance, where=b.where, tube_radius=r, margin=s.margin, stage="route")
         t0 = time.perf_counter()
         overlaps = (s.overlap, 1.0) if s.overlap < 1.0 else (1.0,)
         best: tuple[float, int, int, QuadManeuver] | None = None

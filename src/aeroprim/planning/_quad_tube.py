@@ -26,7 +26,7 @@ from aeroprim.planning._quad_pieces import QuadPieceSource
 from aeroprim.planning._world import World
 
 __all__ = ["CALIBRATION_ROUTE", "QuadFlights", "QuadUncertainty", "TubeCalibration", "calibrate_tube",
-           "fly_plan", "judge_flights", "start_offsets"]
+           "calibration_maneuver", "fly_plan", "judge_flights", "start_offsets", "tube_radius"]
 
 logger = logging.getLogger(__name__)
 FloatArray = NDArray[np.float64]
@@ -173,6 +173,10 @@ class TubeCalibration:
     uncertainty : QuadUncertainty
     rigorous : bool
         Always False (a Monte-Carlo measurement).
+    origin : {"measured", "cache"}
+        Flown just now, or read from the on-disk cache (:mod:`aeroprim.planning._quad_cache`).
+    cache_file : str or None
+        The cache file it was read from or written to.
     """
 
     radius: float
@@ -182,6 +186,22 @@ class TubeCalibration:
     maneuver: QuadManeuver
     uncertainty: QuadUncertainty
     rigorous: bool = False
+    origin: str = "measured"
+    cache_file: str | None = None
+
+
+def calibration_maneuver(source: QuadPieceSource, *, overlap: float = 0.6, speed_limit: float = 1.0,
+                         accel_limit: float = 1.5) -> QuadManeuver:
+    """The maneuver the calibration flies: the planner's construction along :data:`CALIBRATION_ROUTE`."""
+    start, _, _ = source.frame()
+    return build_quad_maneuver(source, start[:3] + CALIBRATION_ROUTE, overlap=overlap, speed_limit=speed_limit,
+                               accel_limit=accel_limit)
+
+
+def tube_radius(max_error: float, safety: float, uncertainty: QuadUncertainty) -> float:
+    """``max(safety * max_error, sqrt(3) * position half-width)`` (m): the initial box's corner is a floor."""
+    floor = float(np.sqrt(3.0)) * uncertainty.position  # the initial box's corner, whatever the flights did
+    return max(check_positive(safety, "safety") * float(max_error), floor)
 
 
 def calibrate_tube(source: QuadPieceSource, uncertainty: QuadUncertainty, *, flights: int = 4,
@@ -207,13 +227,10 @@ def calibrate_tube(source: QuadPieceSource, uncertainty: QuadUncertainty, *, fli
     TubeCalibration
     """
     safety = check_positive(safety, "safety")
-    start, _, _ = source.frame()
-    maneuver = build_quad_maneuver(source, start[:3] + CALIBRATION_ROUTE, overlap=overlap,
-                                   speed_limit=speed_limit, accel_limit=accel_limit)
+    maneuver = calibration_maneuver(source, overlap=overlap, speed_limit=speed_limit, accel_limit=accel_limit)
     flown = fly_plan(maneuver, uncertainty, flights, params=params, rng=rng)
     worst = float(np.max(flown.error))
-    floor = float(np.sqrt(3.0)) * uncertainty.position  # the initial box's corner, whatever the flights did
-    radius = max(safety * worst, floor)
+    radius = tube_radius(worst, safety, uncertainty)
     logger.info("quadrotor tube: %d RotorPy flights of %.1f s in %.1f s, max error %.3g m, radius %.3g m",
                 flights, maneuver.duration, flown.seconds, worst, radius)
     return TubeCalibration(radius=radius, max_error=worst, safety=safety, flights=flown, maneuver=maneuver,

@@ -37,6 +37,8 @@ _GRID_CELLS = 200
 _MAX_NODES = 2_000_000
 _GRIDS: weakref.WeakKeyDictionary[World, tuple[float, FloatArray]] = weakref.WeakKeyDictionary()
 _FREE: weakref.WeakKeyDictionary[World, dict[float, tuple[float, NDArray[np.bool_]]]] = weakref.WeakKeyDictionary()
+_BYTES: weakref.WeakKeyDictionary[World, dict[float, tuple[float, tuple[int, ...], bytes]]] = (
+    weakref.WeakKeyDictionary())
 
 
 def grid_axes(world: World) -> tuple[float, list[FloatArray]]:
@@ -48,13 +50,60 @@ def grid_axes(world: World) -> tuple[float, list[FloatArray]]:
     return h, [world.low[i] + h * np.arange(int(np.floor(ext[i] / h)) + 1) for i in range(world.dims)]
 
 
+def _at_least(r: float) -> float:
+    """The least double ``t`` with ``sqrt(t) >= r`` (``sqrt`` is correctly rounded and monotone, so
+    ``sqrt(x) >= r`` exactly when ``x >= t``)."""
+    t = r * r
+    while np.sqrt(t) < r:
+        t = float(np.nextafter(t, np.inf))
+    while t > 0 and np.sqrt(np.nextafter(t, -np.inf)) >= r:
+        t = float(np.nextafter(t, -np.inf))
+    return t
+
+
+def _blocked(ob: Box | Cylinder, axes: list[FloatArray], r: float) -> NDArray[np.bool_]:
+    """Whether each node of the grid ``axes`` (one 1-D array per axis) is less than ``r`` from ``ob``.
+
+    The same floating-point operations as :meth:`World.signed_distance`, broadcast from per-axis arrays: for
+    ``r > 0`` a node is blocked exactly when the Euclidean part of the distance is below ``r`` (inside, the
+    distance is at most 0), for ``r = 0`` when it is strictly inside on every axis.
+    """
+    dims = len(axes)
+
+    def along(i: int, v: FloatArray) -> FloatArray:  # a 1-D array along axis i of the grid
+        return v.reshape([-1 if k == i else 1 for k in range(dims)])
+
+    if isinstance(ob, Box):
+        c, hw = 0.5 * (ob.low + ob.high), 0.5 * (ob.high - ob.low)
+        parts = [along(i, np.abs(ax - c[i]) - hw[i]) for i, ax in enumerate(axes)]
+    else:
+        dr = np.hypot(axes[0][:, None] - ob.center[0], axes[1][None, :] - ob.center[1]) - ob.radius
+        parts = [dr if dims == 2 else dr[:, :, None]]
+        if dims == 3:
+            assert ob.z_low is not None and ob.z_high is not None
+            parts.append(along(2, np.abs(axes[2] - 0.5 * (ob.z_low + ob.z_high)) - 0.5 * (ob.z_high - ob.z_low)))
+    if r <= 0.0:
+        inside = parts[0] < 0.0
+        for part in parts[1:]:
+            inside = inside & (part < 0.0)
+        return np.asarray(inside)
+    if isinstance(ob, Cylinder):
+        if dims == 2:
+            return np.asarray(parts[0] < r)
+        return np.asarray(np.hypot(np.maximum(parts[0], 0.0), np.maximum(parts[1], 0.0)) < r)
+    outside = np.square(np.maximum(parts[0], 0.0))
+    for part in parts[1:]:
+        outside = outside + np.square(np.maximum(part, 0.0))
+    return np.asarray(outside < _at_least(r))
+
+
 def free_grid(world: World, inflate: float) -> tuple[float, NDArray[np.bool_]]:
     """``(h, free)``: whether each node of the grid (:func:`grid_axes`) is at least ``inflate`` from every
     obstacle, cached.
 
     Each obstacle marks only the nodes of its bounding box widened by ``inflate``, with its exact distance
-    there, so the cost goes with the obstacles' volume, not the world's (the full distance grid,
-    :func:`distance_grid`, is only needed to explain a refusal).
+    there computed from per-axis arrays (:func:`_blocked`), so the cost goes with the obstacles' volume, not the
+    world's (the full distance grid, :func:`distance_grid`, is only needed to explain a refusal).
     """
     per_world = _FREE.setdefault(world, {})
     key = round(float(inflate), 9)
@@ -78,13 +127,23 @@ def free_grid(world: World, inflate: float) -> tuple[float, NDArray[np.bool_]]:
             idx.append(slice(a, b))
         if any(sl.start >= sl.stop for sl in idx):
             continue
-        sub = np.stack(np.meshgrid(*[ax[sl] for ax, sl in zip(axes, idx, strict=True)], indexing="ij"), axis=-1)
-        one = World(world.low, world.high, (ob,) if isinstance(ob, Box) else (), (ob,) if isinstance(ob, Cylinder)
-                    else ())
-        free[tuple(idx)] &= one.signed_distance(sub) >= r
+        free[tuple(idx)] &= ~_blocked(ob, [ax[sl] for ax, sl in zip(axes, idx, strict=True)], r)
     out = (h, free)
     per_world[key] = out
     return out
+
+
+def free_bytes(world: World, inflate: float) -> tuple[float, tuple[int, ...], bytes]:
+    """``(h, shape, cells)``: :func:`free_grid` as bytes in C order (1 free, 0 blocked), cached: what OMPL's
+    validity checker indexes (a bytes look-up is as fast as a list's and costs no 10^6-element list)."""
+    per_world = _BYTES.setdefault(world, {})
+    key = round(float(inflate), 9)
+    hit = per_world.get(key)
+    if hit is None:
+        h, free = free_grid(world, inflate)
+        hit = (h, free.shape, free.tobytes())
+        per_world[key] = hit
+    return hit
 
 
 def distance_grid(world: World) -> tuple[float, FloatArray]:
@@ -138,6 +197,45 @@ def densify(waypoints: FloatArray, spacing: float) -> FloatArray:
     return np.concatenate(out)
 
 
+def shortcut(points: FloatArray, free: NDArray[np.bool_], low: FloatArray, h: float, resolution: float) -> FloatArray:
+    """Drop the polyline's vertices greedily: from each kept vertex, straight to the farthest later one whose
+    segment is free on the grid (``free``, spacing ``h`` from ``low``; points at most ``resolution`` apart,
+    each on a free nearest node: the test OMPL's motion checker makes), vectorized over the candidates.
+
+    Parameters
+    ----------
+    points : ndarray, shape (K, dims)
+    free : ndarray of bool, shape of the grid
+    low : ndarray, shape (dims,)
+    h, resolution : float
+
+    Returns
+    -------
+    ndarray, shape (K', dims)
+        A subsequence of ``points`` with the same ends (an edge of ``points`` is kept when nothing skips it).
+    """
+    flat = free.ravel()
+    strides = np.array([int(np.prod(free.shape[i + 1 :])) for i in range(free.ndim)], dtype=np.intp)
+    top = np.array(free.shape, dtype=np.intp) - 1
+    keep = [0]
+    i, k = 0, points.shape[0]
+    while i < k - 1:
+        ends = points[i + 1 :]
+        d = ends - points[i]
+        m = np.maximum(1, np.ceil(np.linalg.norm(d, axis=1) / resolution).astype(np.intp))  # steps per segment
+        seg = np.repeat(np.arange(ends.shape[0]), m)
+        first = np.concatenate([[0], np.cumsum(m)[:-1]])
+        frac = (np.arange(seg.size) - first[seg] + 1) / m[seg]
+        pts = points[i] + d[seg] * frac[:, None]
+        node = np.clip(np.floor((pts - low) / h + 0.5).astype(np.intp), 0, top)
+        ok = np.logical_and.reduceat(flat[node @ strides], first)
+        ok[0] = True  # the route's own edge
+        j = i + 1 + int(np.flatnonzero(ok)[-1])
+        keep.append(j)
+        i = j
+    return np.asarray(points[keep])
+
+
 def global_route(
     world: World,
     start: ArrayLike,
@@ -149,6 +247,7 @@ def global_route(
     time_limit: float = 1.0,
     resolution: float = 0.05,
     rng: np.random.Generator | int | None = 0,
+    simplify: str = "ompl",
 ) -> Route:
     """Plan a route from ``start`` to ``goal`` keeping ``inflate`` from every obstacle (OMPL).
 
@@ -169,6 +268,10 @@ def global_route(
         Motion-checking step (m).
     rng : Generator, int or None
         Seeds OMPL's generator.
+    simplify : {"ompl", "shortcut"}
+        ``"ompl"``: OMPL's ``PathSimplifier`` (shortcuts, smoothing; tens of ms in 3-D, each state checked
+        through the Python callback); ``"shortcut"``: :func:`shortcut` on the grid (well under a millisecond;
+        the route keeps the path's vertices only).
 
     Returns
     -------
@@ -187,6 +290,7 @@ def global_route(
     p1 = check_array(goal, "goal", shape=(world.dims,))
     r = check_positive(inflate, "inflate", allow_zero=True)
     planner = check_choice(planner, "planner", ROUTE_PLANNERS)
+    check_choice(simplify, "simplify", ("ompl", "shortcut"))
     n_iter = check_int(iterations, "iterations", minimum=1)
     limit = check_positive(time_limit, "time_limit")
     res = check_positive(resolution, "resolution")
@@ -210,22 +314,20 @@ def global_route(
     space.setBounds(bounds)
     ss = og.SimpleSetup(space)
     dims = world.dims
-    h, free_nodes = free_grid(world, r)
-    free = free_nodes.ravel().tolist()
-    shape = free_nodes.shape
+    h, shape, free = free_bytes(world, r)
     x0, inv = world.low.tolist(), 1.0 / h
     if dims == 2:
         ny = shape[1]
 
         def valid(state: object) -> bool:
-            return free[int((state[0] - x0[0]) * inv + 0.5) * ny + int((state[1] - x0[1]) * inv + 0.5)]  # type: ignore[index]
+            return free[int((state[0] - x0[0]) * inv + 0.5) * ny + int((state[1] - x0[1]) * inv + 0.5)] == 1  # type: ignore[index]
     else:
         ny, nz = shape[1], shape[2]
 
         def valid(state: object) -> bool:
             i = int((state[0] - x0[0]) * inv + 0.5)  # type: ignore[index]
             j = int((state[1] - x0[1]) * inv + 0.5)  # type: ignore[index]
-            return free[(i * ny + j) * nz + int((state[2] - x0[2]) * inv + 0.5)]  # type: ignore[index]
+            return free[(i * ny + j) * nz + int((state[2] - x0[2]) * inv + 0.5)] == 1  # type: ignore[index]
 
     ss.setStateValidityChecker(valid)
     si = ss.getSpaceInformation()
@@ -248,9 +350,12 @@ def global_route(
     if not ss.haveExactSolutionPath():
         raise NotCertifiedError(f"route: OMPL {planner} found no route keeping {r:.3g} m from the obstacles in "
                                 f"{min(count[0], n_iter)} iterations")
-    ss.simplifySolution()
+    if simplify == "ompl":
+        ss.simplifySolution()
     path = ss.getSolutionPath()
     pts = np.array([[s[i] for i in range(dims)] for s in path.getStates()], dtype=np.float64)
+    if simplify != "ompl":
+        pts = shortcut(pts, free_grid(world, r)[1], world.low, h, res)
     seconds = time.perf_counter() - t0
     clearance = float(np.min(world.signed_distance(densify(pts, res / 4))))
     if clearance < r - h * np.sqrt(dims) / 2 - res / 2 - 1e-9:

@@ -1,0 +1,127 @@
+"""The quadrotor planner's fast paths give what the plain computations give: the least clearance evaluated only
+where the minimum can be equals the clearance of every sample; the maneuver built from a stretch estimate and
+a blocked overlap-add equals the ladder walked from the start with piece-by-piece sums; a plan with a fake
+(given) calibration flies nothing and is deterministic."""
+
+from __future__ import annotations
+
+import itertools
+import math
+from collections.abc import Iterator
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from aeroprim.library import Library, open_library
+from aeroprim.planning import (
+    Box,
+    Cylinder,
+    QuadPieceSource,
+    QuadPlanSettings,
+    QuadrotorPlanner,
+    QuadUncertainty,
+    TubeCalibration,
+    World,
+    build_quad_maneuver,
+    rotorpy_forest,
+    store_planning_pieces,
+)
+from aeroprim.planning._quad_maneuver import STRETCHES
+from aeroprim.planning._quad_planner import least_clearance
+
+
+@pytest.fixture(scope="module")
+def library(tmp_path_factory: pytest.TempPathFactory) -> Iterator[Library]:
+    path = tmp_path_factory.mktemp("quadlib") / "lib.sqlite"
+    with open_library(path) as lib:
+        store_planning_pieces(lib)
+    with open_library(path, readonly=True) as lib:
+        yield lib
+
+
+@settings(max_examples=40, deadline=None)
+@given(seed=st.integers(0, 10_000), n=st.integers(1, 400), step=st.sampled_from([0.005, 0.03, 0.3]),
+       stride=st.integers(1, 12))
+def test_least_clearance_equals_every_sample(seed: int, n: int, step: float, stride: int) -> None:
+    rng = np.random.default_rng(seed)
+    boxes = tuple(Box(lo, lo + rng.uniform(0.2, 1.0, 3)) for lo in rng.uniform(0, 4, (4, 3)))
+    cyls = tuple(Cylinder(c, 0.3, z_low=0.0, z_high=2.0) for c in rng.uniform(0, 5, (3, 2)))
+    world = World([0, 0, 0], [5, 5, 3], boxes, cyls)
+    pts = np.clip(rng.uniform(0, 5, 3) + np.cumsum(rng.normal(0, step, (n, 3)), axis=0), 0.01, 2.99)
+    clear, k, obstacle = least_clearance(world, pts, stride=stride)
+    sd, idx = world.nearest_obstacle(pts)
+    env = world.bounds_distance(pts)
+    full = np.minimum(sd, env)
+    assert k == int(np.argmin(full)) and clear[k] == full[k]
+    assert obstacle == (-1 if env[k] < sd[k] else idx[k])
+    done = np.isfinite(clear)
+    np.testing.assert_array_equal(clear[done], full[done])
+
+
+def _ladder(src: QuadPieceSource, wp: np.ndarray, overlap: float, vmax: float, amax: float) -> tuple[float, np.ndarray]:
+    """The maneuver as first written: every stretch from 1 up, the pieces summed one by one."""
+    _, lo, hi = src.frame()
+    pts = [wp[:1]]
+    for a, b in itertools.pairwise(wp):
+        d = b - a
+        n = max(1, math.ceil(float(np.max(np.where(d >= 0, d / hi, d / lo))) - 1e-9))
+        pts.append(a + d * (np.arange(1, n + 1) / n)[:, None])
+    deltas = np.diff(np.concatenate(pts), axis=0)
+    alpha = np.stack([src.weights(d)[1] for d in deltas])
+    for stretch in STRETCHES:
+        tab = src.tables(stretch)
+        m = tab.shape[2]
+        shift = round(overlap * stretch * src.duration / src.dt)
+        out = np.zeros((5, shift * (len(deltas) - 1) + m, 3))
+        piece = np.einsum("pi,ikmd->pkmd", alpha, tab)
+        for k in range(len(deltas)):
+            out[:, k * shift : k * shift + m] += piece[k]
+            out[0, k * shift + m :] += piece[k, 0, -1]
+        if (np.max(np.linalg.norm(out[1], axis=1)) <= vmax and np.max(np.linalg.norm(out[2], axis=1)) <= amax):
+            return stretch, out
+    raise AssertionError("no stretch")
+
+
+@settings(max_examples=30, deadline=None)
+@given(seed=st.integers(0, 10_000), k=st.integers(2, 6), overlap=st.sampled_from([0.3, 0.6, 1.0]),
+       vmax=st.sampled_from([0.5, 1.0, 2.0]), amax=st.sampled_from([0.5, 1.5, 3.0]))
+def test_maneuver_equals_the_plain_ladder(library: Library, seed: int, k: int, overlap: float, vmax: float,
+                                          amax: float) -> None:
+    src = QuadPieceSource(library)
+    rng = np.random.default_rng(seed)
+    wp = np.cumsum(rng.uniform(-2, 2, (k, 3)), axis=0)
+    stretch, out = _ladder(src, wp, overlap, vmax, amax)
+    m = build_quad_maneuver(src, wp, overlap=overlap, speed_limit=vmax, accel_limit=amax)
+    assert m.stretch == stretch
+    for got, want in zip((m.y, m.yd, m.ydd, m.yddd, m.ydddd), out, strict=True):
+        np.testing.assert_allclose(got - wp[0] * (got is m.y), want, rtol=0, atol=1e-9 * max(1.0, np.abs(want).max()))
+
+
+def test_planning_with_a_given_calibration_flies_nothing_and_repeats(library: Library,
+                                                                     monkeypatch: pytest.MonkeyPatch) -> None:
+    import aeroprim.sim
+
+    def no_flight(*args: object, **kwargs: object) -> None:
+        raise AssertionError("a RotorPy flight while planning")
+
+    monkeypatch.setattr(aeroprim.sim, "fly", no_flight)
+    s = QuadPlanSettings(uncertainty=QuadUncertainty(wind="none"))
+    planner = QuadrotorPlanner(library, s)
+    cal = TubeCalibration(radius=0.13, max_error=0.104, safety=1.25, flights=None, maneuver=None,
+                          uncertainty=s.uncertainty)
+    planner._calibrations[(s.uncertainty, s.params, s.overlap, s.speed_limit, s.accel_limit,
+                           s.calibration_flights, s.safety)] = cal
+    planner.warm()
+    rng = np.random.default_rng(7)
+    start, goal = np.array([1.0, 1.0, 1.2]), np.array([9.0, 9.0, 1.5])
+    world = rotorpy_forest(3007, 30, keep_clear=[start, goal], clear_radius=1.0)
+    a = planner.plan(world, start, goal, rng=3)
+    b = planner.plan(world, start, goal, rng=3)
+    np.testing.assert_array_equal(a.maneuver.y, b.maneuver.y)
+    assert a.clearance >= s.margin and a.tube_radius == 0.13 and a.route.planner in ("rrtconnect", "straight")
+    sd = np.minimum(world.signed_distance(a.maneuver.y), world.bounds_distance(a.maneuver.y))
+    assert float(np.min(sd)) - 0.13 >= a.clearance - 1e-12  # the certified clearance is what every sample keeps
+    moved = planner.plan(world, start, goal + rng.uniform(-0.3, 0.3, 3), rng=3)  # replanning: same warm planner
+    assert moved.seconds["calibration"] < 0.01
