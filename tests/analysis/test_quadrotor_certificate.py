@@ -7,8 +7,17 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from aeroprim.analysis import DeviationBox, certify_flight, certify_quadrotor, simulate_batch
-from aeroprim.analysis._quadrotor_certificate import _rotorpy_gains, _SE3ClosedLoop, mrp_to_matrix, quaternion_to_mrp
+from aeroprim.analysis import DeviationBox, certify_flight, certify_quadrotor
+from aeroprim.analysis._interval import Interval
+from aeroprim.analysis._quadrotor_certificate import (
+    _nominal,
+    _reference_table,
+    _rotorpy_gains,
+    _SE3ClosedLoop,
+    mrp_to_matrix,
+    quaternion_to_mrp,
+)
+from aeroprim.analysis._quadrotor_enclosure import SE3Gains, enclose_loop
 from aeroprim.sim import PrimitiveTrajectory, minsnap_primitives
 from aeroprim.systems import Quadrotor, quadrotor_params, quaternion_to_matrix
 
@@ -87,32 +96,78 @@ def test_a_slow_maneuver_is_certified_over_its_tube(cert: object) -> None:
     assert c.contracting and c.rate > 0 and c.subject == "closed_loop" and c.region == "tube"
     assert c.verified_rate == pytest.approx(c.sampled_rate, rel=1e-6) and c.condition_number < 1e8
     np.testing.assert_allclose(c.region_high, DeviationBox().half_widths)
-    assert not c.rigorous and "not an interval enclosure" in c.notes  # sampled, said so
+    assert not c.rigorous and "not a bound: the hulls" in c.notes  # what is not sound, said so
+    assert "interval arithmetic" in c.notes
     assert cert.why_not == "" and cert.max_rotor_thrust < cert.rotor_thrust_range[1]  # type: ignore[attr-defined]
     assert 0 < cert.initial_scale < 1  # type: ignore[attr-defined]
+    region = cert.region()  # type: ignore[attr-defined]
+    assert region["tube"]["position_m"] == pytest.approx(DeviationBox().position)
+    assert 0 < region["initial_all_axes"]["position_m"] <= region["initial_one_axis"]["position_m"]
+    assert region["initial_one_axis"]["position_m"] <= region["tube"]["position_m"]
+
+
+def _point_jacobian(gains: SE3Gains, x: np.ndarray, r: dict[str, np.ndarray]) -> np.ndarray:
+    def pt(v: np.ndarray) -> Interval:
+        return Interval.of(np.asarray(v, dtype=float).reshape(1, -1) if np.ndim(v) else np.array([float(v)]))
+
+    c = np.concatenate([x[:3] - r["x"], x[3:6] - r["x_dot"], x[6:]])
+    return enclose_loop(gains, pt(c[:3]), pt(c[3:6]), pt(c[6:9]), pt(c[9:]), pt(r["x_ddot"]), pt(r["x_dot"]),
+                        pt(r["yaw"]), pt(r["yaw_dot"])).jacobian.mid[0]
+
+
+@settings(max_examples=30, deadline=None)
+@given(st.floats(0.0, 1.0, exclude_max=True), st.integers(0, 10_000))
+def test_the_bound_holds_at_sampled_states_of_the_tube(cert: object, slow: object, u: float, seed: int) -> None:
+    """At random times and random states of the tube, the measure in M is below the interval's bound."""
+    c = cert.certificate  # type: ignore[attr-defined]
+    t, nominal = cert.t, cert.x  # type: ignore[attr-defined]
+    k = int(u * (t.size - 1))
+    tk = float(t[k])  # a sample time of the nominal: its state is known there
+    p = quadrotor_params("crazyflie")
+    ref = PrimitiveTrajectory(slow, 0.01).update(tk)  # type: ignore[arg-type]
+    r = {key: np.asarray(ref[key], dtype=float) for key in ("x", "x_dot", "x_ddot", "yaw", "yaw_dot")}
+    d = DeviationBox().half_widths * np.random.default_rng(seed).uniform(-1, 1, 12)
+    jac = _point_jacobian(SE3Gains.of(p, _rotorpy_gains(p)), nominal[k] + d, r)
+    theta = c.transform
+    a = theta @ jac @ np.linalg.inv(theta)
+    mu = float(np.linalg.eigvalsh(0.5 * (a + a.T))[-1])
+    assert mu <= -c.rate + 1e-9
 
 
 def test_flights_from_the_initial_box_contract_at_the_certified_rate(cert: object, slow: object) -> None:
+    """Monte-Carlo: our rigid body under the SE3 law, from the corners of the initial box and random points of the
+    metric ball, contracts at the certified rate and stays in the tube."""
     c = cert.certificate  # type: ignore[attr-defined]
     t, nominal = cert.t, cert.x  # type: ignore[attr-defined]
     half = cert.initial_box  # type: ignore[attr-defined]
     rng = np.random.default_rng(0)
     dist = cert.metric_distance  # type: ignore[attr-defined]
+    corners = half * rng.choice([-1.0, 1.0], size=(16, 12))
+    ball = rng.normal(size=(16, 12))
+    ball = ball / dist(ball)[:, None] * cert.rho * rng.uniform(0.5, 1.0, size=(16, 1))  # type: ignore[attr-defined]
+    d0 = np.concatenate([corners, ball])
     p = quadrotor_params("crazyflie")
-    fine = PrimitiveTrajectory(slow, (t[1] - t[0]) / 4)  # type: ignore[arg-type]  # the certificate's grid
-    field = _SE3ClosedLoop(p, fine, _rotorpy_gains(p))
-    for _ in range(4):
-        d0 = half * rng.choice([-1.0, 1.0], size=12)
-        xs = simulate_batch(field.f, t, nominal[0] + d0, substeps=2)
-        d = dist(xs - nominal)
-        assert np.all(d <= dist(d0) * np.exp(-c.rate * t) * (1 + 1e-6) + 1e-12)
-        assert np.all(d <= cert.rho)  # type: ignore[attr-defined]  # stays in the tube
+    per = 4
+    ref = PrimitiveTrajectory(slow, (t[1] - t[0]) / per / 2)  # type: ignore[arg-type]
+    field = _SE3ClosedLoop(p, ref, _rotorpy_gains(p))
+    xs = _nominal(field, _reference_table(ref), nominal[0] + d0, (t.size - 1) * per, (t[1] - t[0]) / per)[::per]
+    d = dist(xs - nominal[:, None, :])  # (N, 32)
+    assert np.all(d <= dist(d0)[None] * np.exp(-c.rate * t)[:, None] * (1 + 1e-6) + 1e-9)
+    assert np.all(np.abs(xs - nominal[:, None, :]) <= DeviationBox().half_widths)  # stays in the tube
 
 
 def test_a_maneuver_beyond_the_rotors_is_not_certified(slow: object) -> None:
     fast = slow.with_(duration=0.5)  # type: ignore[attr-defined]
     c = certify_flight(fast, "quadrotor")
     assert not c.certificate.contracting and "rotors saturate" in c.why_not
+
+
+def test_an_unstable_loop_is_refused(slow: object) -> None:
+    p = quadrotor_params("crazyflie")
+    gains = {**_rotorpy_gains(p), "kd_pos": [-1.0, -1.0, -1.0]}  # negative velocity damping: unstable
+    c = certify_quadrotor(slow, gains=gains)
+    assert not c.certificate.contracting and c.certificate.rate <= 0
+    assert "not contracting over the tube" in c.why_not
 
 
 def test_certify_flight_refuses_a_metric_it_cannot_use(slow: object) -> None:

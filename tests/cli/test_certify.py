@@ -114,3 +114,11 @@ def test_quadrotor_closed_loop_of_a_library_primitive(tmp_path: Path) -> None:
     assert out["target"] == "library:hop flown on quadrotor" and out["subject"] == "closed_loop"
     assert out["region"] == "tube" and out["contracting"] and out["rate"] > 0 and out["why_not"] == ""
     assert "SE3Control" in out["system"] and "initial deviations within" in out["notes"]
+    region = out["covered_region"]  # SI: m, m/s, rad, rad/s
+    assert 0 < region["initial_all_axes"]["position_m"] <= region["tube"]["position_m"]
+    assert region["tube"]["attitude_rad"] == pytest.approx(0.006, rel=1e-6)
+    human = runner.invoke(app, ["certify", "hop", "--library", str(lib_path), "--system", "quadrotor"],
+                          env={"COLUMNS": "80"})
+    assert human.exit_code == 0, human.output
+    assert "tube" in human.output and "covers all axes" in human.output and "deg" in human.output
+    assert max(len(line) for line in human.output.splitlines()) <= 80

@@ -82,9 +82,9 @@ def certify_flight(
     system: str | Any,
     controller: str | Any = None,
     *,
-    dt: float = 0.05,
+    dt: float | None = None,
     metric: MetricChoice = "auto",
-    kappa: float = 1e3,
+    kappa: float | None = None,
     required_rate: float = 0.0,
     require: bool = False,
 ) -> ClosedLoopCertificate | QuadrotorCertificate:
@@ -99,10 +99,12 @@ def certify_flight(
     controller : str or Controller, optional
         One of :data:`FLIGHT_CONTROLLERS` for the system (default: the first, default gains), or a
         controller instance of that kind (e.g. with other gains or actuator limits).
-    dt : float
-        Grid of the rollout and of the certificate, s.
+    dt : float, optional
+        Grid of the rollout and of the certificate, s (default 0.05; the quadrotor's: 0.02, see
+        :func:`~aeroprim.analysis.certify_quadrotor`).
     metric, kappa, required_rate, require
-        See :func:`~aeroprim.analysis.certify_closed_loop`.
+        See :func:`~aeroprim.analysis.certify_closed_loop` (``kappa`` default 1e3; the quadrotor's: 100, in
+        box-scaled states).
 
     Returns
     -------
@@ -120,7 +122,8 @@ def certify_flight(
             raise ValidationError(f"metric: the quadrotor's certificate searches its metric (auto or search), "
                                   f"got {metric!r}")
         params = getattr(system, "params", "crazyflie")
-        return certify_quadrotor(dmp, params, dt=dt, kappa=kappa, require=require)
+        return certify_quadrotor(dmp, params, dt=0.02 if dt is None else dt, kappa=100.0 if kappa is None else kappa,
+                                 require=require)
     model = get_system(system) if isinstance(system, str) else system
     name = str(getattr(model, "name", ""))
     check_choice(name, "system", tuple(FLIGHT_CONTROLLERS))
@@ -128,7 +131,8 @@ def certify_flight(
     ctrl_name: Any = choices[0] if controller is None else controller
     if isinstance(ctrl_name, str):
         check_choice(ctrl_name, "controller", choices)
-    h = check_positive(dt, "dt")
+    h = check_positive(0.05 if dt is None else dt, "dt")
+    kappa = 1e3 if kappa is None else kappa
     n = max(3, round(float(dmp.duration) / h) + 1)
     roll = dmp.rollout(t=np.linspace(0.0, float(dmp.duration), n))
     model, ctrl, ref, x0 = _setup(dmp, model, name, ctrl_name, roll)

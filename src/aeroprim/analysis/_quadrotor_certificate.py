@@ -12,19 +12,24 @@ The attitude is in modified Rodrigues parameters (MRP) ``s = q_v / (1 + q_w)``, 
 (12 states: p, v, s, w) whose kinematics ``s' = ((1 - |s|^2) I + 2 [s]x + 2 s s^T) w / 4`` are smooth for
 rotations below 360 deg; the quaternion's norm direction, along which no metric contracts, is gone.
 
-**Region.** The Jacobian of the closed loop is taken (central differences) at the nominal closed-loop
-trajectory and at states displaced from it by the corners and the axis points of the deviation box
-:class:`DeviationBox` (position, velocity, attitude and rate deviations) at every sample time; one constant
-metric ``M`` is searched over all of them (SDP), and the rate is the worst over every displaced copy of the
-trajectory, with the bound between sample times. The region certified is the tube of deviations whose
-``M``-norm is below ``rho`` = the largest ``M``-ellipsoid inside the box (``region_low``/``region_high``
-give the box): an initial state within it stays within it (the loop contracts towards the nominal). Motor lag
-and RotorPy's aerodynamic drag are not in the model; rotors must not saturate (checked at every sample).
+**Region.** The tube is ``x*(t) + D``: the nominal closed loop ``x*`` (RK4 every ``dt / 4``) and the deviation
+box :class:`DeviationBox` ``D`` (position, velocity, attitude MRP and rate half-widths). Over every time interval
+of length ``dt`` the closed loop's Jacobian is enclosed over the whole tube by interval arithmetic on its
+formulas (:mod:`aeroprim.analysis._quadrotor_enclosure`: values, gradients and Hessians as outward-rounded
+intervals), and the measure is bounded soundly from that enclosure (:mod:`aeroprim.analysis._quadrotor_bound`:
+mean-value form, the measure at the corners of the linear part, a remainder); the rotor thrusts the
+controller asks for are enclosed over the tube too (no saturation). One constant metric ``M`` is searched by
+SDP in box-scaled states (``x / r``, where the tube is the unit cube, ``cond <= kappa`` there). With ``rate``
+the negated worst bound over the intervals, deviations with ``sqrt(d^T M d) <= rho`` (``rho``: the largest
+``M``-ball inside ``D``) shrink like ``exp(-rate t)`` and stay in ``D``; :meth:`QuadrotorCertificate.region`
+gives that ball's extent and the box of initial deviations inside it, in SI units. Motor lag and RotorPy's
+aerodynamic drag are not in the model.
 
-**Rigour.** As for the other closed loops: the metric and the sampled rate are re-verified from ``M`` alone
-(:func:`~aeroprim.analysis.verify_metric`); the box is sampled (corners and axes), not enclosed by interval
-arithmetic, and the bound between sample times rests on an estimated Lipschitz constant, so the certificate is
-not rigorous (``rigorous=False``, said in ``notes``).
+**Rigour.** Given the hulls of the nominal and of the reference over each interval, every step is sound
+(interval arithmetic with outward rounding, the convexity of the measure, a rounding margin; the metric
+re-verified from ``M`` alone by :func:`~aeroprim.analysis.verify_metric`). The hulls are not: they are taken
+from samples every ``dt / 4`` widened by an estimated second-order margin, and the nominal is a numerical
+solution whose error is not bounded. So ``rigorous=False``, and ``notes`` say so.
 """
 
 from __future__ import annotations
@@ -42,15 +47,15 @@ from aeroprim._checks import check_positive
 from aeroprim._errors import ValidationError
 from aeroprim.analysis._certify_jacobians import _issue, finalize
 from aeroprim.analysis._contraction_certificate import ContractionCertificate
-from aeroprim.analysis._integrate import simulate_batch
 from aeroprim.analysis._metric_search import find_metric
-from aeroprim.analysis._rates import measure_along
 
 __all__ = ["QUADROTOR_CL_STATE_NAMES", "DeviationBox", "QuadrotorCertificate", "certify_quadrotor",
            "mrp_to_matrix", "quaternion_to_mrp"]
 
 FloatArray = NDArray[np.float64]
 log = logging.getLogger(__name__)
+_PER_INTERVAL = 4  # fine samples of the nominal and the reference per interval (for their hulls)
+_CORNERS_PER_INTERVAL = 4096
 
 #: States of the certified closed loop: position, velocity (world ENU), attitude MRP, body rates.
 QUADROTOR_CL_STATE_NAMES = ("x", "y", "z", "vx", "vy", "vz", "s1", "s2", "s3", "wx", "wy", "wz")
@@ -82,6 +87,9 @@ def quaternion_to_mrp(q: FloatArray) -> FloatArray:
 class DeviationBox:
     """Half-widths of the deviations from the nominal closed loop that the certificate covers.
 
+    The default is a tube the SE3 loop of the Crazyflie is certified over along a 3 s minimum-snap maneuver
+    (the bound's remainder grows like the square of the tube's size).
+
     Attributes
     ----------
     position : float
@@ -94,10 +102,10 @@ class DeviationBox:
         rad/s, per body axis.
     """
 
-    position: float = 0.02
-    velocity: float = 0.05
-    attitude: float = 0.02
-    rate: float = 0.1
+    position: float = 0.005
+    velocity: float = 0.015
+    attitude: float = 0.006
+    rate: float = 0.3
 
     def __post_init__(self) -> None:
         for name in ("position", "velocity", "attitude", "rate"):
@@ -240,6 +248,23 @@ class QuadrotorCertificate:
         """Half-widths of the initial deviations covered, per state (p m, v m/s, MRP, w rad/s), shape (12,)."""
         return np.asarray(self.initial_scale * self.box.half_widths)
 
+    def region(self) -> dict[str, Any]:
+        """What the certificate covers, SI (attitude as the rotation angle of an MRP deviation, ``4 atan |ds|``).
+
+        ``tube``: the box the deviations stay in (the metric ball of radius :attr:`rho` lies inside it);
+        ``initial_all_axes``: a box of initial deviations, all axes at once, inside that ball; ``initial_one_axis``:
+        the largest initial deviation along one state alone (the ball's extent), the worst of the 3 axes of each.
+        """
+        def block(v: FloatArray) -> dict[str, float]:
+            return {"position_m": float(np.min(v[0:3])), "velocity_m_s": float(np.min(v[3:6])),
+                    "attitude_rad": float(4.0 * np.arctan(np.min(v[6:9]))), "rate_rad_s": float(np.min(v[9:12]))}
+
+        half = self.box.half_widths
+        extent = self.rho / np.sqrt(np.diag(self.certificate.metric))
+        return {"tube": block(half), "initial_all_axes": block(self.initial_box),
+                "initial_one_axis": block(np.minimum(extent, half)), "metric_radius": float(self.rho),
+                "t_span_s": list(self.certificate.t_span or (0.0, 0.0))}
+
     @property
     def metric_distance(self) -> Any:
         """``d -> sqrt(d^T M d)`` for deviations d (..., 12)."""
@@ -247,31 +272,29 @@ class QuadrotorCertificate:
         return lambda d: np.sqrt(np.einsum("...i,ij,...j->...", d, m, d))
 
 
-def _search_metric(jacs: FloatArray, kappa: float) -> tuple[FloatArray, FloatArray, str]:
-    """A constant metric over all Jacobians (K, N, 12, 12): (M, Theta, what was done).
+def _search_metric(samples: FloatArray, half: FloatArray, kappa: float) -> tuple[FloatArray, str]:
+    """A constant metric over Jacobian samples (K, 12, 12), searched in box-scaled states: ``Theta``, what was done.
 
-    The attitude loop is ~25x faster than the position loop (entries up to ~1e3): the SDP is posed in the
-    coordinates of the hover Lyapunov metric P (J0^T P + P J0 = -I), where the loop is well scaled, and the
-    metric found there is mapped back, M = T^T M' T with P = T^T T.
+    In the coordinates ``x / r`` (``r`` the tube's half-widths) the tube is the unit cube; ``kappa`` bounds
+    the metric's condition number there, which is what the region costs (the largest ellipsoid in the cube
+    and the largest cube in that ellipsoid differ by ``sqrt(12 cond)`` at most).
     """
-    import scipy.linalg
+    from aeroprim._errors import SolverError
 
-    j0 = jacs[0, 0]
-    pre = scipy.linalg.solve_continuous_lyapunov(j0.T, -np.eye(12))
-    tpre = scipy.linalg.cholesky(0.5 * (pre + pre.T) / np.max(np.abs(pre)), lower=False)
-    scaled = tpre @ jacs.reshape(-1, 12, 12) @ np.linalg.inv(tpre)
-    found = find_metric(scaled, kappa=kappa, tol=1e-2, max_rounds=4)
-    metric = tpre.T @ found.metric @ tpre
-    what = (f"identity rate {found.identity_rate:.6g} in the hover Lyapunov coordinates, kappa {found.kappa:g} "
-            f"there, {found.n_solves} SDPs")
-    return 0.5 * (metric + metric.T), found.transform @ tpre, what
-
-
-def _constant(jacs: FloatArray) -> Any:
-    """A Jacobian function that returns the Jacobians already evaluated at the samples."""
-    def jac(_x: FloatArray, _t: FloatArray) -> FloatArray:
-        return jacs
-    return jac
+    s, s_inv = np.diag(half), np.diag(1.0 / half)
+    scaled = s_inv @ samples @ s
+    found = None
+    for tol in (3e-2, 4.1e-2, 1e-1):  # Clarabel may fail numerically at one lambda: bisect on other points
+        try:
+            found = find_metric(scaled, kappa=kappa, tol=tol, max_constraints=16, max_rounds=2)
+            break
+        except SolverError as exc:
+            log.info("quadrotor certificate: metric search failed at tol %g (%s)", tol, exc)
+    if found is None:
+        return s_inv, "box-scaled identity metric (the SDP failed three times)"
+    what = (f"SDP in box-scaled states: sampled rate {found.rate:.4g} 1/s, cond "
+            f"{found.condition_number:.3g} there, {found.n_solves} SDPs")
+    return found.transform @ s_inv, what
 
 
 def _rotorpy_gains(params: Any) -> dict[str, Any]:
@@ -282,13 +305,83 @@ def _rotorpy_gains(params: Any) -> dict[str, Any]:
             "kp_att": float(c.kp_att), "kd_att": float(c.kd_att)}
 
 
+def _reference_table(ref: Any) -> dict[str, FloatArray]:
+    """The reference's flat outputs on its own grid (the exact rollout ``ref.rollout``), each (N, 3) or (N,)."""
+    ro = ref.rollout
+    p, k = ref.pos_idx, ref.yaw_idx
+    out = {"x": ro.y[:, p], "x_dot": ro.yd[:, p], "x_ddot": ro.ydd[:, p]}
+    if k is None:
+        heading = float(ref.update(0.0)["yaw"])
+        return out | {"yaw": np.full(ro.t.size, heading), "yaw_dot": np.zeros(ro.t.size)}
+    return out | {"yaw": ro.y[:, k], "yaw_dot": ro.yd[:, k]}
+
+
+def _nominal(loop: _SE3ClosedLoop, table: dict[str, FloatArray], x0: FloatArray, steps: int,
+             h: float) -> FloatArray:
+    """RK4 of the closed loop from ``x0`` (..., 12), ``steps`` steps of ``h``, on a reference tabulated every
+    ``h / 2``: (steps + 1, ..., 12)."""
+    def at(j: int) -> dict[str, FloatArray]:
+        return {key: v[j] for key, v in table.items()}
+
+    x = np.asarray(x0, dtype=np.float64)
+    out = np.empty((steps + 1, *x.shape))
+    out[0] = x
+    for i in range(steps):
+        r0, r1, r2 = at(2 * i), at(2 * i + 1), at(2 * i + 2)
+        k1 = loop.field(x, r0)
+        k2 = loop.field(x + 0.5 * h * k1, r1)
+        k3 = loop.field(x + 0.5 * h * k2, r1)
+        k4 = loop.field(x + h * k3, r2)
+        x = x + (h / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
+        out[i + 1] = x
+    return out
+
+
+def _samples(lin: Any, half: FloatArray, extra: FloatArray | None) -> FloatArray:
+    """What the metric is searched on: each interval's centre and axis points of the tube (plus ``extra``)."""
+    from aeroprim.analysis._quadrotor_bound import corner_jacobians
+
+    signs = np.concatenate([np.zeros((1, 12)), np.eye(12), -np.eye(12)])
+    out = corner_jacobians(lin, half, signs).reshape(-1, 12, 12)
+    return out if extra is None else np.concatenate([out, extra])
+
+
+def _undefined(loop: _SE3ClosedLoop, x: FloatArray, t: FloatArray, r: dict[str, FloatArray], per: int,
+               box: DeviationBox, p: Any, gains: dict[str, Any], thrust_range: tuple[float, float], reason: str,
+               require: bool) -> QuadrotorCertificate:
+    """Not certified: the desired thrust may point down (or vanish) in the tube, where SE3Control's attitude is
+    undefined; the rate reported is the identity metric's at the nominal samples (central differences)."""
+    rs = {k: v[::per] for k, v in r.items()}
+    jacs = loop.jac(x, rs)
+    mu = np.linalg.eigvalsh(0.5 * (jacs + np.swapaxes(jacs, -1, -2)))[..., -1]
+    rate = min(float(-np.max(mu)), 0.0)
+    thrusts = loop.rotor_thrusts(x, rs)
+    why = (f"the controller's thrust direction is undefined in the tube ({reason}: F_des may point down or "
+           f"vanish); the nominal asks for {float(thrusts.min()):.4g} to {float(thrusts.max()):.4g} N per rotor, "
+           f"the rotors give {thrust_range[0]:.4g} to {thrust_range[1]:.4g} N")
+    if float(thrusts.min()) < thrust_range[0] or float(thrusts.max()) > thrust_range[1]:
+        why = "rotors saturate: " + why
+    half = box.half_widths
+    cert = _issue((np.eye(12), np.eye(12), "identity", f"no tube bound; rate: identity metric at the nominal; {why}"),
+                  jacobians=jacs, rate=rate, sampled_rate=rate, rigorous=False, region="tube", n_samples=int(t.size),
+                  norm="2", required=0.0, require=False, state_names=QUADROTOR_CL_STATE_NAMES,
+                  system=f"quadrotor ({p.name}) + SE3Control", region_low=-half, region_high=half,
+                  t_span=(0.0, float(t[-1])), subject="closed_loop")
+    finalize(cert, require=require)
+    return QuadrotorCertificate(certificate=cert, t=t, x=x, box=box, rho=0.0, initial_scale=0.0,
+                                max_rotor_thrust=float(thrusts.max()), min_rotor_thrust=float(thrusts.min()),
+                                rotor_thrust_range=thrust_range, gains=gains, why_not=why)
+
+
 def certify_quadrotor(
     dmp: Any,
     params: Any = "crazyflie",
     *,
-    dt: float = 0.05,
+    dt: float = 0.02,
     box: DeviationBox | None = None,
-    kappa: float = 1e3,
+    kappa: float = 100.0,
+    rounds: int = 1,
+    gains: dict[str, Any] | None = None,
     require: bool = False,
 ) -> QuadrotorCertificate:
     """Certify the quadrotor under RotorPy's SE3Control along the primitive ``dmp`` over (x, y, z[, yaw]).
@@ -300,11 +393,15 @@ def certify_quadrotor(
     params : str or QuadrotorParams
         ``"crazyflie"`` or ``"px4-sih"``.
     dt : float
-        Sample times of the certificate, s.
+        Length of the certificate's time intervals, s.
     box : DeviationBox, optional
-        Deviations from the nominal covered (default :class:`DeviationBox`).
+        The tube: deviations from the nominal covered (default :class:`DeviationBox`).
     kappa : float
-        Bound on cond(M) of the metric search.
+        Bound on cond(M) in box-scaled states (the metric search).
+    rounds : int
+        Metric searches: each after the first adds every interval's worst corner to the samples.
+    gains : dict, optional
+        SE3Control's gains (``kp_pos``, ``kd_pos``, ``kp_att``, ``kd_att``); default RotorPy's for ``params``.
     require : bool
         Raise :class:`~aeroprim.NotCertifiedError` when not contracting.
 
@@ -312,6 +409,8 @@ def certify_quadrotor(
     -------
     QuadrotorCertificate
     """
+    from aeroprim.analysis._quadrotor_bound import bound_tube, hull_boxes, linear_parts, reach_corners
+    from aeroprim.analysis._quadrotor_enclosure import SE3Gains
     from aeroprim.sim import PrimitiveTrajectory
     from aeroprim.systems import QuadrotorParams, quadrotor_params
 
@@ -319,36 +418,52 @@ def certify_quadrotor(
     if not isinstance(p, QuadrotorParams):
         raise ValidationError(f"params: expected QuadrotorParams or a name, got {type(params).__name__}")
     h = check_positive(dt, "dt")
-    substeps = 2
-    ref = PrimitiveTrajectory(dmp, h / (2 * substeps))  # RK4's stage times fall on the reference's grid
-    n = round(ref.t_end / h)
-    tt: FloatArray = np.arange(n + 1, dtype=np.float64) * h
-    gains = _rotorpy_gains(p)
+    per = _PER_INTERVAL
+    ref = PrimitiveTrajectory(dmp, h / per / 2)  # RK4's stage times fall on the reference's grid
+    n = max(1, round(ref.t_end / h))
+    fine: FloatArray = np.arange(n * per + 1, dtype=np.float64) * (h / per)
+    gains = _rotorpy_gains(p) if gains is None else dict(gains)
     loop = _SE3ClosedLoop(p, ref, gains)
     first = ref.update(0.0)
     yaw0 = float(first["yaw"])
     x0 = np.concatenate([first["x"], first["x_dot"], [0.0, 0.0, np.tan(yaw0 / 4.0)], [0.0, 0.0, 0.0]])
     t0 = time.perf_counter()
-    xs = simulate_batch(loop.f, tt, x0, substeps=substeps)
+    table = _reference_table(ref)
+    n = max(1, min(n, (table["x"].shape[0] - 1) // (2 * per)))
+    fine = fine[: n * per + 1]
+    xs = _nominal(loop, table, x0, n * per, h / per)
+    r = {k: v[: 2 * n * per + 1 : 2] for k, v in table.items()}
+    errors = np.concatenate([xs[:, :3] - r["x"], xs[:, 3:6] - r["x_dot"], xs[:, 6:]], axis=1)
+    boxes = hull_boxes(errors, r["x_ddot"], r["x_dot"], r["yaw"], r["yaw_dot"], per)
     dbox = DeviationBox() if box is None else box
-    offsets = dbox.offsets()
-    lanes = xs[None, :, :] + offsets[:, None, :]  # (K, N, 12)
-    refs = loop.reference(tt)  # each (N, ...), broadcast over the K lanes
-    jacs = loop.jac(lanes, refs)  # (K, N, 12, 12)
-    log.info("quadrotor certificate: %d Jacobians in %.2f s", jacs.shape[0] * jacs.shape[1],
-             time.perf_counter() - t0)
-    thrusts = loop.rotor_thrusts(lanes, refs)
-    lo, hi = p.k_eta * p.limits.rotor_speed_min ** 2, p.k_eta * p.limits.rotor_speed_max ** 2
-    saturated = float(thrusts.max()) > hi or float(thrusts.min()) < lo
-    if saturated:  # the loop without saturation is not what flies: no metric search, the identity's numbers
-        metric, theta, search = np.eye(12), np.eye(12), "identity metric (no search: the rotors saturate)"
-    else:
-        metric, theta, search = _search_metric(jacs, kappa)
-    log.info("quadrotor certificate: metric after %.2f s", time.perf_counter() - t0)
-    profiles = [measure_along(_constant(j), tt, lane, transform=theta) for j, lane in zip(jacs, lanes, strict=True)]
-    rate = min(pr.rate for pr in profiles)
-    sampled = min(pr.sampled_rate for pr in profiles)
     half = dbox.half_widths
+    lo, hi = p.k_eta * p.limits.rotor_speed_min ** 2, p.k_eta * p.limits.rotor_speed_max ** 2
+    try:
+        lin = linear_parts(SE3Gains.of(p, gains), boxes, half)
+    except ValidationError as exc:  # F_des_z may vanish in the tube: the SE3 law's attitude is undefined there
+        return _undefined(loop, xs[::per], fine[::per], r, per, dbox, p, gains, (lo, hi), str(exc), require)
+    log.info("quadrotor certificate: enclosures over %d intervals in %.2f s", n, time.perf_counter() - t0)
+    t_low, t_high = float(lin.thrust.lo.min()), float(lin.thrust.hi.max())
+    saturated = t_high > hi or t_low < lo
+    theta, search, best, extra = np.eye(12), "identity metric (no search: the rotors saturate)", None, None
+    for _ in range(1 if saturated else max(1, rounds)):
+        if not saturated:
+            theta_r, search_r = _search_metric(_samples(lin, half, extra), half, kappa)
+        else:
+            theta_r, search_r = theta, search
+        bound = bound_tube(lin, half, theta_r)
+        if best is None or bound.bound.max() < best[0].bound.max():
+            best = (bound, theta_r, search_r)
+        worst = reach_corners(lin, bound.worst_corner)
+        extra = worst if extra is None else np.concatenate([extra, worst])
+    assert best is not None
+    bound, theta, search = best
+    log.info("quadrotor certificate: bound after %.2f s", time.perf_counter() - t0)
+    metric = theta.T @ theta
+    metric = 0.5 * (metric + metric.T)
+    worst_j = reach_corners(lin, bound.worst_corner)
+    rate = float(-np.max(bound.bound))
+    sampled = float(-np.max(bound.corner_max))
     m_inv = np.linalg.inv(metric)
     rho = float(np.min(half / np.sqrt(np.diag(m_inv))))
     corners = np.asarray(list(product((1.0, -1.0), repeat=12))) * half  # (4096, 12)
@@ -356,29 +471,33 @@ def certify_quadrotor(
     initial = rho / worst_corner if worst_corner > 0 else 0.0  # the box scaled by this is inside the tube
     why = []
     if rate <= 0:
-        worst = int(np.argmin([pr.rate for pr in profiles]))
-        why.append(f"not contracting in the searched metric (worst rate {rate:.4g} 1/s, at deviation "
-                   f"{np.round(offsets[worst], 4).tolist()})")
+        k = int(np.argmax(bound.bound))
+        why.append(f"not contracting over the tube: bound {float(bound.bound[k]):.4g} 1/s on [{k * h:.3g}, "
+                   f"{(k + 1) * h:.3g}] s (corners {float(bound.corner_max[k]):.4g}, remainder "
+                   f"{float(bound.remainder[k]):.4g})")
     if saturated:
-        why.append(f"rotors saturate: the controller asks for {float(thrusts.min()):.4g} to "
-                   f"{float(thrusts.max()):.4g} N per rotor, the rotors give {lo:.4g} to {hi:.4g} N")
-    b, k = dbox, initial
+        why.append(f"rotors saturate: over the tube the controller may ask for {t_low:.4g} to {t_high:.4g} N per "
+                   f"rotor, the rotors give {lo:.4g} to {hi:.4g} N")
+    b, f = dbox, initial
     notes = (f"tube: deviations d from the nominal with sqrt(d^T M d) <= {rho:.4g}, inside the box "
              f"+-({b.position:g} m, {b.velocity:g} m/s, {b.attitude:g} rad, {b.rate:g} rad/s); it holds the "
-             f"initial deviations within +-({k * b.position:.3g} m, {k * b.velocity:.3g} m/s, "
-             f"{k * b.attitude:.3g} rad, {k * b.rate:.3g} rad/s); SDP metric over {jacs.shape[0]} displaced "
-             f"copies x {tt.size} times ({search}); the box is sampled at its axes and 16 corners (not "
-             "an interval enclosure); bound between samples from an estimated Lipschitz constant; model: rigid "
-             "body without motor lag or drag")
-    cert = _issue((metric, theta, "identity" if saturated else "sdp", notes), jacobians=jacs.reshape(-1, 12, 12),
+             f"initial deviations within +-({f * b.position:.3g} m, {f * b.velocity:.3g} m/s, "
+             f"{f * b.attitude:.3g} rad, {f * b.rate:.3g} rad/s); {search}; sound given the hulls: the "
+             f"Jacobian enclosed by interval arithmetic over {n} intervals x the whole tube (mean-value form, "
+             f"every corner of its linear part, remainder {float(np.max(bound.remainder)):.3g} 1/s, rounding "
+             f"{bound.rounding:.2g} 1/s), rotor thrusts enclosed over the tube; not a bound: the hulls of the "
+             f"nominal (RK4) and of the reference over each interval, from samples every {h / per:g} s with an "
+             "estimated second-order margin; model: rigid body without motor lag or drag")
+    cert = _issue((metric, theta, "identity" if saturated else "sdp", notes), jacobians=worst_j,
                   rate=rate, sampled_rate=sampled, rigorous=False, region="tube",
-                  n_samples=int(jacs.shape[0] * tt.size),
+                  n_samples=int(n * _CORNERS_PER_INTERVAL),
                   norm="2", required=0.0, require=False, state_names=QUADROTOR_CL_STATE_NAMES,
                   system=f"quadrotor ({p.name}) + SE3Control", region_low=-half, region_high=half,
-                  t_span=(float(tt[0]), float(tt[-1])), subject="closed_loop")
+                  t_span=(0.0, float(n * h)), subject="closed_loop")
     if why:
         cert = replace(cert, contracting=False, notes=cert.notes + "; " + "; ".join(why))
     finalize(cert, require=require)
-    return QuadrotorCertificate(certificate=cert, t=tt, x=xs, box=dbox, rho=rho, initial_scale=initial,
-                                max_rotor_thrust=float(thrusts.max()), min_rotor_thrust=float(thrusts.min()),
+    tt = fine[::per]
+    return QuadrotorCertificate(certificate=cert, t=tt, x=xs[::per], box=dbox, rho=rho, initial_scale=initial,
+                                max_rotor_thrust=t_high, min_rotor_thrust=t_low,
                                 rotor_thrust_range=(lo, hi), gains=gains, why_not="; ".join(why))

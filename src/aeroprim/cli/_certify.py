@@ -20,7 +20,7 @@ log = logging.getLogger(__name__)
 SYSTEM_TARGETS = ("dmp", "uav2d")
 
 
-def _uav_certificate(kappa: float, metric: str) -> Any:
+def _uav_certificate(kappa: float | None, metric: str) -> Any:
     import numpy as np
 
     from aeroprim.analysis import certify_closed_loop
@@ -31,10 +31,12 @@ def _uav_certificate(kappa: float, metric: str) -> Any:
     ref = Reference.from_samples(t, np.stack([0.3 * t, 0.5 * np.sin(0.2 * t)], 1), names=("x", "y"))
     ctrl = UnicycleIOLinearization(UnicycleIOLGains(v0=float(np.hypot(0.3, 0.1))))
     x0 = np.array([0.0, 0.0, np.arctan2(0.1, 0.3)])
-    return certify_closed_loop(get_system("uav2d"), ctrl, ref, x0, t, metric=metric, kappa=kappa).certificate
+    return certify_closed_loop(get_system("uav2d"), ctrl, ref, x0, t, metric=metric,
+                               kappa=1e3 if kappa is None else kappa).certificate
 
 
-def _flight_certificate(dmp: Any, system: str, controller: str | None, dt: float, kappa: float, metric: str) -> Any:
+def _flight_certificate(dmp: Any, system: str, controller: str | None, dt: float | None, kappa: float | None,
+                        metric: str) -> Any:
     from aeroprim.analysis import certify_flight
 
     return certify_flight(dmp, system, controller, dt=dt, kappa=kappa, metric=metric)
@@ -42,6 +44,22 @@ def _flight_certificate(dmp: Any, system: str, controller: str | None, dt: float
 
 #: Units of the certificate's rates (contraction rates are in 1/s, as are their margins and bounds).
 _CERT_UNITS = {key: "1/s" for key in ("rate", "margin", "sampled_rate", "interpolation_bound", "verified_rate")}
+
+
+def _region_text(block: dict[str, float]) -> str:
+    """``+-p m, +-v m/s, +-a deg, +-w rad/s`` of a region block (SI inside, degrees at the edge)."""
+    import math
+
+    return (f"+-{block['position_m']:.3g} m, +-{block['velocity_m_s']:.3g} m/s, "
+            f"+-{math.degrees(block['attitude_rad']):.3g} deg, +-{block['rate_rad_s']:.3g} rad/s")
+
+
+def _region_rows(region: dict[str, Any] | None) -> dict[str, Any]:
+    """The quadrotor certificate's region for a person: the tube and the initial deviations it covers."""
+    if region is None:
+        return {}
+    return {"tube": _region_text(region["tube"]), "covers_all_axes": _region_text(region["initial_all_axes"]),
+            "covers_one_axis": _region_text(region["initial_one_axis"])}
 
 
 def _notes_without(notes: str, why_not: str) -> str | None:
@@ -68,7 +86,9 @@ def register(app: typer.Typer) -> None:
             "auto", help="jordan | identity | search | auto (DMPs: auto = jordan; systems: identity, else SDP)."
         ),
         scale: float | None = typer.Option(None, help="Jordan-metric scaling s (DMPs; automatic if omitted)."),
-        kappa: float = typer.Option(1e3, help="Condition-number bound of an SDP metric."),
+        kappa: float | None = typer.Option(
+            None, help="Condition-number bound of an SDP metric (default 1e3; quadrotor: 100, in box-scaled "
+            "states)."),
         alpha_z: float = typer.Option(25.0, "--alpha-z", help="alpha_z of the 'dmp' target."),
         tau: float = typer.Option(1.0, help="tau (s) of the 'dmp' target."),
         system: str | None = typer.Option(
@@ -80,7 +100,9 @@ def register(app: typer.Typer) -> None:
             None, "--controller", help="With --system: uav2d: iol (default) | feedforward; helicopter: fl; "
             "quadrotor: se3."
         ),
-        dt: float = typer.Option(0.05, "--dt", help="With --system: grid of the rollout and certificate, s."),
+        dt: float | None = typer.Option(
+            None, "--dt", help="With --system: grid of the rollout and certificate, s (default 0.05; quadrotor: "
+            "0.02)."),
         as_json: bool = typer.Option(False, "--json", help="Print one JSON object."),
     ) -> None:
         """Certify contraction: rate, metric, method, region and margins, or why there is none."""
@@ -104,13 +126,15 @@ def register(app: typer.Typer) -> None:
             raise ValidationError("--controller: expected --system as well (the controller flies a vehicle)")
         dmp_metric = "jordan" if metric == "auto" else metric
         why_not = ""
+        region: dict[str, Any] | None = None
 
         def certify_primitive(dmp: Any) -> Any:
-            nonlocal why_not
+            nonlocal why_not, region
             if system is None:
                 return certify_dmp(dmp, metric=dmp_metric, scale=scale)
             flown = _flight_certificate(dmp, system, controller, dt, kappa, metric)
             why_not = flown.why_not
+            region = flown.region() if hasattr(flown, "region") else None  # the quadrotor's tube
             return flown.certificate
 
         source: str
@@ -153,11 +177,14 @@ def register(app: typer.Typer) -> None:
         if system is not None:
             source += f" flown on {system}"
         payload = {**cert.to_dict(), "margin": cert.margin, "target": source, "why_not": why_not}
+        if region is not None:
+            payload["covered_region"] = region
         if stored_revision is not None:
             payload["stored_revision"] = stored_revision
         if as_json:
             emit_json(payload)
         else:
             print_mapping(f"contraction certificate: {source}",
-                          {**cert.summary(), "why_not": why_not or None, "notes": _notes_without(cert.notes, why_not),
+                          {**cert.summary(), **_region_rows(region), "why_not": why_not or None,
+                           "notes": _notes_without(cert.notes, why_not),
                            "stored_revision": stored_revision}, units=_CERT_UNITS)

@@ -58,7 +58,8 @@ SCHEMAS: dict[str, dict[str, str]] = {
         "costs": "number[]|array", "noise_first": "number[]|null",
         "noise_last": "number[]|null", "skipped_updates": "integer[]|array", **_FEAS, "initial_feasibility": "object",
     },
-    "certify": {**_CERT, "margin": "number", "target": "string", "why_not": "string", "stored_revision?": "integer"},
+    "certify": {**_CERT, "margin": "number", "target": "string", "why_not": "string", "stored_revision?": "integer",
+                "covered_region?": "object"},
     "combine": {
         "name": "string", "system": "string", "parts": "string[]", "alpha": "number[]", "goal": "number[]",
         "start": "number[]", "duration": "number", **_FEAS,

@@ -1,0 +1,205 @@
+"""A sound bound of the quadrotor closed loop's contraction rate over a tube, per time interval.
+
+For a time interval ``I_k`` and the tube ``x*(t) + D`` (``D`` the deviation box, half-widths ``r``), every
+Jacobian of the loop there is ``J(c + d, ref)`` with the nominal's errors, attitude and rates ``c`` in a thin
+box ``C_k`` (their hull over ``I_k``), the reference in its hull ``R_k`` and ``|d| <= r``. By the mean value
+theorem, with ``H_j = dJ/dx_j`` enclosed over the whole box ``X_k = C_k + D`` (mid ``Hm_j``, radius ``Hr_j``)
+and ``J(C_k, R_k)`` enclosed (mid ``Jm``, radius ``Jr``)::
+
+    J in Jm + sum_j Hm_j d_j + [-E, E],     E = Jr + sum_j Hr_j r_j
+
+and since the measure is convex in the matrix and 1-Lipschitz in the induced norm,
+
+    mu_M(J) <= max over the 2^12 corners d of mu_M(Jm + sum_j Hm_j d_j) + || |Theta| E |Theta^-1| ||_2 + eps_k
+
+(``eps_k = 64 n eps cond(M) max ||A||``, the rounding of the corners' measures). The enclosures are interval
+arithmetic on the loop's formulas (:mod:`aeroprim.analysis._quadrotor_enclosure`), so given ``C_k`` and
+``R_k`` the bound is sound. ``C_k`` and ``R_k`` are hulls of samples every ``h / n_sub`` widened by an
+estimated second-order margin (``|g - linear| <= h^2 max|g''| / 8`` with ``g''`` from second differences,
+times 2): that step is not a bound.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from itertools import product
+
+import numpy as np
+from numpy.typing import NDArray
+
+from aeroprim.analysis._interval import Interval
+from aeroprim.analysis._quadrotor_enclosure import SE3Gains, enclose_hessian, enclose_loop
+
+__all__ = ["IntervalBoxes", "TubeBound", "bound_tube", "corner_jacobians", "hull_boxes", "linear_parts",
+           "reach_corners"]
+
+FloatArray = NDArray[np.float64]
+_SAFETY = 2.0
+_CORNERS = np.asarray(list(product((1.0, -1.0), repeat=12)))  # (4096, 12)
+
+
+@dataclass(frozen=True, eq=False)
+class IntervalBoxes:
+    """Per time interval (K of them): the nominal's and the reference's hulls.
+
+    Attributes
+    ----------
+    centre : Interval
+        (K, 12): position and velocity errors of the nominal (m, m/s), its MRP and body rates.
+    mid : ndarray, shape (K, 12)
+        The same at the middle of each interval.
+    a_ref, v_ref : Interval
+        (K, 3): the reference's acceleration and velocity.
+    yaw, yaw_dot : Interval
+        (K,): the reference's yaw and yaw rate.
+    """
+
+    centre: Interval
+    mid: FloatArray
+    a_ref: Interval
+    v_ref: Interval
+    yaw: Interval
+    yaw_dot: Interval
+
+    def widened(self, half: FloatArray) -> Interval:
+        """The boxes ``C_k + D``, (K, 12)."""
+        return Interval(self.centre.lo - half, self.centre.hi + half)
+
+    def reach(self, half: FloatArray) -> FloatArray:
+        """Half-widths about :attr:`mid` that cover ``C_k + D``, (K, 12)."""
+        return np.asarray(np.maximum(self.centre.hi - self.mid, self.mid - self.centre.lo) + half)
+
+
+def _hull(g: FloatArray, per: int) -> Interval:
+    """Hull over each coarse interval of a signal sampled ``per`` times per interval: (K*per+1, ...) -> (K, ...).
+
+    Widened by ``safety * max|second difference| / 8`` around each fine sample (an estimate of
+    ``h^2 max|g''| / 8``, what a C^2 signal can leave its chord by).
+    """
+    n = (g.shape[0] - 1) // per
+    d2 = np.zeros_like(g)
+    if g.shape[0] >= 3:
+        d2[1:-1] = np.abs(g[2:] - 2.0 * g[1:-1] + g[:-2])
+        d2[0], d2[-1] = d2[1], d2[-2]
+    local = np.maximum(np.maximum(d2, np.roll(d2, 1, axis=0)), np.roll(d2, -1, axis=0))
+    margin = _SAFETY * local / 8.0
+    lo, hi = g - margin, g + margin
+    idx = np.arange(n)[:, None] * per + np.arange(per + 1)[None, :]  # (K, per+1)
+    return Interval(lo[idx].min(axis=1), hi[idx].max(axis=1))
+
+
+def hull_boxes(errors: FloatArray, a_ref: FloatArray, v_ref: FloatArray, yaw: FloatArray, yaw_dot: FloatArray,
+               per: int) -> IntervalBoxes:
+    """The hulls of fine samples (each (K*per+1, ...)) over the K coarse intervals (``per`` even)."""
+    mid = errors[per // 2::per][: (errors.shape[0] - 1) // per]
+    return IntervalBoxes(centre=_hull(errors, per), mid=mid, a_ref=_hull(a_ref, per), v_ref=_hull(v_ref, per),
+                         yaw=_hull(yaw, per), yaw_dot=_hull(yaw_dot, per))
+
+
+@dataclass(frozen=True, eq=False)
+class TubeBound:
+    """The bound per interval.
+
+    Attributes
+    ----------
+    bound : ndarray, shape (K,)
+        Upper bound of ``mu_M(J)`` over each (interval x tube), 1/s.
+    corner_max : ndarray, shape (K,)
+        The largest measure at the corners of the linear part.
+    remainder : ndarray, shape (K,)
+        ``|| |Theta| E |Theta^-1| ||_2``.
+    rounding : float
+        ``eps_k`` (the same for all intervals), 1/s.
+    worst_corner : ndarray, shape (K, 12)
+        Signs of the corner that attains ``corner_max`` (0 in the directions bounded by the triangle inequality).
+    thrust_low, thrust_high : ndarray, shape (K,)
+        Enclosure of the rotor thrusts asked over each (interval x tube), N.
+    """
+
+    bound: FloatArray
+    corner_max: FloatArray
+    remainder: FloatArray
+    rounding: float
+    worst_corner: FloatArray
+    thrust_low: FloatArray
+    thrust_high: FloatArray
+
+
+@dataclass(frozen=True, eq=False)
+class _Linear:
+    jm: FloatArray  # (K, 12, 12)
+    hm: FloatArray  # (K, 12, 12, 12): [..., i, j, k] = d J_ij / d x_k
+    err: FloatArray  # (K, 12, 12): E
+    reach: FloatArray  # (K, 12): half-widths about the interval's middle covering C_k + D
+    thrust: Interval  # (K, n_rotors)
+
+
+def _linear_parts(gains: SE3Gains, boxes: IntervalBoxes, half: FloatArray) -> _Linear:
+    c = Interval(boxes.mid, boxes.mid)
+    args = (boxes.a_ref, boxes.v_ref, boxes.yaw, boxes.yaw_dot)
+    j0 = enclose_loop(gains, c[:, 0:3], c[:, 3:6], c[:, 6:9], c[:, 9:12], *args).jacobian
+    x = boxes.widened(half)
+    whole = enclose_loop(gains, x[:, 0:3], x[:, 3:6], x[:, 6:9], x[:, 9:12], *args)
+    hess = enclose_hessian(gains, x[:, 0:3], x[:, 3:6], x[:, 6:9], x[:, 9:12], *args)
+    reach = boxes.reach(half)
+    err = j0.rad + np.einsum("...ijk,...k->...ij", hess.rad, reach)
+    return _Linear(jm=j0.mid, hm=hess.mid, err=err, reach=reach, thrust=whole.rotor_thrusts)
+
+
+def corner_jacobians(lin: _Linear, half: FloatArray, signs: FloatArray) -> FloatArray:
+    """``Jm + sum_j Hm_j s_j r_j`` for signs (V, 12): (K, V, 12, 12)."""
+    return np.asarray(lin.jm[:, None] + np.einsum("kabj,vj->kvab", lin.hm, signs * half))
+
+
+def reach_corners(lin: _Linear, signs: FloatArray) -> FloatArray:
+    """``Jm + sum_j Hm_j s_j reach_j`` with one sign vector per interval (K, 12): (K, 12, 12)."""
+    return np.asarray(lin.jm + np.einsum("kabj,kj->kab", lin.hm, signs * lin.reach))
+
+
+def linear_parts(gains: SE3Gains, boxes: IntervalBoxes, half: FloatArray) -> _Linear:
+    """Enclosures of the loop over every interval's tube: the linear part and the remainder ``E``."""
+    return _linear_parts(gains, boxes, half)
+
+
+def bound_tube(lin: _Linear, half: FloatArray, theta: FloatArray, *, enumerate_dims: int = 8) -> TubeBound:
+    """The sound bound of ``mu_M`` over each interval's tube, ``M = Theta^T Theta``.
+
+    The linear part's measure is maximized over the corners of the ``enumerate_dims`` directions whose
+    slopes ``||sym(Theta Hm_j Theta^-1)|| reach_j`` are largest (``2^enumerate_dims`` corners, exact there by
+    convexity); the other directions are bounded by the triangle inequality, ``sum_j ||...|| reach_j``.
+    """
+    inv = np.linalg.inv(theta)
+    n = theta.shape[0]
+    base = theta @ lin.jm @ inv  # (K, n, n)
+    slopes = np.einsum("ab,kbcj,cd->kjad", theta, lin.hm, inv) * lin.reach[:, :, None, None]  # (K, 12, n, n)
+    base = 0.5 * (base + np.swapaxes(base, -1, -2))
+    slopes = 0.5 * (slopes + np.swapaxes(slopes, -1, -2))
+    size = np.linalg.norm(slopes, ord=2, axis=(-2, -1))  # (K, 12)
+    m = int(min(max(enumerate_dims, 0), 12))
+    order = np.argsort(-size, axis=1)
+    picked, rest = order[:, :m], order[:, m:]
+    signs = np.asarray(list(product((1.0, -1.0), repeat=m))) if m else np.zeros((1, 0))
+    k = lin.jm.shape[0]
+    corner_max = np.empty(k)
+    worst = np.zeros((k, 12))
+    chunk = max(1, 65536 // signs.shape[0])
+    for lo in range(0, k, chunk):
+        sl = slice(lo, min(k, lo + chunk))
+        sel = np.take_along_axis(slopes[sl], picked[sl][:, :, None, None], axis=1)  # (c, m, n, n)
+        mats = base[sl][:, None] + np.einsum("vj,cjab->cvab", signs, sel)
+        mu = np.linalg.eigvalsh(mats)[..., -1]  # (c, V)
+        w = np.argmax(mu, axis=1)
+        corner_max[sl] = mu[np.arange(mu.shape[0]), w]
+        rows = np.arange(sl.start, sl.stop)
+        worst[rows[:, None], picked[sl]] = signs[w]
+    triangle = np.take_along_axis(size, rest, axis=1).sum(axis=1)
+    a_norm = float(np.max(np.linalg.norm(lin.jm, axis=(-2, -1))
+                          + np.einsum("kj,kj->k", np.linalg.norm(lin.hm, axis=(1, 2)), lin.reach)))
+    spread = np.abs(theta)[None] @ lin.err @ np.abs(inv)[None]
+    remainder = np.linalg.norm(spread, ord=2, axis=(-2, -1)) + triangle
+    cond = float(np.linalg.cond(theta.T @ theta))
+    rounding = 64.0 * n * float(np.finfo(np.float64).eps) * cond * a_norm
+    bound = corner_max + remainder + rounding
+    return TubeBound(bound=bound, corner_max=corner_max, remainder=remainder, rounding=rounding,
+                     worst_corner=worst, thrust_low=lin.thrust.lo.min(axis=-1),
+                     thrust_high=lin.thrust.hi.max(axis=-1))
