@@ -173,3 +173,35 @@ def test_an_unstable_loop_is_refused(slow: object) -> None:
 def test_certify_flight_refuses_a_metric_it_cannot_use(slow: object) -> None:
     with pytest.raises(Exception, match="metric"):
         certify_flight(slow, "quadrotor", metric="identity")
+
+
+def test_rotorpy_flights_from_the_initial_box_stay_in_the_tube(cert: object, slow: object) -> None:
+    """A few flights in RotorPy's Multirotor (its rotor lag and 200 Hz zero-order hold of SE3Control, which the
+    certified model does not have; its aerodynamics off, which it does not have either) from corners of the
+    initial box stay inside the tube around the certified nominal."""
+    from rotorpy.controllers.quadrotor_control import SE3Control
+    from rotorpy.vehicles.multirotor import Multirotor
+
+    t, nominal = cert.t, cert.x  # type: ignore[attr-defined]
+    half, tube = cert.initial_box, DeviationBox().half_widths  # type: ignore[attr-defined]
+    p = quadrotor_params("crazyflie")
+    qp = {**p.rotorpy, "motor_noise_std": 0.0}
+    dt = 0.005
+    every = round((t[1] - t[0]) / dt)
+    ref = PrimitiveTrajectory(slow, dt)  # type: ignore[arg-type]
+    hover = float(np.sqrt(p.weight / (p.n_rotors * p.k_eta)))
+    rng = np.random.default_rng(1)
+    for _ in range(2):
+        d0 = half * rng.choice([-1.0, 1.0], size=12)
+        s = nominal[0, 6:9] + d0[6:9]
+        n2 = float(s @ s)
+        q = np.concatenate([2.0 * s, [1.0 - n2]]) / (1.0 + n2)
+        state = {"x": nominal[0, :3] + d0[:3], "v": nominal[0, 3:6] + d0[3:6], "q": q, "w": d0[9:],
+                 "wind": np.zeros(3), "rotor_speeds": np.full(p.n_rotors, hover)}
+        vehicle = Multirotor(qp, initial_state=state, control_abstraction="cmd_motor_speeds", aero=False)
+        controller = SE3Control(qp)
+        for i in range((t.size - 1) * every):
+            state = vehicle.step(state, controller.update(i * dt, state, ref.update(i * dt)), dt)
+            if (i + 1) % every == 0:
+                x = np.concatenate([state["x"], state["v"], quaternion_to_mrp(state["q"]), state["w"]])
+                assert np.all(np.abs(x - nominal[(i + 1) // every]) <= tube), f"left the tube at {(i + 1) * dt} s"
