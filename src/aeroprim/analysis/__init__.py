@@ -11,7 +11,8 @@
   :func:`diagnose_closed_loop` saying where and why it is not contracting.
 * :func:`certify_closed_loop` — a model + controller + reference closed loop along its trajectory.
 * :func:`certify_quadrotor` -> :class:`QuadrotorCertificate` — the quadrotor under RotorPy's SE3Control along a
-  primitive, over a tube (:class:`DeviationBox`) in reduced attitude coordinates (MRP).
+  primitive, over a tube (:class:`DeviationBox`) in reduced attitude coordinates (MRP), its Jacobian enclosed
+  by interval arithmetic over every time interval x the tube.
 * :func:`linearization_tube` — a tight tube: the linearization along the reference plus a remainder bound.
 * :func:`reachable_tube` (growth bound, as TIRA) -> :class:`ReachableTube`, checked against
   :class:`StateBox` constraints; :func:`validate_tube` and :func:`pairwise_convergence` measure soundness.

@@ -31,7 +31,7 @@ from aeroprim.analysis._interval import Interval
 from aeroprim.analysis._quadrotor_enclosure import SE3Gains, enclose_hessian, enclose_loop
 
 __all__ = ["IntervalBoxes", "TubeBound", "bound_tube", "corner_jacobians", "hull_boxes", "linear_parts",
-           "reach_corners"]
+           "reach_corners", "refine"]
 
 FloatArray = NDArray[np.float64]
 _SAFETY = 2.0
@@ -60,6 +60,11 @@ class IntervalBoxes:
     v_ref: Interval
     yaw: Interval
     yaw_dot: Interval
+
+    def take(self, idx: NDArray[np.intp]) -> IntervalBoxes:
+        """The boxes of the intervals ``idx``."""
+        return IntervalBoxes(centre=self.centre[idx], mid=self.mid[idx], a_ref=self.a_ref[idx],
+                             v_ref=self.v_ref[idx], yaw=self.yaw[idx], yaw_dot=self.yaw_dot[idx])
 
     def widened(self, half: FloatArray) -> Interval:
         """The boxes ``C_k + D``, (K, 12)."""
@@ -90,7 +95,8 @@ def _hull(g: FloatArray, per: int) -> Interval:
 
 def hull_boxes(errors: FloatArray, a_ref: FloatArray, v_ref: FloatArray, yaw: FloatArray, yaw_dot: FloatArray,
                per: int) -> IntervalBoxes:
-    """The hulls of fine samples (each (K*per+1, ...)) over the K coarse intervals (``per`` even)."""
+    """The hulls of fine samples (each (K*per+1, ...)) over the K coarse intervals (``mid``: the sample in the
+    middle for an even ``per``, else the one at the left end)."""
     mid = errors[per // 2::per][: (errors.shape[0] - 1) // per]
     return IntervalBoxes(centre=_hull(errors, per), mid=mid, a_ref=_hull(a_ref, per), v_ref=_hull(v_ref, per),
                          yaw=_hull(yaw, per), yaw_dot=_hull(yaw_dot, per))
@@ -154,6 +160,29 @@ def corner_jacobians(lin: _Linear, half: FloatArray, signs: FloatArray) -> Float
 def reach_corners(lin: _Linear, signs: FloatArray) -> FloatArray:
     """``Jm + sum_j Hm_j s_j reach_j`` with one sign vector per interval (K, 12): (K, 12, 12)."""
     return np.asarray(lin.jm + np.einsum("kabj,kj->kab", lin.hm, signs * lin.reach))
+
+
+def refine(lin: _Linear, bound: TubeBound, sub_lin: _Linear, sub: TubeBound, which: NDArray[np.intp],
+           per: int) -> tuple[TubeBound, FloatArray]:
+    """Replace the bounds of the intervals ``which`` by the worst of their ``per`` sub-intervals' when lower.
+
+    Returns the merged bound and each interval's worst corner matrix (K, 12, 12), the one its ``corner_max``
+    was measured at (for the metric's re-verification).
+    """
+    mats = reach_corners(lin, bound.worst_corner)
+    sub_mats = reach_corners(sub_lin, sub.worst_corner).reshape(which.size, per, 12, 12)
+    b, c, r, w = bound.bound.copy(), bound.corner_max.copy(), bound.remainder.copy(), bound.worst_corner.copy()
+    sb = sub.bound.reshape(which.size, per)
+    pick = np.argmax(sb, axis=1)
+    rows = np.arange(which.size)
+    better = sb[rows, pick] < b[which]
+    k, j = which[better], pick[better]
+    flat = rows[better] * per + j
+    b[k], c[k], r[k], w[k] = sb[rows, pick][better], sub.corner_max[flat], sub.remainder[flat], sub.worst_corner[flat]
+    mats[k] = sub_mats[rows[better], j]
+    merged = TubeBound(bound=b, corner_max=c, remainder=r, rounding=max(bound.rounding, sub.rounding),
+                       worst_corner=w, thrust_low=bound.thrust_low, thrust_high=bound.thrust_high)
+    return merged, mats
 
 
 def linear_parts(gains: SE3Gains, boxes: IntervalBoxes, half: FloatArray) -> _Linear:

@@ -56,6 +56,7 @@ FloatArray = NDArray[np.float64]
 log = logging.getLogger(__name__)
 _PER_INTERVAL = 4  # fine samples of the nominal and the reference per interval (for their hulls)
 _CORNERS_PER_INTERVAL = 4096
+_REFINE_BELOW = 0.1  # 1/s: intervals whose bound is above -this are bounded again on their 4 sub-intervals
 
 #: States of the certified closed loop: position, velocity (world ENU), attitude MRP, body rates.
 QUADROTOR_CL_STATE_NAMES = ("x", "y", "z", "vx", "vy", "vz", "s1", "s2", "s3", "wx", "wy", "wz")
@@ -409,7 +410,7 @@ def certify_quadrotor(
     -------
     QuadrotorCertificate
     """
-    from aeroprim.analysis._quadrotor_bound import bound_tube, hull_boxes, linear_parts, reach_corners
+    from aeroprim.analysis._quadrotor_bound import bound_tube, hull_boxes, linear_parts, reach_corners, refine
     from aeroprim.analysis._quadrotor_enclosure import SE3Gains
     from aeroprim.sim import PrimitiveTrajectory
     from aeroprim.systems import QuadrotorParams, quadrotor_params
@@ -458,10 +459,19 @@ def certify_quadrotor(
         extra = worst if extra is None else np.concatenate([extra, worst])
     assert best is not None
     bound, theta, search = best
-    log.info("quadrotor certificate: bound after %.2f s", time.perf_counter() - t0)
+    worst_j = reach_corners(lin, bound.worst_corner)
+    close = np.nonzero(bound.bound > -_REFINE_BELOW)[0]
+    n_refined = 0
+    if close.size and not saturated:  # the intervals that (nearly) fail: their 4 sub-intervals, thinner hulls
+        sub_boxes = hull_boxes(errors, r["x_ddot"], r["x_dot"], r["yaw"], r["yaw_dot"], 1)
+        idx = (close[:, None] * per + np.arange(per)[None, :]).ravel()
+        sub_lin = linear_parts(SE3Gains.of(p, gains), sub_boxes.take(idx), half)
+        bound, worst_j = refine(lin, bound, sub_lin, bound_tube(sub_lin, half, theta), close, per)
+        n_refined = int(close.size)
+    log.info("quadrotor certificate: bound after %.2f s (%d intervals refined)", time.perf_counter() - t0,
+             n_refined)
     metric = theta.T @ theta
     metric = 0.5 * (metric + metric.T)
-    worst_j = reach_corners(lin, bound.worst_corner)
     rate = float(-np.max(bound.bound))
     sampled = float(-np.max(bound.corner_max))
     m_inv = np.linalg.inv(metric)
@@ -483,7 +493,8 @@ def certify_quadrotor(
              f"+-({b.position:g} m, {b.velocity:g} m/s, {b.attitude:g} rad, {b.rate:g} rad/s); it holds the "
              f"initial deviations within +-({f * b.position:.3g} m, {f * b.velocity:.3g} m/s, "
              f"{f * b.attitude:.3g} rad, {f * b.rate:.3g} rad/s); {search}; sound given the hulls: the "
-             f"Jacobian enclosed by interval arithmetic over {n} intervals x the whole tube (mean-value form, "
+             f"Jacobian enclosed by interval arithmetic over {n} intervals x the whole tube ({n_refined} of them "
+             f"again over 4 sub-intervals; mean-value form, "
              f"every corner of its linear part, remainder {float(np.max(bound.remainder)):.3g} 1/s, rounding "
              f"{bound.rounding:.2g} 1/s), rotor thrusts enclosed over the tube; not a bound: the hulls of the "
              f"nominal (RK4) and of the reference over each interval, from samples every {h / per:g} s with an "
