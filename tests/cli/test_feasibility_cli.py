@@ -88,3 +88,25 @@ def test_an_unknown_system_is_not_checked_and_the_known_ones_are_named() -> None
     entry = feasibility_entry(dmp, "glider")
     assert entry["feasible"] is None and entry["violations"] == []
     assert "'glider'" in entry["summary"] and all(s in entry["summary"] for s in ("uav2d", "helicopter", "quadrotor"))
+
+
+def test_a_primitive_file_names_its_vehicle_and_rollout_checks_it(tmp_path: Path) -> None:
+    from aeroprim.primitives import load_dmp, save_dmp
+
+    t, y = _path((1.5, 1.5), 2.0)  # 1.99 m/s at its peak: over the uav2d's 0.6 m/s
+    dmp = fit_dmp(t, y, params=DMPParams(n_basis=20), state_names=NAMES, units=UNITS).dmp
+    tagged, bare = tmp_path / "fast.npz", tmp_path / "bare.npz"
+    save_dmp(tagged, dmp, system="uav2d")
+    save_dmp(bare, dmp)
+    np.testing.assert_array_equal(load_dmp(tagged).weights, dmp.weights)  # the tag changes nothing else
+    verdict = _run("rollout", str(tagged))["feasibility"]
+    assert verdict["system"] == "uav2d" and verdict["feasible"] is False
+    assert [v["kind"] for v in verdict["violations"]] == ["speed"]
+    assert _run("rollout", str(bare))["feasibility"]["feasible"] is None  # not checked: no vehicle named
+    assert _run("rollout", str(bare), "--system", "uav2d")["feasibility"]["feasible"] is False
+    # imitate --out records the demonstration's vehicle, so the file is checked like a library entry
+    demo, out = str(tmp_path / "d.npz"), str(tmp_path / "p.npz")
+    assert runner.invoke(app, ["mpc", "stabilize", "--goal", "1,1,0", "--out", demo]).exit_code == 0
+    assert _run("imitate", demo, "--out", out)["system"] == "uav2d"
+    rolled = _run("rollout", out)["feasibility"]
+    assert rolled["system"] == "uav2d" and rolled["feasible"] is True

@@ -136,7 +136,7 @@ def imitate(
     feasibility = feasibility_entry(fit.dmp, stored_system)
     with staged_output(target) as staged:  # the file and the library entry: both or neither
         if staged is not None:
-            save_dmp(staged, fit.dmp)
+            save_dmp(staged, fit.dmp, system=None if stored_system == "unknown" else stored_system)
         if name is not None:
             from aeroprim.library import open_library
 
@@ -242,6 +242,10 @@ def rollout(
         raise ValidationError(f"--dt: expected a step no longer than the rollout ({span:g} s), got {dt:g}")
     if rec is not None:
         system = system or rec.system
+    else:  # a file: the vehicle it names (imitate --out records it)
+        from aeroprim.cli._primitive_file import file_system
+
+        system = system or file_system(primitive)
     g = None if goal is None else parse_vector(goal, "--goal", size=dmp.n_dims)
     y0 = None if start is None else parse_vector(start, "--start", size=dmp.n_dims)
     with np.errstate(over="ignore", invalid="ignore"):  # overflow is reported below as a DivergenceError

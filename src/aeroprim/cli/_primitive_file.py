@@ -17,7 +17,7 @@ if TYPE_CHECKING:
     from aeroprim.library import PrimitiveRecord
     from aeroprim.primitives import DMP
 
-__all__ = ["file_kind", "read_primitive", "read_record"]
+__all__ = ["file_kind", "file_system", "read_primitive", "read_record"]
 
 
 def file_kind(path: str | os.PathLike[str]) -> str:
@@ -52,9 +52,26 @@ def read_primitive(path: str | os.PathLike[str]) -> DMP:
     return load_dmp(path)
 
 
+def file_system(path: str | os.PathLike[str]) -> str | None:
+    """The vehicle recorded in a primitive file (``imitate --out`` writes it; a library export carries its
+    record's), or None when the file names none."""
+    if file_kind(path) == "export":
+        from aeroprim.library import import_primitive
+
+        return import_primitive(path).system
+    import json
+
+    import numpy as np
+
+    with np.load(Path(path), allow_pickle=False) as data:  # already read once as a primitive: well formed
+        meta = json.loads(str(data["meta"]))
+    system = meta.get("system") if isinstance(meta, dict) else None
+    return system if isinstance(system, str) and system else None
+
+
 def read_record(path: str | os.PathLike[str], system: str | None = None) -> PrimitiveRecord:
-    """A library record from a file of either kind (a bare primitive gets its file name, ``system`` or
-    ``"unknown"``, and its source as provenance)."""
+    """A library record from a file of either kind (a bare primitive gets its file name, ``system``, else the
+    vehicle the file names, else ``"unknown"``, and its source as provenance)."""
     if file_kind(path) == "export":
         from aeroprim.library import import_primitive
 
@@ -63,6 +80,7 @@ def read_record(path: str | os.PathLike[str], system: str | None = None) -> Prim
     from aeroprim.primitives import load_dmp
 
     p = Path(path)
-    return PrimitiveRecord(name=p.stem, revision=1, system=system or "unknown", dmp=load_dmp(p),
+    dmp = load_dmp(p)
+    return PrimitiveRecord(name=p.stem, revision=1, system=system or file_system(p) or "unknown", dmp=dmp,
                            provenance={"source": str(p)}, learning=None, certificate=None, created=None,
                            metadata={})

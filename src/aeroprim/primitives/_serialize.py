@@ -78,7 +78,7 @@ def dmp_from_record(meta: dict[str, Any], arrays: dict[str, NDArray[Any]]) -> DM
         raise DataError(f"primitive record is invalid: {exc}") from None
 
 
-def save_dmp(path: str | os.PathLike[str], dmp: DMP) -> Path:
+def save_dmp(path: str | os.PathLike[str], dmp: DMP, *, system: str | None = None) -> Path:
     """Write ``dmp`` to ``path`` (``.npz``) atomically: a crash leaves the old file or the new one, never half.
 
     Parameters
@@ -86,10 +86,15 @@ def save_dmp(path: str | os.PathLike[str], dmp: DMP) -> Path:
     path : str or PathLike
         Target ``.npz`` file; its directory must exist.
     dmp : DMP
+    system : str, optional
+        The vehicle the primitive was made for (``"uav2d"``, ...), recorded in the file's metadata so that the
+        commands reading it check the right limits; :func:`load_dmp` ignores it.
     """
     if not isinstance(dmp, DMP):
         raise ValidationError(f"dmp: expected an aeroprim.primitives.DMP, got {type(dmp).__name__}")
     meta, arrays = dmp_to_record(dmp)
+    if system is not None:
+        meta["system"] = str(system)
     return write_npz_atomic(path, {"meta": np.str_(json.dumps(meta)), **arrays})
 
 
