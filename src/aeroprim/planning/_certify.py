@@ -28,7 +28,7 @@ from numpy.typing import NDArray
 
 from aeroprim.analysis import ReachableTube
 from aeroprim.planning._flights import Flights, fly
-from aeroprim.planning._iol_tube import error_radius
+from aeroprim.planning._iol_tube import error_radius, grid_error_radius
 from aeroprim.planning._maneuver import Maneuver
 from aeroprim.planning._settings import PlanSettings
 from aeroprim.planning._world import World
@@ -125,7 +125,10 @@ def assess(world: World, maneuver: Maneuver, x0: FloatArray, goal: FloatArray, s
     if nominal is None:
         nominal = fly(maneuver.reference(), x0[None], np.zeros((1, 2)), gains=gains, system=system)
     t = nominal.t
-    pos_r, vel_r = error_radius(t, gains, unc, float(abs(x0[3])))
+    if t.size > 1 and np.allclose(t, settings.dt * np.arange(t.size), rtol=0.0, atol=1e-9):
+        pos_r, vel_r = grid_error_radius(settings.dt, t.size, gains, unc, float(abs(x0[3])))
+    else:
+        pos_r, vel_r = error_radius(t, gains, unc, float(abs(x0[3])))
     pos_r = pos_r + NOMINAL_ALLOWANCE
     spread = np.hypot(vel_r[:, 0], vel_r[:, 1])
     v = nominal.x[0, :, 3]

@@ -28,6 +28,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from functools import lru_cache
 
 import numpy as np
 from numpy.typing import NDArray
@@ -35,7 +36,7 @@ from numpy.typing import NDArray
 from aeroprim._checks import check_positive, check_range
 from aeroprim.control import UnicycleIOLGains
 
-__all__ = ["Uncertainty", "error_radius"]
+__all__ = ["Uncertainty", "error_radius", "grid_error_radius"]
 
 FloatArray = NDArray[np.float64]
 
@@ -132,3 +133,31 @@ def error_radius(t: FloatArray, gains: UnicycleIOLGains, uncertainty: Uncertaint
         out[:, axis] = np.abs(phi[:, 0, 0]) * uncertainty.position + np.abs(phi[:, 0, 1]) * rq + areas[0]
         vel[:, axis] = np.abs(phi[:, 1, 0]) * uncertainty.position + np.abs(phi[:, 1, 1]) * rq + areas[1]
     return out, vel
+
+
+#: Samples of the shortest grid :func:`grid_error_radius` computes on; longer grids double it.
+_GRID = 600
+
+
+@lru_cache(maxsize=64)
+def _grid_radius(dt: float, n: int, gains: UnicycleIOLGains, uncertainty: Uncertainty,
+                 speed: float) -> tuple[FloatArray, FloatArray]:
+    pos, vel = error_radius(dt * np.arange(n, dtype=np.float64), gains, uncertainty, speed)
+    pos.setflags(write=False)
+    vel.setflags(write=False)
+    return pos, vel
+
+
+def grid_error_radius(dt: float, n_steps: int, gains: UnicycleIOLGains, uncertainty: Uncertainty,
+                      speed: float) -> tuple[FloatArray, FloatArray]:
+    """:func:`error_radius` on the uniform grid ``dt * arange(n_steps)``, cached: read-only arrays (n_steps, 2).
+
+    It is computed once on ``600 * 2^k >= n_steps`` samples and sliced (the wind integral's quadrature runs on
+    that grid; its error bound holds on any grid), so the result depends on ``n_steps`` only through ``k``:
+    the same query gives the same arrays whether cached or not.
+    """
+    n = _GRID
+    while n < n_steps:
+        n *= 2
+    pos, vel = _grid_radius(float(dt), n, gains, uncertainty, float(speed))
+    return pos[:n_steps], vel[:n_steps]

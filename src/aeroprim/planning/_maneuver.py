@@ -13,7 +13,11 @@ Route segments are cut into equal pieces ``(1 - handover)`` times the library's 
 target stays within the reach after a hand-over (lengths obey ``L' <= handover L + spacing``); a target
 outside the hull of the library's goals is reached by a goal change of the nearest combination
 (``extrapolated``). Each piece is slowed down (exact temporal scaling) until its reference
-keeps a speed and acceleration limit.
+keeps a speed and acceleration limit; a slowed piece's duration is on the grid of :func:`slower_duration`.
+
+The pieces are synthesized from the library held as arrays (:mod:`aeroprim.planning._piece_kernel`: no
+library read and no DMP object per piece, the rollout operator of each duration kept), so a warm
+:class:`PieceSource` builds a piece in a few small array products.
 
 Optional weight offsets (one ``(n_dims, n_basis)`` array per piece) are added to the synthesized weights: that
 is what the sampling refinement (:mod:`aeroprim.planning._refine`) perturbs.
@@ -25,6 +29,7 @@ import itertools
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass, field
+from functools import cached_property
 from typing import Any
 
 import numpy as np
@@ -33,6 +38,7 @@ from numpy.typing import NDArray
 from aeroprim._checks import check_positive, check_range
 from aeroprim._errors import ValidationError
 from aeroprim.library import OutsideHullError, synthesize
+from aeroprim.planning._piece_kernel import LibraryPieces, OperatorCache, PieceSpec
 from aeroprim.primitives import DMP
 
 __all__ = ["Maneuver", "ManeuverPart", "PieceSource", "build_maneuver"]
@@ -49,9 +55,12 @@ class ManeuverPart:
     names : tuple of str
         The library primitives combined, by decreasing weight.
     alpha : ndarray, shape (n_used,)
-    dmp : DMP
-        The combined primitive in the piece's frame (x along the direction of flight at its start), weight
-        offsets and temporal scaling included.
+    spec : PieceSpec
+        The combined primitive's arrays in the piece's frame (x along the direction of flight at its start).
+    offset : ndarray or None, shape (n_dims, n_basis)
+        Weight offset added (the sampling refinement's).
+    duration : float
+        Its duration after temporal scaling (s).
     origin : ndarray, shape (2,)
         Where the piece starts (m).
     angle : float
@@ -65,13 +74,20 @@ class ManeuverPart:
 
     names: tuple[str, ...]
     alpha: FloatArray
-    dmp: DMP
+    spec: PieceSpec
+    offset: FloatArray | None
+    duration: float
     origin: FloatArray
     angle: float
     length: float
     extrapolated: bool
     t_start: float
     t_end: float
+
+    @cached_property
+    def dmp(self) -> DMP:
+        """The combined primitive in the piece's frame, weight offset and temporal scaling included."""
+        return self.spec.dmp(self.offset, self.duration)
 
 
 @dataclass(frozen=True, eq=False)
@@ -109,27 +125,47 @@ class Maneuver:
 class PieceSource:
     """Synthesized library primitives for straight pieces of a given length, cached (the warm library).
 
+    The library's primitives are read once into arrays (:class:`LibraryPieces`): a piece is then synthesized
+    and rolled out with a few small array products, with the rollout operator of each duration kept
+    (:class:`OperatorCache`). A library they cannot hold (primitives of different DMP parameters, goals that
+    span no triangle) is synthesized piece by piece (:func:`aeroprim.library.synthesize`).
+
     Parameters
     ----------
     library : Library
         An open library with ``uav2d`` primitives from the origin, heading 0.
     system : str
     resolution : float
-        Lengths are rounded to this (m) for the cache.
+        Local targets are rounded to this (m) for the cache.
+    fast : bool
+        Hold the library as arrays (else synthesize each piece through the library).
     """
 
     library: Any
     system: str = "uav2d"
     resolution: float = 1e-3
-    _cache: dict[tuple[int, int], tuple[DMP, tuple[str, ...], FloatArray, bool]] = field(default_factory=dict,
-                                                                                        repr=False)
+    fast: bool = True
+    _cache: dict[tuple[int, int, int], PieceSpec] = field(default_factory=dict, repr=False)
     _reach: tuple[float, float] | None = field(default=None, repr=False)
+    _kernel: LibraryPieces | None = field(default=None, repr=False)
+    _table: Any = field(default=None, repr=False)
+    _ops: dict[tuple[int, Any], OperatorCache] = field(default_factory=dict, repr=False)
     syntheses: int = 0
+
+    def refresh(self) -> None:
+        """Forget what was read if the library changed since (its goal table is a new one)."""
+        table = self.library.goal_table(self.system, n_dims=3)
+        if table is not self._table:
+            self._table = table
+            self._cache.clear()
+            self._reach = None
+            self._kernel = LibraryPieces.from_library(self.library, self.system) if self.fast else None
 
     def reach(self) -> tuple[float, float]:
         """Shortest and longest straight piece (m) the library's goals span along its x axis at y = 0."""
+        self.refresh()
         if self._reach is None:
-            table = self.library.goal_table(self.system, n_dims=3)
+            table = self._table
             goals = np.asarray(table.goals, dtype=np.float64).reshape(-1, 3)
             if goals.shape[0] == 0:
                 raise ValidationError(f"library: no 3-dimensional {self.system!r} primitives in {self.library.path}")
@@ -148,31 +184,84 @@ class PieceSource:
         return self._reach
 
     def _inside(self, length: float) -> bool:
+        if self._kernel is not None:
+            return not self._kernel.alpha((length, 0.0))[2]
         try:
-            self.piece(length, 0.0, extrapolate=False)
+            synthesize(self.library, [length, 0.0, 0.0], system=self.system, extrapolate=False, rollout=False)
         except OutsideHullError:
             return False
         return True
 
-    def piece(self, ahead: float, side: float = 0.0, *,
-              extrapolate: bool = True) -> tuple[DMP, tuple[str, ...], FloatArray, bool]:
-        """``(dmp, names, alpha, extrapolated)`` for the local goal ``(ahead, side)`` (heading towards it)."""
-        key = (round(check_positive(ahead, "ahead") / self.resolution), round(side / self.resolution))
+    def operators(self, params: Any, dt: float) -> OperatorCache:
+        """The rollout rows of every duration met, for ``params`` on the grid step ``dt``."""
+        key = (round(dt * 1e9), params)
+        ops = self._ops.get(key)
+        if ops is None:
+            ops = self._ops[key] = OperatorCache(params, dt)
+        return ops
+
+    def warm(self, dt: float, longest: float = 30.0) -> int:
+        """Build the rollout operators of every duration a piece may take up to ``longest`` (s) on the step
+        ``dt``: the library's own (rounded to ``dt``) and the slowed ones (:func:`slower_duration`). Returns how
+        many were built."""
+        self.refresh()
+        if self._kernel is None:
+            return 0
+        ops = self.operators(self._kernel.params, dt)
+        before = len(ops._rows)
+        lo = max(1, round(float(self._kernel.durations.min()) / dt))
+        for m in range(lo, max(1, round(float(self._kernel.durations.max()) / dt)) + 1):
+            ops.rows(m * dt)
+        tau = lo * dt
+        while tau <= longest:
+            ops.rows(tau)
+            tau = slower_duration(tau * 1.0001, dt)
+        return len(ops._rows) - before
+
+    def spec(self, ahead: float, side: float = 0.0, *, dt: float = 0.1) -> PieceSpec:
+        """The piece to the local goal ``(ahead, side)`` (rounded to ``resolution``, heading towards it), its
+        duration a multiple of ``dt``; outside the library's hull: extrapolated by a goal change."""
+        key = (round(ahead / self.resolution), round(side / self.resolution), round(dt * 1e9))
         hit = self._cache.get(key)
-        if hit is not None and (extrapolate or not hit[3]):
+        if hit is not None:
             return hit
+        if key[0] <= 0:
+            check_positive(ahead, "ahead")
+            raise ValidationError(f"ahead: expected at least {self.resolution} m, got {ahead}")
         gx, gy = key[0] * self.resolution, key[1] * self.resolution
-        res = synthesize(self.library, [gx, gy, math.atan2(gy, gx)], system=self.system,
-                         extrapolate=extrapolate, rollout=False)
+        if self._kernel is not None:
+            out = self._kernel.spec(gx, gy, dt)
+        else:
+            res = synthesize(self.library, [gx, gy, math.atan2(gy, gx)], system=self.system, extrapolate=True,
+                             rollout=False, dt=dt)
+            dmp = res.dmp
+            tau = max(1, round(dmp.duration / dt)) * dt
+            out = PieceSpec.from_dmp(dmp if tau == dmp.duration else dmp.with_(duration=tau), res.names, res.alpha,
+                                     res.extrapolated)
         self.syntheses += 1
-        out = (res.dmp, res.names, res.alpha, res.extrapolated)
         self._cache[key] = out
         return out
 
+    def piece(self, ahead: float, side: float = 0.0, *, dt: float = 0.1) -> tuple[DMP, tuple[str, ...], FloatArray,
+                                                                                bool]:
+        """``(dmp, names, alpha, extrapolated)`` for the local goal ``(ahead, side)`` (see :meth:`spec`)."""
+        self.refresh()
+        s = self.spec(ahead, side, dt=dt)
+        return s.dmp(), s.names, s.alpha, s.extrapolated
 
-def _rot(angle: float) -> FloatArray:
-    c, s = math.cos(angle), math.sin(angle)
-    return np.array([[c, -s], [s, c]])
+
+#: Relative step of the durations a slowed piece may take (see :func:`slower_duration`).
+_DURATION_STEP = 1.02
+
+
+def slower_duration(tau: float, dt: float) -> float:
+    """The least duration ``>= tau`` (s) on the grid ``dt * ceil(1.02^k / dt)`` (k integer).
+
+    A slowed piece takes one of these, so that the pieces of every maneuver share a few hundred rollout
+    operators between 1 and 100 s (steps of ``dt`` below 5 s, of 2 % above) instead of one per ``dt``.
+    """
+    k = math.ceil(math.log(tau) / math.log(_DURATION_STEP) - 1e-9)
+    return dt * math.ceil(_DURATION_STEP**k / dt - 1e-9)
 
 
 def targets(waypoints: FloatArray, longest: float) -> FloatArray:
@@ -224,66 +313,70 @@ def build_maneuver(
     # a piece of length L hands over at most handover * L from its target, so the next one is at most
     # handover * L + spacing long: with spacing = (1 - handover) * longest every length stays within the reach
     pts = targets(np.asarray(waypoints, dtype=np.float64), longest * (1.0 - handover))
-    pos, vel = pts[0].copy(), np.asarray(start_velocity, dtype=np.float64).copy()
-    ys: list[FloatArray] = []
-    yds: list[FloatArray] = []
-    ydds: list[FloatArray] = []
+    px, py = float(pts[0, 0]), float(pts[0, 1])
+    vx, vy = (float(v) for v in np.asarray(start_velocity, dtype=np.float64)[:2])
+    locals_: list[tuple[FloatArray, FloatArray, FloatArray]] = []
+    frames: list[tuple[float, float, float, float]] = []  # (cos, sin, x, y) of each piece's frame
     parts = []
     t_now = 0.0
     n_pieces = pts.shape[0] - 1
+    hand2 = handover * handover
     for k in range(n_pieces):
-        delta = pts[k + 1] - pos
-        length = float(np.linalg.norm(delta))
+        dx, dy = float(pts[k + 1, 0]) - px, float(pts[k + 1, 1]) - py
+        length = math.hypot(dx, dy)
         if length < 1e-6:
             continue
-        speed_now = float(np.linalg.norm(vel))
-        angle = math.atan2(float(vel[1]), float(vel[0])) if speed_now > 1e-6 else math.atan2(
-            float(delta[1]), float(delta[0]))
-        rot = _rot(angle)
-        local = rot.T @ delta
-        if local[0] <= 0.0:
+        speed_now = math.hypot(vx, vy)
+        angle = math.atan2(vy, vx) if speed_now > 1e-6 else math.atan2(dy, dx)
+        c, s_ = math.cos(angle), math.sin(angle)
+        la, lb = c * dx + s_ * dy, -s_ * dx + c * dy  # the target in the piece's frame
+        if la <= 0.0:
             raise ValidationError(f"waypoints: the target {pts[k + 1].round(3).tolist()} lies behind the UAV's "
-                                  f"direction of flight at {pos.round(3).tolist()}")
-        dmp, names, alpha, extrapolated = source.piece(float(local[0]), float(local[1]))
+                                  f"direction of flight at {[round(px, 3), round(py, 3)]}")
+        spec = source.spec(la, lb, dt=dt)
         off = None if offsets is None or k >= len(offsets) else offsets[k]
-        if off is not None:
-            dmp = dmp.with_(weights=dmp.weights + off)
-        v_local = rot.T @ vel
-        sv = [v_local[0], v_local[1], 0.0]
-        tau = dmp.duration
+        ops = source.operators(spec.params, dt)
+        v_local = np.array([c * vx + s_ * vy, -s_ * vx + c * vy])
+        tau = spec.duration
         for _ in range(8):  # temporal scaling: speeds go like 1/tau, accelerations like 1/tau^2
-            ro = dmp.rollout(dt, start=np.zeros(3), start_velocity=sv, duration=tau)
-            assert ro.yd is not None and ro.ydd is not None
-            speed = float(np.max(np.linalg.norm(ro.yd[:, :2], axis=1)))
-            accel = float(np.max(np.linalg.norm(ro.ydd[:, :2], axis=1)))
+            y_loc, yd_loc, ydd_loc = ops.rollout(spec, tau, v_local, off)
+            speed = math.sqrt(float(np.max(np.einsum("ij,ij->i", yd_loc, yd_loc))))
+            accel = math.sqrt(float(np.max(np.einsum("ij,ij->i", ydd_loc, ydd_loc))))
             factor = max(speed / speed_limit, math.sqrt(accel / accel_limit))
             if factor <= 1.0:
                 break
-            tau = dt * math.ceil(tau * min(factor, 4.0) * 1.02 / dt)
-        if tau != dmp.duration:
-            dmp = dmp.with_(duration=tau)
-        assert ro.yd is not None and ro.ydd is not None
-        y_loc = ro.y[:, :2]
+            tau = slower_duration(tau * min(factor, 4.0) * 1.02, dt)
         last = k == n_pieces - 1
         if last:
             stop = y_loc.shape[0] - 1
         else:
-            near = np.flatnonzero(np.linalg.norm(y_loc - local, axis=1) <= handover * length)
+            e = y_loc - np.array([la, lb])
+            near = np.flatnonzero(np.einsum("ij,ij->i", e, e) <= hand2 * length * length)
             stop = int(near[0]) if near.size else y_loc.shape[0] - 1
             stop = max(stop, 1)
-        first = 0 if not ys else 1  # the first piece brings its initial sample, the others continue
-        y_w = pos + y_loc[first : stop + 1] @ rot.T
-        yd_w = ro.yd[first : stop + 1, :2] @ rot.T
-        ydd_w = ro.ydd[first : stop + 1, :2] @ rot.T
-        ys.append(y_w)
-        yds.append(yd_w)
-        ydds.append(ydd_w)
-        parts.append(ManeuverPart(names=names, alpha=alpha, dmp=dmp, origin=pos.copy(), angle=angle, length=length,
-                                  extrapolated=extrapolated, t_start=t_now, t_end=t_now + stop * dt))
+        first = 0 if not locals_ else 1  # the first piece brings its initial sample, the others continue
+        sl = slice(first, stop + 1)
+        locals_.append((y_loc[sl], yd_loc[sl], ydd_loc[sl]))
+        frames.append((c, s_, px, py))
+        parts.append(ManeuverPart(names=spec.names, alpha=spec.alpha, spec=spec, offset=off, duration=tau,
+                                  origin=np.array([px, py]), angle=angle, length=length,
+                                  extrapolated=spec.extrapolated, t_start=t_now, t_end=t_now + stop * dt))
         t_now += stop * dt
-        pos, vel = y_w[-1].copy(), yd_w[-1].copy()
-    if not ys:
+        ex, ey = float(y_loc[stop, 0]), float(y_loc[stop, 1])
+        evx, evy = float(yd_loc[stop, 0]), float(yd_loc[stop, 1])
+        px, py = px + c * ex - s_ * ey, py + s_ * ex + c * ey
+        vx, vy = c * evx - s_ * evy, s_ * evx + c * evy
+    if not locals_:
         raise ValidationError("waypoints: expected a route with a positive length")
-    y, yd, ydd = np.concatenate(ys), np.concatenate(yds), np.concatenate(ydds)
+    counts = np.array([a[0].shape[0] for a in locals_])
+    fr = np.repeat(np.array(frames), counts, axis=0)  # (N, 4)
+    cos, sin = fr[:, 0:1], fr[:, 1:2]
+
+    def world(a: FloatArray) -> FloatArray:  # rotate the stacked local samples (N, 2) into the plane
+        return np.concatenate([cos * a[:, :1] - sin * a[:, 1:], sin * a[:, :1] + cos * a[:, 1:]], axis=1)
+
+    y = world(np.concatenate([a[0] for a in locals_])) + fr[:, 2:4]
+    yd = world(np.concatenate([a[1] for a in locals_]))
+    ydd = world(np.concatenate([a[2] for a in locals_]))
     t = dt * np.arange(y.shape[0], dtype=np.float64)
     return Maneuver(t=t, y=y, yd=yd, ydd=ydd, parts=tuple(parts))

@@ -9,12 +9,17 @@
    no MPC: the library's primitives are combined).
 3. The nominal closed loop is flown and its tube's clearance measured (:func:`assess`). When the nominal flight
    saturates an input before the end (the tube's horizon ends there), the same pieces are slowed (exact temporal
-   scaling, to 0.6 and 0.35 of the speed limit) and assessed again. Below ``margin``: a few
-   sampling updates of the pieces' weights on a cost with a clearance term (:func:`refine_offsets`), and the
-   best maneuver is assessed again. Still below: refused, naming where the tube comes closest.
+   scaling, to 0.6 and 0.35 of the speed limit) and assessed again.
+4. Below ``margin``: further OMPL routes asked to keep more clearance (``retry_slacks``, 0.2 m then 0.3 m), each
+   through steps 2-3, until a tube keeps the margin; the best tube is kept. Optionally (``refine_updates``,
+   default 0, within ``refine_time_limit``) a few sampling updates of the pieces' weights on a cost with a
+   clearance term (:func:`refine_offsets`), the best maneuver assessed again. Still below: refused, naming where
+   the tube comes closest. Whichever way a maneuver was found, it counts only through its tube's clearance.
 
-A :class:`Planner` keeps the library open and its synthesized pieces and the worlds' distance grids cached,
-so replanning from the current state (a moved goal, a new obstacle) reuses them.
+A :class:`Planner` keeps the library open, held as arrays, with its synthesized pieces, the rollout operators
+of their durations, the tube's error bound and the worlds' distance grids cached, so replanning from the
+current state (a moved goal, a new obstacle) reuses them; :meth:`Planner.warm` builds the query-independent
+part before the first plan.
 """
 
 from __future__ import annotations
@@ -29,16 +34,16 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from aeroprim._checks import check_array, check_rng
-from aeroprim._errors import ShapeError, ValidationError
+from aeroprim._errors import NotCertifiedError, ShapeError, ValidationError
 from aeroprim.analysis import ReachableTube
 from aeroprim.planning._certify import NOMINAL_ALLOWANCE, Assessment, assess
 from aeroprim.planning._flights import Flights
-from aeroprim.planning._iol_tube import error_radius
+from aeroprim.planning._iol_tube import grid_error_radius
 from aeroprim.planning._maneuver import Maneuver, PieceSource, build_maneuver
 from aeroprim.planning._no_plan import NoPlanError
 from aeroprim.planning._refine import refine_offsets
-from aeroprim.planning._route import Route
-from aeroprim.planning._route_plan import plan_route
+from aeroprim.planning._route import Route, global_route
+from aeroprim.planning._route_plan import plan_route, straight_route
 from aeroprim.planning._settings import PlanSettings
 from aeroprim.planning._smooth import round_corners
 from aeroprim.planning._world import World
@@ -85,7 +90,8 @@ class Plan:
         ``(x, y, beta, v)``.
     goal : ndarray, shape (2,)
     seconds : dict of str to float
-        Planning time by stage: ``route``, ``maneuver``, ``tube``, ``refine``, ``total``.
+        Planning time by stage: ``route``, ``maneuver``, ``tube`` (of the first route), ``retry`` (the
+        further routes, when the first one's tube came short), ``refine``, ``total``.
     refine_updates : int
         Sampling updates that were needed (0: the first maneuver was certified).
     settings : PlanSettings
@@ -149,11 +155,17 @@ class Planner:
             raise ValidationError(f"settings: expected PlanSettings, got {type(self.settings).__name__}")
         self.source = PieceSource(library)
 
+    def warm(self, longest: float = 30.0) -> int:
+        """Build what no query changes before the first plan: the rollout operators of every piece duration up
+        to ``longest`` (s; :meth:`PieceSource.warm`) and the tube's radius at the start speed. Optional: a plan
+        builds what it needs and keeps it. Returns the operators built."""
+        self.tube_radius(self.settings.start_speed)
+        return self.source.warm(self.settings.dt, longest)
+
     def tube_radius(self, speed: float) -> float:
         """Largest Euclidean radius (m) of the tube for a start speed (the route's inflation less the margin)."""
         s = self.settings
-        t = np.arange(0.0, 60.0, s.dt)
-        pos, _ = error_radius(t, s.gains, s.uncertainty, speed)
+        pos, _ = grid_error_radius(s.dt, round(60.0 / s.dt), s.gains, s.uncertainty, speed)
         pos = pos + NOMINAL_ALLOWANCE
         return float(np.max(np.hypot(pos[:, 0], pos[:, 1])))
 
@@ -201,11 +213,78 @@ class Planner:
                            slacks=(s.route_slack, 0.0) if s.route_slack > 0 else (0.0,), planner=s.planner,
                            iterations=s.iterations, time_limit=s.time_limit, rng=gen)
         seconds["route"] = time.perf_counter() - t0
+        given = x0.copy()
+        found: tuple[Assessment, Maneuver, Route, FloatArray] | None = None
+        refusal: NoPlanError | None = None
+        for extra in (None, *s.retry_slacks):
+            t0 = time.perf_counter()
+            if extra is not None:  # the tube came short: a second route, further from the obstacles
+                if found is not None and found[0].clearance >= s.margin:
+                    break
+                try:
+                    inflate = r + s.margin + extra
+                    route = straight_route(world, x0[:2], g, inflate) or global_route(
+                        world, x0[:2], g, inflate=inflate, planner=s.planner, iterations=s.iterations,
+                        time_limit=s.time_limit, rng=gen)
+                except NotCertifiedError as exc:
+                    logger.info("retry route with slack %.3g m: %s", extra, exc)
+                    seconds["retry"] = seconds.get("retry", 0.0) + time.perf_counter() - t0
+                    continue
+            try:
+                got = self._fly_route(world, route, given, g, s, r, seconds if extra is None else None)
+            except NoPlanError as exc:
+                refusal = refusal or exc
+                got = None
+            if extra is not None:
+                seconds["retry"] = seconds.get("retry", 0.0) + time.perf_counter() - t0
+            if got is not None and (found is None or got[0].clearance > found[0].clearance):
+                found = got
+        if found is None:
+            assert refusal is not None
+            raise refusal
+        best, maneuver, route, x0 = found
+        v_start = x0[3] * np.array([math.cos(x0[2]), math.sin(x0[2])])
+        used = 0
+        t0 = time.perf_counter()
+        if best.clearance < s.margin and s.refine_updates > 0:
+            refined, used = refine_offsets(
+                world, self.source, route.waypoints, v_start, maneuver, need=r + s.margin + 0.05,
+                a_lim=0.5 * s.gains.a_max, updates=s.refine_updates, rollouts=s.refine_rollouts,
+                noise=s.refine_noise, dt=s.dt, handover=s.handover, rng=gen, time_limit=s.refine_time_limit)
+            if refined is not maneuver:
+                second = assess(world, refined, x0, g, s)
+                if second.clearance > best.clearance:
+                    best, maneuver = second, refined
+        seconds["refine"] = time.perf_counter() - t0
+        seconds["total"] = time.perf_counter() - t_all
+        radius = float(np.max(np.hypot(best.tube.radius[:, 0], best.tube.radius[:, 1])[best.tube.t <= best.horizon]))
+        if best.clearance < s.margin:
+            where = "the envelope" if best.obstacle < 0 else world.obstacle_label(best.obstacle)
+            tried = 1 + sum(1 for _ in s.retry_slacks)
+            raise NoPlanError(
+                f"no certified plan: the tube's clearance is {best.clearance:.2f} m from {where} at "
+                f"({best.where[0]:.1f}, {best.where[1]:.1f}) (t = {best.when:.1f} s), less than the margin "
+                f"{s.margin:.2f} m; tube radius {radius:.2f} m, {tried} route(s) and {used} sampling update(s) "
+                "tried", clearance=best.clearance, where=best.where, tube_radius=radius, margin=s.margin,
+                stage="tube")
+        logger.info("plan: clearance %.3g m (margin %.3g), tube radius %.3g m, %.3g s", best.clearance, s.margin,
+                    radius, seconds["total"])
+        return Plan(maneuver=maneuver, tube=best.tube, clearance=best.clearance, margin=s.margin,
+                    tube_radius=radius, horizon=best.horizon, terminal_radius=best.terminal_radius,
+                    where=best.where, when=best.when, route=route, nominal=best.nominal, start=x0, goal=g,
+                    seconds=seconds, refine_updates=used, settings=s)
+
+    def _fly_route(self, world: World, route: Route, given: FloatArray, g: FloatArray, s: PlanSettings, r: float,
+                   seconds: dict[str, float] | None) -> tuple[Assessment, Maneuver, Route, FloatArray]:
+        """Pieces along ``route`` (corners cut) and their tube: ``(assessment, maneuver, route, start)``, the
+        best of the pieces at the speed limit and slower; NoPlanError if no maneuver can be built. Adds the
+        stages' times to ``seconds`` (when given)."""
         waypoints = round_corners(world, route.waypoints, r + s.margin, max_turn=s.max_turn)
         if waypoints.shape != route.waypoints.shape or not np.array_equal(waypoints, route.waypoints):
             logger.info("route: %d corners cut", waypoints.shape[0] - route.waypoints.shape[0])
             route = replace(route, waypoints=waypoints,
                             length=float(np.sum(np.linalg.norm(np.diff(waypoints, axis=0), axis=1))))
+        x0 = given.copy()
         if math.isnan(x0[2]):
             d = route.waypoints[1] - route.waypoints[0]
             x0[2] = math.atan2(float(d[1]), float(d[0]))
@@ -216,8 +295,7 @@ class Planner:
         except ValidationError as exc:  # e.g. a turn sharper than the pieces can fly
             raise NoPlanError(f"no certified plan: {exc} (tube radius {r:.2f} m)", clearance=math.nan,
                               where=route.waypoints[0], tube_radius=r, margin=s.margin, stage="maneuver") from None
-        seconds["maneuver"] = time.perf_counter() - t0
-        t0 = time.perf_counter()
+        t1 = time.perf_counter()
         best: Assessment = assess(world, maneuver, x0, g, s)
         for slower in _SLOWER:  # the nominal flight saturates before the end: the same pieces, slower
             if best.clearance >= s.margin or best.horizon >= maneuver.duration - 1e-9:
@@ -230,34 +308,10 @@ class Planner:
             second = assess(world, m2, x0, g, s)
             if second.clearance > best.clearance:
                 best, maneuver = second, m2
-        seconds["tube"] = time.perf_counter() - t0
-        used = 0
-        t0 = time.perf_counter()
-        if best.clearance < s.margin and s.refine_updates > 0:
-            refined, used = refine_offsets(
-                world, self.source, route.waypoints, v_start, maneuver, need=r + s.margin + 0.05,
-                a_lim=0.5 * s.gains.a_max, updates=s.refine_updates, rollouts=s.refine_rollouts,
-                noise=s.refine_noise, dt=s.dt, handover=s.handover, rng=gen)
-            if refined is not maneuver:
-                second = assess(world, refined, x0, g, s)
-                if second.clearance > best.clearance:
-                    best, maneuver = second, refined
-        seconds["refine"] = time.perf_counter() - t0
-        seconds["total"] = time.perf_counter() - t_all
-        radius = float(np.max(np.hypot(best.tube.radius[:, 0], best.tube.radius[:, 1])[best.tube.t <= best.horizon]))
-        if best.clearance < s.margin:
-            where = "the envelope" if best.obstacle < 0 else world.obstacle_label(best.obstacle)
-            raise NoPlanError(
-                f"no certified plan: the tube's clearance is {best.clearance:.2f} m from {where} at "
-                f"({best.where[0]:.1f}, {best.where[1]:.1f}) (t = {best.when:.1f} s), less than the margin "
-                f"{s.margin:.2f} m; tube radius {radius:.2f} m, {used} sampling update(s) tried",
-                clearance=best.clearance, where=best.where, tube_radius=radius, margin=s.margin, stage="tube")
-        logger.info("plan: clearance %.3g m (margin %.3g), tube radius %.3g m, %.3g s", best.clearance, s.margin,
-                    radius, seconds["total"])
-        return Plan(maneuver=maneuver, tube=best.tube, clearance=best.clearance, margin=s.margin,
-                    tube_radius=radius, horizon=best.horizon, terminal_radius=best.terminal_radius,
-                    where=best.where, when=best.when, route=route, nominal=best.nominal, start=x0, goal=g,
-                    seconds=seconds, refine_updates=used, settings=s)
+        if seconds is not None:
+            seconds["maneuver"] = t1 - t0
+            seconds["tube"] = time.perf_counter() - t1
+        return best, maneuver, route, x0
 
 
 def plan(world: World, start: ArrayLike, goal: ArrayLike, *, library: Any, settings: PlanSettings | None = None,

@@ -14,6 +14,8 @@ the proposal: whether the result counts is decided by its flown tube (:func:`aer
 
 from __future__ import annotations
 
+import time
+
 import numpy as np
 from numpy.typing import NDArray
 
@@ -52,6 +54,7 @@ def refine_offsets(
     dt: float,
     handover: float,
     rng: np.random.Generator,
+    time_limit: float = float("inf"),
 ) -> tuple[Maneuver, int]:
     """The best maneuver found by ``updates`` sampling updates from ``first``, and the updates run.
 
@@ -72,20 +75,28 @@ def refine_offsets(
     dt, handover : float
         As for :func:`build_maneuver`.
     rng : Generator
+    time_limit : float
+        Wall-clock budget (s): no candidate is built after it (the best so far is returned), so the result
+        depends on the machine's speed only when the budget ends the search first.
     """
-    scales = [max(1e-9, float(np.max(np.abs(p.dmp.weights[:2])))) for p in first.parts]
-    shapes = [p.dmp.weights.shape for p in first.parts]
+    deadline = time.perf_counter() + time_limit
+    weights = [p.spec.weights if p.offset is None else p.spec.weights + p.offset for p in first.parts]
+    scales = [max(1e-9, float(np.max(np.abs(w[:2])))) for w in weights]
+    shapes = [w.shape for w in weights]
     offsets = [np.zeros(s) for s in shapes]
     best, best_score = first, _score(world, first, need, a_lim)
     used = 0
     for u in range(updates):
-        if best_score == 0.0:
+        if best_score == 0.0 or time.perf_counter() > deadline:
             break
         used += 1
         sigma = noise / (u + 1)
         eps = [[np.zeros(s) for s in shapes] for _ in range(rollouts)]
         scores = np.empty(rollouts)
         for j in range(rollouts):
+            if time.perf_counter() > deadline:
+                scores[j:] = _FAILED
+                break
             for i, s in enumerate(shapes):
                 eps[j][i][:2] = rng.normal(0.0, sigma * scales[i], size=(2, s[1]))
             try:
