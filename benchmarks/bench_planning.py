@@ -139,6 +139,9 @@ def main_2d() -> None:
     base: dict[str, Any] = {"n": 0, "ok": 0, "cert": 0, "times": [], "clear": [], "path": [], "violated": 0}
     with open_library(lib_path, readonly=True) as lib:
         planner = Planner(lib, SETTINGS)
+        t_warm = time.perf_counter()
+        built = planner.warm()  # what no query changes: the pieces' rollout operators, the tube's error bound
+        print(f"  warm library: {built} rollout operators in {time.perf_counter() - t_warm:.2f} s", flush=True)
         for i, (world, start, goal) in enumerate(_worlds(n_worlds)):
             gen = np.random.default_rng(i)
             # heading offsets around 0: added to the plan's (or the route's) initial heading below
@@ -183,8 +186,24 @@ def main_2d() -> None:
           f"{'path s':>10}{'violated':>10}")
     print(_row("aeroprim", ours))
     print(_row("RRT*", base))
+    _print_stages(ours)
     _record_rows("2-D", "aeroprim", ours)
     _record_rows("2-D", "RRT*", base)
+
+
+def _print_stages(r: dict[str, Any]) -> None:
+    """The planner's CPU time (median, p99) and the median and p99 of each stage's wall time over its plans."""
+    if r.get("cpu"):
+        cpu = np.array(r["cpu"])
+        print(f"aeroprim CPU time per plan: median {1e3 * np.median(cpu):.1f} ms, p99 "
+              f"{1e3 * np.quantile(cpu, 0.99):.1f} ms")
+        record("planning 2-D", "aeroprim planning CPU time median", float(np.median(cpu)))
+    stages = r.get("stages") or []
+    names = sorted({k for st in stages for k in st}, key=lambda k: (k == "total", k))
+    for k in names:
+        v = np.array([st.get(k, 0.0) for st in stages])
+        print(f"  stage {k:<9} median {1e3 * np.median(v):8.1f} ms   p99 {1e3 * np.quantile(v, 0.99):8.1f} ms")
+        record("planning 2-D", f"aeroprim stage {k} median", float(np.median(v)))
 
 
 WIND_3D = "dryden:0.5,0,0,0.3,0.3,0.1"
@@ -217,13 +236,16 @@ def _minsnap_path(points: np.ndarray) -> np.ndarray:
 def _timed_plan(planner: Any, world: Any, start: Any, goal: Any, seed: int, ours: dict[str, Any]) -> Any:
     """``planner.plan(...)`` timed into ``ours`` (``n``, ``times``, ``cert``); None, said on stdout, if refused."""
     ours["n"] += 1
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), time.process_time()
     try:
         plan = planner.plan(world, start, goal, rng=seed)
     except AeroprimError as exc:
         print(f"  {world.name}: aeroprim refused: {exc}", flush=True)
         plan = None
     ours["times"].append(time.perf_counter() - t0)
+    ours.setdefault("cpu", []).append(time.process_time() - c0)  # this process's CPU time: less load-bound
+    if plan is not None:
+        ours.setdefault("stages", []).append(dict(plan.seconds))
     ours["cert"] += plan is not None
     return plan
 
