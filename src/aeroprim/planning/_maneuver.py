@@ -336,16 +336,19 @@ def build_maneuver(
         spec = source.spec(la, lb, dt=dt)
         off = None if offsets is None or k >= len(offsets) else offsets[k]
         ops = source.operators(spec.params, dt)
-        v_local = np.array([c * vx + s_ * vy, -s_ * vx + c * vy])
+        v_local = (c * vx + s_ * vy, -s_ * vx + c * vy)
         tau = spec.duration
-        for _ in range(8):  # temporal scaling: speeds go like 1/tau, accelerations like 1/tau^2
-            y_loc, yd_loc, ydd_loc = ops.rollout(spec, tau, v_local, off)
-            speed = math.sqrt(float(np.max(np.einsum("ij,ij->i", yd_loc, yd_loc))))
-            accel = math.sqrt(float(np.max(np.einsum("ij,ij->i", ydd_loc, ydd_loc))))
+        for attempt in range(8):  # temporal scaling: speeds go like 1/tau, accelerations like 1/tau^2
+            out = ops.product(spec, tau, v_local, off)  # y, yd, ydd stacked
+            n = out.shape[0] // 3
+            sq = np.einsum("ij,ij->i", out[n:], out[n:])  # yd then ydd: one pass
+            speed = math.sqrt(float(sq[:n].max()))
+            accel = math.sqrt(float(sq[n:].max()))
             factor = max(speed / speed_limit, math.sqrt(accel / accel_limit))
-            if factor <= 1.0:
+            if factor <= 1.0 or attempt == 7:  # (the part's duration is the one rolled out)
                 break
             tau = slower_duration(tau * min(factor, 4.0) * 1.02, dt)
+        y_loc, yd_loc, ydd_loc = out[:n], out[n : 2 * n], out[2 * n :]
         last = k == n_pieces - 1
         if last:
             stop = y_loc.shape[0] - 1

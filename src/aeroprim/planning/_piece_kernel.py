@@ -95,11 +95,14 @@ class PieceSpec:
     @cached_property
     def scale(self) -> FloatArray:
         """Spatial scale of a rollout from the origin to ``goal``, shape (n_dims,) (as :meth:`DMP.spatial_scale`)."""
-        if not self.params.spatial_scaling:
+        p = self.params
+        if not p.spatial_scaling:
             return np.ones_like(self.goal)
-        amp = self.amplitude
-        usable = (np.abs(amp) >= self.params.min_amplitude_ratio * self.demo_range) & (np.abs(amp) > 1e-12)
-        return np.asarray(np.where(usable, self.goal / np.where(usable, amp, 1.0), 1.0), dtype=np.float64)
+        out = []
+        for g, a, r in zip(self.goal.tolist(), self.amplitude.tolist(), self.demo_range.tolist(), strict=True):
+            usable = abs(a) >= p.min_amplitude_ratio * r and abs(a) > 1e-12
+            out.append(g / a if usable else 1.0)
+        return np.array(out)
 
     def dmp(self, offset: FloatArray | None = None, duration: float | None = None) -> DMP:
         """The primitive, with a weight offset (n_dims, n_basis) and another duration if given."""
@@ -135,7 +138,7 @@ class OperatorCache:
             self._rows[key] = hit
         return hit
 
-    def rollout(self, spec: PieceSpec, tau: float, velocity: FloatArray,
+    def rollout(self, spec: PieceSpec, tau: float, velocity: tuple[float, float] | FloatArray,
                 offset: FloatArray | None = None) -> tuple[FloatArray, FloatArray, FloatArray]:
         """``y, yd, ydd`` (n, 2) of the piece's ``x`` and ``y`` from the origin with the start ``velocity`` (2,).
 
@@ -144,20 +147,25 @@ class OperatorCache:
         spec : PieceSpec
         tau : float
             Duration (temporal scaling), s.
-        velocity : ndarray, shape (2,)
+        velocity : tuple of float or ndarray, shape (2,)
             Start velocity of ``x``, ``y`` (the heading's is zero).
         offset : ndarray, shape (n_dims, n_basis), optional
             Added to the weights.
         """
+        out = self.product(spec, tau, velocity, offset)
+        n = out.shape[0] // 3
+        return out[:n], out[n : 2 * n], out[2 * n :]
+
+    def product(self, spec: PieceSpec, tau: float, velocity: tuple[float, float] | FloatArray,
+                offset: FloatArray | None = None) -> FloatArray:
+        """:meth:`rollout`'s ``y``, ``yd``, ``ydd`` stacked, shape (3 n, 2)."""
         rows = self.rows(tau)
-        n = rows.shape[0] // 3
         cols = spec.cols.copy()
         b = cols.shape[0] - 3
         if offset is not None:
             cols[:b] += (offset[:2] * spec.scale[:2, None]).T
         cols[b + 1, 0], cols[b + 1, 1] = tau * float(velocity[0]), tau * float(velocity[1])
-        out = rows @ cols
-        return out[:n], out[n : 2 * n], out[2 * n :]
+        return np.asarray(rows @ cols)
 
 
 def _rot_bary(tri: FloatArray) -> FloatArray:

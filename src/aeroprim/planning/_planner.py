@@ -157,8 +157,11 @@ class Planner:
 
     def warm(self, longest: float = 30.0) -> int:
         """Build what no query changes before the first plan: the rollout operators of every piece duration up
-        to ``longest`` (s; :meth:`PieceSource.warm`) and the tube's radius at the start speed. Optional: a plan
-        builds what it needs and keeps it. Returns the operators built."""
+        to ``longest`` (s; :meth:`PieceSource.warm`), the tube's radius at the start speed, OMPL's import.
+        Optional: a plan builds what it needs and keeps it. Returns the operators built."""
+        import ompl.base
+        import ompl.geometric  # noqa: F401  (imported once, not on the first route)
+
         self.tube_radius(self.settings.start_speed)
         return self.source.warm(self.settings.dt, longest)
 
