@@ -313,7 +313,8 @@ def build_maneuver(
     # a piece of length L hands over at most handover * L from its target, so the next one is at most
     # handover * L + spacing long: with spacing = (1 - handover) * longest every length stays within the reach
     pts = targets(np.asarray(waypoints, dtype=np.float64), longest * (1.0 - handover))
-    px, py = float(pts[0, 0]), float(pts[0, 1])
+    pl = pts.tolist()
+    px, py = pl[0][0], pl[0][1]
     vx, vy = (float(v) for v in np.asarray(start_velocity, dtype=np.float64)[:2])
     locals_: list[tuple[FloatArray, FloatArray, FloatArray]] = []
     frames: list[tuple[float, float, float, float]] = []  # (cos, sin, x, y) of each piece's frame
@@ -321,8 +322,10 @@ def build_maneuver(
     t_now = 0.0
     n_pieces = pts.shape[0] - 1
     hand2 = handover * handover
+    params: Any = None
+    ops: OperatorCache | None = None
     for k in range(n_pieces):
-        dx, dy = float(pts[k + 1, 0]) - px, float(pts[k + 1, 1]) - py
+        dx, dy = pl[k + 1][0] - px, pl[k + 1][1] - py
         length = math.hypot(dx, dy)
         if length < 1e-6:
             continue
@@ -335,10 +338,12 @@ def build_maneuver(
                                   f"direction of flight at {[round(px, 3), round(py, 3)]}")
         spec = source.spec(la, lb, dt=dt)
         off = None if offsets is None or k >= len(offsets) else offsets[k]
-        ops = source.operators(spec.params, dt)
+        if spec.params is not params:
+            params, ops = spec.params, source.operators(spec.params, dt)
         v_local = (c * vx + s_ * vy, -s_ * vx + c * vy)
         tau = spec.duration
         for attempt in range(8):  # temporal scaling: speeds go like 1/tau, accelerations like 1/tau^2
+            assert ops is not None
             out = ops.product(spec, tau, v_local, off)  # y, yd, ydd stacked
             n = out.shape[0] // 3
             sq = np.einsum("ij,ij->i", out[n:], out[n:])  # yd then ydd: one pass
