@@ -130,7 +130,7 @@ def test_a_route_that_turns_back_is_refused_as_no_plan(library: Library, monkeyp
     monkeypatch.setattr(planner_module, "plan_route", u_turn)
     from dataclasses import replace
 
-    uncut = replace(SETTINGS, max_turn=np.pi)  # no corner cutting: the route keeps its turn back
+    uncut = replace(SETTINGS, max_turn=np.pi, retry_slacks=())  # no corner cutting, no second route
     with pytest.raises(NoPlanError, match="no certified plan: waypoints: the target .* lies behind") as info:
         Planner(library, uncut).plan(_wall(1.2), [1.0, 3.0, 0.0], [6.5, 3.0])
     assert info.value.stage == "maneuver"
