@@ -17,18 +17,9 @@ was issued), planning time median and p99 (s; the machine is shared and loaded: 
 clearance minimum, path time (s), and the certified plans whose flights ever left their tube or touched an
 obstacle (goal 0). The library: ``AEROPRIM_PLAN_LIBRARY`` (a file), else a 6-goal grid is built first (MPC).
 
-3-D: ``AEROPRIM_PLAN3D_WORLDS`` (default 2; ``--full``: 100) of RotorPy's own ``World.random_forest`` (10 x 10 x
-4 m, trees 0.5 m square and 3 m tall, from 10 to 40 trees, seeded; trees within 1 m of the start or the goal are
-removed), a random start near (1, 1) and goal near (9, 9) at 0.8-2 m height, Crazyflie parameters, Dryden wind
-``dryden:0.5,0,0,0.3,0.3,0.1``, start box +-5 cm, +-5 cm/s, ``AEROPRIM_PLAN3D_FLIGHTS`` (default 2; ``--full``:
-100) RotorPy flights of each plan under SE3Control:
-
-* **aeroprim**: :class:`QuadrotorPlanner` (a library of 8 minimum-snap pieces; the tube radius measured once,
-  before timing, by RotorPy calibration flights: the warm library), margin 0.1 m;
-* **baseline**: OMPL RRT* on the free space inflated by the margin (same iterations and time limit), RotorPy's
-  ``MinSnap`` through its waypoints at 1 m/s average, flown the same way.
-
-A RotorPy flight of a 10 m route takes 10-40 s of CPU, so the full size (20,000 flights) is a job of hours.
+3-D (:mod:`benchmarks._planning_3d`): RotorPy's own seeded ``World.random_forest`` worlds, the quadrotor
+planner (warm library, cached tube calibration) against OMPL RRT* + RotorPy ``MinSnap``, both flown in
+RotorPy with Dryden wind; ``AEROPRIM_PLAN3D_WORLDS``, ``AEROPRIM_PLAN3D_FLIGHTS``, ``AEROPRIM_PLAN3D_WORKERS``.
 """
 
 from __future__ import annotations
@@ -55,6 +46,7 @@ from aeroprim.planning import (
     sample_conditions,
 )
 from aeroprim.planning._route import densify
+from benchmarks._planning_3d import main_3d
 from benchmarks._record import record
 from benchmarks._timing import full
 
@@ -206,33 +198,6 @@ def _print_stages(r: dict[str, Any]) -> None:
         record("planning 2-D", f"aeroprim stage {k} median", float(np.median(v)))
 
 
-WIND_3D = "dryden:0.5,0,0,0.3,0.3,0.1"
-
-
-def _worlds_3d(n: int) -> list[tuple[World, np.ndarray, np.ndarray]]:
-    from aeroprim.planning import rotorpy_forest
-
-    out = []
-    for i, trees in enumerate(np.linspace(10, 40, n).round().astype(int)):
-        rng = np.random.default_rng(2000 + i)
-        start = np.concatenate([rng.uniform(0.6, 1.6, 2), rng.uniform(0.8, 2.0, 1)])
-        goal = np.concatenate([rng.uniform(8.4, 9.4, 2), rng.uniform(0.8, 2.0, 1)])
-        out.append((rotorpy_forest(3000 + i, int(trees), keep_clear=[start, goal], clear_radius=1.0), start, goal))
-    return out
-
-
-def _minsnap_path(points: np.ndarray) -> np.ndarray:
-    """The route's vertices without those within 0.15 m of the previous one (RotorPy's MinSnap merges them)."""
-    keep = [points[0]]
-    for p in points[1:-1]:
-        if np.linalg.norm(p - keep[-1]) > 0.15:
-            keep.append(p)
-    if len(keep) > 1 and np.linalg.norm(points[-1] - keep[-1]) <= 0.15:
-        keep.pop()
-    return np.array([*keep, points[-1]])
-
-
-
 def _timed_plan(planner: Any, world: Any, start: Any, goal: Any, seed: int, ours: dict[str, Any]) -> Any:
     """``planner.plan(...)`` timed into ``ours`` (``n``, ``times``, ``cert``); None, said on stdout, if refused."""
     ours["n"] += 1
@@ -248,94 +213,6 @@ def _timed_plan(planner: Any, world: Any, start: Any, goal: Any, seed: int, ours
         ours.setdefault("stages", []).append(dict(plan.seconds))
     ours["cert"] += plan is not None
     return plan
-
-def _fly_baseline(traj: Any, offsets: np.ndarray, seeds: np.ndarray, t_end: float) -> Any:
-    from aeroprim.planning import QuadFlights
-    from aeroprim.sim import fly, parse_wind
-
-    flown = [fly(traj, "crazyflie", wind=parse_wind(WIND_3D), dt=0.01, t_final=t_end + 3.0, maneuver_end=t_end,
-                 rng=int(seeds[k]), start_offset=offsets[k]) for k in range(offsets.shape[0])]
-    m = max(f.t.size for f in flown)
-    pos = np.stack([np.concatenate([f.position, np.repeat(f.position[-1:], m - f.t.size, axis=0)]) for f in flown])
-    ref = np.stack([np.concatenate([f.reference, np.repeat(f.reference[-1:], m - f.t.size, axis=0)])
-                    for f in flown])[0]
-    return QuadFlights(t=0.01 * np.arange(m, dtype=np.float64), position=pos, reference=ref,
-                       exit_status=tuple(f.exit_status for f in flown), offsets=offsets, seconds=0.0)
-
-
-def main_3d() -> None:
-    from aeroprim.io import minsnap_trajectory
-    from aeroprim.planning import (
-        QuadPlanSettings,
-        QuadrotorPlanner,
-        QuadUncertainty,
-        fly_plan,
-        judge_flights,
-        start_offsets,
-        store_planning_pieces,
-    )
-
-    n_worlds = int(os.environ.get("AEROPRIM_PLAN3D_WORLDS", "100" if full() else "2"))
-    n_flights = int(os.environ.get("AEROPRIM_PLAN3D_FLIGHTS", "100" if full() else "2"))
-    settings = QuadPlanSettings(margin=0.1, uncertainty=QuadUncertainty(wind=WIND_3D),
-                                calibration_flights=int(os.environ.get("AEROPRIM_PLAN3D_CALIBRATION", "3")))
-    lib_path = Path(tempfile.mkdtemp(prefix="bench-planning-3d-")) / "lib.sqlite"
-    with open_library(lib_path) as lib:
-        store_planning_pieces(lib)
-    ours: dict[str, Any] = {"n": 0, "ok": 0, "cert": 0, "times": [], "clear": [], "path": [], "violated": 0}
-    base: dict[str, Any] = {"n": 0, "ok": 0, "cert": 0, "times": [], "clear": [], "path": [], "violated": 0}
-    with open_library(lib_path, readonly=True) as lib:
-        planner = QuadrotorPlanner(lib, settings)
-        t0 = time.perf_counter()
-        cal = planner.calibration()
-        print(f"  tube calibration: {settings.calibration_flights} RotorPy flights in {time.perf_counter() - t0:.1f} s"
-              f", max error {cal.max_error:.3f} m, radius {cal.radius:.3f} m (x{settings.safety:g}; not rigorous)",
-              flush=True)
-        record("planning 3-D", "tube radius (calibrated)", cal.radius, "m")
-        for i, (world, start, goal) in enumerate(_worlds_3d(n_worlds)):
-            gen = np.random.default_rng(i)
-            offsets = start_offsets(settings.uncertainty, n_flights, gen)
-            seeds = gen.integers(0, 2**31 - 1, n_flights)
-            t0 = time.perf_counter()  # the progress line below times planning and flights together
-            plan = _timed_plan(planner, world, start, goal, i, ours)
-            if plan is not None:
-                flights = fly_plan(plan.maneuver, settings.uncertainty, n_flights, rng=i)
-                v = judge_flights(world, flights, plan.tube_radius, goal)
-                ok = v["flights_reached_goal"] == v["flights"] and v["flights_touching_obstacles"] == 0
-                ours["ok"] += ok
-                ours["clear"].append(v["flown_clearance_min_m"])
-                ours["path"].append(plan.maneuver.duration)
-                ours["violated"] += (v["flights_outside_tube"] + v["flights_touching_obstacles"]) > 0
-                print(f"  {world.name}: aeroprim certified {plan.clearance:.3f} m in {ours['times'][-1] * 1e3:.1f} ms"
-                      f" ({plan.route.planner}), flown {v['flown_clearance_min_m']:.3f} m, max error "
-                      f"{v['flown_error_max_m']:.3f} m (tube {plan.tube_radius:.3f}), success {ok}", flush=True)
-            base["n"] += 1
-            t0 = time.perf_counter()
-            try:
-                route = global_route(world, start, goal, inflate=settings.margin, iterations=settings.iterations,
-                                     time_limit=settings.time_limit, rng=i)
-                traj = minsnap_trajectory(_minsnap_path(route.waypoints), v_avg=1.0)
-            except AeroprimError as exc:
-                base["times"].append(time.perf_counter() - t0)
-                print(f"  {world.name}: baseline found no route: {exc}", flush=True)
-                continue
-            base["times"].append(time.perf_counter() - t0)
-            t_end = float(traj.t_keyframes[-1])
-            flights = _fly_baseline(traj, offsets, seeds, t_end)
-            v = judge_flights(world, flights, np.inf, goal)
-            ok = v["flights_reached_goal"] == v["flights"] and v["flights_touching_obstacles"] == 0
-            base["ok"] += ok
-            base["clear"].append(v["flown_clearance_min_m"])
-            base["path"].append(t_end)
-            print(f"  {world.name}: baseline flown {v['flown_clearance_min_m']:.3f} m, success {ok}", flush=True)
-    print(f"\n3-D: {n_worlds} RotorPy forests, {n_flights} RotorPy flights each (Crazyflie, {WIND_3D})")
-    print(f"{'method':<10}{'success':>9}{'certified':>11}{'median s':>10}{'p99 s':>9}{'clear min':>11}"
-          f"{'path s':>10}{'violated':>10}")
-    print(_row("aeroprim", ours))
-    print(_row("RRT*+MS", base))
-    _record_rows("3-D", "aeroprim", ours)
-    _record_rows("3-D", "RRT*+MinSnap", base)
-
 
 if __name__ == "__main__":
     main()

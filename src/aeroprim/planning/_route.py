@@ -61,12 +61,13 @@ def _at_least(r: float) -> float:
     return t
 
 
-def _blocked(ob: Box | Cylinder, axes: list[FloatArray], r: float) -> NDArray[np.bool_]:
+def _blocked(ob: Box | Cylinder, axes: list[FloatArray], r: float, r2: float) -> NDArray[np.bool_]:
     """Whether each node of the grid ``axes`` (one 1-D array per axis) is less than ``r`` from ``ob``.
 
     The same floating-point operations as :meth:`World.signed_distance`, broadcast from per-axis arrays: for
     ``r > 0`` a node is blocked exactly when the Euclidean part of the distance is below ``r`` (inside, the
-    distance is at most 0), for ``r = 0`` when it is strictly inside on every axis.
+    distance is at most 0), for ``r = 0`` when it is strictly inside on every axis. ``r2`` is
+    :func:`_at_least` of ``r``.
     """
     dims = len(axes)
 
@@ -94,7 +95,7 @@ def _blocked(ob: Box | Cylinder, axes: list[FloatArray], r: float) -> NDArray[np
     outside = np.square(np.maximum(parts[0], 0.0))
     for part in parts[1:]:
         outside = outside + np.square(np.maximum(part, 0.0))
-    return np.asarray(outside < _at_least(r))
+    return np.asarray(outside < r2)
 
 
 def free_grid(world: World, inflate: float) -> tuple[float, NDArray[np.bool_]]:
@@ -113,6 +114,7 @@ def free_grid(world: World, inflate: float) -> tuple[float, NDArray[np.bool_]]:
     h, axes = grid_axes(world)
     free = np.ones(tuple(a.size for a in axes), dtype=bool)
     r = float(inflate)
+    r2 = _at_least(r) if r > 0 else 0.0
     obstacles: tuple[Box | Cylinder, ...] = (*world.boxes, *world.cylinders)
     for ob in obstacles:
         if isinstance(ob, Box):
@@ -127,7 +129,7 @@ def free_grid(world: World, inflate: float) -> tuple[float, NDArray[np.bool_]]:
             idx.append(slice(a, b))
         if any(sl.start >= sl.stop for sl in idx):
             continue
-        free[tuple(idx)] &= ~_blocked(ob, [ax[sl] for ax, sl in zip(axes, idx, strict=True)], r)
+        free[tuple(idx)] &= ~_blocked(ob, [ax[sl] for ax, sl in zip(axes, idx, strict=True)], r, r2)
     out = (h, free)
     per_world[key] = out
     return out

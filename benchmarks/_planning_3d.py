@@ -1,0 +1,262 @@
+"""The 3-D half of ``bench_planning``: RotorPy's seeded forests, the quadrotor planner against RRT* + MinSnap.
+
+Worlds: ``AEROPRIM_PLAN3D_WORLDS`` (default 2; ``--full``: 100) of RotorPy's own ``World.random_forest`` (10 x 10
+x 4 m, trees 0.5 m square and 3 m tall, from 10 to 40 trees, seeded; trees within 1 m of the start or the goal
+removed), a random start near (1, 1) and goal near (9, 9) at 0.8-2 m height. Crazyflie parameters, Dryden wind
+``dryden:0.5,0,0,0.3,0.3,0.1``, start box +-5 cm, +-5 cm/s; ``AEROPRIM_PLAN3D_FLIGHTS`` (default 2; ``--full``:
+100) RotorPy flights of each plan under SE3Control, the same draws (initial offset, gust seed) for both methods.
+
+* **aeroprim**: :class:`QuadrotorPlanner` with a library of 8 minimum-snap pieces, warm (:meth:`warm`: the
+  pieces' rollouts, and the tube's calibration, read from the calibration cache when it holds it, else
+  measured by ``AEROPRIM_PLAN3D_CALIBRATION`` (default 3) RotorPy flights before any timing), margin 0.1 m.
+  Timed: the first plan on each world (the world's inflated grid built inside), then a replan on the same
+  world to a goal moved by up to 0.3 m (the grid reused).
+* **baseline**: OMPL RRT* on the free space inflated by the margin only (same iterations and time limit), OMPL's
+  path simplifier, RotorPy's ``MinSnap`` through its waypoints at 1 m/s average. Timed: route and MinSnap.
+
+Reported per method: success (every flight reached the goal within 0.3 m, RotorPy's exit not a failure, and
+never touched a tree), certified rate, planning time median and p99 (s), flown clearance minimum, path time
+median (s), certified plans whose flights left their tube or touched a tree (goal 0); for aeroprim also the
+success on the worlds where the baseline succeeded (goal >= 99 %). Flights run in ``AEROPRIM_PLAN3D_WORKERS``
+processes (default 1); each RotorPy flight of a 10 m route is several seconds of CPU.
+"""
+
+from __future__ import annotations
+
+import os
+import tempfile
+import time
+from concurrent.futures import ProcessPoolExecutor
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from aeroprim._errors import AeroprimError
+from aeroprim.library import open_library
+from aeroprim.planning import World, global_route
+from benchmarks._record import record
+from benchmarks._timing import full
+
+__all__ = ["WIND_3D", "main_3d", "worlds_3d"]
+
+WIND_3D = "dryden:0.5,0,0,0.3,0.3,0.1"
+_SETTLE = 3.0
+
+
+def worlds_3d(n: int) -> list[tuple[World, np.ndarray, np.ndarray]]:
+    """``n`` seeded RotorPy forests with their start and goal (see the module docstring)."""
+    from aeroprim.planning import rotorpy_forest
+
+    out = []
+    for i, trees in enumerate(np.linspace(10, 40, n).round().astype(int)):
+        rng = np.random.default_rng(2000 + i)
+        start = np.concatenate([rng.uniform(0.6, 1.6, 2), rng.uniform(0.8, 2.0, 1)])
+        goal = np.concatenate([rng.uniform(8.4, 9.4, 2), rng.uniform(0.8, 2.0, 1)])
+        out.append((rotorpy_forest(3000 + i, int(trees), keep_clear=[start, goal], clear_radius=1.0), start, goal))
+    return out
+
+
+def _minsnap_path(points: np.ndarray) -> np.ndarray:
+    """The route's vertices without those within 0.15 m of the previous one (RotorPy's MinSnap merges them)."""
+    keep = [points[0]]
+    for p in points[1:-1]:
+        if np.linalg.norm(p - keep[-1]) > 0.15:
+            keep.append(p)
+    if len(keep) > 1 and np.linalg.norm(points[-1] - keep[-1]) <= 0.15:
+        keep.pop()
+    return np.array([*keep, points[-1]])
+
+
+def _fly_one(kind: str, data: Any, offset: np.ndarray, seed: int) -> tuple[np.ndarray, np.ndarray, str]:
+    """One RotorPy flight (in a worker process): ``(position, reference, exit_status)``."""
+    from aeroprim.io import minsnap_trajectory
+    from aeroprim.sim import fly, parse_wind
+
+    if kind == "aeroprim":
+        traj, t_end = data.trajectory(), data.duration
+    else:
+        traj = minsnap_trajectory(data, v_avg=1.0)
+        t_end = float(traj.t_keyframes[-1])
+    f = fly(traj, "crazyflie", wind=parse_wind(WIND_3D), dt=0.01, t_final=t_end + _SETTLE, maneuver_end=t_end,
+            rng=int(seed), start_offset=offset)
+    return f.position, f.reference, f.exit_status
+
+
+def _flights(results: list[tuple[np.ndarray, np.ndarray, str]], offsets: np.ndarray) -> Any:
+    from aeroprim.planning import QuadFlights
+
+    m = max(p.shape[0] for p, _, _ in results)
+    pad = lambda a: np.concatenate([a, np.repeat(a[-1:], m - a.shape[0], axis=0)])  # noqa: E731
+    pos = np.stack([pad(p) for p, _, _ in results])
+    ref = pad(max(results, key=lambda r: r[1].shape[0])[1])
+    return QuadFlights(t=0.01 * np.arange(m, dtype=np.float64), position=pos, reference=ref,
+                       exit_status=tuple(s for _, _, s in results), offsets=offsets, seconds=0.0)
+
+
+def _new() -> dict[str, Any]:
+    return {"n": 0, "ok": [], "cert": 0, "times": [], "cpu": [], "replan": [], "replan_cpu": [], "clear": [],
+            "path": [], "violated": 0}
+
+
+def _row(name: str, r: dict[str, Any]) -> str:
+    times = np.array(r["times"]) if r["times"] else np.array([np.nan])
+    n = max(1, r["n"])
+    clear = min(r["clear"]) if r["clear"] else float("nan")
+    path = float(np.median(r["path"])) if r["path"] else float("nan")
+    return (f"{name:<10}{sum(r['ok']) / n:>9.0%}{r['cert'] / n:>11.0%}{np.median(times):>10.3g}"
+            f"{np.quantile(times, 0.99):>9.3g}{clear:>11.3f}{path:>10.1f}{r['violated']:>10d}")
+
+
+def _record(name: str, r: dict[str, Any]) -> None:
+    n = max(1, r["n"])
+    times = np.array(r["times"]) if r["times"] else np.array([np.nan])
+    group = "planning 3-D"
+    record(group, f"{name} success", sum(r["ok"]) / n, "fraction")
+    record(group, f"{name} certified", r["cert"] / n, "fraction")
+    record(group, f"{name} planning time median", float(np.median(times)))
+    record(group, f"{name} planning time p99", float(np.quantile(times, 0.99)))
+    if r["cpu"]:
+        record(group, f"{name} planning CPU time median", float(np.median(r["cpu"])))
+    if r["replan"]:
+        record(group, f"{name} replanning time median", float(np.median(r["replan"])))
+        record(group, f"{name} replanning CPU time median", float(np.median(r["replan_cpu"])))
+    if r["clear"]:
+        record(group, f"{name} flown clearance min", min(r["clear"]), "m")
+    if r["path"]:
+        record(group, f"{name} path time median", float(np.median(r["path"])))
+    record(group, f"{name} certified plans violated", r["violated"], "plans")
+
+
+def main_3d() -> None:
+    from aeroprim.io import minsnap_trajectory
+    from aeroprim.planning import (
+        QuadPlanSettings,
+        QuadrotorPlanner,
+        QuadUncertainty,
+        judge_flights,
+        start_offsets,
+        store_planning_pieces,
+    )
+
+    n_worlds = int(os.environ.get("AEROPRIM_PLAN3D_WORLDS", "100" if full() else "2"))
+    n_flights = int(os.environ.get("AEROPRIM_PLAN3D_FLIGHTS", "100" if full() else "2"))
+    workers = int(os.environ.get("AEROPRIM_PLAN3D_WORKERS", "1"))
+    settings = QuadPlanSettings(margin=0.1, uncertainty=QuadUncertainty(wind=WIND_3D),
+                                calibration_flights=int(os.environ.get("AEROPRIM_PLAN3D_CALIBRATION", "3")))
+    lib_path = Path(tempfile.mkdtemp(prefix="bench-planning-3d-")) / "lib.sqlite"
+    with open_library(lib_path) as lib:
+        store_planning_pieces(lib)
+    ours, base = _new(), _new()
+    worlds = worlds_3d(n_worlds)
+    plans: list[Any] = []
+    routes: list[Any] = []
+    t_ends: list[float] = []
+    with open_library(lib_path, readonly=True) as lib:
+        planner = QuadrotorPlanner(lib, settings, cache=True)
+        t0 = time.perf_counter()
+        cal = planner.warm().calibration()
+        print(f"  tube calibration ({cal.origin}, {cal.cache_file}): {settings.calibration_flights} RotorPy "
+              f"flights, max error {cal.max_error:.3f} m, radius {cal.radius:.3f} m (x{settings.safety:g}; not "
+              f"rigorous); warm in {time.perf_counter() - t0:.1f} s", flush=True)
+        record("planning 3-D", "tube radius (calibrated)", cal.radius, "m")
+        for i, (world, start, goal) in enumerate(worlds):
+            ours["n"] += 1
+            t0, c0 = time.perf_counter(), time.process_time()
+            try:
+                plan = planner.plan(world, start, goal, rng=i)
+            except AeroprimError as exc:
+                plan = None
+                print(f"  {world.name}: aeroprim refused: {exc}", flush=True)
+            ours["times"].append(time.perf_counter() - t0)
+            ours["cpu"].append(time.process_time() - c0)
+            if plan is not None:
+                ours["cert"] += 1
+                moved = goal + np.random.default_rng(i).uniform(-0.3, 0.3, 3)
+                t0, c0 = time.perf_counter(), time.process_time()
+                try:
+                    planner.plan(world, start, moved, rng=i)
+                    ours["replan"].append(time.perf_counter() - t0)
+                    ours["replan_cpu"].append(time.process_time() - c0)
+                except AeroprimError:
+                    pass
+            plans.append(plan)
+            base["n"] += 1
+            t0, c0 = time.perf_counter(), time.process_time()
+            try:
+                route = global_route(world, start, goal, inflate=settings.margin, iterations=settings.iterations,
+                                     time_limit=settings.time_limit, rng=i)
+                pts = _minsnap_path(route.waypoints)
+                t_ends.append(float(minsnap_trajectory(pts, v_avg=1.0).t_keyframes[-1]))
+            except AeroprimError as exc:
+                pts = None
+                t_ends.append(float("nan"))
+                print(f"  {world.name}: baseline found no route: {exc}", flush=True)
+            base["times"].append(time.perf_counter() - t0)
+            base["cpu"].append(time.process_time() - c0)
+            routes.append(pts)
+            if plan is not None:
+                print(f"  {world.name}: aeroprim certified {plan.clearance:.3f} m in {ours['times'][-1] * 1e3:.1f} ms"
+                      f" ({plan.route.planner}, {', '.join(f'{k} {v * 1e3:.1f}' for k, v in plan.seconds.items())}"
+                      f" ms), replan {ours['replan'][-1] * 1e3 if ours['replan'] else float('nan'):.1f} ms",
+                      flush=True)
+    draws = []
+    jobs = []
+    for i in range(n_worlds):
+        gen = np.random.default_rng(i)  # the draws fly_plan(rng=i) makes
+        offsets = start_offsets(settings.uncertainty, n_flights, gen)
+        seeds = gen.integers(0, 2**31 - 1, n_flights)
+        draws.append(offsets)
+        for kind, data in (("aeroprim", plans[i].maneuver if plans[i] is not None else None), ("baseline", routes[i])):
+            if data is not None:
+                jobs.extend((kind, i, k, data, offsets[k], int(seeds[k])) for k in range(n_flights))
+    t0 = time.perf_counter()
+    print(f"  flying {len(jobs)} RotorPy flights in {workers} process(es)", flush=True)
+    flown: dict[tuple[str, int], list[Any]] = {}
+    if workers > 1:
+        with ProcessPoolExecutor(workers) as pool:
+            futures = [(j[0], j[1], pool.submit(_fly_one, j[0], j[3], j[4], j[5])) for j in jobs]
+            for kind, i, fut in futures:
+                flown.setdefault((kind, i), []).append(fut.result())
+    else:
+        for kind, i, _, data, off, seed in jobs:
+            flown.setdefault((kind, i), []).append(_fly_one(kind, data, off, seed))
+    print(f"  flights done in {time.perf_counter() - t0:.0f} s", flush=True)
+    for i, (world, _, goal) in enumerate(worlds):
+        for kind, r in (("aeroprim", ours), ("baseline", base)):
+            if (kind, i) not in flown:
+                r["ok"].append(False)
+                continue
+            fl = _flights(flown[(kind, i)], draws[i])
+            radius = plans[i].tube_radius if kind == "aeroprim" else np.inf
+            v = judge_flights(world, fl, radius, goal)
+            ok = v["flights_reached_goal"] == v["flights"] and v["flights_touching_obstacles"] == 0
+            r["ok"].append(ok)
+            r["clear"].append(v["flown_clearance_min_m"])
+            if kind == "aeroprim":
+                r["path"].append(plans[i].maneuver.duration)
+                r["violated"] += (v["flights_outside_tube"] + v["flights_touching_obstacles"]) > 0
+                extra = f", max error {v['flown_error_max_m']:.3f} m (tube {radius:.3f})"
+            else:
+                r["path"].append(t_ends[i])
+                extra = ""
+            print(f"  {world.name}: {kind} flown {v['flown_clearance_min_m']:.3f} m{extra}, success {ok}",
+                  flush=True)
+    both = [a for a, b in zip(ours["ok"], base["ok"], strict=True) if b]
+    print(f"\n3-D: {n_worlds} RotorPy forests, {n_flights} RotorPy flights each (Crazyflie, {WIND_3D})")
+    print(f"{'method':<10}{'success':>9}{'certified':>11}{'median s':>10}{'p99 s':>9}{'clear min':>11}"
+          f"{'path s':>10}{'violated':>10}")
+    print(_row("aeroprim", ours))
+    print(_row("RRT*+MS", base))
+    for name, r in (("aeroprim", ours), ("RRT*+MS", base)):
+        print(f"{name} planning CPU time (this process's, not the wall clock): median "
+              f"{np.median(r['cpu']) * 1e3:.1f} ms, p99 {np.quantile(r['cpu'], 0.99) * 1e3:.1f} ms")
+    if ours["replan"]:
+        print(f"aeroprim replanning (moved goal, same world): median {np.median(ours['replan']) * 1e3:.1f} ms, "
+              f"p99 {np.quantile(ours['replan'], 0.99) * 1e3:.1f} ms; CPU median "
+              f"{np.median(ours['replan_cpu']) * 1e3:.1f} ms")
+    if both:
+        print(f"aeroprim success where the baseline succeeded: {sum(both)}/{len(both)} ({sum(both) / len(both):.0%})")
+        record("planning 3-D", "aeroprim success where the baseline succeeds", sum(both) / len(both), "fraction")
+    _record("aeroprim", ours)
+    _record("RRT*+MinSnap", base)
