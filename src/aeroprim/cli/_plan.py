@@ -176,5 +176,9 @@ def register(app: typer.Typer) -> None:
             return
         shown = {k: v for k, v in payload.items() if k not in ("route_waypoints", "primitives")}
         shown["route_waypoints"] = len(payload["route_waypoints"])
+        if shown.get("tube_cache_file"):
+            home = str(Path.home())
+            f = str(shown["tube_cache_file"])
+            shown["tube_cache_file"] = "~" + f[len(home):] if f.startswith(home + "/") else f
         start_unit = "m" if system == "quadrotor" else "(x, y m; heading rad; speed m/s)"
         print_mapping(f"certified plan through {name}", shown, units={"start": start_unit, "goal": "m"})

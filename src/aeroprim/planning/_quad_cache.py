@@ -11,8 +11,9 @@ A calibration (:func:`calibrate_tube`) is 1-4 minutes of RotorPy flights; what i
   and :mod:`aeroprim.sim._wind`, aeroprim's, RotorPy's and numpy's versions (numpy draws the gusts).
 
 The flights' error and positions are stored in one ``.npz`` file (no pickle: ``allow_pickle=False``) named by
-the key's SHA-256 and holding the key itself as JSON, written atomically (temporary file, ``os.replace``). The
-safety factor is applied when the file is read, so changing it flies nothing. The folder is
+the key's SHA-256 (16 hex digits) and holding the key itself as JSON (compared in full on reading), written
+atomically (temporary file, ``os.replace``). The safety factor is applied when the file is read, so changing
+it flies nothing. The folder is
 ``$AEROPRIM_CACHE``, else ``$XDG_CACHE_HOME/aeroprim``, else ``~/.cache/aeroprim``; the files live in its
 ``quad-tube/``. A file that cannot be read, or whose key or shapes do not match, is reported in the log and
 measured again (the file is replaced), never trusted.
@@ -209,7 +210,7 @@ def cached_calibration(source: QuadPieceSource, uncertainty: QuadUncertainty, *,
                           accel_limit=accel_limit, params=params, seed=seed)
     key_text = json.dumps(key, sort_keys=True, allow_nan=False)
     root = (Path(folder).expanduser() if folder is not None else cache_folder()) / "quad-tube"
-    path = root / f"{hashlib.sha256(key_text.encode()).hexdigest()[:32]}.npz"
+    path = root / f"{hashlib.sha256(key_text.encode()).hexdigest()[:16]}.npz"  # the file holds the whole key
     if not recalibrate and path.is_file():
         try:
             flown = _read(path, key_text, flights)

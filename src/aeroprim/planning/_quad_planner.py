@@ -251,8 +251,11 @@ class QuadrotorPlanner:
         self._calibrations: dict[tuple[Any, ...], TubeCalibration] = {}
 
     def warm(self) -> QuadrotorPlanner:
-        """Make every later plan pay for planning only: the tube's calibration and the pieces' rollouts at every
-        temporal scaling of the ladder (:data:`STRETCHES`). Returns ``self``."""
+        """Make every later plan pay for planning only: OMPL imported, the tube's calibration and the pieces'
+        rollouts at every temporal scaling of the ladder (:data:`STRETCHES`). Returns ``self``."""
+        import ompl.base
+        import ompl.geometric  # noqa: F401  (imported here, not in the first plan's route)
+
         self.calibration()
         for stretch in STRETCHES:
             self.source.by_order(stretch)
