@@ -122,3 +122,8 @@ def test_quadrotor_closed_loop_of_a_library_primitive(tmp_path: Path) -> None:
     assert human.exit_code == 0, human.output
     assert "tube" in human.output and "covers all axes" in human.output and "deg" in human.output
     assert max(len(line) for line in human.output.splitlines()) <= 80
+
+
+def test_tube_needs_the_quadrotor(tmp_path: Path) -> None:
+    res = runner.invoke(app, ["certify", "uav2d", "--tube", "0.005,0.015,0.3,0.3", "--json"])
+    assert res.exit_code != 0 and "--tube" in res.output and "quadrotor" in res.output

@@ -36,10 +36,19 @@ def _uav_certificate(kappa: float | None, metric: str) -> Any:
 
 
 def _flight_certificate(dmp: Any, system: str, controller: str | None, dt: float | None, kappa: float | None,
-                        metric: str) -> Any:
+                        metric: str, tube: str | None = None) -> Any:
     from aeroprim.analysis import certify_flight
 
-    return certify_flight(dmp, system, controller, dt=dt, kappa=kappa, metric=metric)
+    if tube is None:
+        return certify_flight(dmp, system, controller, dt=dt, kappa=kappa, metric=metric)
+    import math
+
+    from aeroprim.analysis import DeviationBox, certify_quadrotor
+    from aeroprim.cli._output import parse_vector
+
+    p, v, a_deg, w = (float(x) for x in parse_vector(tube, "--tube", size=4))
+    box = DeviationBox(position=p, velocity=v, attitude=math.radians(a_deg), rate=w)
+    return certify_quadrotor(dmp, dt=0.02 if dt is None else dt, kappa=100.0 if kappa is None else kappa, box=box)
 
 
 #: Units of the certificate's rates (contraction rates are in 1/s, as are their margins and bounds).
@@ -103,6 +112,9 @@ def register(app: typer.Typer) -> None:
         dt: float | None = typer.Option(
             None, "--dt", help="With --system: grid of the rollout and certificate, s (default 0.05; quadrotor: "
             "0.02)."),
+        tube: str | None = typer.Option(
+            None, "--tube", help="With --system quadrotor: the tube's half-widths P,V,A,W (position m, velocity m/s, "
+            "attitude deg, rate rad/s; default 0.005,0.015,0.344,0.3)."),
         as_json: bool = typer.Option(False, "--json", help="Print one JSON object."),
     ) -> None:
         """Certify contraction: rate, metric, method, region and margins, or why there is none."""
@@ -124,6 +136,8 @@ def register(app: typer.Typer) -> None:
                 raise ValidationError("--metric: 'jordan' applies to the DMP alone, not to a closed loop (--system)")
         elif controller is not None:
             raise ValidationError("--controller: expected --system as well (the controller flies a vehicle)")
+        if tube is not None and system != "quadrotor":
+            raise ValidationError("--tube: expected --system quadrotor (the tube is the quadrotor certificate's)")
         dmp_metric = "jordan" if metric == "auto" else metric
         why_not = ""
         region: dict[str, Any] | None = None
@@ -132,7 +146,7 @@ def register(app: typer.Typer) -> None:
             nonlocal why_not, region
             if system is None:
                 return certify_dmp(dmp, metric=dmp_metric, scale=scale)
-            flown = _flight_certificate(dmp, system, controller, dt, kappa, metric)
+            flown = _flight_certificate(dmp, system, controller, dt, kappa, metric, tube)
             why_not = flown.why_not
             region = flown.region() if hasattr(flown, "region") else None  # the quadrotor's tube
             return flown.certificate
