@@ -79,7 +79,7 @@ def planning_forest_2d(workdir: Path, *, seed: int = 0, flights: int = 20) -> Pl
     settings = PlanSettings(margin=0.1, uncertainty=Uncertainty(wind=0.02))
     with open_library(path, readonly=True) as lib:
         planner = Planner(lib, settings)
-        planner.source.reach()
+        planner.warm()  # what no query changes: the pieces' operators, the tube bound, OMPL's import
         setup = time.perf_counter() - t0
         t1 = time.perf_counter()
         plan = planner.plan(world, start, goal, rng=seed)
