@@ -212,14 +212,17 @@ def build_quad_maneuver(
 
     # The sum at stretch s is the sum at 1 slowed down s times (up to rounding of the shift): speed ~ 1/s,
     # acceleration ~ 1/s^2; the ladder is walked from one step below that estimate, each step checked exactly.
-    fast, _, _ = superpose(STRETCHES[0], slice(1, 3))
-    v1 = float(np.max(np.linalg.norm(fast[0], axis=1)))
-    a1 = float(np.max(np.linalg.norm(fast[1], axis=1)))
+    fast, shift1, m1 = superpose(STRETCHES[0], slice(0, 5))  # all orders: often the answer
+    v1 = float(np.max(np.linalg.norm(fast[1], axis=1)))
+    a1 = float(np.max(np.linalg.norm(fast[2], axis=1)))
     guess = max(1.0, v1 / speed_limit, math.sqrt(a1 / accel_limit))
     first = max(0, int(np.searchsorted(STRETCHES, guess * (1 - 1e-9))) - 1)
     speed, accel = v1, a1
     for stretch in STRETCHES[first:]:
-        if stretch == STRETCHES[0] and (v1 > speed_limit or a1 > accel_limit):
+        if stretch == STRETCHES[0]:
+            if v1 <= speed_limit and a1 <= accel_limit:
+                out, shift, m = fast, shift1, m1
+                break
             continue  # checked already
         full = stretch >= guess * (1 - 1e-9)  # expected to pass: all orders at once
         out, shift, m = superpose(stretch, slice(0, 5) if full else slice(1, 3))
