@@ -3,13 +3,13 @@
 On the same start, goals and duration (3 s; MinSnap's average speed set so that its trajectory lasts as long),
 both flown by RotorPy's Multirotor (Crazyflie parameters) under its SE3Control:
 
-- time to produce a new maneuver to a new goal, interleaved A B C A B C, fresh goals each call, each ending with
-  an object whose ``update(t)`` RotorPy can fly: aeroprim's :class:`~aeroprim.sim.QuadrotorSynthesizer` (the
-  barycentric weights of the goal's simplex among 8 minimum-snap primitives held in memory; a lazy maneuver,
-  exact, evaluated when asked), aeroprim's library synthesis from SQLite (``synthesize`` then the eager exact
-  rollout with jerk and snap, :class:`~aeroprim.sim.PrimitiveTrajectory`), and solving a new MinSnap QP
-  (RotorPy's cvxopt);
-- the adapter's cost per ``update(t)`` against MinSnap's ``update(t)``;
+- time to produce a new maneuver to a new goal, interleaved A B C D, the same fresh goal sequence for every
+  case, each call ending with an object whose ``update(t)`` RotorPy can fly: aeroprim's library synthesis from
+  a warm SQLite library (``synthesize(...).maneuver()``: the barycentric weights of the goal's Delaunay simplex
+  among 8 minimum-snap primitives, and a lazy maneuver, exact, evaluated when asked), solving a new MinSnap QP
+  (RotorPy's cvxopt), the same in memory (:class:`~aeroprim.sim.QuadrotorSynthesizer`), and the eager way
+  (the combined primitive built and rolled out with jerk and snap, :class:`~aeroprim.sim.PrimitiveTrajectory`);
+- the adapter's cost per ``update(t)`` (eager table, and the lazy maneuver) against MinSnap's ``update(t)``;
 - flown maneuvers per second (one process; and two processes in a pool);
 - tracking RMSE, peak thrust and peak tilt in RotorPy for 6 held-out goals, without and with Dryden wind;
 - the table of 20 flights: the real PX4 hop (as flown by the pilot, and re-targeted) and synthesized
@@ -32,7 +32,6 @@ import numpy as np
 from aeroprim.io import minsnap_trajectory
 from aeroprim.library import open_library, synthesize
 from aeroprim.sim import (
-    HULL_DIMS,
     PrimitiveTrajectory,
     QuadrotorSynthesizer,
     fly,
@@ -88,31 +87,39 @@ def main() -> None:
     tmp = Path(tempfile.mkdtemp(prefix="bench-quadrotor-"))
     with open_library(tmp / "lib.sqlite") as lib:
         store_quadrotor_primitives(lib, fits, [f"corner-{i}" for i in range(len(fits))])
-        pool_goals = iter(_goals(rng, 10_000))
+        fresh = _goals(rng, 20_000)  # every case draws the same goals in the same order: one new goal per call
+        draws = {k: iter(fresh) for k in ("library", "memory", "eager", "minsnap")}
 
         synthesizer = QuadrotorSynthesizer([f.dmp for f in fits], DT)
 
-        def lazy() -> object:
-            return synthesizer.maneuver(next(pool_goals))
+        def library() -> object:  # what a user of a warm library gets: weights, and a lazy, exact maneuver
+            return synthesize(lib, next(draws["library"]), system="quadrotor", rollout=False).maneuver(DT)
 
-        def synth() -> object:
-            res = synthesize(lib, next(pool_goals), system="quadrotor", dims=HULL_DIMS, rollout=False)
+        def memory() -> object:
+            return synthesizer.maneuver(next(draws["memory"]))
+
+        def eager() -> object:
+            res = synthesize(lib, next(draws["eager"]), system="quadrotor", rollout=False)
             return PrimitiveTrajectory(res.dmp, DT)
 
         def plan() -> object:
-            return _minsnap(next(pool_goals))
+            return _minsnap(next(draws["minsnap"]))
 
-        print("time to produce a new maneuver to a new goal (interleaved, 7 rounds; machine shared and loaded):")
-        s = interleaved({"aeroprim": lazy, "aeroprim_library": synth, "minsnap": plan}, rounds=7, min_time=0.2)
-        med_a, med_l, med_m = (statistics.median(s[k]) for k in ("aeroprim", "aeroprim_library", "minsnap"))
-        print(f"  aeroprim QuadrotorSynthesizer.maneuver (lazy, exact)       {fmt_time(med_a)}")
-        print(f"  aeroprim synthesize from SQLite + eager exact flat rollout  {fmt_time(med_l)}")
-        print(f"  RotorPy MinSnap QP solve                                    {fmt_time(med_m)}")
-        print(f"  ratio MinSnap / aeroprim: {ratio_of_medians(s['minsnap'], s['aeroprim']):.1f}x (goal 100x); "
-              f"MinSnap / library synthesis: {ratio_of_medians(s['minsnap'], s['aeroprim_library']):.1f}x")
+        print("time to produce a new maneuver to a new goal (interleaved A B C D, 7 rounds, the same goals for "
+              "every case):")
+        s = interleaved({"library": library, "minsnap": plan, "memory": memory, "eager": eager}, rounds=7,
+                        min_time=0.2)
+        med = {k: statistics.median(v) for k, v in s.items()}
+        print(f"  aeroprim synthesize(...).maneuver(), warm library (lazy, exact)  {fmt_time(med['library'])}")
+        print(f"  RotorPy MinSnap QP solve                                        {fmt_time(med['minsnap'])}")
+        print(f"  aeroprim QuadrotorSynthesizer.maneuver (in memory, lazy)        {fmt_time(med['memory'])}")
+        print(f"  aeroprim synthesize + res.dmp + eager PrimitiveTrajectory       {fmt_time(med['eager'])}")
+        print(f"  ratio MinSnap / library path: {ratio_of_medians(s['minsnap'], s['library']):.1f}x (goal 100x); "
+              f"MinSnap / in-memory: {ratio_of_medians(s['minsnap'], s['memory']):.1f}x; "
+              f"MinSnap / eager: {ratio_of_medians(s['minsnap'], s['eager']):.1f}x")
         goal = _goals(rng, 1)[0]
-        res = synthesize(lib, goal, system="quadrotor", dims=HULL_DIMS, rollout=False)
-        traj, ms, lz = PrimitiveTrajectory(res.dmp, DT), _minsnap(goal), synthesizer.maneuver(goal)
+        res = synthesize(lib, goal, system="quadrotor", rollout=False)
+        traj, ms, lz = PrimitiveTrajectory(res.dmp, DT), _minsnap(goal), res.maneuver(DT)
         ts = np.arange(0, round(DURATION / DT)) * DT
         it = {k: iter(np.tile(ts, 10_000)) for k in ("adapter", "lazy", "minsnap")}
         u = interleaved({"adapter": lambda: traj.update(next(it["adapter"])),
@@ -124,7 +131,7 @@ def main() -> None:
               f"{ratio_of_medians(u['minsnap'], u['lazy']):.2f}x)")
 
         held_out = _goals(rng, 6)
-        dmps = [synthesize(lib, g, system="quadrotor", dims=HULL_DIMS, rollout=False).dmp for g in held_out]
+        dmps = [synthesize(lib, g, system="quadrotor", rollout=False).dmp for g in held_out]
     t0 = time.perf_counter()
     flights = [_fly_dmp(d, None, 0) for d in dmps[:2]]
     serial = (time.perf_counter() - t0) / 2
@@ -171,7 +178,7 @@ def flights_table() -> None:
         store_quadrotor_primitives(lib, fits, [f"corner-{i}" for i in range(len(fits))])
         for g in ([1.5, 0.0, 1.25, 0.0], [1.2, 0.8, 1.8, 0.3], [1.8, -0.6, 0.7, -0.3], [1.1, -0.2, 1.9, 0.2],
                   [1.6, 0.5, 0.9, 0.0]):
-            res = synthesize(lib, np.array(g), system="quadrotor", dims=HULL_DIMS, rollout=False)
+            res = synthesize(lib, np.array(g), system="quadrotor", rollout=False)
             rows.append((f"synthesized to ({g[0]:g}, {g[1]:g}, {g[2]:g}) m, yaw {g[3]:g}", (res.dmp, None)))
     print("\n20 flights in RotorPy (Crazyflie, SE3Control, 100 Hz; wind = " + WIND + ", seed 0):")
     print(f"  {'maneuver':<40} {'wind':<7} {'exit':<9} {'RMSE cm':>8} {'max cm':>7} {'tilt deg':>8} "

@@ -312,40 +312,66 @@ def _cli_hull_error(exc: Any, state_names: tuple[str, ...]) -> Exception:
     )
 
 
+def _quadrotor_outcome(res: Any, dt: float) -> tuple[Any, dict[str, Any] | None]:
+    """``(state at the duration, feasibility)`` of a synthesized quadrotor maneuver as flown (the lazy sum of its
+    parts' flat outputs), or ``(None, None)`` when its dimensions are not a quadrotor's."""
+    from aeroprim.sim import maneuver_feasibility
+
+    try:
+        maneuver = res.maneuver(dt)
+    except ValidationError:
+        return None, None
+    t, flat = maneuver.table()
+    final = flat[min(round(res.dmp.duration / dt), t.size - 1), 0]
+    return final, maneuver_feasibility(maneuver).to_dict()
+
+
 def synthesize_cmd(
     system: str = typer.Option(..., help="System of the primitives to combine, e.g. uav2d."),
     goal: str = typer.Option(..., help="Requested goal, comma-separated (SI units, radians)."),
     name: str | None = typer.Option(None, help="Store the new maneuver under this name."),
     extrapolate: bool = typer.Option(False, "--extrapolate", help="Allow a goal outside the library's hull."),
     hull: str | None = typer.Option(None, "--hull", help="State names (or indices) the hull test runs over, "
-                                    "e.g. x,y,beta (default: x,y for uav2d, all others).", show_default=False),
+                                    "e.g. x,y,beta (default: x,y for uav2d, x,y,z for quadrotor, all others).",
+                                    show_default=False),
+    method: str | None = typer.Option(None, "--method", help="Weights: nearest (NNLS, nearest primitives first) "
+                                      "or simplex (the Delaunay simplex holding the goal). Default: simplex for "
+                                      "quadrotor, nearest for the others.", show_default=False),
     dt: float = typer.Option(0.01, help="Step of the reported rollout, s."),
     library: Path | None = _lib_opt(),
     json_out: bool = _json_opt(),
 ) -> None:
-    """Synthesize a maneuver to a new goal from the library (convex weights by NNLS)."""
+    """Synthesize a maneuver to a new goal from the library (convex weights of stored primitives)."""
+    from aeroprim._checks import check_choice
     from aeroprim.library import OutsideHullError, open_library, synthesize
 
     g = parse_vector(goal, "--goal")
+    if method is not None:
+        check_choice(method, "--method", ("nearest", "simplex"))
+    quad = system == "quadrotor"
     with open_library(library) as lib:
         names_of = _state_names(lib, system, g.size)
         dims = None if hull is None else _hull_dims(hull, names_of)
         try:
-            res = synthesize(lib, g, system=system, extrapolate=extrapolate, dt=dt, dims=dims)
+            # a quadrotor maneuver as RotorPy flies it: the parts' exact flat outputs summed, not rolled out again
+            res = synthesize(lib, g, system=system, extrapolate=extrapolate, dt=dt, dims=dims, rollout=not quad,
+                             method=method)  # type: ignore[arg-type]
         except OutsideHullError as exc:
             raise _cli_hull_error(exc, names_of) from None
         if name is not None:
             prov = {"synthesized_from": [{"name": n, "revision": r} for n, r in zip(res.names, res.revisions,
                                                                                      strict=True)],
                     "alpha": res.alpha, "requested_goal": g, "residual": res.residual,
-                    "extrapolated": res.extrapolated}
+                    "extrapolated": res.extrapolated, "method": res.method}
             lib.add(name, res.dmp, system=system, provenance=prov)
-    assert res.rollout is not None
+        final, feasibility = _quadrotor_outcome(res, dt) if quad else (None, None)
+        if final is None or feasibility is None:
+            ro = res.rollout if res.rollout is not None else res.dmp.rollout(dt)
+            final, feasibility = ro.y[-1], feasibility_entry(res.dmp, system, ro)
     result = {"name": name, "system": system, "goal": g, "parts": list(res.names), "alpha": res.alpha,
               "combined_goal": res.combined_goal, "residual": res.residual, "extrapolated": res.extrapolated,
-              "hull": [names_of[d] for d in res.dims],
-              "n_candidates": res.n_candidates, "duration": res.dmp.duration, "final": res.rollout.y[-1],
-              "feasibility": feasibility_entry(res.dmp, system, res.rollout)}
+              "hull": [names_of[d] for d in res.dims], "n_candidates": res.n_candidates, "method": res.method,
+              "duration": res.dmp.duration, "final": final, "feasibility": feasibility}
     if json_out:
         emit_json(result)
     else:

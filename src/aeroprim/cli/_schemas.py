@@ -67,7 +67,7 @@ SCHEMAS: dict[str, dict[str, str]] = {
     "synthesize": {
         "name": "string|null", "system": "string", "goal": "number[]", "parts": "string[]", "alpha": "number[]",
         "combined_goal": "number[]", "residual": "number", "extrapolated": "boolean", "hull": "string[]",
-        "n_candidates": "integer", "duration": "number", "final": "number[]", **_FEAS,
+        "n_candidates": "integer", "method": "string", "duration": "number", "final": "number[]", **_FEAS,
     },
     "sequence": {
         "name": "string", "parts": "string[]", "revisions": "integer[]", "blend": "number", "duration": "number",

@@ -47,6 +47,7 @@ class GoalGroup:
     scale: FloatArray
     _tree: object = field(default=None, repr=False)
     _facets: tuple[FloatArray, FloatArray, FloatArray, FloatArray] | None = field(default=None, repr=False)
+    _delaunay: object = field(default=None, repr=False)
 
     low: FloatArray = field(init=False, repr=False)
     high: FloatArray = field(init=False, repr=False)
@@ -95,6 +96,69 @@ class GoalGroup:
             self._facets = (centre, basis, normals, offsets)
         return self._facets
 
+    def _triangulation(self) -> tuple[object, IntArray, FloatArray, FloatArray] | None:
+        """``(Delaunay, simplices (S, d+1), lin (S (d+1), d), off (S (d+1),))`` over ``goals / scale``, or None.
+
+        ``lin @ p + off`` are all barycentric coordinates of ``p`` in every simplex at once. None when the goals
+        do not span their ``d >= 2`` dimensions (a flat group) or are too few.
+        """
+        if self._delaunay is None:
+            self._delaunay = False
+            n, d = self.goals.shape
+            if d >= 2 and n >= d + 1:
+                from scipy.spatial import Delaunay, QhullError
+
+                try:
+                    tri = Delaunay(self.goals / self.scale)
+                except QhullError:
+                    tri = None
+                if tri is not None and tri.simplices.shape[0] > 0:
+                    inv = np.asarray(tri.transform[:, :d, :])  # (S, d, d): first d coordinates of p - r
+                    origin = np.asarray(tri.transform[:, d, :])  # (S, d)
+                    lin = np.concatenate([inv, -inv.sum(axis=1, keepdims=True)], axis=1)  # (S, d + 1, d)
+                    last = np.zeros((lin.shape[0], d + 1))
+                    last[:, d] = 1.0
+                    off = last - np.einsum("sij,sj->si", lin, origin)
+                    self._delaunay = (tri, np.asarray(tri.simplices, dtype=np.intp), lin.reshape(-1, d),
+                                      off.reshape(-1))
+        return self._delaunay or None  # type: ignore[return-value]
+
+    def simplex(self, goal: FloatArray, tol: float = 1e-9) -> tuple[IntArray, FloatArray] | None:
+        """The Delaunay simplex of the goals holding ``goal``, and its barycentric coordinates.
+
+        Parameters
+        ----------
+        goal : ndarray, shape (d,)
+        tol : float
+            How far below 0 a coordinate may be (rounding on a face); it is then set to 0.
+
+        Returns
+        -------
+        (positions (d+1,), weights (d+1,)) or None
+            Positions in the group; weights >= 0 summing to 1. None outside the triangulation (the hull) or
+            when the group has none (:meth:`_triangulation`).
+        """
+        found = self._triangulation()
+        if found is None:
+            return None
+        tri, simplices, lin, off = found
+        d = self.goals.shape[1]
+        p = goal / self.scale
+        if simplices.shape[0] <= 1024:  # one product over all simplices beats Qhull's walk for small groups
+            coords = (lin @ p + off).reshape(-1, d + 1)
+            s = int(coords.min(axis=1).argmax())
+            row = coords[s]
+        else:
+            s = int(tri.find_simplex(p))  # type: ignore[attr-defined]
+            if s < 0:
+                return None
+            k = slice(s * (d + 1), (s + 1) * (d + 1))
+            row = lin[k] @ p + off[k]
+        if not row.min() >= -tol:
+            return None
+        alpha = np.maximum(row, 0.0)
+        return simplices[s], alpha / alpha.sum()
+
     def contains(self, goal: FloatArray, tol: float) -> bool:
         """Whether ``goal`` lies in the convex hull of the group's goals (to ``tol``)."""
         if np.any(goal < self.low - tol) or np.any(goal > self.high + tol):
@@ -133,6 +197,8 @@ class GoalIndex:
 
     def by_distance(self, goal: FloatArray) -> list[GoalGroup]:
         """The groups, the one with the goal nearest to ``goal`` first (ties: the earlier table row)."""
+        if len(self.groups) == 1:
+            return list(self.groups)
         keyed = []
         for grp in self.groups:
             pos, dist = grp.nearest(goal, 1)

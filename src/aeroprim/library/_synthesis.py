@@ -15,6 +15,12 @@ outside the convex hull of every group, :class:`OutsideHullError` names the hull
 ``extrapolate=True``: then alpha projects ``g`` onto that hull (the same NNLS, in the metric of ``scale``) and
 the combined primitive is sent to ``g`` by the DMP's own goal change (spatial scaling).
 
+With ``method="simplex"`` (the default for ``quadrotor``, :func:`default_method`) the weights are instead the
+barycentric coordinates of the goal in the simplex of the group's Delaunay triangulation that holds it (built
+once per state of the library, like the index): one small solve, and weights that change continuously with the
+goal (nearest-first NNLS jumps where the set of nearest primitives changes). A flat group (goals that do not
+span the hull dimensions) falls back to the nearest-first weights.
+
 The hull test runs over the dimensions ``dims`` (default :func:`hull_dims`: the positions x, y of a
 ``uav2d`` primitive, every dimension otherwise); the other dimensions of the request are reached by the DMP's
 goal change. Angle dimensions (``angles``, default the heading of ``uav2d``) wrap around: the requested angle
@@ -27,6 +33,12 @@ library's size, not with the size: 10^5 primitives are searched as fast as 10^2.
 
 When the chosen primitives' durations differ they are retimed onto a common duration (alpha-weighted by
 default), rounded to a multiple of the rollout step so that the maneuver ends on a sample.
+
+A warm library answers without reading SQLite or building a primitive: the stored primitives used are kept
+decoded per state of the library (:mod:`aeroprim.library._warm`), the combined primitive
+:attr:`SynthesisResult.dmp` is built on first access, and :meth:`SynthesisResult.maneuver` is the maneuver as
+RotorPy flies it, the weighted sum of the parts' exact flat outputs (:class:`aeroprim.sim.LazyManeuver`; equal
+to the combined primitive's own, to rounding).
 """
 
 from __future__ import annotations
@@ -34,8 +46,9 @@ from __future__ import annotations
 import logging
 import math
 from collections.abc import Sequence
-from dataclasses import dataclass
-from typing import TYPE_CHECKING, Literal
+from dataclasses import dataclass, field
+from functools import cached_property
+from typing import TYPE_CHECKING, Any, Literal
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -44,12 +57,14 @@ from scipy.optimize import nnls
 from aeroprim._checks import check_array, check_positive
 from aeroprim._errors import NotFoundError, ValidationError
 from aeroprim.library._goal_index import GoalGroup, goal_index, table_bounds
+from aeroprim.library._warm import warm_parts
 from aeroprim.primitives import DMP, Rollout, combine_parallel, common_duration
 
 if TYPE_CHECKING:
     from aeroprim.library._library import Library
 
-__all__ = ["OutsideHullError", "SynthesisResult", "hull_dims", "hull_vertices", "synthesize"]
+__all__ = ["METHODS", "OutsideHullError", "SynthesisResult", "default_method", "hull_dims", "hull_vertices",
+           "synthesize"]
 
 logger = logging.getLogger(__name__)
 
@@ -57,13 +72,19 @@ FloatArray = NDArray[np.float64]
 _DROP = 1e-10
 
 #: Per system and dimension count: (the dimensions the hull test runs over by default, the angle dimensions).
-_SYSTEM_DIMS: dict[tuple[str, int], tuple[tuple[int, ...], tuple[int, ...]]] = {("uav2d", 3): ((0, 1), (2,))}
+#: A quadrotor's (x, y, z, yaw): the hull over the position, the yaw reached by the goal change.
+_SYSTEM_DIMS: dict[tuple[str, int], tuple[tuple[int, ...], tuple[int, ...]]] = {
+    ("uav2d", 3): ((0, 1), (2,)), ("quadrotor", 4): ((0, 1, 2), ())}
+#: Per system, how the weights are chosen by default (else ``"nearest"``).
+_SYSTEM_METHOD: dict[str, str] = {"quadrotor": "simplex"}
+METHODS = ("nearest", "simplex")
 
 
 def hull_dims(system: str, n_dims: int) -> tuple[tuple[int, ...], tuple[int, ...]]:
     """Default ``(dims, angles)`` of :func:`synthesize` for ``system``.
 
-    ``uav2d`` (x, y, beta): the hull over the positions ``(0, 1)``, the heading ``2`` an angle; any other
+    ``uav2d`` (x, y, beta): the hull over the positions ``(0, 1)``, the heading ``2`` an angle; ``quadrotor``
+    (x, y, z, yaw): the hull over the position ``(0, 1, 2)``, no angle (the yaw is unwrapped); any other
     system: every dimension, none an angle.
 
     Parameters
@@ -77,6 +98,12 @@ def hull_dims(system: str, n_dims: int) -> tuple[tuple[int, ...], tuple[int, ...
     dims, angles : tuple of int
     """
     return _SYSTEM_DIMS.get((system, n_dims), (tuple(range(n_dims)), ()))
+
+
+def default_method(system: str) -> str:
+    """How :func:`synthesize` chooses the weights for ``system`` by default: ``"simplex"`` for ``quadrotor``,
+    ``"nearest"`` for every other system."""
+    return _SYSTEM_METHOD.get(system, "nearest")
 
 
 def _check_dims(value: Sequence[int] | None, name: str, n_dims: int, default: tuple[int, ...],
@@ -136,10 +163,6 @@ class SynthesisResult:
 
     Attributes
     ----------
-    dmp : DMP
-        The combined primitive (eq. 25), goal ``combined_goal`` (= ``goal`` to rounding); when extrapolating,
-        or where ``combined_goal`` differs from ``goal`` outside ``dims``, the combination sent to ``goal`` by
-        a goal change.
     names : tuple of str
         The primitives combined, by decreasing weight.
     revisions : tuple of int
@@ -159,9 +182,14 @@ class SynthesisResult:
         The combined primitive rolled out (when asked for).
     dims : tuple of int
         The dimensions the hull test ran over.
+    method : str
+        How the weights were chosen (``"nearest"`` or ``"simplex"``).
+    parts : tuple of DMP
+        The stored primitives combined (in the order of ``names``).
+    duration : float or None
+        The common duration they were retimed onto, None when they agree.
     """
 
-    dmp: DMP
     names: tuple[str, ...]
     revisions: tuple[int, ...]
     alpha: FloatArray
@@ -172,6 +200,56 @@ class SynthesisResult:
     n_candidates: int
     rollout: Rollout | None
     dims: tuple[int, ...] = ()
+    method: str = "nearest"
+    parts: tuple[DMP, ...] = field(default=(), repr=False)
+    duration: float | None = None
+    _warm: Any = field(default=None, repr=False)
+    _rows: Any = field(default=None, repr=False)
+
+    @cached_property
+    def dmp(self) -> DMP:
+        """The combined primitive (eq. 25), goal ``combined_goal`` (= ``goal`` to rounding); when extrapolating,
+        or where ``combined_goal`` differs from ``goal`` outside ``dims``, the combination sent to ``goal`` by a
+        goal change. Built on first access."""
+        combined = combine_parallel(self.parts, self.alpha, duration=self.duration)
+        g = self.goal
+        tol = 1e-9 * max(1.0, float(np.max(np.abs(g))))
+        return combined.with_(goal=g) if np.max(np.abs(np.asarray(combined.goal) - g)) > tol else combined
+
+    def maneuver(self, dt: float = 0.01, *, yaw: float = 0.0) -> Any:
+        """The maneuver as RotorPy's trajectory: ``update(t)`` gives its exact flat outputs, lazily.
+
+        The weighted sum of the parts' flat tables on ``dt`` (kept by the warm library, rolled out once per
+        part), which is :attr:`dmp` rolled out with jerk and snap (:class:`aeroprim.sim.PrimitiveTrajectory`) to
+        rounding; where that sum does not apply (parts retimed onto a common duration, a goal change that is not
+        a scaling) the exact primitive, rolled out when first asked.
+
+        Parameters
+        ----------
+        dt : float
+            The simulator's step, s.
+        yaw : float
+            Heading of a primitive without a yaw dimension, rad.
+
+        Returns
+        -------
+        aeroprim.sim.LazyManeuver
+            Also its ``t_end`` (1.25 x the duration) and ``dmp()`` (this :attr:`dmp`).
+        """
+        from aeroprim.sim import LazyManeuver
+
+        dt = check_positive(dt, "dt")
+        if self.duration is not None or self._warm is None:
+            return LazyManeuver(self.parts, self.alpha, self.goal, dt, exact=lambda: self.dmp, yaw=yaw)
+        from aeroprim.sim import goal_change_scale
+
+        start, goal, demo_range = np.tensordot(self.alpha, self._warm.info[self._rows], axes=1)  # (3, D)
+        p = self.parts[0].params
+        scale = goal_change_scale(start, goal, demo_range, self.goal, spatial_scaling=p.spatial_scaling,
+                                  min_amplitude_ratio=p.min_amplitude_ratio)
+        tables = None if scale is None else self._warm.tables(self._rows, self.parts, dt)
+        return LazyManeuver(self.parts, self.alpha, self.goal, dt, tables=tables, exact=lambda: self.dmp, yaw=yaw,
+                            start=start, scale=scale)
 
 
 def hull_vertices(points: ArrayLike) -> NDArray[np.intp]:
@@ -261,6 +339,15 @@ def _hull_error(goal: FloatArray, goals: FloatArray, names: tuple[str, ...], sys
     )
 
 
+def _simplex_weights(group: GoalGroup, g: FloatArray) -> tuple[NDArray[np.intp], FloatArray] | None:
+    """The Delaunay simplex of ``group`` holding ``g`` (table rows, barycentric weights), None if there is none."""
+    found = group.simplex(g)
+    if found is None:
+        return None
+    pos, alpha = found
+    return group.rows[pos], alpha
+
+
 def synthesize(
     library: Library,
     goal: ArrayLike,
@@ -275,6 +362,7 @@ def synthesize(
     duration: float | Literal["max", "min", "weighted"] = "weighted",
     dims: Sequence[int] | None = None,
     angles: Sequence[int] | None = None,
+    method: Literal["nearest", "simplex"] | None = None,
 ) -> SynthesisResult:
     """Make a primitive to ``goal`` from the library's primitives of ``system`` by convex combination.
 
@@ -293,49 +381,64 @@ def synthesize(
         Common duration when the chosen primitives' durations differ (each is retimed onto it first, see
         :func:`combine_parallel`; the named ones are rounded to a multiple of ``dt``); unused when they agree.
     dims : sequence of int, optional
-        Dimensions the hull test and the weights use (default :func:`hull_dims`: x, y for ``uav2d``, else
-        all); the others are reached by a goal change of the combination.
+        Dimensions the hull test and the weights use (default :func:`hull_dims`: x, y for ``uav2d``, x, y, z
+        for ``quadrotor``, else all); the others are reached by a goal change of the combination.
     angles : sequence of int, optional
         Angle dimensions (radians) that wrap around (default :func:`hull_dims`: the heading of ``uav2d``).
+    method : {"nearest", "simplex"}, optional
+        The weights: nearest primitives first (NNLS), or the barycentric coordinates of the Delaunay simplex
+        holding the goal (default :func:`default_method`: ``"simplex"`` for ``quadrotor``, else ``"nearest"``).
 
     Returns
     -------
     SynthesisResult
+        Its :attr:`~SynthesisResult.dmp` is built on first access, :meth:`~SynthesisResult.maneuver` is the
+        maneuver as RotorPy flies it.
     """
-    g = check_array(goal, "goal", ndim=1, min_size=1)
+    g = np.asarray(goal, dtype=np.float64) if isinstance(goal, np.ndarray) else None
+    if g is None or g.ndim != 1 or g.size < 1 or not np.isfinite(g).all():
+        g = check_array(goal, "goal", ndim=1, min_size=1)
     dt = check_positive(dt, "dt")
-    s = np.ones_like(g) if scale is None else check_array(scale, "scale", shape=g.shape)
-    for i, si in enumerate(s):
-        check_positive(si, f"scale[{i}]")
+    meth = default_method(system) if method is None else method
+    if meth not in METHODS:
+        raise ValidationError(f"method: expected one of {', '.join(METHODS)}, got {method!r}")
+    if scale is None:
+        s = np.ones_like(g)
+    else:
+        s = check_array(scale, "scale", shape=g.shape)
+        for i, si in enumerate(s):
+            check_positive(si, f"scale[{i}]")
     default_dims, default_angles = hull_dims(system, g.size)
-    hd = _check_dims(dims, "dims", g.size, default_dims, allow_empty=False)
-    ang = _check_dims(angles, "angles", g.size, default_angles, allow_empty=True)
+    hd = default_dims if dims is None else _check_dims(dims, "dims", g.size, default_dims, allow_empty=False)
+    ang = default_angles if angles is None else _check_dims(angles, "angles", g.size, default_angles,
+                                                            allow_empty=True)
     table = library.goal_table(system, n_dims=g.size)
     if not table.names:
         raise NotFoundError(f"system: no {g.size}-dimensional primitives of {system!r} in {library.path}")
     requested = g
     g = g.copy()
-    low, high = table_bounds(table)
-    for a in ang:  # the request's angles on the branch of the stored goals
-        g[a] = _nearest_branch(float(g[a]), np.array([low[a], high[a]]))
+    if ang:
+        low, high = table_bounds(table)
+        for a in ang:  # the request's angles on the branch of the stored goals
+            g[a] = _nearest_branch(float(g[a]), np.array([low[a], high[a]]))
     sel = np.asarray(hd, dtype=np.intp)
     gs, ss = g[sel], s[sel]
     # groups of mutually combinable primitives (same DMP parameters), the one with the nearest goal first;
-    # an index over their goals (k-d trees, hull facets), so a dense library is not scanned per request
+    # an index over their goals (k-d trees, hull facets, triangulations), so a dense library is not scanned
     groups = goal_index(table, hd, ss).by_distance(gs)
     alpha_c: FloatArray | None = None
     cand = np.zeros(0, dtype=np.intp)
     for group in groups:
-        found = _convex_weights(group, gs)
+        found = (_simplex_weights(group, gs) if meth == "simplex" else None) or _convex_weights(group, gs)
         if found is not None:
             cand, alpha_c = found
             break
     if alpha_c is None:  # none contains g: the largest group, nearest first
         largest = max(groups, key=lambda grp: grp.rows.size)
         cand = largest.rows[largest.nearest(gs, largest.rows.size)[0]]
-    goals = table.goals[np.ix_(cand, sel)]
     extrapolated = alpha_c is None
     if alpha_c is None:
+        goals = table.goals[np.ix_(cand, sel)]
         names_c = tuple(table.names[i] for i in cand)
         alpha_p = _projection(goals, gs, ss)
         if not extrapolate:
@@ -345,27 +448,32 @@ def synthesize(
         alpha_c = alpha_p
         logger.info("synthesis: goal %s outside the hull; extrapolating from its projection", g.tolist())
     used = np.flatnonzero(alpha_c > _DROP)
-    used = used[np.argsort(-alpha_c[used], kind="stable")]
+    if used.size > 1:
+        used = used[np.argsort(-alpha_c[used], kind="stable")]
     alpha = alpha_c[used] / alpha_c[used].sum()
     rows = cand[used]
-    records = [library.get(table.names[i], int(table.revisions[i])) for i in rows]
-    dmps = [r.dmp for r in records]
+    warm = warm_parts(table)
+    dmps = warm.dmps(library, rows)
     tau: float | None = None
-    if not all(d.duration == dmps[0].duration for d in dmps):
+    d0 = dmps[0].duration
+    if not all(d.duration == d0 for d in dmps):
         tau = common_duration(dmps, alpha, duration)
         if isinstance(duration, str):  # end on a sample of the rollout grid
             tau = max(1, round(tau / dt)) * dt
-    combined = combine_parallel(dmps, alpha, duration=tau)
-    combined_goal = np.asarray(combined.goal)
+    combined_goal = alpha @ table.goals[rows]
     residual = float(np.linalg.norm(combined_goal[sel] - gs))
     for a in ang:  # angles outside the hull test: the branch nearest the combination's
         if a not in hd:
             g[a] = _nearest_branch(float(requested[a]), combined_goal[a : a + 1])
-    tol = 1e-9 * max(1.0, float(np.max(np.abs(g))))
-    dmp = combined.with_(goal=g) if np.max(np.abs(combined_goal - g)) > tol else combined
-    ro = dmp.rollout(dt, start=start, start_velocity=start_velocity) if rollout else None
-    return SynthesisResult(
-        dmp=dmp, names=tuple(r.name for r in records), revisions=tuple(r.revision for r in records), alpha=alpha,
-        goal=g, combined_goal=combined_goal, residual=residual, extrapolated=extrapolated,
-        n_candidates=int(cand.size), rollout=ro, dims=hd,
+    names, revisions = table.names, table.revisions
+    res = SynthesisResult(
+        names=tuple(names[i] for i in rows.tolist()), revisions=tuple(int(revisions[i]) for i in rows.tolist()),
+        alpha=alpha, goal=g, combined_goal=combined_goal, residual=residual, extrapolated=extrapolated,
+        n_candidates=int(cand.size), rollout=None, dims=hd, method=meth, parts=tuple(dmps), duration=tau,
+        _warm=warm, _rows=rows,
     )
+    if not rollout:
+        return res
+    ro = res.dmp.rollout(dt, start=start, start_velocity=start_velocity)
+    object.__setattr__(res, "rollout", ro)  # frozen for users; set once here, before anyone has seen it
+    return res

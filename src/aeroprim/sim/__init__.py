@@ -15,8 +15,9 @@ from __future__ import annotations
 
 from aeroprim.sim._feasibility import maneuver_feasibility, maneuver_flat_state
 from aeroprim.sim._flight import Flight, fly
+from aeroprim.sim._lazy import LazyManeuver, flat_table, goal_change_scale
 from aeroprim.sim._maneuvers import HULL_DIMS, minsnap_primitives, store_quadrotor_primitives
-from aeroprim.sim._synthesizer import LazyManeuver, QuadrotorSynthesizer
+from aeroprim.sim._synthesizer import QuadrotorSynthesizer
 from aeroprim.sim._trajectory import QUADROTOR_STATE_NAMES, PrimitiveTrajectory, position_yaw_indices
 from aeroprim.sim._wind import DrydenWind, WindSpec, parse_wind
 
@@ -29,7 +30,9 @@ __all__ = [
     "PrimitiveTrajectory",
     "QuadrotorSynthesizer",
     "WindSpec",
+    "flat_table",
     "fly",
+    "goal_change_scale",
     "maneuver_feasibility",
     "maneuver_flat_state",
     "minsnap_primitives",

@@ -5,6 +5,7 @@ from __future__ import annotations
 from numpy.typing import ArrayLike
 
 from aeroprim.primitives import DMP
+from aeroprim.sim._lazy import LazyManeuver
 from aeroprim.sim._trajectory import PrimitiveTrajectory
 from aeroprim.systems import Feasibility, FlatState, QuadrotorParams, flat_feasibility, flat_state, quadrotor_params
 
@@ -38,14 +39,16 @@ def maneuver_flat_state(
 
 
 def maneuver_feasibility(
-    dmp: DMP, params: QuadrotorParams | str = "crazyflie", *, dt: float = 0.01, goal: ArrayLike | None = None,
+    dmp: DMP | LazyManeuver, params: QuadrotorParams | str = "crazyflie", *, dt: float = 0.01,
+    goal: ArrayLike | None = None,
     start: ArrayLike | None = None, duration: float | None = None, t_end: float | None = None,
 ) -> Feasibility:
     """Check a primitive over (x, y, z[, yaw]) against a quadrotor's thrust, rotor, tilt and rate limits.
 
     Parameters
     ----------
-    dmp : DMP
+    dmp : DMP or LazyManeuver
+        A primitive, or a synthesized maneuver as flown (then ``dt`` and the rest are its own).
     params : QuadrotorParams or str
         ``"crazyflie"`` or ``"px4-sih"``.
     dt, goal, start, duration, t_end
@@ -57,5 +60,10 @@ def maneuver_feasibility(
         See :func:`aeroprim.systems.flat_feasibility`.
     """
     p = quadrotor_params(params) if isinstance(params, str) else params
+    if isinstance(dmp, LazyManeuver):
+        t, tab = dmp.columns()
+        fs = flat_state(p, tab["x_ddot"], tab["x_dddot"], tab["x_ddddot"], tab["yaw"], tab["yaw_dot"],
+                        tab["yaw_ddot"])
+        return flat_feasibility(p, t, fs)
     traj, fs = maneuver_flat_state(dmp, p, dt=dt, goal=goal, start=start, duration=duration, t_end=t_end)
     return flat_feasibility(p, traj.rollout.t, fs)

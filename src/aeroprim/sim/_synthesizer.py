@@ -25,13 +25,13 @@ from numpy.typing import ArrayLike, NDArray
 
 from aeroprim._checks import check_array, check_positive
 from aeroprim._errors import IncompatibleError, ValidationError
-from aeroprim.primitives import DMP, combine_parallel, rollout_flat
+from aeroprim.primitives import DMP
+from aeroprim.sim._lazy import LazyManeuver, flat_table, goal_change_scale
 from aeroprim.sim._trajectory import position_yaw_indices
 
-__all__ = ["LazyManeuver", "QuadrotorSynthesizer"]
+__all__ = ["QuadrotorSynthesizer"]
 
 FloatArray = NDArray[np.float64]
-_KEYS = ("x", "x_dot", "x_ddot", "x_dddot", "x_ddddot")
 
 
 class QuadrotorSynthesizer:
@@ -68,10 +68,8 @@ class QuadrotorSynthesizer:
         self.min_amplitude_ratio = float(first.params.min_amplitude_ratio)
         self.spatial_scaling = bool(first.params.spatial_scaling)
         self.t_end = 1.25 * float(first.duration)
-        flats = [rollout_flat(d, self.dt, t_end=self.t_end) for d in self.dmps]
-        self.n_steps = flats[0].t.size
         # (P, N, 5, 4): position, velocity, acceleration, jerk, snap of every primitive on the grid
-        self.tables = np.stack([np.stack([f.y, f.yd, f.ydd, f.yddd, f.ydddd], axis=1) for f in flats])
+        self.tables = np.stack([flat_table(d, self.dt, self.t_end) for d in self.dmps])
         tri = Delaunay(self.goals[:, self.pos_idx])
         self._simplices = np.asarray(tri.simplices)
         inv = np.asarray(tri.transform[:, :3, :])  # (S, 3, 3): barycentric coordinates of x - r
@@ -82,9 +80,7 @@ class QuadrotorSynthesizer:
         off = -np.einsum("sij,sj->si", lin, origin) + np.concatenate([np.zeros((n_s, 3)), np.ones((n_s, 1))], 1)
         self._lin, self._off, self._n_simplices = lin.reshape(4 * n_s, 3), off.reshape(4 * n_s), n_s
         simp = self._simplices  # per simplex, what a maneuver needs of its 4 primitives (basic indexing later)
-        self._s_starts = self.starts[simp]  # (S, 4, 4)
-        self._s_goal_yaw = self.goals[simp, yaw]  # (S, 4)
-        self._s_range_yaw = self.demo_ranges[simp, yaw]  # (S, 4)
+        self._s_starts, self._s_goals, self._s_ranges = self.starts[simp], self.goals[simp], self.demo_ranges[simp]
 
     @classmethod
     def from_library(cls, library: Any, names: Sequence[str] | None = None, *, dt: float = 0.01
@@ -114,74 +110,12 @@ class QuadrotorSynthesizer:
             g = check_array(goal, "goal", shape=(4,))  # says which value is not finite
         alpha = np.maximum(full[s], 0.0)
         alpha /= alpha.sum()
-        return LazyManeuver(self, s, alpha, g)
-
-
-class LazyManeuver:
-    """A synthesized maneuver as a RotorPy trajectory, evaluated only when ``update(t)`` asks (exact).
-
-    Attributes
-    ----------
-    indices : ndarray, shape (4,)
-        The primitives combined.
-    alpha : ndarray, shape (4,)
-        Their weights (>= 0, summing to 1).
-    goal : ndarray, shape (4,)
-    t_end : float
-        s; after it the goal at rest.
-    """
-
-    def __init__(self, source: QuadrotorSynthesizer, simplex: int, alpha: FloatArray, goal: FloatArray) -> None:
-        self._src, self.alpha, self._goal = source, alpha, goal
-        self.indices = source._simplices[simplex]
-        self.t_end = source.t_end
-        y = source.yaw_idx
-        self._start = start = alpha @ source._s_starts[simplex]
-        y0 = float(start[y])
-        amp = float(alpha @ source._s_goal_yaw[simplex]) - y0
-        self._scale = scale = np.ones(4)
-        self._exact: Any = None
-        # The goal change is this scaling when the combination's spatial scale is (g - y0) / (g_comb - y0)
-        # (DMP.spatial_scale of combine_parallel's result); else the exact primitive is built and used.
-        demo_range = max(float(alpha @ source._s_range_yaw[simplex]), abs(amp))
-        if source.spatial_scaling and abs(amp) > 1e-12 and abs(amp) >= source.min_amplitude_ratio * demo_range:
-            scale[y] = (float(goal[y]) - y0) / amp
-        else:
-            self._exact = self._trajectory()
-
-    def dmp(self) -> DMP:
-        """The primitive this maneuver flies: ``combine_parallel`` of the chosen primitives, sent to the goal."""
-        combined = combine_parallel([self._src.dmps[i] for i in self.indices], self.alpha)
-        return combined.with_(goal=np.asarray(self._goal))
-
-    def _trajectory(self) -> Any:
-        from aeroprim.sim._trajectory import PrimitiveTrajectory
-
-        return PrimitiveTrajectory(self.dmp(), self._src.dt)
-
-    def update(self, t: float) -> dict[str, Any]:
-        """RotorPy's flat outputs at ``t`` (s): arrays (3,) and floats (world ENU, m, rad)."""
-        if self._exact is not None:
-            return dict(self._exact.update(t))
-        src = self._src
-        t = float(t)
-        if t != t:
-            raise ValidationError("t: expected a time, got nan")
-        if not t <= self.t_end:
-            g = self._goal
-            z = np.zeros(3)
-            return {"x": g[src.pos_idx].copy(), "x_dot": z, "x_ddot": z.copy(), "x_dddot": z.copy(),
-                    "x_ddddot": z.copy(), "yaw": float(g[src.yaw_idx]), "yaw_dot": 0.0, "yaw_ddot": 0.0}
-        t = max(t, 0.0)
-        i = round(t / src.dt)
-        if not (i < src.n_steps and abs(t - i * src.dt) <= 1e-9 * max(1.0, t)):
-            return dict(self._trajectory().update(t))
-        rows = self.alpha @ src.tables[self.indices, i].reshape(4, 20)  # (20,) = 5 derivatives x 4 dims
-        rows = rows.reshape(5, 4)
-        rows[0] -= self._start
-        rows *= self._scale
-        rows[0] += self._start
-        p, k = src.pos_idx, src.yaw_idx
-        out: dict[str, Any] = {key: rows[j, p] for j, key in enumerate(_KEYS)}
-        out |= {"yaw": float(rows[0, k]), "yaw_dot": float(rows[1, k]), "yaw_ddot": float(rows[2, k])}
-        return out
+        idx = self._simplices[s]
+        start = alpha @ self._s_starts[s]
+        scale = goal_change_scale(start, alpha @ self._s_goals[s], alpha @ self._s_ranges[s], g,
+                                  spatial_scaling=self.spatial_scaling, min_amplitude_ratio=self.min_amplitude_ratio)
+        tables = self.tables
+        m = LazyManeuver([self.dmps[i] for i in idx], alpha, g, self.dt, tables=[tables[i] for i in idx],
+                         pos_idx=self.pos_idx, yaw_idx=self.yaw_idx, start=start, scale=scale)
+        m.indices = idx
+        return m
