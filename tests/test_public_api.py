@@ -376,6 +376,7 @@ SURFACE: dict[str, tuple[str, ...]] = {
     "aeroprim.sim": (
         "DrydenWind",
         "Flight",
+        "GridTrajectory",
         "HULL_DIMS",
         "LazyManeuver",
         "PrimitiveTrajectory",
@@ -383,6 +384,7 @@ SURFACE: dict[str, tuple[str, ...]] = {
         "QuadrotorSynthesizer",
         "WindSpec",
         "flat_table",
+        "flown_errors",
         "fly",
         "goal_change_scale",
         "maneuver_feasibility",

@@ -55,6 +55,16 @@ def learn_command(
         0.01, "--limit-margin",
         help="The limits penalty starts this fraction inside each limit (headroom for the learned result).",
     ),
+    flown_weight: float = typer.Option(
+        0.0, "--flown-weight",
+        help="quadrotor: weight of the flown tracking error (every rollout flown in RotorPy; a maneuver flown at "
+             "RMSE r adds W (r / 1 cm)^2). 0: off, nothing is flown.",
+    ),
+    flown_wind: str | None = typer.Option(
+        None, "--flown-wind",
+        help="quadrotor, with --flown-weight: wind of those flights, e.g. dryden:1,0,0,0.5,0.5,0.2 (seeded 0)."),
+    workers: int = typer.Option(
+        1, "--workers", help="Processes that evaluate the rollouts' costs (with --flown-weight: that fly them)."),
     force: bool = typer.Option(
         False, "--force", help="Store the result even if it is infeasible or not better than the stored revision."
     ),
@@ -63,7 +73,7 @@ def learn_command(
     json_out: bool = typer.Option(False, "--json", help="Print one JSON object."),
 ) -> None:
     """Improve a stored primitive with PI^2; the new weights become a new revision (the old one is kept)."""
-    from aeroprim._checks import check_choice
+    from aeroprim._checks import check_choice, check_int, check_positive
     from aeroprim.cli._feasibility import feasibility_entry
     from aeroprim.learning import (
         Eq47Cost,
@@ -80,6 +90,8 @@ def learn_command(
 
     if cost is not None:
         check_choice(cost, "--cost", _COSTS)
+    check_positive(flown_weight, "--flown-weight", allow_zero=True)
+    workers = check_int(workers, "--workers", minimum=1)
     if cost != "via" and (via is not None or via_time is not None):
         given = "--via" if via is not None else "--via-time"
         raise ValidationError(f"{given}: applies to --cost via only (the cost is {cost}); add --cost via or drop it")
@@ -96,12 +108,18 @@ def learn_command(
         known = record.system in FEASIBILITY_SYSTEMS and limit_weight > 0
         if cost is None:
             cost = "quadrotor" if record.system == "quadrotor" else "eq47"
+        if (flown_weight > 0 or flown_wind is not None) and cost != "quadrotor":
+            raise ValidationError(f"--flown-weight/--flown-wind: apply to --cost quadrotor only (the cost is {cost})")
         fn: Any
         if cost == "quadrotor":
             if record.system != "quadrotor":
                 raise ValidationError(f"--cost quadrotor: expected a quadrotor primitive, {name!r} is of system "
                                       f"{record.system!r}")
-            fn = QuadrotorCost.for_primitive(dmp)
+            if flown_wind is not None:
+                from aeroprim.sim import parse_wind
+
+                parse_wind(flown_wind)  # refused here, not inside the first flight
+            fn = QuadrotorCost.for_primitive(dmp, flown_weight=flown_weight, flown_wind=flown_wind)
         elif cost == "eq47":
             # Scaled by the first revision (the imitation), so that every revision is scored by the same cost.
             first = lib.history(name)[0].dmp
@@ -120,7 +138,13 @@ def learn_command(
             if known:
                 fn = WithLimits(fn, system=record.system, duration=dmp.duration, state_names=dmp.state_names,
                                 limit_weight=limit_weight, limit_norm="exact", limit_margin=limit_margin)
-        res = learn(dmp, fn, settings, rng=seed)
+        if workers > 1:
+            from concurrent.futures import ProcessPoolExecutor
+
+            with ProcessPoolExecutor(workers) as pool:  # same seed, same result, whatever the number of workers
+                res = learn(dmp, fn, settings, rng=seed, executor=pool, chunks=workers)
+        else:
+            res = learn(dmp, fn, settings, rng=seed)
         if not (math.isfinite(res.initial_cost) and math.isfinite(res.final_cost)):
             raise DivergenceError(f"learn: no finite cost (initial {res.initial_cost:g}, final {res.final_cost:g}); "
                                   "the weights --q, --r or --terminal are too large for floating point")
@@ -174,6 +198,7 @@ def learn_command(
         "reason": reason,
         "cost": history["cost"],
         "seed": seed,
+        "flown_weight": flown_weight if cost == "quadrotor" else None,
         "n_updates": updates,
         "n_rollouts": rollouts,
         "n_reuse": reuse,

@@ -53,7 +53,8 @@ SCHEMAS: dict[str, dict[str, str]] = {
     },
     "learn": {
         "name": "string", "from_revision": "integer", "revision": "integer", "stored": "boolean", "reason": "string",
-        "cost": "string", "seed": "integer", "n_updates": "integer", "n_rollouts": "integer", "n_reuse": "integer",
+        "cost": "string", "seed": "integer", "flown_weight": "number|null", "n_updates": "integer",
+        "n_rollouts": "integer", "n_reuse": "integer",
         "initial_cost": "number", "final_cost": "number", "chosen_update": "integer", "chosen_cost": "number|null",
         "costs": "number[]|array", "noise_first": "number[]|null",
         "noise_last": "number[]|null", "skipped_updates": "integer[]|array", **_FEAS, "initial_feasibility": "object",

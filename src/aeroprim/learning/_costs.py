@@ -38,7 +38,11 @@ class CostTerms:
 
 @runtime_checkable
 class Cost(Protocol):
-    """Anything that maps :class:`Trajectories` to :class:`CostTerms`; ``control_weight`` is eq. 19's ``R``."""
+    """Anything that maps :class:`Trajectories` to :class:`CostTerms`; ``control_weight`` is eq. 19's ``R``.
+
+    A cost with a true attribute ``higher_derivatives`` is given the rollouts' jerk and snap in closed form
+    (``Trajectories.yddd``, ``ydddd``) by :func:`~aeroprim.learning.learn`.
+    """
 
     @property
     def control_weight(self) -> float:

@@ -162,7 +162,10 @@ def learn(
     gen = check_rng(rng)
     fn = as_cost(cost)
     r_weight = fn.control_weight if s.control_weight is None else s.control_weight
-    roller = LinearRoller.build(dmp, s.dt)
+    # a cost that reads jerk and snap (e.g. QuadrotorCost) gets them in closed form with the rollouts
+    higher = bool(getattr(fn, "higher_derivatives", False) or getattr(getattr(fn, "fn", None), "higher_derivatives",
+                                                                     False))
+    roller = LinearRoller.build(dmp, s.dt, higher=higher)
     kern = UpdateKernel.build(roller.features, roller.activations, roller.step_weights, r_weight, s.h,
                               s.time_weighting)
     sigma0 = _initial_noise(dmp, s, roller)

@@ -3,6 +3,8 @@
 - :class:`PrimitiveTrajectory`: a DMP over (x, y, z[, yaw]) as RotorPy's flat outputs, exactly.
 - :func:`fly` -> :class:`Flight`: RotorPy's ``Multirotor`` under its ``SE3Control`` along any trajectory,
   with wind (:func:`parse_wind`: constant, or seeded Dryden turbulence :class:`DrydenWind`).
+- :func:`flown_errors`: every rollout of a batch (:class:`GridTrajectory`) flown, its tracking error on the
+  grid (the flown-error term of :class:`aeroprim.learning.QuadrotorCost`).
 - :func:`maneuver_feasibility`: a primitive's flat outputs mapped to thrust, rotors, tilt and rates, checked
   against the vehicle's limits.
 - :func:`minsnap_primitives`, :func:`store_quadrotor_primitives`: a library of quadrotor maneuvers from
@@ -15,6 +17,7 @@ from __future__ import annotations
 
 from aeroprim.sim._feasibility import maneuver_feasibility, maneuver_flat_state
 from aeroprim.sim._flight import Flight, fly
+from aeroprim.sim._grid_flight import GridTrajectory, flown_errors
 from aeroprim.sim._lazy import LazyManeuver, flat_table, goal_change_scale
 from aeroprim.sim._maneuvers import HULL_DIMS, minsnap_primitives, store_quadrotor_primitives
 from aeroprim.sim._synthesizer import QuadrotorSynthesizer
@@ -26,11 +29,13 @@ __all__ = [
     "QUADROTOR_STATE_NAMES",
     "DrydenWind",
     "Flight",
+    "GridTrajectory",
     "LazyManeuver",
     "PrimitiveTrajectory",
     "QuadrotorSynthesizer",
     "WindSpec",
     "flat_table",
+    "flown_errors",
     "fly",
     "goal_change_scale",
     "maneuver_feasibility",

@@ -40,6 +40,9 @@ class Trajectories:
         Where the movement is meant to end (a primitive's goal); costs such as eq. 47 read it.
     step_weights : ndarray, shape (n,), optional
         Quadrature weights of the time grid (the trapezoid rule's when not given).
+    yddd, ydddd : ndarray, same shape as ``y``, or None
+        Jerk and snap (per s^3, s^4), where the producer has them exactly (e.g. a DMP rollout for a cost that
+        asks, :class:`aeroprim.learning.LinearRoller`); None otherwise.
     """
 
     t: FloatArray
@@ -50,6 +53,8 @@ class Trajectories:
     units: tuple[str, ...] = ()
     goal: FloatArray | None = None
     step_weights: FloatArray | None = None
+    yddd: FloatArray | None = None
+    ydddd: FloatArray | None = None
 
     @property
     def n_steps(self) -> int:
@@ -81,4 +86,5 @@ class Trajectories:
             return None if a is None else a[index]
 
         return Trajectories(t=self.t, y=self.y[index], yd=sel(self.yd), ydd=sel(self.ydd), names=self.names,
-                            units=self.units, goal=self.goal, step_weights=self.step_weights)
+                            units=self.units, goal=self.goal, step_weights=self.step_weights, yddd=sel(self.yddd),
+                            ydddd=sel(self.ydddd))
