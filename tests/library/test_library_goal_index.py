@@ -53,3 +53,22 @@ def test_groups_are_ordered_by_their_nearest_goal_and_a_flat_group_covers_its_pl
     flat = index.groups[0]
     assert flat.contains(np.array([0.25, 0.25, 0.0]), 1e-9) and not flat.contains(np.array([0.25, 0.25, 0.1]), 1e-9)
     assert goal_index(index.table, (0, 1, 2), np.ones(3)) is index  # cached with its table
+
+
+@settings(max_examples=25, deadline=None)
+@given(st.integers(0, 10_000), st.sampled_from([12, 600]))
+def test_the_simplex_holding_a_goal_reproduces_it_and_none_holds_a_goal_outside(seed: int, n: int) -> None:
+    # 12 goals: every simplex's coordinates in one product; 600 (> 1024 simplices): Qhull's walk
+    rng = np.random.default_rng(seed)
+    goals = rng.uniform(-2, 2, size=(n, 3))
+    scale = np.array([1.0, 2.0, 0.5])
+    group = goal_index(_table(goals), (0, 1, 2), scale).groups[0]
+    found = group._triangulation()
+    assert found is not None and (found[1].shape[0] > 1024) == (n == 600)
+    inside = goals[rng.choice(n, 4, replace=False)].mean(axis=0)  # inside the hull
+    pos, alpha = group.simplex(inside)  # type: ignore[misc]
+    assert pos.size == 4 and np.all(alpha >= 0) and abs(alpha.sum() - 1.0) < 1e-12
+    np.testing.assert_allclose(alpha @ goals[pos], inside, atol=1e-9)
+    assert group.simplex(np.array([3.0, 0.0, 0.0])) is None  # beyond every goal
+    flat = goal_index(_table(np.c_[goals[:, :2], np.zeros(n)]), (0, 1, 2), scale).groups[0]
+    assert flat.simplex(inside) is None  # goals in a plane: no triangulation (synthesis falls back to NNLS)

@@ -145,19 +145,24 @@ class GoalGroup:
         d = self.goals.shape[1]
         p = goal / self.scale
         if simplices.shape[0] <= 1024:  # one product over all simplices beats Qhull's walk for small groups
-            coords = (lin @ p + off).reshape(-1, d + 1)
-            s = int(coords.min(axis=1).argmax())
-            row = coords[s]
+            coords = lin @ p
+            coords += off
+            coords = coords.reshape(-1, d + 1)
+            worst = coords.min(axis=1)
+            s = int(worst.argmax())
+            row, low = coords[s], worst[s]
         else:
             s = int(tri.find_simplex(p))  # type: ignore[attr-defined]
             if s < 0:
                 return None
             k = slice(s * (d + 1), (s + 1) * (d + 1))
             row = lin[k] @ p + off[k]
-        if not row.min() >= -tol:
+            low = row.min()
+        if not low >= -tol:
             return None
         alpha = np.maximum(row, 0.0)
-        return simplices[s], alpha / alpha.sum()
+        alpha /= alpha.sum()
+        return simplices[s], alpha
 
     def contains(self, goal: FloatArray, tol: float) -> bool:
         """Whether ``goal`` lies in the convex hull of the group's goals (to ``tol``)."""
@@ -236,7 +241,7 @@ def goal_index(table: GoalTable, dims: tuple[int, ...], scale: FloatArray) -> Go
     GoalIndex
     """
     per_table = _CACHE.setdefault(table, {})
-    key = (tuple(int(d) for d in dims), tuple(float(v) for v in scale))
+    key = (tuple(dims), tuple(np.asarray(scale, dtype=np.float64).tolist()))
     index = per_table.get(key)
     if index is None:
         index = per_table[key] = GoalIndex(table, key[0], np.asarray(scale, dtype=np.float64))

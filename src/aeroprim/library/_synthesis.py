@@ -243,7 +243,8 @@ class SynthesisResult:
             return LazyManeuver(self.parts, self.alpha, self.goal, dt, exact=lambda: self.dmp, yaw=yaw)
         from aeroprim.sim import goal_change_scale
 
-        start, goal, demo_range = np.tensordot(self.alpha, self._warm.info[self._rows], axes=1)  # (3, D)
+        k = self.alpha.size
+        start, goal, demo_range = (self.alpha @ self._warm.info[self._rows].reshape(k, -1)).reshape(3, -1)
         p = self.parts[0].params
         scale = goal_change_scale(start, goal, demo_range, self.goal, spatial_scaling=p.spatial_scaling,
                                   min_amplitude_ratio=p.min_amplitude_ratio)
@@ -403,7 +404,7 @@ def synthesize(
     if meth not in METHODS:
         raise ValidationError(f"method: expected one of {', '.join(METHODS)}, got {method!r}")
     if scale is None:
-        s = np.ones_like(g)
+        s = np.ones(g.size)
     else:
         s = check_array(scale, "scale", shape=g.shape)
         for i, si in enumerate(s):
@@ -461,7 +462,8 @@ def synthesize(
         if isinstance(duration, str):  # end on a sample of the rollout grid
             tau = max(1, round(tau / dt)) * dt
     combined_goal = alpha @ table.goals[rows]
-    residual = float(np.linalg.norm(combined_goal[sel] - gs))
+    miss = combined_goal[sel] - gs
+    residual = math.sqrt(float(miss @ miss))
     for a in ang:  # angles outside the hull test: the branch nearest the combination's
         if a not in hd:
             g[a] = _nearest_branch(float(requested[a]), combined_goal[a : a + 1])
