@@ -81,42 +81,48 @@ def _row(name: str, a: list[float], b: list[float], unit: str = "") -> None:
     print(f"  {name:<38} aeroprim {ma:10.4g}{unit}   MinSnap {mb:10.4g}{unit}   ratio {ma / mb:6.3f}")
 
 
+def new_maneuver_times(lib: object, synthesizer: QuadrotorSynthesizer, rng: np.random.Generator,
+                       rounds: int = 7) -> dict[str, list[float]]:
+    """Time a new maneuver to a new goal: the warm library path, MinSnap, in memory, eager (interleaved)."""
+    fresh = _goals(rng, 20_000)  # every case draws the same goals in the same order: one new goal per call
+    draws = {k: iter(fresh) for k in ("library", "memory", "eager", "minsnap")}
+
+    def library() -> object:  # what a user of a warm library gets: weights, and a lazy, exact maneuver
+        return synthesize(lib, next(draws["library"]), system="quadrotor", rollout=False).maneuver(DT)
+
+    def memory() -> object:
+        return synthesizer.maneuver(next(draws["memory"]))
+
+    def eager() -> object:
+        res = synthesize(lib, next(draws["eager"]), system="quadrotor", rollout=False)
+        return PrimitiveTrajectory(res.dmp, DT)
+
+    def plan() -> object:
+        return _minsnap(next(draws["minsnap"]))
+
+    print(f"time to produce a new maneuver to a new goal (interleaved A B C D, {rounds} rounds, the same goals for "
+          "every case):")
+    s = interleaved({"library": library, "minsnap": plan, "memory": memory, "eager": eager}, rounds=rounds,
+                    min_time=0.2)
+    med = {k: statistics.median(v) for k, v in s.items()}
+    print(f"  aeroprim synthesize(...).maneuver(), warm library (lazy, exact)  {fmt_time(med['library'])}")
+    print(f"  RotorPy MinSnap QP solve                                        {fmt_time(med['minsnap'])}")
+    print(f"  aeroprim QuadrotorSynthesizer.maneuver (in memory, lazy)        {fmt_time(med['memory'])}")
+    print(f"  aeroprim synthesize + res.dmp + eager PrimitiveTrajectory       {fmt_time(med['eager'])}")
+    print(f"  ratio MinSnap / library path: {ratio_of_medians(s['minsnap'], s['library']):.1f}x (goal 100x); "
+          f"MinSnap / in-memory: {ratio_of_medians(s['minsnap'], s['memory']):.1f}x; "
+          f"MinSnap / eager: {ratio_of_medians(s['minsnap'], s['eager']):.1f}x")
+    return s
+
+
 def main() -> None:
     rng = np.random.default_rng(18)
     fits = minsnap_primitives(START, CORNERS, v_avg=1.0, n_basis=30, duration=DURATION)
     tmp = Path(tempfile.mkdtemp(prefix="bench-quadrotor-"))
     with open_library(tmp / "lib.sqlite") as lib:
         store_quadrotor_primitives(lib, fits, [f"corner-{i}" for i in range(len(fits))])
-        fresh = _goals(rng, 20_000)  # every case draws the same goals in the same order: one new goal per call
-        draws = {k: iter(fresh) for k in ("library", "memory", "eager", "minsnap")}
-
         synthesizer = QuadrotorSynthesizer([f.dmp for f in fits], DT)
-
-        def library() -> object:  # what a user of a warm library gets: weights, and a lazy, exact maneuver
-            return synthesize(lib, next(draws["library"]), system="quadrotor", rollout=False).maneuver(DT)
-
-        def memory() -> object:
-            return synthesizer.maneuver(next(draws["memory"]))
-
-        def eager() -> object:
-            res = synthesize(lib, next(draws["eager"]), system="quadrotor", rollout=False)
-            return PrimitiveTrajectory(res.dmp, DT)
-
-        def plan() -> object:
-            return _minsnap(next(draws["minsnap"]))
-
-        print("time to produce a new maneuver to a new goal (interleaved A B C D, 7 rounds, the same goals for "
-              "every case):")
-        s = interleaved({"library": library, "minsnap": plan, "memory": memory, "eager": eager}, rounds=7,
-                        min_time=0.2)
-        med = {k: statistics.median(v) for k, v in s.items()}
-        print(f"  aeroprim synthesize(...).maneuver(), warm library (lazy, exact)  {fmt_time(med['library'])}")
-        print(f"  RotorPy MinSnap QP solve                                        {fmt_time(med['minsnap'])}")
-        print(f"  aeroprim QuadrotorSynthesizer.maneuver (in memory, lazy)        {fmt_time(med['memory'])}")
-        print(f"  aeroprim synthesize + res.dmp + eager PrimitiveTrajectory       {fmt_time(med['eager'])}")
-        print(f"  ratio MinSnap / library path: {ratio_of_medians(s['minsnap'], s['library']):.1f}x (goal 100x); "
-              f"MinSnap / in-memory: {ratio_of_medians(s['minsnap'], s['memory']):.1f}x; "
-              f"MinSnap / eager: {ratio_of_medians(s['minsnap'], s['eager']):.1f}x")
+        new_maneuver_times(lib, synthesizer, rng)
         goal = _goals(rng, 1)[0]
         res = synthesize(lib, goal, system="quadrotor", rollout=False)
         traj, ms, lz = PrimitiveTrajectory(res.dmp, DT), _minsnap(goal), res.maneuver(DT)

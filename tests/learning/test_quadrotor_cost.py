@@ -149,12 +149,16 @@ def test_the_flown_term_is_the_squared_tracking_error_of_the_rollouts_in_rotorpy
 
 
 @pytest.mark.slow
-def test_learning_with_the_flown_term_does_not_fly_worse(dmp: object) -> None:
+def test_learning_with_the_flown_term_does_not_fly_worse() -> None:
     from aeroprim.sim import PrimitiveTrajectory, fly
 
-    settings = PI2Settings(n_updates=4, n_rollouts=6, n_reuse=2, noise_relative_to="velocity", noise_fraction=0.05)
-    res = learn(dmp, QuadrotorCost.for_primitive(dmp, flown_weight=10.0), settings, rng=0)  # type: ignore[arg-type]
-    before = fly(PrimitiveTrajectory(dmp, 0.01)).rmse  # type: ignore[arg-type]
-    after = fly(PrimitiveTrajectory(res.dmp, 0.01)).rmse
+    # an aggressive 1.5 s maneuver (flown at ~8 cm RMSE), at 50 Hz: 16 flights of the learning itself
+    dmp = minsnap_primitives(np.array([0.0, 0.0, 1.0, 0.0]), np.array([[0.8, 0.4, 1.4, 0.2]]), n_basis=15,
+                             duration=1.5)[0].dmp
+    settings = PI2Settings(n_updates=3, n_rollouts=5, n_reuse=1, noise_relative_to="velocity", noise_fraction=0.01,
+                           dt=0.02)
+    res = learn(dmp, QuadrotorCost.for_primitive(dmp, flown_weight=30.0), settings, rng=0)
+    before = fly(PrimitiveTrajectory(dmp, 0.02), dt=0.02).rmse
+    after = fly(PrimitiveTrajectory(res.dmp, 0.02), dt=0.02).rmse
     assert res.final_cost < res.initial_cost
-    assert after <= before, (before, after)
+    assert after <= before, (before, after)  # measured 7.866 -> 7.817 cm

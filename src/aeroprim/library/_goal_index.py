@@ -49,11 +49,13 @@ class GoalGroup:
     _facets: tuple[FloatArray, FloatArray, FloatArray, FloatArray] | None = field(default=None, repr=False)
     _delaunay: object = field(default=None, repr=False)
 
+    _unit: bool = field(init=False, repr=False)
     low: FloatArray = field(init=False, repr=False)
     high: FloatArray = field(init=False, repr=False)
     max_abs: float = field(init=False, repr=False)
 
     def __post_init__(self) -> None:
+        self._unit = bool(np.all(self.scale == 1.0))
         self.low, self.high = self.goals.min(axis=0), self.goals.max(axis=0)
         self.max_abs = float(max(np.max(np.abs(self.low)), np.max(np.abs(self.high))))
 
@@ -143,26 +145,27 @@ class GoalGroup:
             return None
         tri, simplices, lin, off = found
         d = self.goals.shape[1]
-        p = goal / self.scale
+        p = goal if self._unit else goal / self.scale
+        k = d + 1
         if simplices.shape[0] <= 1024:  # one product over all simplices beats Qhull's walk for small groups
             coords = lin @ p
             coords += off
-            coords = coords.reshape(-1, d + 1)
-            worst = coords.min(axis=1)
+            worst = coords.reshape(-1, k).min(axis=1)
             s = int(worst.argmax())
-            row, low = coords[s], worst[s]
+            low = float(worst[s])
+            row = coords[s * k:(s + 1) * k]
         else:
             s = int(tri.find_simplex(p))  # type: ignore[attr-defined]
             if s < 0:
                 return None
-            k = slice(s * (d + 1), (s + 1) * (d + 1))
-            row = lin[k] @ p + off[k]
-            low = row.min()
+            row = lin[s * k:(s + 1) * k] @ p + off[s * k:(s + 1) * k]
+            low = float(row.min())
         if not low >= -tol:
             return None
-        alpha = np.maximum(row, 0.0)
-        alpha /= alpha.sum()
-        return simplices[s], alpha
+        if low < 0.0:  # on a face, to rounding
+            row = np.maximum(row, 0.0)
+            row /= row.sum()
+        return simplices[s], row  # barycentric coordinates: they sum to 1 (to rounding)
 
     def contains(self, goal: FloatArray, tol: float) -> bool:
         """Whether ``goal`` lies in the convex hull of the group's goals (to ``tol``)."""

@@ -43,6 +43,7 @@ to the combined primitive's own, to rounding).
 
 from __future__ import annotations
 
+import functools
 import logging
 import math
 from collections.abc import Sequence
@@ -239,18 +240,11 @@ class SynthesisResult:
         from aeroprim.sim import LazyManeuver
 
         dt = check_positive(dt, "dt")
-        if self.duration is not None or self._warm is None:
-            return LazyManeuver(self.parts, self.alpha, self.goal, dt, exact=lambda: self.dmp, yaw=yaw)
-        from aeroprim.sim import goal_change_scale
-
-        k = self.alpha.size
-        start, goal, demo_range = (self.alpha @ self._warm.info[self._rows].reshape(k, -1)).reshape(3, -1)
-        p = self.parts[0].params
-        scale = goal_change_scale(start, goal, demo_range, self.goal, spatial_scaling=p.spatial_scaling,
-                                  min_amplitude_ratio=p.min_amplitude_ratio)
-        tables = None if scale is None else self._warm.tables(self._rows, self.parts, dt)
-        return LazyManeuver(self.parts, self.alpha, self.goal, dt, tables=tables, exact=lambda: self.dmp, yaw=yaw,
-                            start=start, scale=scale)
+        warm, rows, parts = self._warm, self._rows, self.parts
+        if self.duration is not None or warm is None:
+            return LazyManeuver(parts, self.alpha, self.goal, dt, exact=lambda: self.dmp, yaw=yaw)
+        return LazyManeuver(parts, self.alpha, self.goal, dt, tables=lambda: warm.tables(rows, parts, dt),
+                            exact=lambda: self.dmp, yaw=yaw, info=warm.info[rows])
 
 
 def hull_vertices(points: ArrayLike) -> NDArray[np.intp]:
@@ -340,6 +334,22 @@ def _hull_error(goal: FloatArray, goals: FloatArray, names: tuple[str, ...], sys
     )
 
 
+@functools.cache
+def _ones(n: int) -> FloatArray:
+    """A read-only vector of n ones (the default scale)."""
+    out = np.ones(n)
+    out.setflags(write=False)
+    return out
+
+
+@functools.cache
+def _index_array(dims: tuple[int, ...]) -> NDArray[np.intp]:
+    """``dims`` as a read-only index array."""
+    out = np.asarray(dims, dtype=np.intp)
+    out.setflags(write=False)
+    return out
+
+
 def _simplex_weights(group: GoalGroup, g: FloatArray) -> tuple[NDArray[np.intp], FloatArray] | None:
     """The Delaunay simplex of ``group`` holding ``g`` (table rows, barycentric weights), None if there is none."""
     found = group.simplex(g)
@@ -396,15 +406,17 @@ def synthesize(
         Its :attr:`~SynthesisResult.dmp` is built on first access, :meth:`~SynthesisResult.maneuver` is the
         maneuver as RotorPy flies it.
     """
-    g = np.asarray(goal, dtype=np.float64) if isinstance(goal, np.ndarray) else None
-    if g is None or g.ndim != 1 or g.size < 1 or not np.isfinite(g).all():
+    # the checks, fast for what a warm library's caller passes (a float vector, a float step)
+    g = goal if type(goal) is np.ndarray and goal.dtype == np.float64 and goal.ndim == 1 else None
+    if g is None or g.size < 1 or not math.isfinite(float(g @ g)):  # (g @ g overflows: check_array decides)
         g = check_array(goal, "goal", ndim=1, min_size=1)
-    dt = check_positive(dt, "dt")
+    if not (type(dt) is float and 0.0 < dt < math.inf):
+        dt = check_positive(dt, "dt")
     meth = default_method(system) if method is None else method
     if meth not in METHODS:
         raise ValidationError(f"method: expected one of {', '.join(METHODS)}, got {method!r}")
     if scale is None:
-        s = np.ones(g.size)
+        s = _ones(g.size)
     else:
         s = check_array(scale, "scale", shape=g.shape)
         for i, si in enumerate(s):
@@ -422,7 +434,7 @@ def synthesize(
         low, high = table_bounds(table)
         for a in ang:  # the request's angles on the branch of the stored goals
             g[a] = _nearest_branch(float(g[a]), np.array([low[a], high[a]]))
-    sel = np.asarray(hd, dtype=np.intp)
+    sel = _index_array(hd)
     gs, ss = g[sel], s[sel]
     # groups of mutually combinable primitives (same DMP parameters), the one with the nearest goal first;
     # an index over their goals (k-d trees, hull facets, triangulations), so a dense library is not scanned
@@ -448,13 +460,16 @@ def synthesize(
             raise _hull_error(requested, goals, names_c, system, len(groups) - 1, hd, nearest)
         alpha_c = alpha_p
         logger.info("synthesis: goal %s outside the hull; extrapolating from its projection", g.tolist())
-    used = np.flatnonzero(alpha_c > _DROP)
-    if used.size > 1:
-        used = used[np.argsort(-alpha_c[used], kind="stable")]
-    alpha = alpha_c[used] / alpha_c[used].sum()
-    rows = cand[used]
+    # a few weights: in Python lists, faster than array calls; by decreasing weight (stable for ties)
+    weights, cand_list = alpha_c.tolist(), cand.tolist()
+    used = sorted((i for i, v in enumerate(weights) if v > _DROP), key=weights.__getitem__, reverse=True)
+    kept = [weights[i] for i in used]
+    total = math.fsum(kept)
+    alpha = np.array([v / total for v in kept] if len(used) < len(weights) or abs(total - 1.0) > 1e-15 else kept)
+    row_list = [cand_list[i] for i in used]
+    rows = np.array(row_list, dtype=np.intp)
     warm = warm_parts(table)
-    dmps = warm.dmps(library, rows)
+    dmps = warm.dmps(library, row_list)
     tau: float | None = None
     d0 = dmps[0].duration
     if not all(d.duration == d0 for d in dmps):
@@ -462,14 +477,14 @@ def synthesize(
         if isinstance(duration, str):  # end on a sample of the rollout grid
             tau = max(1, round(tau / dt)) * dt
     combined_goal = alpha @ table.goals[rows]
-    miss = combined_goal[sel] - gs
-    residual = math.sqrt(float(miss @ miss))
+    cg, gl = combined_goal.tolist(), g.tolist()
+    residual = math.sqrt(math.fsum((cg[i] - gl[i]) ** 2 for i in hd))
     for a in ang:  # angles outside the hull test: the branch nearest the combination's
         if a not in hd:
             g[a] = _nearest_branch(float(requested[a]), combined_goal[a : a + 1])
-    names, revisions = table.names, table.revisions
+    names, revisions = table.names, warm.revisions
     res = SynthesisResult(
-        names=tuple(names[i] for i in rows.tolist()), revisions=tuple(int(revisions[i]) for i in rows.tolist()),
+        names=tuple(names[i] for i in row_list), revisions=tuple(revisions[i] for i in row_list),
         alpha=alpha, goal=g, combined_goal=combined_goal, residual=residual, extrapolated=extrapolated,
         n_candidates=int(cand.size), rollout=None, dims=hd, method=meth, parts=tuple(dmps), duration=tau,
         _warm=warm, _rows=rows,

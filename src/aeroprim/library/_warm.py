@@ -41,16 +41,18 @@ class WarmParts:
 
     def __init__(self, table: GoalTable) -> None:
         self._names, self._revisions = table.names, table.revisions
+        #: the revisions as Python ints (what a result carries)
+        self.revisions: list[int] = table.revisions.tolist()
         self._dmps: OrderedDict[int, DMP] = OrderedDict()
         n, d = table.goals.shape
         #: per row, the decoded primitive's start, goal and demonstration range (NaN until decoded)
         self.info = np.full((n, 3, d), np.nan)
         self._tables: OrderedDict[tuple[int, float], FloatArray] = OrderedDict()
 
-    def dmps(self, library: Library, rows: NDArray[np.intp]) -> list[DMP]:
+    def dmps(self, library: Library, rows: list[int]) -> list[DMP]:
         """The stored primitives of ``rows`` (decoded once; the library must be open for the first read)."""
         out = []
-        for r in rows.tolist():
+        for r in rows:
             d = self._dmps.get(r)
             if d is None:
                 d = library.get(self._names[r], int(self._revisions[r])).dmp

@@ -13,6 +13,7 @@ to scale by, temporal retiming) the maneuver is the exact primitive (:meth:`Lazy
 
 from __future__ import annotations
 
+import functools
 from collections.abc import Callable, Sequence
 from typing import Any
 
@@ -26,6 +27,16 @@ __all__ = ["LazyManeuver", "flat_table", "goal_change_scale"]
 
 FloatArray = NDArray[np.float64]
 _KEYS = ("x", "x_dot", "x_ddot", "x_dddot", "x_ddddot")
+
+
+@functools.cache
+def _columns(state_names: tuple[str, ...]) -> tuple[Any, int | None]:
+    """x, y, z (a slice when they are adjacent) and yaw columns of a primitive's dimensions."""
+    from aeroprim.sim._trajectory import position_yaw_indices
+
+    pos, yaw_idx = position_yaw_indices(state_names)
+    p0 = pos[0]
+    return (slice(p0, p0 + 3) if pos == [p0, p0 + 1, p0 + 2] else pos), yaw_idx  # the list is never changed
 
 
 def flat_table(dmp: DMP, dt: float, t_end: float) -> FloatArray:
@@ -91,9 +102,10 @@ class LazyManeuver:
         Where the maneuver goes.
     dt : float
         The simulator's step, s: ``update(t)`` at ``t = i dt`` is one weighted sum of table rows.
-    tables : sequence of ndarray, shape (n_steps, 5, D), optional
-        The parts' :func:`flat_table` on ``dt`` up to ``1.25 x`` their duration; without them (or when the goal
-        change is not a scaling) the maneuver is the exact primitive, rolled out when first asked.
+    tables : sequence of ndarray, shape (n_steps, 5, D), or a callable returning them, optional
+        The parts' :func:`flat_table` on ``dt`` up to ``1.25 x`` their duration (a callable is asked on the first
+        update); without them (or when the goal change is not a scaling) the maneuver is the exact primitive,
+        rolled out when first asked.
     exact : callable, optional
         Makes the primitive this maneuver flies (default ``combine_parallel(parts, alpha).with_(goal=goal)``).
     yaw : float
@@ -101,8 +113,8 @@ class LazyManeuver:
     pos_idx, yaw_idx : optional
         Columns of x, y, z (a slice or 3 indices) and of the yaw (None: none) in the parts' dimensions
         (default from their state names, :func:`~aeroprim.sim.position_yaw_indices`).
-    start, scale : ndarray, shape (D,), optional
-        The combination's start and :func:`goal_change_scale`, when the caller has them (else computed here).
+    info : ndarray, shape (k, 3, D), optional
+        The parts' starts, goals and demonstration ranges, when the caller keeps them (else read from the parts).
 
     Attributes
     ----------
@@ -112,42 +124,66 @@ class LazyManeuver:
     goal : ndarray, shape (D,)
     t_end : float
         s; after it the goal at rest.
+
+    Notes
+    -----
+    Making one costs nothing but bookkeeping: the combination's start and goal change, and the parts' tables,
+    are looked at on the first ``update(t)`` (or :attr:`lazy`, :meth:`table`).
     """
 
     def __init__(self, parts: Sequence[DMP], alpha: FloatArray, goal: FloatArray, dt: float, *,
-                 tables: Sequence[FloatArray] | None = None, exact: Callable[[], DMP] | None = None,
-                 yaw: float = 0.0, pos_idx: Any = None, yaw_idx: int | None = None,
-                 start: FloatArray | None = None, scale: FloatArray | None = None) -> None:
-        self.parts, self.alpha, self.goal, self.dt = tuple(parts), alpha, goal, dt
-        self.indices = np.arange(alpha.size)
-        first = self.parts[0]
+                 tables: Sequence[FloatArray] | Callable[[], Sequence[FloatArray]] | None = None,
+                 exact: Callable[[], DMP] | None = None, yaw: float = 0.0, pos_idx: Any = None,
+                 yaw_idx: int | None = None, info: FloatArray | None = None) -> None:
+        self.parts, self.alpha, self.goal, self.dt = parts, alpha, goal, dt
+        first = parts[0]
         if pos_idx is None:
-            from aeroprim.sim._trajectory import position_yaw_indices
-
-            pos, yaw_idx = position_yaw_indices(first.state_names)
-            p0 = pos[0]
-            pos_idx = slice(p0, p0 + 3) if pos == [p0, p0 + 1, p0 + 2] else pos
+            pos_idx, yaw_idx = _columns(first.state_names)
         self._pos, self._yaw_idx, self._yaw = pos_idx, yaw_idx, float(yaw)
-        self.t_end = 1.25 * float(first.duration)
-        self._make = exact
+        self.t_end = 1.25 * first.duration
+        self._make, self._source, self._info = exact, tables, info
         self._exact: Any = None
-        self._tables = None if tables is None else tuple(tables)
+        self._tables: tuple[FloatArray, ...] | None = None
         self._stack: FloatArray | None = None
-        if self._tables is not None and scale is None:
-            starts = np.stack([np.asarray(d.start) for d in self.parts])
-            start = alpha @ starts
-            goals = np.stack([np.asarray(d.goal) for d in self.parts])
-            ranges = np.stack([np.asarray(d.demo_range) for d in self.parts])
-            p = first.params
-            scale = goal_change_scale(start, alpha @ goals, alpha @ ranges, goal,
-                                      spatial_scaling=p.spatial_scaling, min_amplitude_ratio=p.min_amplitude_ratio)
+        self._start: FloatArray | None = None
+        self._scale: FloatArray | None = None
+        self._ready = False
+
+    @property
+    def indices(self) -> NDArray[np.intp]:
+        """Which primitives of the source were combined (``arange(k)`` unless the source says)."""
+        got = getattr(self, "_indices", None)
+        return np.arange(self.alpha.size) if got is None else got
+
+    @indices.setter
+    def indices(self, value: NDArray[np.intp]) -> None:
+        self._indices = value
+
+    def _prepare(self) -> None:
+        """The combination's start and goal change, and the parts' tables (once)."""
+        self._ready = True
+        if self._source is None:
+            return
+        info = self._info
+        if info is None:
+            info = np.stack([np.stack([np.asarray(d.start), np.asarray(d.goal), np.asarray(d.demo_range)])
+                             for d in self.parts])
+        k = self.alpha.size
+        start, goal, demo_range = (self.alpha @ np.asarray(info).reshape(k, -1)).reshape(3, -1)
+        p = self.parts[0].params
+        scale = goal_change_scale(start, goal, demo_range, self.goal, spatial_scaling=p.spatial_scaling,
+                                  min_amplitude_ratio=p.min_amplitude_ratio)
         if scale is None:
-            self._tables = None
+            return
+        src = self._source
+        self._tables = tuple(src() if callable(src) else src)
         self._start, self._scale = start, scale
 
     @property
     def lazy(self) -> bool:
         """Whether ``update(t)`` sums the parts' tables (else the exact primitive answers)."""
+        if not self._ready:
+            self._prepare()
         return self._tables is not None
 
     def dmp(self) -> DMP:
@@ -183,6 +219,8 @@ class LazyManeuver:
 
     def update(self, t: float) -> dict[str, Any]:
         """RotorPy's flat outputs at ``t`` (s): arrays (3,) and floats (world ENU, m, rad)."""
+        if not self._ready:
+            self._prepare()
         if self._tables is None:
             return dict(self._trajectory().update(t))
         t = float(t)
@@ -231,6 +269,8 @@ class LazyManeuver:
         t : ndarray, shape (n_steps,)
         flat : ndarray, shape (n_steps, 5, D)
         """
+        if not self._ready:
+            self._prepare()
         if self._tables is None:
             f = self._trajectory().rollout
             return np.asarray(f.t), np.stack([f.y, f.yd, f.ydd, f.yddd, f.ydddd], axis=1)

@@ -26,7 +26,7 @@ from numpy.typing import ArrayLike, NDArray
 from aeroprim._checks import check_array, check_positive
 from aeroprim._errors import IncompatibleError, ValidationError
 from aeroprim.primitives import DMP
-from aeroprim.sim._lazy import LazyManeuver, flat_table, goal_change_scale
+from aeroprim.sim._lazy import LazyManeuver, flat_table
 from aeroprim.sim._trajectory import position_yaw_indices
 
 __all__ = ["QuadrotorSynthesizer"]
@@ -80,7 +80,7 @@ class QuadrotorSynthesizer:
         off = -np.einsum("sij,sj->si", lin, origin) + np.concatenate([np.zeros((n_s, 3)), np.ones((n_s, 1))], 1)
         self._lin, self._off, self._n_simplices = lin.reshape(4 * n_s, 3), off.reshape(4 * n_s), n_s
         simp = self._simplices  # per simplex, what a maneuver needs of its 4 primitives (basic indexing later)
-        self._s_starts, self._s_goals, self._s_ranges = self.starts[simp], self.goals[simp], self.demo_ranges[simp]
+        self._s_info = np.stack([self.starts[simp], self.goals[simp], self.demo_ranges[simp]], axis=2)  # (S, 4, 3, 4)
 
     @classmethod
     def from_library(cls, library: Any, names: Sequence[str] | None = None, *, dt: float = 0.01
@@ -111,11 +111,8 @@ class QuadrotorSynthesizer:
         alpha = np.maximum(full[s], 0.0)
         alpha /= alpha.sum()
         idx = self._simplices[s]
-        start = alpha @ self._s_starts[s]
-        scale = goal_change_scale(start, alpha @ self._s_goals[s], alpha @ self._s_ranges[s], g,
-                                  spatial_scaling=self.spatial_scaling, min_amplitude_ratio=self.min_amplitude_ratio)
         tables = self.tables
         m = LazyManeuver([self.dmps[i] for i in idx], alpha, g, self.dt, tables=[tables[i] for i in idx],
-                         pos_idx=self.pos_idx, yaw_idx=self.yaw_idx, start=start, scale=scale)
+                         pos_idx=self.pos_idx, yaw_idx=self.yaw_idx, info=self._s_info[s])
         m.indices = idx
         return m
