@@ -42,6 +42,14 @@ def _columns(state_names: tuple[str, ...]) -> tuple[Any, int | None]:
 def flat_table(dmp: DMP, dt: float, t_end: float) -> FloatArray:
     """The primitive's exact flat outputs on ``dt * arange(...)`` up to ``t_end`` (read-only).
 
+    Parameters
+    ----------
+    dmp : DMP
+    dt : float
+        Step of the grid, s.
+    t_end : float
+        Last time of the grid, s.
+
     Returns
     -------
     ndarray, shape (n_steps, 5, n_dims)
