@@ -239,7 +239,8 @@ class SynthesisResult:
         """
         from aeroprim.sim import LazyManeuver
 
-        dt = check_positive(dt, "dt")
+        if not (type(dt) is float and 0.0 < dt < math.inf):
+            dt = check_positive(dt, "dt")
         warm, rows, parts = self._warm, self._rows, self.parts
         if self.duration is not None or warm is None:
             return LazyManeuver(parts, self.alpha, self.goal, dt, exact=lambda: self.dmp, yaw=yaw)
