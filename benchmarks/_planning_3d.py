@@ -35,6 +35,7 @@ import numpy as np
 from aeroprim._errors import AeroprimError
 from aeroprim.library import open_library
 from aeroprim.planning import World, global_route
+from benchmarks._planning_row import plan_row
 from benchmarks._record import record
 from benchmarks._timing import full
 
@@ -100,12 +101,7 @@ def _new() -> dict[str, Any]:
 
 
 def _row(name: str, r: dict[str, Any]) -> str:
-    times = np.array(r["times"]) if r["times"] else np.array([np.nan])
-    n = max(1, r["n"])
-    clear = min(r["clear"]) if r["clear"] else float("nan")
-    path = float(np.median(r["path"])) if r["path"] else float("nan")
-    return (f"{name:<10}{sum(r['ok']) / n:>9.0%}{r['cert'] / n:>11.0%}{np.median(times):>10.3g}"
-            f"{np.quantile(times, 0.99):>9.3g}{clear:>11.3f}{path:>10.1f}{r['violated']:>10d}")
+    return plan_row(name, r, sum(r["ok"]))
 
 
 def _record(name: str, r: dict[str, Any]) -> None:

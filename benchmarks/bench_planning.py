@@ -47,6 +47,7 @@ from aeroprim.planning import (
 )
 from aeroprim.planning._route import densify
 from benchmarks._planning_3d import main_3d
+from benchmarks._planning_row import plan_row
 from benchmarks._record import record
 from benchmarks._timing import full
 
@@ -93,12 +94,7 @@ def _baseline_reference(points: np.ndarray, speed: float, dt: float) -> Referenc
 
 
 def _row(name: str, r: dict[str, Any]) -> str:
-    times = np.array(r["times"]) if r["times"] else np.array([np.nan])
-    n = max(1, r["n"])
-    clear = min(r["clear"]) if r["clear"] else float("nan")
-    path = float(np.median(r["path"])) if r["path"] else float("nan")
-    return (f"{name:<10}{r['ok'] / n:>9.0%}{r['cert'] / n:>11.0%}{np.median(times):>10.3g}"
-            f"{np.quantile(times, 0.99):>9.3g}{clear:>11.3f}{path:>10.1f}{r['violated']:>10d}")
+    return plan_row(name, r, r["ok"])
 
 
 def _record_rows(kind: str, name: str, r: dict[str, Any]) -> None:
