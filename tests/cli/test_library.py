@@ -125,6 +125,22 @@ def test_synthesize_the_paper_goal_and_refuse_outside_the_hull(lib_path: Path) -
     np.testing.assert_allclose(out["final"], [2.0, 2.0, 0.0], atol=0.05)
 
 
+def test_synthesize_takes_the_library_system_when_there_is_one(lib_path: Path) -> None:
+    """Without --system, a library of one system's primitives synthesizes for it; with two, the error names both."""
+    from aeroprim.library import open_library
+    from aeroprim.primitives import DMP, DMPParams
+
+    given = _run("synthesize", "--system", "uav2d", "--goal", "1.25,1.25,0", "--library", str(lib_path))
+    default = _run("synthesize", "--goal", "1.25,1.25,0", "--library", str(lib_path))
+    assert default == given and default["system"] == "uav2d"
+    with open_library(lib_path) as lib:
+        lib.add("other", DMP(weights=np.zeros((1, 5)), start=np.zeros(1), goal=np.ones(1), duration=1.0,
+                             params=DMPParams(n_basis=5)), system="test")
+        assert lib.systems() == ["test", "uav2d"]
+    res = runner.invoke(app, ["synthesize", "--goal", "1.25,1.25,0", "--library", str(lib_path)])
+    assert res.exit_code == 2 and "--system" in res.output and "test, uav2d" in res.output
+
+
 def test_sequence_stores_the_parts_and_reports_continuity(lib_path: Path) -> None:
     out = _run("sequence", "to_1_1", "to_15_15", "--name", "S", "--blend", "0.3", "--library", str(lib_path))
     assert out["parts"] == ["to_1_1", "to_15_15"] and out["blend"] == pytest.approx(0.3)

@@ -327,7 +327,8 @@ def _quadrotor_outcome(res: Any, dt: float) -> tuple[Any, dict[str, Any] | None]
 
 
 def synthesize_cmd(
-    system: str = typer.Option(..., help="System of the primitives to combine, e.g. uav2d."),
+    system: str | None = typer.Option(None, help="System of the primitives to combine, e.g. uav2d (default: the "
+                                      "library's, when all its primitives are for one system)."),
     goal: str = typer.Option(..., help="Requested goal, comma-separated (SI units, radians)."),
     name: str | None = typer.Option(None, help="Store the new maneuver under this name."),
     extrapolate: bool = typer.Option(False, "--extrapolate", help="Allow a goal outside the library's hull."),
@@ -348,8 +349,14 @@ def synthesize_cmd(
     g = parse_vector(goal, "--goal")
     if method is not None:
         check_choice(method, "--method", ("nearest", "simplex"))
-    quad = system == "quadrotor"
     with open_library(library) as lib:
+        if system is None:
+            found = lib.systems()
+            if len(found) != 1:
+                raise ValidationError("--system: expected the system to synthesize for; the library holds "
+                                      + (f"primitives of {', '.join(found)}" if found else "no primitives"))
+            system = found[0]
+        quad = system == "quadrotor"
         names_of = _state_names(lib, system, g.size)
         dims = None if hull is None else _hull_dims(hull, names_of)
         try:

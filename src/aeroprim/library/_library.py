@@ -251,6 +251,11 @@ class Library:
             return self._primitives("e.kind = 'primitive' AND r.revision = e.latest", ())
         return self._primitives("e.kind = 'primitive' AND r.revision = e.latest AND e.system = ?", (system,))
 
+    def systems(self) -> builtins.list[str]:
+        """The systems the stored primitives are for, sorted."""
+        sql = "SELECT DISTINCT system FROM entries WHERE kind = 'primitive' ORDER BY system"
+        return [r[0] for r in self.conn.execute(sql)]
+
     def names(self, system: str | None = None) -> builtins.list[str]:
         """Names of the primitives (of ``system``), sorted."""
         sql = "SELECT name FROM entries WHERE kind = 'primitive'" + ("" if system is None else " AND system = ?")
