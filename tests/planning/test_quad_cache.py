@@ -6,7 +6,6 @@ calls and draws a seeded error (the cache does not care how the numbers were flo
 from __future__ import annotations
 
 import json
-from collections.abc import Iterator
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -54,12 +53,8 @@ class _FakeFly:
 
 
 @pytest.fixture(scope="module")
-def library(tmp_path_factory: pytest.TempPathFactory) -> Iterator[Library]:
-    path = tmp_path_factory.mktemp("quadlib") / "lib.sqlite"
-    with open_library(path) as lib:
-        store_planning_pieces(lib, reach=(2.0, 2.0, 1.0))
-    with open_library(path, readonly=True) as lib:
-        yield lib
+def library(quad_pieces_library: Library) -> Library:
+    return quad_pieces_library
 
 
 @pytest.fixture

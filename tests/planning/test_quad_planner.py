@@ -5,7 +5,6 @@ wall; replanning reuses the calibration (no RotorPy flight); the same seed gives
 
 from __future__ import annotations
 
-from collections.abc import Iterator
 from pathlib import Path
 
 import numpy as np
@@ -25,7 +24,6 @@ from aeroprim.planning import (
     build_quad_maneuver,
     fly_plan,
     judge_flights,
-    store_planning_pieces,
 )
 from aeroprim.planning._route import densify
 
@@ -37,12 +35,8 @@ SETTINGS = QuadPlanSettings(margin=0.1, uncertainty=QuadUncertainty(wind="dryden
 
 
 @pytest.fixture(scope="module")
-def library(tmp_path_factory: pytest.TempPathFactory) -> Iterator[Library]:
-    path = tmp_path_factory.mktemp("quadlib") / "lib.sqlite"
-    with open_library(path) as lib:
-        store_planning_pieces(lib, reach=(2.0, 2.0, 1.0))
-    with open_library(path, readonly=True) as lib:
-        yield lib
+def library(quad_pieces_library: Library) -> Library:
+    return quad_pieces_library
 
 
 @pytest.fixture(scope="module")

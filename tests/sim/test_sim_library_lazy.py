@@ -6,6 +6,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from _flat_compare import max_difference
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
@@ -27,13 +28,6 @@ def library(tmp_path_factory: pytest.TempPathFactory):  # type: ignore[no-untype
         yield lib
 
 
-def _max_difference(a: object, b: object, times: np.ndarray) -> float:
-    worst = 0.0
-    for t in times:
-        ua, ub = a.update(float(t)), b.update(float(t))  # type: ignore[attr-defined]
-        assert set(ua) == set(ub)
-        worst = max(worst, max(float(np.max(np.abs(np.asarray(ua[k]) - np.asarray(ub[k])))) for k in ua))
-    return worst
 
 
 @settings(max_examples=12, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
@@ -54,8 +48,8 @@ def test_the_lazy_maneuver_and_the_stored_primitive_are_the_eager_combination(li
     assert isinstance(m, LazyManeuver) and m.lazy
     exact = PrimitiveTrajectory(eager, 0.01)
     times = np.arange(0, round(m.t_end / 0.01) + 1, 9) * 0.01
-    assert _max_difference(m, exact, times) < 1e-9
-    assert _max_difference(m, exact, np.array([1.0 + 0.005, 10.0, np.inf])) < 1e-9  # off the grid, after the end
+    assert max_difference(m, exact, times) < 1e-9
+    assert max_difference(m, exact, np.array([1.0 + 0.005, 10.0, np.inf])) < 1e-9  # off the grid, after the end
     t, flat = m.table()
     np.testing.assert_allclose(t, exact.rollout.t, rtol=0, atol=1e-12)
     assert np.max(np.abs(flat[:, 0] - exact.rollout.y)) < 1e-9

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from _flat_compare import max_difference
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
@@ -21,13 +22,6 @@ def synth() -> QuadrotorSynthesizer:
     return QuadrotorSynthesizer([f.dmp for f in fits])
 
 
-def _max_difference(a: object, b: object, times: np.ndarray) -> float:
-    worst = 0.0
-    for t in times:
-        ua, ub = a.update(float(t)), b.update(float(t))  # type: ignore[attr-defined]
-        assert set(ua) == set(ub)
-        worst = max(worst, max(float(np.max(np.abs(np.asarray(ua[k]) - np.asarray(ub[k])))) for k in ua))
-    return worst
 
 
 @settings(max_examples=15)
@@ -40,13 +34,13 @@ def test_the_maneuver_is_the_combined_primitive_sent_to_the_goal(synth: Quadroto
     combined = combine_parallel([synth.dmps[i] for i in m.indices], m.alpha).with_(goal=goal)
     exact = PrimitiveTrajectory(combined, synth.dt)
     times = np.arange(0, round(m.t_end / synth.dt) + 1, 7) * synth.dt
-    assert _max_difference(m, exact, times) < 1e-9
+    assert max_difference(m, exact, times) < 1e-9
     np.testing.assert_allclose(m.update(m.t_end)["x"], goal[:3], atol=0.01)  # reaches its goal
     rest = m.update(np.inf)
     np.testing.assert_array_equal(rest["x"], goal[:3])
     assert rest["yaw"] == goal[3] and not np.any(rest["x_dot"])
     off_grid = 0.5 * synth.dt + 1.0  # between grid times: evaluated exactly
-    assert _max_difference(m, exact, np.array([off_grid])) < 1e-9
+    assert max_difference(m, exact, np.array([off_grid])) < 1e-9
 
 
 def test_a_yaw_the_library_cannot_scale_to_falls_back_to_the_exact_primitive() -> None:
@@ -57,7 +51,7 @@ def test_a_yaw_the_library_cannot_scale_to_falls_back_to_the_exact_primitive() -
     goal = np.array([1.5, 0.0, 1.2, 0.3])
     m = s.maneuver(goal)
     exact = PrimitiveTrajectory(combine_parallel([s.dmps[i] for i in m.indices], m.alpha).with_(goal=goal), s.dt)
-    assert _max_difference(m, exact, np.arange(0, 370, 37) * s.dt) == 0.0
+    assert max_difference(m, exact, np.arange(0, 370, 37) * s.dt) == 0.0
 
 
 def test_goals_outside_the_hull_and_bad_goals_are_refused(synth: QuadrotorSynthesizer) -> None:
