@@ -8,11 +8,21 @@ machine 1.5x is the floor for a product that uses both cores, and on a busy one 
 slow down by up to 2x). Target: no call more than 1.5x slower under the other session's load.
 For contrast, the same products as main did them before (NumPy's product with OpenBLAS at its default thread
 count) are timed alike.
+
+Two kinds of reference rows say what the machine allows:
+
+- ``[control]`` rows are not aeroprim's: a pure-Python loop and a one-thread NumPy product that fits in cache.
+  They use one core and nothing else, so how much they slow down under the load is this machine's own floor for
+  any single-threaded call (virtual cores that share a physical one, or its caches, slow down together).
+- ``on one core`` rows run the large batches with the process pinned to one core (so aeroprim's own block
+  split uses one thread). A batch that uses both cores when both are free cannot be less than about 2x slower
+  when one is taken; what it can do is lose nothing against its best on one core, and that ratio is printed.
 """
 
 from __future__ import annotations
 
 import contextlib
+import os
 import time
 from collections.abc import Callable
 
@@ -28,6 +38,8 @@ from benchmarks._timing import fmt_time, per_call, summary
 
 ROUNDS = 5
 DT = 1.0 / 999
+CONTROL = "[control] "
+ONE_CORE = "on one core: "
 
 
 def _dmp(n_basis: int, duration: float = 1.0) -> DMP:
@@ -50,6 +62,41 @@ def _default_threads_product(dmp: DMP, n: int) -> Callable[[], object]:
     return run
 
 
+def _python_loop() -> int:
+    """A pure-Python loop of about 5 ms: one core, no memory traffic."""
+    total = 0
+    for i in range(200_000):
+        total += i
+    return total
+
+
+def _one_thread_product() -> Callable[[], object]:
+    """A one-thread NumPy product whose operands and result fit in the 1 MiB L2 cache."""
+    rng = np.random.default_rng(2)
+    a, b = rng.normal(size=(200, 53)), rng.normal(size=(53, 400))
+    out = np.empty((200, 400))
+
+    def run() -> object:
+        with threadpool_limits(limits=1, user_api="blas"):
+            return np.matmul(a, b, out=out)
+
+    return run
+
+
+def _on_one_core(fn: Callable[[], object]) -> Callable[[], object]:
+    """``fn`` with the calling thread pinned to one core (so aeroprim's block split runs inline)."""
+
+    def run() -> object:
+        mask = os.sched_getaffinity(0)
+        os.sched_setaffinity(0, {min(mask)})
+        try:
+            return fn()
+        finally:
+            os.sched_setaffinity(0, mask)
+
+    return run
+
+
 def _cases() -> dict[str, Callable[[], object]]:
     dmp = _dmp(50)
     rng = np.random.default_rng(1)
@@ -61,8 +108,13 @@ def _cases() -> dict[str, Callable[[], object]]:
         w = dmp.weights[None] + rng.normal(size=(n, 3, 50))
         if n >= 1000:
             buf = rollout_buffer(n, 1000, 3)
-            cases[f"rollout, {n:,} (positions, out=)"] = (
-                lambda w=w, b=buf: rollout_batch(dmp, weights=w, dt=DT, derivatives=False, out=b))
+
+            def call(w: np.ndarray = w, b: np.ndarray = buf) -> object:
+                return rollout_batch(dmp, weights=w, dt=DT, derivatives=False, out=b)
+
+            cases[f"rollout, {n:,} (positions, out=)"] = call
+            if hasattr(os, "sched_setaffinity") and n_cores() > 1:
+                cases[f"{ONE_CORE}rollout, {n:,} (positions, out=)"] = _on_one_core(call)
         else:
             cases[f"rollout, {n:,} (positions)"] = lambda w=w: rollout_batch(dmp, weights=w, dt=DT, derivatives=False)
     cost = Eq47Cost()
@@ -72,6 +124,8 @@ def _cases() -> dict[str, Callable[[], object]]:
         cases[f"PI^2, {n_basis} bases x {k} rollouts, 20 updates"] = lambda d=d, s=s: learn(d, cost, s, rng=0)
     for n in (10, 100):
         cases[f"[main before] product of {n}, default threads"] = _default_threads_product(dmp, n)
+    cases[f"{CONTROL}pure-Python loop"] = _python_loop
+    cases[f"{CONTROL}1-thread product 200x53 @ 53x400"] = _one_thread_product()
     return cases
 
 
@@ -92,17 +146,29 @@ def main() -> None:
     print(f"{ROUNDS} rounds; 'loaded' = one extra process spinning on one of the {n_cores()} cores, in a session\n"
           "of its own (besides whatever else runs here); 'same sess.' = that spinner in this benchmark's session")
     print(f"{'call':<46s}{'quiet':>10s}{'loaded':>10s}{'ratio':>7s}{'same sess.':>11s}")
-    worst = 0.0
+    worst, floor = ("", 0.0), 0.0
+    medians = {}
     for name in cases:
         q, lo, ss = (summary(times[p][name])[0] for p in passes)
+        medians[name] = (q, lo)
         ratio = lo / q
-        if not name.startswith("[main"):
-            worst = max(worst, ratio)
+        if name.startswith(CONTROL):
+            floor = max(floor, ratio)
+        elif not name.startswith("[main"):
+            worst = max(worst, (name, ratio), key=lambda x: x[1])
         print(f"{name:<46s}{fmt_time(q):>10s}{fmt_time(lo):>10s}{ratio:>6.2f}x{ss / q:>10.2f}x")
         record("quiet", name, q)
         record("one core busy", name, lo, note=f"{ratio:.2f}x quiet")
         record("one core busy, same session", name, ss, note=f"{ss / q:.2f}x quiet")
-    print(f"worst aeroprim ratio loaded/quiet: {worst:.2f}x (target <= 1.5x) -> {'met' if worst <= 1.5 else 'MISSED'}")
+    print(f"worst aeroprim ratio loaded/quiet: {worst[1]:.2f}x, {worst[0]} (target <= 1.5x) -> "
+          f"{'met' if worst[1] <= 1.5 else 'MISSED'}")
+    print(f"this machine's floor: a single-threaded call that is not aeroprim's runs {floor:.2f}x slower")
+    for name, (q1, _) in medians.items():
+        if name.startswith(ONE_CORE):
+            both = name[len(ONE_CORE):]
+            q2, lo2 = medians[both]
+            print(f"{both}: both cores free {fmt_time(q2)}, one core free {fmt_time(q1)}; "
+                  f"with one busy {lo2 / q1:.2f}x its one-core time")
 
 
 if __name__ == "__main__":
