@@ -11,8 +11,9 @@
 3. Synthesis quality against density: for 100 held-out goals, the synthesized maneuver's end-point error and
    its distance to an MPC demonstration flown directly to that goal, for libraries of 100 and 1,000 goals.
 
-By default (``make bench``) the build has 100 goals, the quality comparison 20 held-out goals and libraries of 27
-and 100; ``python -m benchmarks --full`` measures the reported sizes (1,000 goals; 100 held out; 100 and 1,000).
+By default (``make bench``) the build has 48 goals (4 x 4 x 3), the quality comparison 10 held-out goals and
+libraries of 18 and 48; ``python -m benchmarks --full`` measures the reported sizes (1,000 goals; 100 held out;
+100 and 1,000).
 ``AEROPRIM_BENCH_GOALS=n`` builds an n-goal grid instead.
 """
 
@@ -150,7 +151,7 @@ def _quality(tmp: Path, big: Path) -> dict[str, Any]:
     from aeroprim.control.mpc import stabilize, stabilize_preset
 
     rng = np.random.default_rng(7)
-    n_held_out, n_small = (N_HELD_OUT, N_SMALL) if full() else (20, 27)  # --full: the reported sizes
+    n_held_out, n_small = (N_HELD_OUT, N_SMALL) if full() else (10, 16)  # --full: the reported sizes
     held_out = rng.uniform(0.8 * LOW, 0.8 * HIGH, size=(n_held_out, 3))
     small = tmp / "small.sqlite"
     build_library(_grid(n_small), settings=BuildSettings(certify=True), library=small)
@@ -181,7 +182,7 @@ def _quality(tmp: Path, big: Path) -> dict[str, Any]:
 
 
 def main() -> None:
-    n_goals = int(os.environ.get("AEROPRIM_BENCH_GOALS", "1000" if full() else "100"))
+    n_goals = int(os.environ.get("AEROPRIM_BENCH_GOALS", "1000" if full() else "48"))
     with tempfile.TemporaryDirectory() as tmp_name:
         tmp = Path(tmp_name)
         b = _build_speedup(tmp, n_goals)

@@ -22,8 +22,8 @@ from benchmarks._timing import fmt_time, full
 _XS = np.linspace(-1.8, 1.8, 7)
 _HEADINGS = -math.pi + 2 * math.pi * np.arange(4) / 4
 GRID = [(float(x), float(y), float(h)) for x in _XS for y in _XS for h in _HEADINGS]
-#: The default (``make bench``): every third position of the grid, x, y in {-1.8, 0, 1.8}, all 4 headings.
-SMALL_GRID = [g for g in GRID if round(g[0] / 0.6) % 3 == 0 and round(g[1] / 0.6) % 3 == 0]
+#: The default (``make bench``): the grid's corners and centre, x, y in {-1.8, 1.8} and (0, 0), all 4 headings.
+SMALL_GRID = [g for g in GRID if (abs(g[0]) == 1.8 and abs(g[1]) == 1.8) or (g[0] == 0.0 and g[1] == 0.0)]
 
 
 def reach_rate(settings: MPCSettings, grid: list[tuple[float, float, float]] | None = None,
@@ -46,7 +46,8 @@ def reach_rate(settings: MPCSettings, grid: list[tuple[float, float, float]] | N
 
 def main() -> None:
     grid = GRID if full() else SMALL_GRID
-    print("goals: " + ("the 7 x 7 x 4 grid" if full() else "the 3 x 3 x 4 part of the grid (--full: 7 x 7 x 4)"))
+    print("goals: " + ("the 7 x 7 x 4 grid" if full()
+                       else "the 4 corners and the centre of the grid, 4 headings each (--full: 7 x 7 x 4)"))
     rows = {"MPCSettings() (RK4, ref. [43] weights)": MPCSettings(), **STABILIZE_PRESETS}
     print(f"{'setup':<40} {'reached':>9} {'grid time':>10}")
     for name, settings in rows.items():

@@ -12,6 +12,8 @@ like-for-like PI^2 peer. What is compared:
   aeroprim's fused batch against 11 ``open_loop`` calls.
 
 Both on a 0.05 s grid over the demonstration's 6.8 s (137 steps); rows alternate in rounds (A B A B ...).
+The whole-protocol peer row takes about 25 s a run on a quiet machine, so ``make bench`` measures it only with
+``--full`` (``FULL=1``); the default compares the rollout cost inside one update.
 """
 
 from __future__ import annotations
@@ -21,7 +23,7 @@ from collections.abc import Callable
 import numpy as np
 
 from benchmarks._record import record
-from benchmarks._timing import fmt_time, interleaved, summary
+from benchmarks._timing import fmt_time, full, interleaved, summary
 
 DT = 0.05
 
@@ -119,10 +121,13 @@ def main() -> None:
     inner: dict[str, Callable[[], object]] = {"aeroprim, 11 rollouts (fused)": lambda: roller.roll_projected(thetas)}
     notes = {"aeroprim learn (fused batch)": f"{res.initial_cost:.4g} -> {res.final_cost:.4g}"}
     try:
-        final = _mp_protocol(t, y)
-        whole["aeroprim PI^2 arithmetic + movement_primitives rollouts"] = lambda: _mp_protocol(t, y)
         inner["movement_primitives, 11 open_loop calls"] = _mp_rollouts(t, y, thetas)
-        notes["aeroprim PI^2 arithmetic + movement_primitives rollouts"] = f"-> {final:.4g}"
+        if full():
+            final = _mp_protocol(t, y)
+            whole["aeroprim PI^2 arithmetic + movement_primitives rollouts"] = lambda: _mp_protocol(t, y)
+            notes["aeroprim PI^2 arithmetic + movement_primitives rollouts"] = f"-> {final:.4g}"
+        else:
+            print("(the whole-protocol peer row, aeroprim's PI^2 around movement_primitives' rollouts: --full)")
     except ImportError:
         print("movement_primitives not installed (make bench): aeroprim only")
     n = round(dmp.duration / DT) + 1

@@ -6,7 +6,7 @@ Boxes +-1e-3 (one part) and +-1e-2 (cut into 2^4 parts, ``split=2``) around the 
 Kutta's 3/8 rule with 16 steps per interval, independently of the tubes' own RK4 reference. Not a timing
 benchmark: it prints, per tube, how many of the samples lie outside and the median and largest ratio
 ``tube width / sampled hull width`` (goal: 0 outside, median <= 1.5). ``AEROPRIM_TUBE_SAMPLES`` sets the
-number of samples (default 10^4, about a minute of CPU; ``--full`` 10^6, most of an hour at about 1.4 ms of CPU
+number of samples (default 2,000, some 15 s of CPU; ``--full`` 10^6, most of an hour at about 1.4 ms of CPU
 per sample; the 2^4 box corners are always added).
 """
 
@@ -34,7 +34,7 @@ def _setup():
 
 
 def main() -> None:
-    n = int(os.environ.get("AEROPRIM_TUBE_SAMPLES", "1000000" if full() else "10000"))
+    n = int(os.environ.get("AEROPRIM_TUBE_SAMPLES", "1000000" if full() else "2000"))
     print(f"{n:,} samples per tube" + ("" if full() else " (--full: 10^6)"))
     res, t = _setup()
     field = res.field
