@@ -16,7 +16,7 @@ from hypothesis import strategies as st
 from aeroprim.library import Library, open_library, synthesize
 from aeroprim.planning import Box, Planner, PlanSettings, World
 from aeroprim.planning._maneuver import PieceSource, build_maneuver
-from aeroprim.planning._piece_kernel import LibraryPieces
+from aeroprim.planning._piece_kernel import LibraryPieces, PieceSpec
 from aeroprim.primitives import combine_parallel
 
 
@@ -86,6 +86,18 @@ def test_the_piece_is_the_combined_primitive_and_rolls_out_as_it(lib: Library, k
     np.testing.assert_allclose(y_, ro.y[:, :2], rtol=0, atol=1e-10 * scale)
     np.testing.assert_allclose(yd, ro.yd[:, :2], rtol=0, atol=1e-10 * scale)
     np.testing.assert_allclose(ydd, ro.ydd[:, :2], rtol=0, atol=1e-10 * scale)
+
+
+@settings(max_examples=40, deadline=None)
+@given(x=st.floats(0.05, 3.0), y=st.floats(-2.0, 2.0))
+def test_the_columns_the_kernel_builds_are_the_ones_the_spec_computes(kernel: LibraryPieces, x: float,
+                                                                       y: float) -> None:
+    spec = kernel.spec(x, y, 0.1)  # columns and scale computed with scalars in LibraryPieces.spec
+    again = PieceSpec(weights=spec.weights, start=spec.start, goal=spec.goal, amplitude=spec.amplitude,
+                      demo_range=spec.demo_range, duration=spec.duration, params=spec.params, names=spec.names,
+                      alpha=spec.alpha, extrapolated=spec.extrapolated)  # computed by PieceSpec itself
+    np.testing.assert_array_equal(spec.scale, again.scale)
+    np.testing.assert_array_equal(spec.cols, again.cols)
 
 
 def test_a_library_it_cannot_hold_is_synthesized_piece_by_piece(tmp_path: object) -> None:

@@ -318,14 +318,15 @@ def build_maneuver(
     vx, vy = (float(v) for v in np.asarray(start_velocity, dtype=np.float64)[:2])
     locals_: list[tuple[FloatArray, FloatArray, FloatArray]] = []
     frames: list[tuple[float, float, float, float]] = []  # (cos, sin, x, y) of each piece's frame
-    parts = []
     t_now = 0.0
     n_pieces = pts.shape[0] - 1
     hand2 = handover * handover
     params: Any = None
     ops: OperatorCache | None = None
+    pending: list[tuple[PieceSpec, FloatArray | None, float, float, float, float, float]] = []
     for k in range(n_pieces):
-        dx, dy = pl[k + 1][0] - px, pl[k + 1][1] - py
+        tx, ty = pl[k + 1]
+        dx, dy = tx - px, ty - py
         length = math.hypot(dx, dy)
         if length < 1e-6:
             continue
@@ -340,40 +341,43 @@ def build_maneuver(
         off = None if offsets is None or k >= len(offsets) else offsets[k]
         if spec.params is not params:
             params, ops = spec.params, source.operators(spec.params, dt)
-        v_local = (c * vx + s_ * vy, -s_ * vx + c * vy)
+        assert ops is not None
+        v0, v1 = c * vx + s_ * vy, -s_ * vx + c * vy
+        cols = spec.cols.copy()
+        nb = cols.shape[0] - 3
+        if off is not None:
+            cols[:nb] += (off[:2] * spec.scale[:2, None]).T
         tau = spec.duration
         for attempt in range(8):  # temporal scaling: speeds go like 1/tau, accelerations like 1/tau^2
-            assert ops is not None
-            out = ops.product(spec, tau, v_local, off)  # y, yd, ydd stacked
+            cols[nb + 1, 0], cols[nb + 1, 1] = tau * v0, tau * v1
+            out = ops.rows(tau) @ cols  # y, yd, ydd stacked (OperatorCache.product, inlined)
             n = out.shape[0] // 3
             sq = np.einsum("ij,ij->i", out[n:], out[n:])  # yd then ydd: one pass
-            speed = math.sqrt(float(sq[:n].max()))
-            accel = math.sqrt(float(sq[n:].max()))
-            factor = max(speed / speed_limit, math.sqrt(accel / accel_limit))
+            speed2, accel2 = sq.reshape(2, n).max(axis=1).tolist()
+            factor = max(math.sqrt(speed2) / speed_limit, math.sqrt(math.sqrt(accel2) / accel_limit))
             if factor <= 1.0 or attempt == 7:  # (the part's duration is the one rolled out)
                 break
             tau = slower_duration(tau * min(factor, 4.0) * 1.02, dt)
-        y_loc, yd_loc, ydd_loc = out[:n], out[n : 2 * n], out[2 * n :]
-        last = k == n_pieces - 1
-        if last:
-            stop = y_loc.shape[0] - 1
+        if k == n_pieces - 1:
+            stop = n - 1
         else:
-            e = y_loc - np.array([la, lb])
-            near = np.flatnonzero(np.einsum("ij,ij->i", e, e) <= hand2 * length * length)
-            stop = int(near[0]) if near.size else y_loc.shape[0] - 1
-            stop = max(stop, 1)
+            e = out[:n] - (la, lb)
+            near = np.einsum("ij,ij->i", e, e) <= hand2 * length * length
+            i = int(near.argmax())
+            stop = max(i if near[i] else n - 1, 1)
         first = 0 if not locals_ else 1  # the first piece brings its initial sample, the others continue
-        sl = slice(first, stop + 1)
-        locals_.append((y_loc[sl], yd_loc[sl], ydd_loc[sl]))
+        locals_.append((out[first : stop + 1], out[n + first : n + stop + 1], out[2 * n + first : 2 * n + stop + 1]))
         frames.append((c, s_, px, py))
-        parts.append(ManeuverPart(names=spec.names, alpha=spec.alpha, spec=spec, offset=off, duration=tau,
-                                  origin=np.array([px, py]), angle=angle, length=length,
-                                  extrapolated=spec.extrapolated, t_start=t_now, t_end=t_now + stop * dt))
+        pending.append((spec, off, tau, angle, length, t_now, t_now + stop * dt))
         t_now += stop * dt
-        ex, ey = float(y_loc[stop, 0]), float(y_loc[stop, 1])
-        evx, evy = float(yd_loc[stop, 0]), float(yd_loc[stop, 1])
+        ex, ey = out[stop].tolist()
+        evx, evy = out[n + stop].tolist()
         px, py = px + c * ex - s_ * ey, py + s_ * ex + c * ey
         vx, vy = c * evx - s_ * evy, s_ * evx + c * evy
+    origins = np.array(frames)[:, 2:4] if frames else np.zeros((0, 2))
+    parts = [ManeuverPart(names=sp.names, alpha=sp.alpha, spec=sp, offset=off, duration=tau, origin=origins[j],
+                          angle=angle, length=length, extrapolated=sp.extrapolated, t_start=t0, t_end=t1)
+             for j, (sp, off, tau, angle, length, t0, t1) in enumerate(pending)]
     if not locals_:
         raise ValidationError("waypoints: expected a route with a positive length")
     counts = np.array([a[0].shape[0] for a in locals_])

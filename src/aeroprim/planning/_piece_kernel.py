@@ -59,6 +59,9 @@ class PieceSpec:
     alpha : ndarray, shape (n_used,)
     extrapolated : bool
     state_names, units : tuple of str
+    cols : ndarray, shape (n_basis + 3, 2)
+        The rollout's parameters ``[s w, -g, tau v0, g]`` of ``x`` and ``y`` (``tau v0`` zero, set per rollout);
+        computed from the fields above when not given.
     """
 
     weights: FloatArray
@@ -73,9 +76,11 @@ class PieceSpec:
     extrapolated: bool
     state_names: tuple[str, ...] = ()
     units: tuple[str, ...] = ()
-    cols: FloatArray = field(init=False, repr=False)
+    cols: FloatArray = field(default=None, repr=False)  # type: ignore[arg-type]  # set in __post_init__ when not given
 
     def __post_init__(self) -> None:
+        if self.cols is not None:  # given by LibraryPieces.spec (with its scale)
+            return
         b = self.weights.shape[1]
         cols = np.zeros((b + 3, 2))  # the rollout's parameters [s w, y0 - g, z0, g] of x and y, z0 set per rollout
         cols[:b] = (self.weights[:2] * self.scale[:2, None]).T
@@ -169,7 +174,7 @@ class OperatorCache:
 
 
 def _rot_bary(tri: FloatArray) -> FloatArray:
-    """Per triangle (T, 3, 2) the (T, 2, 3) map from ``(x, y, 1)`` to barycentric coordinates."""
+    """Per triangle (T, 3, 2) the (T, 3, 3) map from ``(x, y, 1)`` to barycentric coordinates."""
     m = np.concatenate([np.swapaxes(tri, 1, 2), np.ones((tri.shape[0], 1, 3))], axis=1)  # (T, 3, 3)
     return np.asarray(np.linalg.inv(m))
 
@@ -207,11 +212,18 @@ class LibraryPieces:
     table: Any
     state_names: tuple[str, ...] = ()
     units: tuple[str, ...] = ()
-    _bary: FloatArray = field(init=False, repr=False)
+    _bary_rows: list[list[list[float]]] = field(init=False, repr=False)
+    _tri_rows: list[list[int]] = field(init=False, repr=False)
+    _taus: list[float] = field(init=False, repr=False)
+    _nw: int = field(init=False, repr=False)
     _packed: FloatArray = field(init=False, repr=False)
 
     def __post_init__(self) -> None:
-        object.__setattr__(self, "_bary", _rot_bary(self.goals[self.triangles][:, :, :2]).reshape(-1, 3))
+        bary = _rot_bary(self.goals[self.triangles][:, :, :2])  # (T, 3, 3)
+        object.__setattr__(self, "_bary_rows", bary.tolist())
+        object.__setattr__(self, "_tri_rows", self.triangles.tolist())
+        object.__setattr__(self, "_taus", self.durations.tolist())
+        object.__setattr__(self, "_nw", int(self.weights.shape[1] * self.weights.shape[2]))
         p = self.goals.shape[0]
         # one row per primitive: [s w (flat), goal, start, range, duration], combined by one product with alpha
         object.__setattr__(self, "_packed", np.hstack([self.weights.reshape(p, -1), self.goals, self.starts,
@@ -247,11 +259,16 @@ class LibraryPieces:
     def alpha(self, target: tuple[float, float] | FloatArray) -> tuple[list[int], list[float], bool]:
         """``(rows, alpha, extrapolated)``: convex weights (> 0, sum 1, largest first) for ``(x, y)`` (2,)."""
         x, y = float(target[0]), float(target[1])
-        bary = (self._bary @ np.array([x, y, 1.0])).reshape(-1, 3)  # (T, 3)
-        low = bary.min(axis=1)
-        k = int(np.argmax(low))
-        if low[k] >= -1e-12:
-            idx, a, extrapolated = self.triangles[k].tolist(), bary[k].tolist(), False
+        best, k, coords = -math.inf, 0, (0.0, 0.0, 0.0)
+        for i, (r0, r1, r2) in enumerate(self._bary_rows):  # a few triangles: scalar arithmetic, no array calls
+            c0 = r0[0] * x + r0[1] * y + r0[2]
+            c1 = r1[0] * x + r1[1] * y + r1[2]
+            c2 = r2[0] * x + r2[1] * y + r2[2]
+            low = min(c0, c1, c2)
+            if low > best:
+                best, k, coords = low, i, (c0, c1, c2)
+        if best >= -1e-12:
+            idx, a, extrapolated = self._tri_rows[k], list(coords), False
         else:  # outside the hull: its nearest point, on an edge
             a0, a1 = self.goals[self.edges[:, 0], :2], self.goals[self.edges[:, 1], :2]
             d = a1 - a0
@@ -263,19 +280,35 @@ class LibraryPieces:
         return [r for _, _, r in kept], [-ai / total for ai, _, _ in kept], extrapolated
 
     def spec(self, ahead: float, side: float, dt: float) -> PieceSpec:
-        """The piece to the local target ``(ahead, side)``, heading towards it; its duration a multiple of ``dt``."""
+        """The piece to the local target ``(ahead, side)``, heading towards it; its duration a multiple of ``dt``.
+
+        The combination (one product of ``alpha`` with the primitives' packed rows), its spatial scale and the
+        rollout's columns are computed here with scalar arithmetic where the arrays are a few numbers long."""
         rows, a, extrapolated = self.alpha((ahead, side))
-        alpha = np.array(a)
-        taus = [float(self.durations[r]) for r in rows]
-        comb = alpha @ self._packed[rows]
-        nw = self.weights.shape[1] * self.weights.shape[2]
-        d = self.goals.shape[1]
-        goal_c, start_c, range_c = comb[nw : nw + d], comb[nw + d : nw + 2 * d], comb[nw + 2 * d : nw + 3 * d]
-        tau = taus[0] if all(t == taus[0] for t in taus) else float(comb[-1])
+        comb = np.dot(a, self._packed[rows]) if len(rows) > 1 else self._packed[rows[0]] * a[0]
+        nw, d, b = self._nw, self.goals.shape[1], self.weights.shape[2]
+        tail = comb[nw:].tolist()  # goal, start, range (d each), duration
+        taus = [self._taus[r] for r in rows]
+        tau = taus[0] if all(t == taus[0] for t in taus) else tail[-1]
         tau = max(1, round(tau / dt)) * dt
-        amp = goal_c - start_c
-        return PieceSpec(weights=comb[:nw].reshape(self.weights.shape[1:]), start=start_c,
-                         goal=np.array([ahead, side, math.atan2(side, ahead)]), amplitude=amp,
-                         demo_range=np.maximum(range_c, np.abs(amp)), duration=tau, params=self.params,
-                         names=tuple(self.names[i] for i in rows), alpha=alpha, extrapolated=extrapolated,
-                         state_names=self.state_names, units=self.units)
+        goal = (ahead, side, math.atan2(side, ahead))
+        amp = [tail[i] - tail[d + i] for i in range(d)]
+        rng = [max(tail[2 * d + i], abs(amp[i])) for i in range(d)]
+        p = self.params
+        if p.spatial_scaling:
+            scale = [g / am if (abs(am) >= p.min_amplitude_ratio * r and abs(am) > 1e-12) else 1.0
+                     for g, am, r in zip(goal, amp, rng, strict=True)]
+        else:
+            scale = [1.0] * d
+        weights = comb[:nw].reshape(d, b)
+        cols = np.empty((b + 3, 2))
+        np.multiply(weights[:2].T, scale[:2], out=cols[:b])
+        cols[b, 0], cols[b, 1] = -ahead, -side  # rolled out from the origin
+        cols[b + 1, 0] = cols[b + 1, 1] = 0.0  # tau v0, set per rollout
+        cols[b + 2, 0], cols[b + 2, 1] = ahead, side
+        out = PieceSpec(weights=weights, start=np.array(tail[d : 2 * d]), goal=np.array(goal),
+                        amplitude=np.array(amp), demo_range=np.array(rng), duration=tau, params=self.params,
+                        names=tuple(self.names[i] for i in rows), alpha=np.array(a), extrapolated=extrapolated,
+                        state_names=self.state_names, units=self.units, cols=cols)
+        object.__setattr__(out, "scale", np.array(scale))  # the cached property, computed above
+        return out

@@ -214,7 +214,7 @@ class Planner:
         t0 = time.perf_counter()
         route = plan_route(world, x0[:2], g, radius=r, margin=s.margin,
                            slacks=(s.route_slack, 0.0) if s.route_slack > 0 else (0.0,), planner=s.planner,
-                           iterations=s.iterations, time_limit=s.time_limit, rng=gen)
+                           iterations=s.iterations, time_limit=s.time_limit, rng=gen, simplify=s.simplify)
         seconds["route"] = time.perf_counter() - t0
         given = x0.copy()
         found: tuple[Assessment, Maneuver, Route, FloatArray] | None = None
@@ -228,7 +228,7 @@ class Planner:
                     inflate = r + s.margin + extra
                     route = straight_route(world, x0[:2], g, inflate) or global_route(
                         world, x0[:2], g, inflate=inflate, planner=s.planner, iterations=s.iterations,
-                        time_limit=s.time_limit, rng=gen)
+                        time_limit=s.time_limit, rng=gen, simplify=s.simplify)
                 except NotCertifiedError as exc:
                     logger.info("retry route with slack %.3g m: %s", extra, exc)
                     seconds["retry"] = seconds.get("retry", 0.0) + time.perf_counter() - t0

@@ -46,6 +46,12 @@ class PlanSettings:
     planner : {"rrtstar", "informed-rrtstar", "rrtconnect"}
         Default RRT-Connect: a first route in tens of milliseconds, shortened by OMPL's simplifier (RRT*'s
         1,500 iterations take about 0.7 s for routes about 5 % shorter).
+    simplify : {"ompl", "shortcut"}
+        How OMPL's route is shortened: ``"ompl"`` (default), OMPL's ``PathSimplifier`` (about 9 ms of a 2-D
+        route's 11 ms); ``"shortcut"`` drops vertices greedily on the world's free grid, vectorized
+        (:func:`aeroprim.planning.global_route`; under a millisecond). On 48 benchmark forests both certified
+        48 of 48, but the shortcut's sharper corners took more pieces (median 54 against 50) and the plans more
+        CPU time (median 40 ms against 30 ms).
     max_turn : float
         Route corners turning by more than this (rad) are cut into two where the cut keeps the inflation.
     iterations : int
@@ -74,6 +80,7 @@ class PlanSettings:
     route_slack: float = 0.1
     retry_slacks: tuple[float, ...] = (0.2, 0.3)
     planner: str = "rrtconnect"
+    simplify: str = "ompl"
     max_turn: float = math.radians(15.0)
     iterations: int = 1500
     time_limit: float = 5.0
@@ -98,6 +105,7 @@ class PlanSettings:
         check_range(self.handover, "handover", 0.0, 1.0)
         check_range(self.input_fraction, "input_fraction", 0.0, 1.0)
         check_choice(self.planner, "planner", ROUTE_PLANNERS)
+        check_choice(self.simplify, "simplify", ("shortcut", "ompl"))
         object.__setattr__(self, "retry_slacks", tuple(check_positive(v, "retry_slacks", allow_zero=True)
                                                        for v in self.retry_slacks))
         check_int(self.iterations, "iterations", minimum=1)
