@@ -129,3 +129,25 @@ def test_a_tube_short_on_the_first_route_is_certified_on_a_further_one(lib: Libr
     with pytest.raises(NoPlanError, match=r"1 route\(s\)") as info:
         no_retry.plan(world, [1.0, 3.0], [7.0, 3.0], rng=0)
     assert info.value.stage == "tube" and info.value.clearance < s.margin
+
+
+def test_a_horizon_ended_by_a_saturated_input_is_refused_saying_which_and_when(lib: Library) -> None:
+    world = World([0, 0], [8, 6], (Box([3.5, 0], [4.0, 1.0]), Box([3.5, 5.0], [4.0, 6])), name="wall")
+    s = replace(SETTINGS, input_fraction=0.05)  # the turn rate leaves 5 % of its limit within the first second
+    with pytest.raises(NoPlanError, match=r"horizon ends at t = [\d.]+ s of the [\d.]+ s maneuver \(the nominal "
+                       r"flight's (turn rate|acceleration) reaches .* at t = [\d.]+ s, beyond 5% of its limit") as info:
+        Planner(lib, s).plan(world, [1.0, 3.0], [6.5, 3.0], rng=0)
+    assert "ball of radius" in str(info.value) and info.value.stage == "tube"
+
+
+def test_refinement_builds_its_candidates_at_the_first_maneuvers_limits(lib: Library) -> None:
+    world = _wall(1.2)
+    src = PieceSource(lib)
+    wp, v0 = np.array([[1.0, 3.0], [6.5, 3.0]]), np.array([0.15, 0.0])
+    first = build_maneuver(src, wp, v0, dt=0.1, handover=0.8, speed_limit=0.2, accel_limit=0.05)
+    assert first.limits == (0.2, 0.05)
+    best, used = refine_offsets(world, src, wp, v0, first, need=10.0, a_lim=1.0, updates=1, rollouts=2, noise=0.1,
+                                dt=0.1, handover=0.8, rng=np.random.default_rng(0))
+    assert used == 1 and best is not first  # need = 10 m: every candidate scores, some lower than the first
+    assert best.limits == first.limits
+    assert float(np.max(np.hypot(best.yd[:, 0], best.yd[:, 1]))) <= 0.2 * (1 + 1e-9)

@@ -34,7 +34,7 @@ from aeroprim.planning._settings import PlanSettings
 from aeroprim.planning._world import World
 from aeroprim.systems import Unicycle2D
 
-__all__ = ["NOMINAL_ALLOWANCE", "Assessment", "assess", "nominal_on_reference"]
+__all__ = ["NOMINAL_ALLOWANCE", "Assessment", "assess", "horizon_reason", "nominal_on_reference"]
 
 #: Added to the tube's radius per axis (m): the integrated flights (RK4 at the maneuver's step on the sampled
 #: reference, whose acceleration jumps at every hand-over) depart from the exact nominal flight by millimetres
@@ -67,6 +67,11 @@ class Assessment:
         Index of the nearest obstacle there (-1: the envelope).
     nominal : Flights
         The nominal flight.
+    terminal : bool
+        The clearance is the terminal ball's (the tube's horizon ended before the maneuver did).
+    horizon_reason : str
+        Why the horizon ended before the maneuver did (which input saturated or which speed bound was
+        crossed, and when); empty when it did not.
     """
 
     tube: ReachableTube
@@ -77,12 +82,34 @@ class Assessment:
     when: float
     obstacle: int
     nominal: Flights
+    terminal: bool = False
+    horizon_reason: str = ""
 
 
 def _clear(world: World, p: FloatArray) -> tuple[FloatArray, NDArray[np.intp]]:
     sd, idx = world.nearest_obstacle(p)
     env = world.bounds_distance(p)
     return np.minimum(sd, env), np.where(env < sd, -1, idx)
+
+
+def horizon_reason(nominal: Flights, k: int, spread: float, system: Unicycle2D, settings: PlanSettings) -> str:
+    """Why sample ``k`` of the nominal flight is off the tube's horizon, in words (SI units)."""
+    gains, f, p = settings.gains, settings.input_fraction, system.params
+    a, w = (float(v) for v in nominal.u[0, k])
+    v = float(nominal.x[0, k, 3])
+    when = f"at t = {float(nominal.t[k]):.1f} s"
+    if abs(a) > f * gains.a_max:
+        return (f"the nominal flight's acceleration reaches {a:.2f} m/s^2 {when}, beyond {f:.0%} of its limit "
+                f"{gains.a_max:.2f} m/s^2")
+    if w > f * p.w_max or w < f * p.w_min:
+        lim = p.w_max if w > 0 else p.w_min
+        return (f"the nominal flight's turn rate reaches {w:.2f} rad/s {when}, beyond {f:.0%} of its limit "
+                f"{lim:.2f} rad/s")
+    if v - spread < gains.zeta_min:
+        return (f"the nominal flight's speed drops to {v:.3f} m/s {when}, less than the tube's speed spread "
+                f"{spread:.3f} m/s above the controller's least speed {gains.zeta_min:.3f} m/s")
+    return (f"the nominal flight's speed reaches {v:.3f} m/s {when}, within the tube's speed spread {spread:.3f} m/s "
+            f"of the vehicle's top speed {p.v_max:.3f} m/s")
 
 
 def nominal_on_reference(maneuver: Maneuver, x0: FloatArray) -> Flights | None:
@@ -144,12 +171,15 @@ def assess(world: World, maneuver: Maneuver, x0: FloatArray, goal: FloatArray, s
     k = int(np.argmin(tube_clear))
     best, where, when, obstacle = float(tube_clear[k]), center[k], float(t[k]), int(idx[k])
     r_term = 0.0
+    terminal = False
+    reason = horizon_reason(nominal, k_h, float(spread[k_h]), system, settings) if k_h < t.size else ""
     if k_h < t.size:
         r_term = float(np.max(np.linalg.norm(center[k_h - 1 :] - goal, axis=1)) + 2.0 * radius[k_h - 1])
         g_clear, g_idx = _clear(world, goal[None])
         term = float(g_clear[0]) - r_term
         if term < best:
             best, where, when, obstacle = term, goal.copy(), float(t[k_h]), int(g_idx[0])
+            terminal = True
     radius_full = pos_r.copy()
     radius_full[k_h:] = r_term
     center_full = center.copy()
@@ -161,4 +191,4 @@ def assess(world: World, maneuver: Maneuver, x0: FloatArray, goal: FloatArray, s
                          x0_low=x0[:2] - unc.position, x0_high=x0[:2] + unc.position,
                          disturbance=np.full(2, unc.wind))
     return Assessment(tube=tube, horizon=float(t[k_h - 1]), terminal_radius=r_term, clearance=best, where=where,
-                      when=when, obstacle=obstacle, nominal=nominal)
+                      when=when, obstacle=obstacle, nominal=nominal, terminal=terminal, horizon_reason=reason)

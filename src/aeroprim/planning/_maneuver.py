@@ -101,6 +101,8 @@ class Maneuver:
     y, yd, ydd : ndarray, shape (N, 2)
         Positions (m), velocities, accelerations of ``(x, y)``.
     parts : tuple of ManeuverPart
+    limits : tuple of float
+        The speed and acceleration limits (m/s, m/s^2) its pieces were built to keep.
     """
 
     t: FloatArray
@@ -108,6 +110,7 @@ class Maneuver:
     yd: FloatArray
     ydd: FloatArray
     parts: tuple[ManeuverPart, ...]
+    limits: tuple[float, float] = (0.45, 0.3)
 
     @property
     def duration(self) -> float:
@@ -391,4 +394,4 @@ def build_maneuver(
     yd = world(np.concatenate([a[1] for a in locals_]))
     ydd = world(np.concatenate([a[2] for a in locals_]))
     t = dt * np.arange(y.shape[0], dtype=np.float64)
-    return Maneuver(t=t, y=y, yd=yd, ydd=ydd, parts=tuple(parts))
+    return Maneuver(t=t, y=y, yd=yd, ydd=ydd, parts=tuple(parts), limits=(float(speed_limit), float(accel_limit)))

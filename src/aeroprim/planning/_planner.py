@@ -253,7 +253,8 @@ class Planner:
             refined, used = refine_offsets(
                 world, self.source, route.waypoints, v_start, maneuver, need=r + s.margin + 0.05,
                 a_lim=0.5 * s.gains.a_max, updates=s.refine_updates, rollouts=s.refine_rollouts,
-                noise=s.refine_noise, dt=s.dt, handover=s.handover, rng=gen, time_limit=s.refine_time_limit)
+                noise=s.refine_noise, dt=s.dt, handover=s.handover, rng=gen, time_limit=s.refine_time_limit,
+                speed_limit=maneuver.limits[0], accel_limit=maneuver.limits[1])
             if refined is not maneuver:
                 second = assess(world, refined, x0, g, s)
                 if second.clearance > best.clearance:
@@ -264,12 +265,18 @@ class Planner:
         if best.clearance < s.margin:
             where = "the envelope" if best.obstacle < 0 else world.obstacle_label(best.obstacle)
             tried = 1 + sum(1 for _ in s.retry_slacks)
-            raise NoPlanError(
-                f"no certified plan: the tube's clearance is {best.clearance:.2f} m from {where} at "
-                f"({best.where[0]:.1f}, {best.where[1]:.1f}) (t = {best.when:.1f} s), less than the margin "
-                f"{s.margin:.2f} m; tube radius {radius:.2f} m, {tried} route(s) and {used} sampling update(s) "
-                "tried", clearance=best.clearance, where=best.where, tube_radius=radius, margin=s.margin,
-                stage="tube")
+            tail = (f"tube radius {radius:.2f} m, {tried} route(s) and {used} sampling update(s) tried")
+            if best.terminal:  # the horizon ended early: the terminal ball around the goal is what is short
+                msg = (f"no certified plan: the tube's horizon ends at t = {best.horizon:.1f} s of the "
+                       f"{maneuver.duration:.1f} s maneuver ({best.horizon_reason}); after it the tube is a ball "
+                       f"of radius {best.terminal_radius:.2f} m around the goal, whose clearance from {where} is "
+                       f"{best.clearance:.2f} m, less than the margin {s.margin:.2f} m; {tail}")
+            else:
+                msg = (f"no certified plan: the tube's clearance is {best.clearance:.2f} m from {where} at "
+                       f"({best.where[0]:.1f}, {best.where[1]:.1f}) (t = {best.when:.1f} s), less than the margin "
+                       f"{s.margin:.2f} m; {tail}")
+            raise NoPlanError(msg, clearance=best.clearance, where=best.where, tube_radius=radius, margin=s.margin,
+                              stage="tube")
         logger.info("plan: clearance %.3g m (margin %.3g), tube radius %.3g m, %.3g s", best.clearance, s.margin,
                     radius, seconds["total"])
         return Plan(maneuver=maneuver, tube=best.tube, clearance=best.clearance, margin=s.margin,

@@ -55,6 +55,8 @@ def refine_offsets(
     handover: float,
     rng: np.random.Generator,
     time_limit: float = float("inf"),
+    speed_limit: float | None = None,
+    accel_limit: float | None = None,
 ) -> tuple[Maneuver, int]:
     """The best maneuver found by ``updates`` sampling updates from ``first``, and the updates run.
 
@@ -78,7 +80,12 @@ def refine_offsets(
     time_limit : float
         Wall-clock budget (s): no candidate is built after it (the best so far is returned), so the result
         depends on the machine's speed only when the budget ends the search first.
+    speed_limit, accel_limit : float, optional
+        The candidates' limits (:func:`build_maneuver`); default those ``first`` was built with
+        (:attr:`Maneuver.limits`), so that the candidates of a slowed maneuver are slowed as it was.
     """
+    limits = {"speed_limit": first.limits[0] if speed_limit is None else speed_limit,
+              "accel_limit": first.limits[1] if accel_limit is None else accel_limit}
     deadline = time.perf_counter() + time_limit
     weights = [p.spec.weights if p.offset is None else p.spec.weights + p.offset for p in first.parts]
     scales = [max(1e-9, float(np.max(np.abs(w[:2])))) for w in weights]
@@ -101,7 +108,7 @@ def refine_offsets(
                 eps[j][i][:2] = rng.normal(0.0, sigma * scales[i], size=(2, s[1]))
             try:
                 cand = build_maneuver(source, waypoints, start_velocity, dt=dt, handover=handover,
-                                      offsets=[o + e for o, e in zip(offsets, eps[j], strict=True)])
+                                      offsets=[o + e for o, e in zip(offsets, eps[j], strict=True)], **limits)
             except ValidationError:  # a perturbed piece the next cannot follow (a target behind): the worst
                 scores[j] = _FAILED
                 continue
@@ -114,7 +121,8 @@ def refine_offsets(
         p /= p.sum()
         offsets = [o + sum(p[j] * eps[j][i] for j in range(rollouts)) for i, o in enumerate(offsets)]
         try:
-            mean = build_maneuver(source, waypoints, start_velocity, dt=dt, handover=handover, offsets=offsets)
+            mean = build_maneuver(source, waypoints, start_velocity, dt=dt, handover=handover, offsets=offsets,
+                                  **limits)
         except ValidationError:
             continue
         score = _score(world, mean, need, a_lim)
