@@ -351,11 +351,14 @@ def build_maneuver(
         if off is not None:
             cols[:nb] += (off[:2] * spec.scale[:2, None]).T
         tau = spec.duration
+        rows_of = ops._rows
         for attempt in range(8):  # temporal scaling: speeds go like 1/tau, accelerations like 1/tau^2
             cols[nb + 1, 0], cols[nb + 1, 1] = tau * v0, tau * v1
-            out = ops.rows(tau) @ cols  # y, yd, ydd stacked (OperatorCache.product, inlined)
+            rows = rows_of.get(round(tau * 1e9))
+            out = (ops.rows(tau) if rows is None else rows) @ cols  # y, yd, ydd stacked (OperatorCache.product)
             n = out.shape[0] // 3
-            sq = np.einsum("ij,ij->i", out[n:], out[n:])  # yd then ydd: one pass
+            sq = out[n:] * out[n:]
+            sq = sq[:, 0] + sq[:, 1]  # |yd|^2 then |ydd|^2 (ufuncs: einsum's Python wrapper costs more)
             speed2, accel2 = sq.reshape(2, n).max(axis=1).tolist()
             factor = max(math.sqrt(speed2) / speed_limit, math.sqrt(math.sqrt(accel2) / accel_limit))
             if factor <= 1.0 or attempt == 7:  # (the part's duration is the one rolled out)
@@ -365,7 +368,8 @@ def build_maneuver(
             stop = n - 1
         else:
             e = out[:n] - (la, lb)
-            near = np.einsum("ij,ij->i", e, e) <= hand2 * length * length
+            e *= e
+            near = e[:, 0] + e[:, 1] <= hand2 * length * length
             i = int(near.argmax())
             stop = max(i if near[i] else n - 1, 1)
         first = 0 if not locals_ else 1  # the first piece brings its initial sample, the others continue
