@@ -46,7 +46,7 @@ def test_goal_outside_bounds_is_one_line_and_exit_2() -> None:
 
 
 def test_infeasible_setup_reports_ipopt_status() -> None:
-    res = runner.invoke(app, ["mpc", "stabilize", "--preset", "paper", "--terminal-constraint", "--json"])
+    res = runner.invoke(app, ["mpc", "stabilize", "--preset", "paper", "--terminal", "--json"])
     assert res.exit_code == 2
     assert "SolverError" in res.stderr and "Infeasible_Problem_Detected" in res.stderr
 

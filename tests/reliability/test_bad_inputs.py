@@ -512,7 +512,7 @@ CLI_CASES: list[tuple[str, list[str], str, str]] = [
     ("cli-mpc-q", ["mpc", "stabilize", "--q", "1,-1,1"], "ValidationError", "q: expected non-negative"),
     ("cli-mpc-integrator", ["mpc", "stabilize", "--integrator", "rk45"], "UnknownNameError", "integrator"),
     ("cli-mpc-resolution", ["mpc", "stabilize", "--resolution", "coarse"], "UnknownNameError", "--resolution"),
-    ("cli-mpc-infeasible", ["mpc", "stabilize", "--preset", "paper", "--terminal-constraint", "--horizon", "2",
+    ("cli-mpc-infeasible", ["mpc", "stabilize", "--preset", "paper", "--terminal", "--horizon", "2",
                             "--max-time", "0.4"],
      "SolverError", "Infeasible_Problem_Detected"),
     ("cli-mpc-track-shape", ["mpc", "track", "{demo_npz}"], "ShapeError", "states"),

@@ -396,8 +396,7 @@ def sequence(
 ) -> None:
     """Chain stored primitives serially (state handed over) and store the sequence by reference.
 
-    The library stores the parts pinned to their current revisions and the blending window (not a new
-    primitive): replaying it with ``serial_combine`` gives the same trajectory.
+    Stored: the parts, pinned to their current revisions, and the blending window (not a new primitive).
     """
     from aeroprim.library import open_library
     from aeroprim.primitives import serial_combine

@@ -76,7 +76,7 @@ _OPTION_NAMES = {
     "dt": "--dt", "horizon": "--horizon", "v_limits": "--v-max", "w_limits": "--w-max",
     "state_lower/state_upper": "--bound", "integrator": "--integrator", "q": "--q", "r": "--r",
     "q_terminal": "--q-terminal", "goal_tolerance": "--goal-tolerance", "max_time": "--max-time",
-    "goal": "--goal", "start": "--start", "preset": "--preset",
+    "goal": "--goal", "start": "--start", "preset": "--preset", "terminal_constraint": "--terminal/--free-end",
 }
 
 
@@ -109,8 +109,9 @@ def stabilize_cmd(
     q_terminal: str | None = typer.Option(None, "--q-terminal", show_default=False,
                                           help="Diagonal terminal weight (preset default 50,50,5; paper 0)."),
     integrator: str | None = _INTEGRATOR,
-    terminal_constraint: bool | None = typer.Option(None, "--terminal-constraint/--no-terminal-constraint",
-                                                    help="Require x_N = goal (preset default on, paper off).",
+    terminal_constraint: bool | None = typer.Option(None, "--terminal/--free-end",
+                                                    help="Terminal constraint x_N = goal, or a free end "
+                                                         "(preset default: terminal; paper: free).",
                                                     show_default=False),
     goal_tolerance: float | None = typer.Option(None, "--goal-tolerance",
                                                 help="Stop when ||x - goal|| <= this (preset: 0.01).",
