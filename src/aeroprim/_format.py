@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from typing import Any
 
-__all__ = ["format_short", "format_value"]
+__all__ = ["format_exact", "format_short", "format_value"]
 
 
 def format_value(value: Any) -> str:
@@ -44,3 +44,26 @@ def format_short(value: Any, digits: int = 3) -> str:
     if isinstance(value, (list, tuple)):
         return "(" + ", ".join(format_short(v, digits) for v in value) + ")"
     return str(value)
+
+
+def format_exact(values: Any, rel_tol: float = 1e-12) -> str:
+    """Comma-separated text of numbers, each with the fewest significant digits (4 at least) that read back
+    within ``rel_tol`` of the whole vector's scale: a value printed for the user to pass back (a goal on the
+    edge of a hull) means the same point when it is read again.
+
+    Parameters
+    ----------
+    values : sequence of float
+    rel_tol : float
+        Largest error allowed on reading back, relative to ``max(1, max |v|)``.
+    """
+    vals = [float(v) for v in values]
+    tol = rel_tol * max([1.0, *(abs(v) for v in vals)])
+    out = []
+    for v in vals:
+        for digits in range(4, 18):
+            text = f"{v:.{digits}g}"
+            if abs(float(text) - v) <= tol:
+                break
+        out.append(text)
+    return ",".join(out)

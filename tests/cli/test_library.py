@@ -3,11 +3,14 @@
 from __future__ import annotations
 
 import json
+import re
 import sqlite3
 from pathlib import Path
 
 import numpy as np
 import pytest
+from hypothesis import HealthCheck, assume, given, settings
+from hypothesis import strategies as st
 from typer.testing import CliRunner
 
 from aeroprim.cli import app
@@ -123,6 +126,31 @@ def test_synthesize_the_paper_goal_and_refuse_outside_the_hull(lib_path: Path) -
                "--library", str(lib_path))
     assert out["extrapolated"] and out["residual"] > 0.5
     np.testing.assert_allclose(out["final"], [2.0, 2.0, 0.0], atol=0.05)
+
+
+@settings(max_examples=8, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+@given(a=st.tuples(st.floats(-2, 2), st.floats(-2, 2)), b=st.tuples(st.floats(-2, 2), st.floats(-2, 2)),
+       off=st.floats(0.05, 1.0), along=st.floats(0.05, 0.95))
+def test_the_nearest_goal_a_refusal_suggests_is_accepted(tmp_path_factory: pytest.TempPathFactory,
+                                                         a: tuple[float, float], b: tuple[float, float],
+                                                         off: float, along: float) -> None:
+    """Two primitives span a segment (a degenerate hull): the goal the refusal suggests, passed back as printed,
+    is synthesized (printed to 4 digits it fell off the segment and was refused in turn)."""
+    pa, pb = np.array(a), np.array(b)
+    assume(np.linalg.norm(pb - pa) > 0.2)
+    path = tmp_path_factory.mktemp("seg") / "lib.sqlite"
+    with open_library(path) as lib:
+        lib.add("a", _dmp((*a, 0.0), 1), system="uav2d")
+        lib.add("b", _dmp((*b, 0.0), 2), system="uav2d")
+    d = (pb - pa) / np.linalg.norm(pb - pa)
+    goal = pa + along * (pb - pa) + off * np.array([-d[1], d[0]])
+    request = f"{float(goal[0])!r},{float(goal[1])!r},0"
+    res = runner.invoke(app, ["synthesize", "--goal", request, "--library", str(path)])
+    assert res.exit_code == 2 and "OutsideHullError" in res.output, res.output
+    suggested = re.search(r"nearest goal inside is --goal (\S+);", " ".join(res.output.split())).group(1)
+    out = _run("synthesize", "--goal", suggested, "--library", str(path))
+    assert out["residual"] < 1e-9 and not out["extrapolated"]
+    np.testing.assert_allclose(out["combined_goal"][:2], pa + along * (pb - pa), atol=1e-6)  # the projection
 
 
 def test_synthesize_takes_the_library_system_when_there_is_one(lib_path: Path) -> None:

@@ -83,7 +83,7 @@ def test_outside_the_hull_is_a_typed_error_naming_the_hull(uav_lib: Library) -> 
     np.testing.assert_allclose(err.low, [0.5, 0.5])
     np.testing.assert_allclose(err.high, [2.0, 2.0])
     np.testing.assert_allclose(err.nearest, [2.0, 1.0, 0.0], atol=1e-6)
-    assert "nearest goal inside is [2.0, 1.0, 0.0]" in str(err)
+    assert "nearest goal inside is [2, 1, 0]" in str(err)
     # a heading nobody flew is outside when the hull is asked to include it (flat in that dimension)
     with pytest.raises(OutsideHullError) as info:
         synthesize(uav_lib, (1.0, 1.0, 0.3), system="uav2d", dims=(0, 1, 2))

@@ -10,6 +10,7 @@ from typing import Any
 import typer
 
 from aeroprim._errors import DuplicateNameError, IncompatibleError, ValidationError
+from aeroprim._format import format_exact
 from aeroprim.cli._feasibility import feasibility_entry
 from aeroprim.cli._limits import check_duration
 from aeroprim.cli._names import library_path
@@ -302,7 +303,7 @@ def _cli_hull_error(exc: Any, state_names: tuple[str, ...]) -> Exception:
     vertices = ", ".join(f"{n} ({', '.join(f'{v:.4g}' for v in vtx)})"
                          for n, vtx in zip(exc.names[:6], exc.vertices[:6], strict=False))
     more = f" and {len(exc.names) - 6} more" if len(exc.names) > 6 else ""
-    nearest = ",".join(f"{v:.4g}" for v in exc.nearest)
+    nearest = format_exact(exc.nearest)  # read back, it is inside: the hull test allows 1e-9 of the scale
     return type(exc)(
         f"--goal {','.join(f'{v:.4g}' for v in exc.goal)}: outside the convex hull over {over} of the library's "
         f"goals (spanned by {vertices}{more}). The nearest goal inside is --goal {nearest}; or pass "

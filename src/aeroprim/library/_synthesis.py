@@ -57,6 +57,7 @@ from scipy.optimize import nnls
 
 from aeroprim._checks import check_array, check_positive
 from aeroprim._errors import NotFoundError, ValidationError
+from aeroprim._format import format_exact
 from aeroprim.library._goal_index import GoalGroup, goal_index, table_bounds
 from aeroprim.library._warm import warm_parts
 from aeroprim.primitives import DMP, Rollout, combine_parallel, common_duration
@@ -328,7 +329,7 @@ def _hull_error(goal: FloatArray, goals: FloatArray, names: tuple[str, ...], sys
         f"{system!r} primitive(s): bounds low {low.tolist()}, high {high.tolist()}; hull vertices {shown}{more}"
         + (f" ({n_other_groups} other group(s) of primitives with other DMP parameters do not contain it "
            "either)" if n_other_groups else "")
-        + f". The nearest goal inside is {np.round(nearest, 6).tolist()}; extrapolate=True goes to the "
+        + f". The nearest goal inside is [{format_exact(nearest).replace(',', ', ')}]; extrapolate=True goes to the "
         "requested one by goal scaling anyway",
         goal=goal, low=low, high=high, vertices=goals[idx], names=tuple(names[i] for i in idx), nearest=nearest,
         dims=dims,
