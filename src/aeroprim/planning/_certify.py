@@ -115,8 +115,11 @@ def horizon_reason(nominal: Flights, k: int, spread: float, system: Unicycle2D, 
 def nominal_on_reference(maneuver: Maneuver, x0: FloatArray) -> Flights | None:
     """The nominal flight when ``x0`` (4,) starts on the maneuver (else None); see the module docstring."""
     y, yd, ydd = maneuver.y, maneuver.yd, maneuver.ydd
-    v0 = x0[3] * np.array([np.cos(x0[2]), np.sin(x0[2])])
-    if not (np.allclose(y[0], x0[:2], rtol=0.0, atol=1e-9) and np.allclose(yd[0], v0, rtol=0.0, atol=1e-9)):
+    s, b, v = float(x0[3]), float(x0[2]), yd[0].tolist()
+    p = y[0].tolist()
+    # within 1e-9 m and m/s (np.allclose's test with rtol 0, on scalars: a NaN is never close)
+    if not (abs(p[0] - float(x0[0])) <= 1e-9 and abs(p[1] - float(x0[1])) <= 1e-9
+            and abs(v[0] - s * float(np.cos(b))) <= 1e-9 and abs(v[1] - s * float(np.sin(b))) <= 1e-9):
         return None
     v = np.hypot(yd[:, 0], yd[:, 1])
     if np.any(v <= 0.0):
@@ -152,7 +155,7 @@ def assess(world: World, maneuver: Maneuver, x0: FloatArray, goal: FloatArray, s
     if nominal is None:
         nominal = fly(maneuver.reference(), x0[None], np.zeros((1, 2)), gains=gains, system=system)
     t = nominal.t
-    if t.size > 1 and np.allclose(t, settings.dt * np.arange(t.size), rtol=0.0, atol=1e-9):
+    if t.size > 1 and float(np.max(np.abs(t - settings.dt * np.arange(t.size)))) <= 1e-9:  # on the grid
         pos_r, vel_r = grid_error_radius(settings.dt, t.size, gains, unc, float(abs(x0[3])))
     else:
         pos_r, vel_r = error_radius(t, gains, unc, float(abs(x0[3])))
