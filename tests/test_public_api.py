@@ -347,6 +347,7 @@ SURFACE: dict[str, tuple[str, ...]] = {
         "RolloutOperator",
         "SerialResult",
         "aim_at",
+        "basis_centres",
         "clear_operator_cache",
         "combine_parallel",
         "common_duration",

@@ -74,3 +74,23 @@ def test_a_point_dual_is_the_derivative_to_rounding() -> None:
     box = Interval.of(np.array([[1.3, 0.7]]))
     g = _f(Dual.seed(box)).grad  # type: ignore[attr-defined]
     assert float(np.max(g.hi - g.lo)) < 1e-13
+
+
+@given(st.floats(-700.0, 700.0), st.floats(0.0, 5.0), unit)
+def test_exp_encloses_every_result(a: float, r: float, u: float) -> None:
+    x = _box(a, r)
+    assert x.exp().contains(np.exp(a - r + 2 * r * u)).all()
+    third = Interval.of(np.array([1.0])) / 3.0
+    assert third.exp().lo[0] < float(np.exp(1.0 / 3.0)) < third.exp().hi[0]
+
+
+@settings(max_examples=40)
+@given(st.integers(0, 10_000), st.floats(0.0, 1.0))
+def test_a_product_with_a_point_matrix_encloses_every_product(seed: int, r: float) -> None:
+    rng = np.random.default_rng(seed)
+    mid, w = rng.normal(size=(3, 7)) * 100.0, rng.normal(size=(7, 2))
+    x = Interval.of(mid - r, mid + r)
+    points = mid + r * rng.uniform(-1.0, 1.0, size=(50, 3, 7))
+    got = x.matmul(w)
+    assert all(got.contains(p @ w).all() for p in points)
+    assert got.subset(got.hull(x.matmul(w))).all() and x.subset(x.hull(_box(0.0, 1.0))).all()

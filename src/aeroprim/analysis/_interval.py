@@ -126,6 +126,40 @@ class Interval:
         s = np.sin(m)
         return Interval(np.maximum(_down(s - r) - _TRIG_SLACK, -1.0), np.minimum(_up(s + r) + _TRIG_SLACK, 1.0))
 
+    def exp(self) -> Interval:
+        """``exp(x)`` (increasing; numpy's ``exp`` is within 1 ulp, widened here by 4 ulp relative)."""
+        slack = 4.0 * float(np.finfo(np.float64).eps)
+        return Interval(np.maximum(_down(np.exp(self.lo) * (1.0 - slack)), 0.0), _up(np.exp(self.hi) * (1.0 + slack)))
+
+    def hull(self, other: Interval) -> Interval:
+        """The smallest interval holding both."""
+        return Interval(np.minimum(self.lo, other.lo), np.maximum(self.hi, other.hi))
+
+    def intersect(self, other: Interval) -> Interval:
+        """Both at once (callers make sure they overlap)."""
+        return Interval(np.maximum(self.lo, other.lo), np.minimum(self.hi, other.hi))
+
+    def subset(self, other: Interval) -> NDArray[np.bool_]:
+        """Element-wise: this interval lies inside ``other``."""
+        return np.asarray((other.lo <= self.lo) & (self.hi <= other.hi))
+
+    def matmul(self, w: FloatArray) -> Interval:
+        """``x @ w`` for a point matrix ``w`` (k, m), contracting the last axis of ``x`` (..., k): (..., m).
+
+        Midpoint-radius form with the rounding of the products bounded by ``gamma_{k+2} (|mid| |w| + rad |w|)``
+        (Higham's ``gamma_n = n eps / (1 - n eps)``), doubled, plus the smallest normal number per term.
+        """
+        w = np.asarray(w, dtype=np.float64)
+        k = w.shape[0]
+        eps = float(np.finfo(np.float64).eps)
+        gamma = 2.0 * (k + 2) * eps / (1.0 - (k + 2) * eps)
+        mid, rad = self.mid, self.rad
+        aw = np.abs(w)
+        centre = mid @ w
+        spread = (rad @ aw) * (1.0 + gamma) + gamma * (np.abs(mid) @ aw) + k * float(np.finfo(np.float64).tiny)
+        spread = _up(spread)
+        return Interval(_down(centre - spread), _up(centre + spread))
+
     def contains(self, x: ArrayLike) -> NDArray[np.bool_]:
         """Element-wise ``lo <= x <= hi``."""
         v = np.asarray(x, dtype=np.float64)

@@ -14,7 +14,8 @@ and since the measure is convex in the matrix and 1-Lipschitz in the induced nor
 
 (``eps_k = 64 n eps cond(M) max ||A||``, the rounding of the corners' measures). The enclosures are interval
 arithmetic on the loop's formulas (:mod:`aeroprim.analysis._quadrotor_enclosure`), so given ``C_k`` and
-``R_k`` the bound is sound. ``C_k`` and ``R_k`` are hulls of samples every ``h / n_sub`` widened by an
+``R_k`` the bound is sound. ``R_k`` is enclosed from the primitive's closed form
+(:mod:`aeroprim.analysis._flat_enclosure`); ``C_k`` is the hull of samples every ``h / n_sub`` widened by an
 estimated second-order margin (``|g - linear| <= h^2 max|g''| / 8`` with ``g''`` from second differences,
 times 2): that step is not a bound.
 """
@@ -93,13 +94,21 @@ def _hull(g: FloatArray, per: int) -> Interval:
     return Interval(lo[idx].min(axis=1), hi[idx].max(axis=1))
 
 
-def hull_boxes(errors: FloatArray, a_ref: FloatArray, v_ref: FloatArray, yaw: FloatArray, yaw_dot: FloatArray,
-               per: int) -> IntervalBoxes:
-    """The hulls of fine samples (each (K*per+1, ...)) over the K coarse intervals (``mid``: the sample in the
-    middle for an even ``per``, else the one at the left end)."""
+def _union(iv: Interval, per: int) -> Interval:
+    """Hull of each group of ``per`` consecutive intervals: (K*per, ...) -> (K, ...)."""
+    k = iv.lo.shape[0] // per
+    shape = (k, per, *iv.lo.shape[1:])
+    return Interval(iv.lo[: k * per].reshape(shape).min(axis=1), iv.hi[: k * per].reshape(shape).max(axis=1))
+
+
+def hull_boxes(errors: FloatArray, reference: dict[str, Interval], per: int) -> IntervalBoxes:
+    """The boxes of K coarse intervals from fine samples of the nominal's errors (K*per+1, 12) and the
+    reference's enclosures over the K*per fine intervals (``a_ref``, ``v_ref`` (K*per, 3), ``yaw``, ``yaw_dot``
+    (K*per,)); ``mid``: the sample in the middle for an even ``per``, else the one at the left end."""
     mid = errors[per // 2::per][: (errors.shape[0] - 1) // per]
-    return IntervalBoxes(centre=_hull(errors, per), mid=mid, a_ref=_hull(a_ref, per), v_ref=_hull(v_ref, per),
-                         yaw=_hull(yaw, per), yaw_dot=_hull(yaw_dot, per))
+    return IntervalBoxes(centre=_hull(errors, per), mid=mid, a_ref=_union(reference["a_ref"], per),
+                         v_ref=_union(reference["v_ref"], per), yaw=_union(reference["yaw"], per),
+                         yaw_dot=_union(reference["yaw_dot"], per))
 
 
 @dataclass(frozen=True, eq=False)

@@ -25,11 +25,13 @@ the negated worst bound over the intervals, deviations with ``sqrt(d^T M d) <= r
 gives that ball's extent and the box of initial deviations inside it, in SI units. Motor lag and RotorPy's
 aerodynamic drag are not in the model.
 
-**Rigour.** Given the hulls of the nominal and of the reference over each interval, every step is sound
-(interval arithmetic with outward rounding, the convexity of the measure, a rounding margin; the metric
-re-verified from ``M`` alone by :func:`~aeroprim.analysis.verify_metric`). The hulls are not: they are taken
-from samples every ``dt / 4`` widened by an estimated second-order margin, and the nominal is a numerical
-solution whose error is not bounded. So ``rigorous=False``, and ``notes`` say so.
+**Rigour.** Given the hull of the nominal over each interval, every step is sound (interval arithmetic with
+outward rounding, the convexity of the measure, a rounding margin; the metric re-verified from ``M`` alone by
+:func:`~aeroprim.analysis.verify_metric`). The reference's hulls (acceleration, velocity, yaw, yaw rate) are
+enclosed from the primitive's closed form over every ``dt / 4`` (:mod:`aeroprim.analysis._flat_enclosure`:
+the transformation system's a-priori enclosure about the exact rollout's table). The nominal's hull is not:
+it is taken from RK4 samples every ``dt / 4`` widened by an estimated second-order margin, and RK4's error is
+not bounded. So ``rigorous=False``, and ``notes`` say so.
 """
 
 from __future__ import annotations
@@ -47,6 +49,7 @@ from aeroprim._checks import check_positive
 from aeroprim._errors import ValidationError
 from aeroprim.analysis._certify_jacobians import _issue, finalize
 from aeroprim.analysis._contraction_certificate import ContractionCertificate
+from aeroprim.analysis._interval import Interval
 from aeroprim.analysis._metric_search import find_metric
 
 __all__ = ["QUADROTOR_CL_STATE_NAMES", "DeviationBox", "QuadrotorCertificate", "certify_quadrotor",
@@ -317,6 +320,26 @@ def _reference_table(ref: Any) -> dict[str, FloatArray]:
     return out | {"yaw": ro.y[:, k], "yaw_dot": ro.yd[:, k]}
 
 
+def _reference_hulls(dmp: Any, ref: Any, h: float, n: int, every: int) -> dict[str, Interval]:
+    """The reference's acceleration, velocity, yaw and yaw rate over the ``n`` intervals ``[i h, (i + 1) h]``
+    (each (n, 3) or (n,)), enclosed from the primitive's closed form (:func:`enclose_flat`) about its table
+    ``ref.rollout``, whose rows ``0, every, 2 every, ...`` are the intervals' starts."""
+    from aeroprim.analysis._flat_enclosure import enclose_flat
+
+    ro = ref.rollout
+    rows = np.arange(n) * every
+    enc = enclose_flat(dmp, ro.t[rows], h, [ro.derivative(m)[rows] for m in range(5)], goal=ro.goal,
+                       start=ro.start, duration=dmp.duration)
+    p, k = ref.pos_idx, ref.yaw_idx
+    acc, vel = enc.hull(2), enc.hull(1)
+    out = {"a_ref": acc[:, p], "v_ref": vel[:, p]}
+    if k is None:
+        heading = np.full(n, float(ref.update(0.0)["yaw"]))
+        return out | {"yaw": Interval(heading, heading), "yaw_dot": Interval(np.zeros(n), np.zeros(n))}
+    yaw = enc.hull(0)
+    return out | {"yaw": yaw[:, k], "yaw_dot": vel[:, k]}
+
+
 def _nominal(loop: _SE3ClosedLoop, table: dict[str, FloatArray], x0: FloatArray, steps: int,
              h: float) -> FloatArray:
     """RK4 of the closed loop from ``x0`` (..., 12), ``steps`` steps of ``h``, on a reference tabulated every
@@ -435,7 +458,8 @@ def certify_quadrotor(
     xs = _nominal(loop, table, x0, n * per, h / per)
     r = {k: v[: 2 * n * per + 1 : 2] for k, v in table.items()}
     errors = np.concatenate([xs[:, :3] - r["x"], xs[:, 3:6] - r["x_dot"], xs[:, 6:]], axis=1)
-    boxes = hull_boxes(errors, r["x_ddot"], r["x_dot"], r["yaw"], r["yaw_dot"], per)
+    ref_hulls = _reference_hulls(dmp, ref, h / per, n * per, 2)
+    boxes = hull_boxes(errors, ref_hulls, per)
     dbox = DeviationBox() if box is None else box
     half = dbox.half_widths
     lo, hi = p.k_eta * p.limits.rotor_speed_min ** 2, p.k_eta * p.limits.rotor_speed_max ** 2
@@ -463,7 +487,7 @@ def certify_quadrotor(
     close = np.nonzero(bound.bound > -_REFINE_BELOW)[0]
     n_refined = 0
     if close.size and not saturated:  # the intervals that (nearly) fail: their 4 sub-intervals, thinner hulls
-        sub_boxes = hull_boxes(errors, r["x_ddot"], r["x_dot"], r["yaw"], r["yaw_dot"], 1)
+        sub_boxes = hull_boxes(errors, ref_hulls, 1)
         idx = (close[:, None] * per + np.arange(per)[None, :]).ravel()
         sub_lin = linear_parts(SE3Gains.of(p, gains), sub_boxes.take(idx), half)
         bound, worst_j = refine(lin, bound, sub_lin, bound_tube(sub_lin, half, theta), close, per)
@@ -496,9 +520,10 @@ def certify_quadrotor(
              f"Jacobian enclosed by interval arithmetic over {n} intervals x the whole tube ({n_refined} of them "
              f"again over 4 sub-intervals; mean-value form, "
              f"every corner of its linear part, remainder {float(np.max(bound.remainder)):.3g} 1/s, rounding "
-             f"{bound.rounding:.2g} 1/s), rotor thrusts enclosed over the tube; not a bound: the hulls of the "
-             f"nominal (RK4) and of the reference over each interval, from samples every {h / per:g} s with an "
-             "estimated second-order margin; model: rigid body without motor lag or drag")
+             f"{bound.rounding:.2g} 1/s), rotor thrusts enclosed over the tube, the reference's acceleration, "
+             f"velocity, yaw and yaw rate enclosed from the primitive's closed form over every {h / per:g} s; "
+             f"not a bound: the hull of the nominal (RK4) over each interval, from samples every {h / per:g} s "
+             "with an estimated second-order margin; model: rigid body without motor lag or drag")
     cert = _issue((metric, theta, "identity" if saturated else "sdp", notes), jacobians=worst_j,
                   rate=rate, sampled_rate=sampled, rigorous=False, region="tube",
                   n_samples=int(n * _CORNERS_PER_INTERVAL),

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from aeroprim.primitives._basis import Features, features, gaussian_activations, phase
+from aeroprim.primitives._basis import Features, basis_centres, features, gaussian_activations, phase
 from aeroprim.primitives._combination_weights import AlphaResult, optimize_alpha, terminal_cost, waypoint_cost
 from aeroprim.primitives._combine import combine_parallel, common_duration
 from aeroprim.primitives._dmp import DMP
@@ -35,6 +35,7 @@ __all__ = [
     "RolloutOperator",
     "SerialResult",
     "aim_at",
+    "basis_centres",
     "clear_operator_cache",
     "combine_parallel",
     "common_duration",
