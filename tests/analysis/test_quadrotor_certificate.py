@@ -96,7 +96,9 @@ def test_a_slow_maneuver_is_certified_over_its_tube(cert: object) -> None:
     assert c.contracting and c.rate > 0 and c.subject == "closed_loop" and c.region == "tube"
     assert c.verified_rate == pytest.approx(c.sampled_rate, rel=1e-6) and c.condition_number < 1e8
     np.testing.assert_allclose(c.region_high, DeviationBox().half_widths)
-    assert not c.rigorous and "not a bound: the hulls" in c.notes  # what is not sound, said so
+    assert c.rigorous and "rigorous about: the continuous-time rigid body" in c.notes  # and what it is about
+    assert "a RotorPy flight is not covered" in c.notes and not cert.region()["rotorpy_flight_covered"]  # type: ignore[attr-defined]
+    assert 0 < cert.drift < 0.2 * cert.rho  # type: ignore[attr-defined]  # measured 0.092 of 1.86
     assert "interval arithmetic" in c.notes
     assert cert.why_not == "" and cert.max_rotor_thrust < cert.rotor_thrust_range[1]  # type: ignore[attr-defined]
     assert 0 < cert.initial_scale < 1  # type: ignore[attr-defined]
@@ -144,10 +146,11 @@ def test_flights_from_the_initial_box_contract_at_the_certified_rate(cert: objec
     dist = cert.metric_distance  # type: ignore[attr-defined]
     corners = half * rng.choice([-1.0, 1.0], size=(16, 12))
     ball = rng.normal(size=(16, 12))
-    ball = ball / dist(ball)[:, None] * cert.rho * rng.uniform(0.5, 1.0, size=(16, 1))  # type: ignore[attr-defined]
+    covered = cert.rho - cert.drift  # type: ignore[attr-defined]
+    ball = ball / dist(ball)[:, None] * covered * rng.uniform(0.5, 1.0, size=(16, 1))
     d0 = np.concatenate([corners, ball])
     p = quadrotor_params("crazyflie")
-    per = 4
+    per = 8  # the certificate's RK4 step
     ref = PrimitiveTrajectory(slow, (t[1] - t[0]) / per / 2)  # type: ignore[arg-type]
     field = _SE3ClosedLoop(p, ref, _rotorpy_gains(p))
     xs = _nominal(field, _reference_table(ref), nominal[0] + d0, (t.size - 1) * per, (t[1] - t[0]) / per)[::per]

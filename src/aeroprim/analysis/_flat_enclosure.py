@@ -281,13 +281,13 @@ def enclose_flat(dmp: object, t0: FloatArray, h: float, start_values: list[Float
 
     y2, y3 = step(c2, c3)
     ok = False
-    for _ in range(_PICARD_TRIES):
-        y2, y3 = _inflate(y2), _inflate(y3)
+    for _ in range(_PICARD_TRIES):  # y2's image is y3's integral: it is inflated more (y3's map contracts)
+        y2, y3 = _inflate(y2, 0.25), _inflate(y3, 0.1)
         n2, n3 = step(y2, y3)
         if bool(np.all(n2.subset(y2)) and np.all(n3.subset(y3))):
             ok = True
             break
-        y2, y3 = y2.hull(n2), y3.hull(n3)
+        y2, y3 = n2.hull(c2), n3.hull(c3)
     if not ok:
         raise SolverError(f"flat enclosure: no a-priori enclosure verified on intervals of {h:g} s")
     y2, y3 = n2, n3  # the image of a valid enclosure is one (the solution is in it, so in its image)
@@ -300,7 +300,7 @@ def enclose_flat(dmp: object, t0: FloatArray, h: float, start_values: list[Float
     return FlatEnclosure(t0=t0, h=float(h), start_values=c, over=[y0, y1, y2, y3, y4])
 
 
-def _inflate(iv: Interval) -> Interval:
-    """Epsilon-inflation: widened by 10% of its radius and a tiny absolute amount."""
-    pad = 0.1 * iv.rad + 1e-12 * (1.0 + np.abs(iv.mid))
+def _inflate(iv: Interval, rel: float) -> Interval:
+    """Epsilon-inflation: widened by ``rel`` of its radius and a tiny absolute amount."""
+    pad = rel * iv.rad + 1e-12 * (1.0 + np.abs(iv.mid))
     return Interval(iv.lo - pad, iv.hi + pad)

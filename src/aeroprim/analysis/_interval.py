@@ -323,6 +323,16 @@ class Dual2:
             return self * other.recip()
         return self * _as_interval(other).recip()
 
+    def cos(self) -> Dual2:
+        """``cos(x)`` (``phi' = -sin x``, ``phi'' = -cos x``)."""
+        c = self.val.cos()
+        return self._apply(c, -(self.val.sin()), -c)
+
+    def sin(self) -> Dual2:
+        """``sin(x)`` (``phi' = cos x``, ``phi'' = -sin x``)."""
+        s = self.val.sin()
+        return self._apply(s, self.val.cos(), -s)
+
     def sqrt(self) -> Dual2:
         """``sqrt(x)`` (``phi' = 1/(2 sqrt x)``, ``phi'' = -1/(4 x sqrt x)``); the value must stay above 0."""
         root = self.val.sqrt()

@@ -35,7 +35,6 @@ __all__ = ["IntervalBoxes", "TubeBound", "bound_tube", "corner_jacobians", "hull
            "reach_corners", "refine"]
 
 FloatArray = NDArray[np.float64]
-_SAFETY = 2.0
 _CORNERS = np.asarray(list(product((1.0, -1.0), repeat=12)))  # (4096, 12)
 
 
@@ -76,24 +75,6 @@ class IntervalBoxes:
         return np.asarray(np.maximum(self.centre.hi - self.mid, self.mid - self.centre.lo) + half)
 
 
-def _hull(g: FloatArray, per: int) -> Interval:
-    """Hull over each coarse interval of a signal sampled ``per`` times per interval: (K*per+1, ...) -> (K, ...).
-
-    Widened by ``safety * max|second difference| / 8`` around each fine sample (an estimate of
-    ``h^2 max|g''| / 8``, what a C^2 signal can leave its chord by).
-    """
-    n = (g.shape[0] - 1) // per
-    d2 = np.zeros_like(g)
-    if g.shape[0] >= 3:
-        d2[1:-1] = np.abs(g[2:] - 2.0 * g[1:-1] + g[:-2])
-        d2[0], d2[-1] = d2[1], d2[-2]
-    local = np.maximum(np.maximum(d2, np.roll(d2, 1, axis=0)), np.roll(d2, -1, axis=0))
-    margin = _SAFETY * local / 8.0
-    lo, hi = g - margin, g + margin
-    idx = np.arange(n)[:, None] * per + np.arange(per + 1)[None, :]  # (K, per+1)
-    return Interval(lo[idx].min(axis=1), hi[idx].max(axis=1))
-
-
 def _union(iv: Interval, per: int) -> Interval:
     """Hull of each group of ``per`` consecutive intervals: (K*per, ...) -> (K, ...)."""
     k = iv.lo.shape[0] // per
@@ -101,12 +82,13 @@ def _union(iv: Interval, per: int) -> Interval:
     return Interval(iv.lo[: k * per].reshape(shape).min(axis=1), iv.hi[: k * per].reshape(shape).max(axis=1))
 
 
-def hull_boxes(errors: FloatArray, reference: dict[str, Interval], per: int) -> IntervalBoxes:
-    """The boxes of K coarse intervals from fine samples of the nominal's errors (K*per+1, 12) and the
-    reference's enclosures over the K*per fine intervals (``a_ref``, ``v_ref`` (K*per, 3), ``yaw``, ``yaw_dot``
-    (K*per,)); ``mid``: the sample in the middle for an even ``per``, else the one at the left end."""
+def hull_boxes(centre: Interval, errors: FloatArray, reference: dict[str, Interval], per: int) -> IntervalBoxes:
+    """The boxes of K coarse intervals from the enclosures over K*per fine ones: the tube's centre ``centre``
+    (K*per, 12) and the reference (``a_ref``, ``v_ref`` (K*per, 3), ``yaw``, ``yaw_dot`` (K*per,)); ``mid``: the
+    centre's samples ``errors`` (K*per+1, 12) in the middle of each interval for an even ``per``, else at its
+    left end."""
     mid = errors[per // 2::per][: (errors.shape[0] - 1) // per]
-    return IntervalBoxes(centre=_hull(errors, per), mid=mid, a_ref=_union(reference["a_ref"], per),
+    return IntervalBoxes(centre=_union(centre, per), mid=mid, a_ref=_union(reference["a_ref"], per),
                          v_ref=_union(reference["v_ref"], per), yaw=_union(reference["yaw"], per),
                          yaw_dot=_union(reference["yaw_dot"], per))
 

@@ -52,14 +52,20 @@ from aeroprim.analysis._contraction_certificate import ContractionCertificate
 from aeroprim.analysis._interval import Interval
 from aeroprim.analysis._metric_search import find_metric
 
-__all__ = ["QUADROTOR_CL_STATE_NAMES", "DeviationBox", "QuadrotorCertificate", "certify_quadrotor",
-           "mrp_to_matrix", "quaternion_to_mrp"]
+__all__ = ["QUADROTOR_CERTIFIED_MODEL", "QUADROTOR_CL_STATE_NAMES", "DeviationBox", "QuadrotorCertificate",
+           "certify_quadrotor", "mrp_to_matrix", "quaternion_to_mrp"]
 
 FloatArray = NDArray[np.float64]
 log = logging.getLogger(__name__)
-_PER_INTERVAL = 4  # fine samples of the nominal and the reference per interval (for their hulls)
+_PER_INTERVAL = 8  # RK4 steps per interval: the nominal's interpolant and the reference are enclosed per step
+_DEFECT_PIECES = 2  # pieces of each step for the defect's Taylor bound
 _CORNERS_PER_INTERVAL = 4096
 _REFINE_BELOW = 0.1  # 1/s: intervals whose bound is above -this are bounded again on their 4 sub-intervals
+
+#: What the certificate is about, and what it is not: RotorPy flies more than this.
+QUADROTOR_CERTIFIED_MODEL = ("rigid body under continuous-time SE3Control, rotor thrusts as commanded: no motor "
+                             "lag (RotorPy's Crazyflie has a 0.072 s motor time constant), no drag, no "
+                             "sample-and-hold; a RotorPy flight is not covered")
 
 #: States of the certified closed loop: position, velocity (world ENU), attitude MRP, body rates.
 QUADROTOR_CL_STATE_NAMES = ("x", "y", "z", "vx", "vy", "vz", "s1", "s2", "s3", "wx", "wy", "wz")
@@ -70,6 +76,13 @@ def _skew(v: FloatArray) -> FloatArray:
     out[..., 0, 1], out[..., 0, 2], out[..., 1, 2] = -v[..., 2], v[..., 1], -v[..., 0]
     out[..., 1, 0], out[..., 2, 0], out[..., 2, 1] = v[..., 2], -v[..., 1], v[..., 0]
     return out
+
+
+def _cross(a: FloatArray, b: FloatArray) -> FloatArray:
+    """``a x b`` over the last axis (broadcast), faster than ``np.cross`` for small batches."""
+    a0, a1, a2 = a[..., 0], a[..., 1], a[..., 2]
+    b0, b1, b2 = b[..., 0], b[..., 1], b[..., 2]
+    return np.stack([a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0], axis=-1)
 
 
 def mrp_to_matrix(s: FloatArray) -> FloatArray:
@@ -164,15 +177,15 @@ class _SE3ClosedLoop:
         b3 = f_des / np.linalg.norm(f_des, axis=-1, keepdims=True)
         yaw = np.asarray(r["yaw"])
         c1 = np.stack([np.cos(yaw), np.sin(yaw), np.zeros_like(yaw)], axis=-1)
-        b2 = np.cross(b3, c1)
+        b2 = _cross(b3, c1)
         b2 = b2 / np.linalg.norm(b2, axis=-1, keepdims=True)
-        rd = np.stack([np.cross(b2, b3), b2, b3], axis=-1)
+        rd = np.stack([_cross(b2, b3), b2, b3], axis=-1)
         e = 0.5 * (np.swapaxes(rd, -1, -2) @ rot - np.swapaxes(rot, -1, -2) @ rd)
         e_r = np.stack([-e[..., 1, 2], e[..., 0, 2], -e[..., 0, 1]], axis=-1)
         yaw_dot = np.asarray(r["yaw_dot"])
         e_w = w - np.stack([np.zeros_like(yaw_dot), np.zeros_like(yaw_dot), yaw_dot], axis=-1)
         jw = w @ self.inertia.T
-        u2 = (-self.kr * e_r - self.kw * e_w) @ self.inertia.T + np.cross(w, jw)
+        u2 = (-self.kr * e_r - self.kw * e_w) @ self.inertia.T + _cross(w, jw)
         return np.concatenate([u1[..., None], u2], axis=-1)
 
     def rotor_thrusts(self, x: FloatArray, r: dict[str, FloatArray]) -> FloatArray:
@@ -188,8 +201,8 @@ class _SE3ClosedLoop:
         vdot = rot[..., :, 2] * (u[..., :1] / self.p.mass)
         vdot[..., 2] -= self.p.gravity
         n2 = np.sum(s * s, axis=-1, keepdims=True)
-        sdot = 0.25 * ((1.0 - n2) * w + 2.0 * np.cross(s, w) + 2.0 * s * np.sum(s * w, axis=-1, keepdims=True))
-        wdot = (u[..., 1:] - np.cross(w, w @ self.inertia.T)) @ self.inv_inertia.T
+        sdot = 0.25 * ((1.0 - n2) * w + 2.0 * _cross(s, w) + 2.0 * s * np.sum(s * w, axis=-1, keepdims=True))
+        wdot = (u[..., 1:] - _cross(w, w @ self.inertia.T)) @ self.inv_inertia.T
         return np.concatenate([v, vdot, sdot, wdot], axis=-1)
 
     def f(self, x: FloatArray, t: float) -> FloatArray:
@@ -233,6 +246,9 @@ class QuadrotorCertificate:
         RotorPy SE3Control's gains used.
     why_not : str
         Empty when contracting and unsaturated, else why not.
+    drift : float
+        ``delta``: the true nominal stays within this metric distance of the computed one (``x``'s interpolant,
+        the tube's centre); initial deviations within ``rho - delta`` are covered. ``inf`` when not bounded.
     """
 
     certificate: ContractionCertificate
@@ -246,6 +262,7 @@ class QuadrotorCertificate:
     rotor_thrust_range: tuple[float, float]
     gains: dict[str, Any]
     why_not: str
+    drift: float = 0.0
 
     @property
     def initial_box(self) -> FloatArray:
@@ -255,18 +272,21 @@ class QuadrotorCertificate:
     def region(self) -> dict[str, Any]:
         """What the certificate covers, SI (attitude as the rotation angle of an MRP deviation, ``4 atan |ds|``).
 
-        ``tube``: the box the deviations stay in (the metric ball of radius :attr:`rho` lies inside it);
-        ``initial_all_axes``: a box of initial deviations, all axes at once, inside that ball; ``initial_one_axis``:
-        the largest initial deviation along one state alone (the ball's extent), the worst of the 3 axes of each.
+        ``tube``: the box about the computed nominal the deviations stay in (the metric ball of radius
+        :attr:`rho` lies inside it); ``initial_all_axes``: a box of initial deviations from the nominal, all axes
+        at once, inside the ball of radius ``rho - drift``; ``initial_one_axis``: the largest initial deviation
+        along one state alone (that ball's extent), the worst of the 3 axes of each.
         """
         def block(v: FloatArray) -> dict[str, float]:
             return {"position_m": float(np.min(v[0:3])), "velocity_m_s": float(np.min(v[3:6])),
                     "attitude_rad": float(4.0 * np.arctan(np.min(v[6:9]))), "rate_rad_s": float(np.min(v[9:12]))}
 
         half = self.box.half_widths
-        extent = self.rho / np.sqrt(np.diag(self.certificate.metric))
+        extent = max(self.rho - self.drift, 0.0) / np.sqrt(np.diag(self.certificate.metric))
         return {"tube": block(half), "initial_all_axes": block(self.initial_box),
                 "initial_one_axis": block(np.minimum(extent, half)), "metric_radius": float(self.rho),
+                "nominal_drift": float(self.drift), "model": QUADROTOR_CERTIFIED_MODEL,
+                "rotorpy_flight_covered": False,
                 "t_span_s": list(self.certificate.t_span or (0.0, 0.0))}
 
     @property
@@ -274,6 +294,20 @@ class QuadrotorCertificate:
         """``d -> sqrt(d^T M d)`` for deviations d (..., 12)."""
         m = self.certificate.metric
         return lambda d: np.sqrt(np.einsum("...i,ij,...j->...", d, m, d))
+
+
+def _drift(defect: FloatArray, rate: float, h: float) -> float:
+    """``max_t int_0^t exp(-rate (t - s)) |d(s)|_M ds`` from the defect's bound on each step (N,): how far the
+    true nominal (and the bound on any trajectory's distance, on top of its decaying start) can move from the
+    computed one. ``inf`` when not contracting."""
+    if rate <= 0:
+        return float("inf")
+    decay = min(1.0, float(np.exp(-rate * h)) * (1.0 + 1e-15))
+    value, worst = 0.0, 0.0
+    for d in (defect * h * (1.0 + 1e-12)).tolist():
+        value = value * decay + d
+        worst = max(worst, value)
+    return worst * (1.0 + 1e-12)
 
 
 def _search_metric(samples: FloatArray, half: FloatArray, kappa: float) -> tuple[FloatArray, str]:
@@ -320,10 +354,10 @@ def _reference_table(ref: Any) -> dict[str, FloatArray]:
     return out | {"yaw": ro.y[:, k], "yaw_dot": ro.yd[:, k]}
 
 
-def _reference_hulls(dmp: Any, ref: Any, h: float, n: int, every: int) -> dict[str, Interval]:
+def _reference_hulls(dmp: Any, ref: Any, h: float, n: int, every: int) -> tuple[dict[str, Interval], Any]:
     """The reference's acceleration, velocity, yaw and yaw rate over the ``n`` intervals ``[i h, (i + 1) h]``
     (each (n, 3) or (n,)), enclosed from the primitive's closed form (:func:`enclose_flat`) about its table
-    ``ref.rollout``, whose rows ``0, every, 2 every, ...`` are the intervals' starts."""
+    ``ref.rollout``, whose rows ``0, every, 2 every, ...`` are the intervals' starts; and the enclosure."""
     from aeroprim.analysis._flat_enclosure import enclose_flat
 
     ro = ref.rollout
@@ -335,9 +369,9 @@ def _reference_hulls(dmp: Any, ref: Any, h: float, n: int, every: int) -> dict[s
     out = {"a_ref": acc[:, p], "v_ref": vel[:, p]}
     if k is None:
         heading = np.full(n, float(ref.update(0.0)["yaw"]))
-        return out | {"yaw": Interval(heading, heading), "yaw_dot": Interval(np.zeros(n), np.zeros(n))}
+        return out | {"yaw": Interval(heading, heading), "yaw_dot": Interval(np.zeros(n), np.zeros(n))}, enc
     yaw = enc.hull(0)
-    return out | {"yaw": yaw[:, k], "yaw_dot": vel[:, k]}
+    return out | {"yaw": yaw[:, k], "yaw_dot": vel[:, k]}, enc
 
 
 def _nominal(loop: _SE3ClosedLoop, table: dict[str, FloatArray], x0: FloatArray, steps: int,
@@ -433,6 +467,7 @@ def certify_quadrotor(
     -------
     QuadrotorCertificate
     """
+    from aeroprim.analysis._nominal_enclosure import defect_bounds, nominal_curve
     from aeroprim.analysis._quadrotor_bound import bound_tube, hull_boxes, linear_parts, reach_corners, refine
     from aeroprim.analysis._quadrotor_enclosure import SE3Gains
     from aeroprim.sim import PrimitiveTrajectory
@@ -458,13 +493,16 @@ def certify_quadrotor(
     xs = _nominal(loop, table, x0, n * per, h / per)
     r = {k: v[: 2 * n * per + 1 : 2] for k, v in table.items()}
     errors = np.concatenate([xs[:, :3] - r["x"], xs[:, 3:6] - r["x_dot"], xs[:, 6:]], axis=1)
-    ref_hulls = _reference_hulls(dmp, ref, h / per, n * per, 2)
-    boxes = hull_boxes(errors, ref_hulls, per)
     dbox = DeviationBox() if box is None else box
     half = dbox.half_widths
     lo, hi = p.k_eta * p.limits.rotor_speed_min ** 2, p.k_eta * p.limits.rotor_speed_max ** 2
+    se3 = SE3Gains.of(p, gains)
     try:
-        lin = linear_parts(SE3Gains.of(p, gains), boxes, half)
+        ref_hulls, enc = _reference_hulls(dmp, ref, h / per, n * per, 2)
+        curve = nominal_curve(xs, loop.field(xs, r), h / per)  # the tube's centre: a known C^1 curve
+        centre, defect = defect_bounds(se3, curve, enc, ref.pos_idx, ref.yaw_idx, yaw0)
+        boxes = hull_boxes(centre, errors, ref_hulls, per)
+        lin = linear_parts(se3, boxes, half)
     except ValidationError as exc:  # F_des_z may vanish in the tube: the SE3 law's attitude is undefined there
         return _undefined(loop, xs[::per], fine[::per], r, per, dbox, p, gains, (lo, hi), str(exc), require)
     log.info("quadrotor certificate: enclosures over %d intervals in %.2f s", n, time.perf_counter() - t0)
@@ -487,7 +525,7 @@ def certify_quadrotor(
     close = np.nonzero(bound.bound > -_REFINE_BELOW)[0]
     n_refined = 0
     if close.size and not saturated:  # the intervals that (nearly) fail: their 4 sub-intervals, thinner hulls
-        sub_boxes = hull_boxes(errors, ref_hulls, 1)
+        sub_boxes = hull_boxes(centre, errors, ref_hulls, 1)
         idx = (close[:, None] * per + np.arange(per)[None, :]).ravel()
         sub_lin = linear_parts(SE3Gains.of(p, gains), sub_boxes.take(idx), half)
         bound, worst_j = refine(lin, bound, sub_lin, bound_tube(sub_lin, half, theta), close, per)
@@ -502,8 +540,16 @@ def certify_quadrotor(
     rho = float(np.min(half / np.sqrt(np.diag(m_inv))))
     corners = np.asarray(list(product((1.0, -1.0), repeat=12))) * half  # (4096, 12)
     worst_corner = float(np.sqrt(np.max(np.einsum("ki,ij,kj->k", corners, metric, corners))))
-    initial = rho / worst_corner if worst_corner > 0 else 0.0  # the box scaled by this is inside the tube
+    rho = rho * (1.0 - 1e-9)  # the ball's extent, rounded: a little inside the box
+    per_step = np.linalg.norm(np.abs(theta) @ defect.T, axis=0) * (1.0 + 1e-9)  # max |d|_M over each step
+    peak = float(np.max(per_step))
+    drift = _drift(per_step, rate, h / per)
+    covered = max(rho - drift, 0.0)
+    initial = covered / worst_corner if worst_corner > 0 else 0.0  # the box scaled by this is inside the ball
     why = []
+    uncovered = (f"the true nominal is not bounded inside the tube: the interpolant's defect (up to {peak:.3g} "
+                 f"in M) at the rate {rate:.3g} 1/s drives it {drift:.3g} away, not below the tube's radius {rho:.3g}"
+                 if rate > 0 and drift >= rho else "")
     if rate <= 0:
         k = int(np.argmax(bound.bound))
         why.append(f"not contracting over the tube: bound {float(bound.bound[k]):.4g} 1/s on [{k * h:.3g}, "
@@ -513,27 +559,36 @@ def certify_quadrotor(
         why.append(f"rotors saturate: over the tube the controller may ask for {t_low:.4g} to {t_high:.4g} N per "
                    f"rotor, the rotors give {lo:.4g} to {hi:.4g} N")
     b, f = dbox, initial
-    notes = (f"tube: deviations d from the nominal with sqrt(d^T M d) <= {rho:.4g}, inside the box "
-             f"+-({b.position:g} m, {b.velocity:g} m/s, {b.attitude:g} rad, {b.rate:g} rad/s); it holds the "
-             f"initial deviations within +-({f * b.position:.3g} m, {f * b.velocity:.3g} m/s, "
-             f"{f * b.attitude:.3g} rad, {f * b.rate:.3g} rad/s); {search}; sound given the hulls: the "
-             f"Jacobian enclosed by interval arithmetic over {n} intervals x the whole tube ({n_refined} of them "
-             f"again over 4 sub-intervals; mean-value form, "
-             f"every corner of its linear part, remainder {float(np.max(bound.remainder)):.3g} 1/s, rounding "
-             f"{bound.rounding:.2g} 1/s), rotor thrusts enclosed over the tube, the reference's acceleration, "
-             f"velocity, yaw and yaw rate enclosed from the primitive's closed form over every {h / per:g} s; "
-             f"not a bound: the hull of the nominal (RK4) over each interval, from samples every {h / per:g} s "
-             "with an estimated second-order margin; model: rigid body without motor lag or drag")
+    rigorous = rate > 0 and not saturated and drift < rho
+    notes = (f"tube: deviations d from the computed nominal with sqrt(d^T M d) <= {rho:.4g}, inside the box "
+             f"+-({b.position:g} m, {b.velocity:g} m/s, {b.attitude:g} rad, {b.rate:g} rad/s); the true nominal "
+             f"stays within {drift:.3g} of it (the RK4 nominal's cubic Hermite interpolant every {h / per:g} s, "
+             f"its defect bounded by Taylor's theorem with interval derivatives, up to {peak:.3g} in M, and "
+             f"integrated at the rate: dV <= -rate V + |d|_M); "
+             f"initial deviations within {covered:.4g}, so within +-({f * b.position:.3g} m, "
+             f"{f * b.velocity:.3g} m/s, {f * b.attitude:.3g} rad, {f * b.rate:.3g} rad/s), are covered; "
+             f"{search}; the Jacobian enclosed by interval arithmetic over {n} intervals x the whole tube "
+             f"({n_refined} of them again over {per} sub-intervals; mean-value form, every corner of its linear "
+             f"part, remainder {float(np.max(bound.remainder)):.3g} 1/s, rounding {bound.rounding:.2g} 1/s), rotor "
+             f"thrusts enclosed over the tube, the reference's acceleration, velocity, yaw and yaw rate enclosed "
+             f"from the primitive's closed form over every {h / per:g} s; "
+             + ("rigorous about: " if rigorous else "would be rigorous (it is not certified) about: ")
+             + "the continuous-time rigid body under SE3Control tracking the transformation system's solution "
+             "through the exact rollout's table (which a 20x finer rollout matches to ~1e-9 in jerk); "
+             f"model: {QUADROTOR_CERTIFIED_MODEL}")
     cert = _issue((metric, theta, "identity" if saturated else "sdp", notes), jacobians=worst_j,
-                  rate=rate, sampled_rate=sampled, rigorous=False, region="tube",
+                  rate=rate, sampled_rate=sampled, rigorous=rigorous, region="tube",
                   n_samples=int(n * _CORNERS_PER_INTERVAL),
                   norm="2", required=0.0, require=False, state_names=QUADROTOR_CL_STATE_NAMES,
                   system=f"quadrotor ({p.name}) + SE3Control", region_low=-half, region_high=half,
                   t_span=(0.0, float(n * h)), subject="closed_loop")
     if why:
         cert = replace(cert, contracting=False, notes=cert.notes + "; " + "; ".join(why))
+    if uncovered:
+        why.append(uncovered)
+        cert = replace(cert, notes=cert.notes + "; " + uncovered)
     finalize(cert, require=require)
     tt = fine[::per]
     return QuadrotorCertificate(certificate=cert, t=tt, x=xs[::per], box=dbox, rho=rho, initial_scale=initial,
                                 max_rotor_thrust=t_high, min_rotor_thrust=t_low,
-                                rotor_thrust_range=(lo, hi), gains=gains, why_not="; ".join(why))
+                                rotor_thrust_range=(lo, hi), gains=gains, why_not="; ".join(why), drift=drift)

@@ -135,9 +135,11 @@ def _stack_vals(rows: Vec) -> Interval:
     return Interval(np.stack([r.val.lo for r in rows], axis=-1), np.stack([r.val.hi for r in rows], axis=-1))
 
 
-def _terms(gains: SE3Gains, x: list[Any], a_ref: Interval, v_ref: Interval, yaw: Interval,
-           yaw_dot: Interval) -> tuple[list[Any], list[Any]]:
-    """The field's 12 rows and the rotor thrusts, on numbers ``x`` (12 :class:`Dual` or :class:`Dual2`)."""
+def _terms(gains: SE3Gains, x: list[Any], a_ref: Any, v_ref: Any, yaw: Any,
+           yaw_dot: Any) -> tuple[list[Any], list[Any]]:
+    """The field's 12 rows and the rotor thrusts, on numbers ``x`` (12 :class:`Dual` or :class:`Dual2`); the
+    reference as :class:`Interval` (``a_ref[..., i]``), or as numbers of the same kind (a derivative along a
+    curve, :mod:`aeroprim.analysis._nominal_enclosure`)."""
     ep, ev, ss, ww = x[0:3], x[3:6], x[6:9], x[9:12]
     m, g = gains.mass, gains.gravity
     f_des = [(ep[i] * (-gains.kp[i]) - ev[i] * gains.kd[i] + a_ref[..., i] + (g if i == 2 else 0.0)) * m

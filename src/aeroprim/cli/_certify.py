@@ -68,7 +68,7 @@ def _region_rows(region: dict[str, Any] | None) -> dict[str, Any]:
     if region is None:
         return {}
     return {"tube": _region_text(region["tube"]), "covers_all_axes": _region_text(region["initial_all_axes"]),
-            "covers_one_axis": _region_text(region["initial_one_axis"])}
+            "covers_one_axis": _region_text(region["initial_one_axis"]), "certified_model": region.get("model")}
 
 
 def _notes_without(notes: str, why_not: str) -> str | None:
