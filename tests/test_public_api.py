@@ -229,6 +229,7 @@ SURFACE: dict[str, tuple[str, ...]] = {
         "noise_schedule",
     ),
     "aeroprim.library": (
+        "Barycentric",
         "BuildResult",
         "BuildSettings",
         "CoverageReport",

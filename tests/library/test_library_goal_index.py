@@ -63,8 +63,8 @@ def test_the_simplex_holding_a_goal_reproduces_it_and_none_holds_a_goal_outside(
     goals = rng.uniform(-2, 2, size=(n, 3))
     scale = np.array([1.0, 2.0, 0.5])
     group = goal_index(_table(goals), (0, 1, 2), scale).groups[0]
-    found = group._triangulation()
-    assert found is not None and (found[1].shape[0] > 1024) == (n == 600)
+    found = group.triangulation()
+    assert found is not None and (found.simplices.shape[0] > 1024) == (n == 600)
     inside = goals[rng.choice(n, 4, replace=False)].mean(axis=0)  # inside the hull
     pos, alpha = group.simplex(inside)  # type: ignore[misc]
     assert pos.size == 4 and np.all(alpha >= 0) and abs(alpha.sum() - 1.0) < 1e-12

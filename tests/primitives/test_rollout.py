@@ -8,8 +8,8 @@ from hypothesis import given
 from hypothesis import strategies as st
 
 from aeroprim import ShapeError, ValidationError
+from aeroprim._lru import ByteLRU
 from aeroprim.primitives import DMP, DMPParams, rollout_batch
-from aeroprim.primitives._cache import ByteLRU
 from aeroprim.primitives._operator import _uniform_cache, clear_operator_cache, rollout_operator
 from aeroprim.primitives._rollout import iter_rollouts, rollout_buffer
 

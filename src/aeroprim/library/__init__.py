@@ -9,6 +9,8 @@
   (:func:`parse_grid`), one task per goal (MPC, imitation, feasibility, certificate) on Dask; resumable;
   :func:`read_tasks` lists the tasks (:class:`TaskRow`) a build recorded.
 - :func:`library_coverage` / :class:`CoverageReport`: the part of the goal box synthesis reaches.
+- :class:`Barycentric`: the barycentric weights of a point in the Delaunay simplex of a set of goals holding it
+  (the nearest hull point's outside), shared by simplex synthesis and the planner's pieces.
 - :func:`synthesize` -> :class:`SynthesisResult`: convex weights of stored primitives that reach a requested goal
   (NNLS with a weighted sum-1 row, then the equality polished on the support), or :class:`OutsideHullError`.
 
@@ -18,11 +20,13 @@ unpickles or runs code.
 
 Modules: ``_library`` (the :class:`Library` handle), ``_schema`` (tables, versions, migrations), ``_sql_rows``
 (table rows to and from records), ``_record_types`` (the records), ``_codec`` (arrays as bytes, strict JSON),
-``_queries``, ``_goal_index``, ``_synthesis``, ``_coverage``, ``_exchange``, ``_grid``, ``_build*``.
+``_queries``, ``_goal_index``, ``_barycentric``, ``_warm``, ``_synthesis``, ``_coverage``, ``_exchange``,
+``_grid``, ``_build*``.
 """
 
 from __future__ import annotations
 
+from aeroprim.library._barycentric import Barycentric
 from aeroprim.library._build import BuildResult, build_library
 from aeroprim.library._build_store import TaskRow, read_tasks
 from aeroprim.library._build_task import BuildSettings
@@ -41,6 +45,7 @@ __all__ = [
     "EXPORT_VERSION",
     "KEEP",
     "SCHEMA_VERSION",
+    "Barycentric",
     "BuildResult",
     "BuildSettings",
     "CoverageReport",

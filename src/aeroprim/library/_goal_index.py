@@ -16,6 +16,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from numpy.typing import NDArray
 
+from aeroprim.library._barycentric import Barycentric
 from aeroprim.library._queries import GoalTable
 
 __all__ = ["GoalGroup", "GoalIndex", "goal_index", "table_bounds"]
@@ -49,13 +50,13 @@ class GoalGroup:
     _facets: tuple[FloatArray, FloatArray, FloatArray, FloatArray] | None = field(default=None, repr=False)
     _delaunay: object = field(default=None, repr=False)
 
-    _unit: bool = field(init=False, repr=False)
+    unit: bool = field(init=False, repr=False)
     low: FloatArray = field(init=False, repr=False)
     high: FloatArray = field(init=False, repr=False)
     max_abs: float = field(init=False, repr=False)
 
     def __post_init__(self) -> None:
-        self._unit = bool(np.all(self.scale == 1.0))
+        self.unit = bool(np.all(self.scale == 1.0))  # the metric is the goals' own
         self.low, self.high = self.goals.min(axis=0), self.goals.max(axis=0)
         self.max_abs = float(max(np.max(np.abs(self.low)), np.max(np.abs(self.high))))
 
@@ -98,31 +99,13 @@ class GoalGroup:
             self._facets = (centre, basis, normals, offsets)
         return self._facets
 
-    def _triangulation(self) -> tuple[object, IntArray, FloatArray, FloatArray] | None:
-        """``(Delaunay, simplices (S, d+1), lin (S (d+1), d), off (S (d+1),))`` over ``goals / scale``, or None.
+    def triangulation(self) -> Barycentric | None:
+        """The goals' Delaunay triangulation over ``goals / scale`` (:class:`Barycentric`), or None.
 
-        ``lin @ p + off`` are all barycentric coordinates of ``p`` in every simplex at once. None when the goals
-        do not span their ``d >= 2`` dimensions (a flat group) or are too few.
+        None when the goals do not span their ``d >= 2`` dimensions (a flat group) or are too few.
         """
         if self._delaunay is None:
-            self._delaunay = False
-            n, d = self.goals.shape
-            if d >= 2 and n >= d + 1:
-                from scipy.spatial import Delaunay, QhullError
-
-                try:
-                    tri = Delaunay(self.goals / self.scale)
-                except QhullError:
-                    tri = None
-                if tri is not None and tri.simplices.shape[0] > 0:
-                    inv = np.asarray(tri.transform[:, :d, :])  # (S, d, d): first d coordinates of p - r
-                    origin = np.asarray(tri.transform[:, d, :])  # (S, d)
-                    lin = np.concatenate([inv, -inv.sum(axis=1, keepdims=True)], axis=1)  # (S, d + 1, d)
-                    last = np.zeros((lin.shape[0], d + 1))
-                    last[:, d] = 1.0
-                    off = last - np.einsum("sij,sj->si", lin, origin)
-                    self._delaunay = (tri, np.asarray(tri.simplices, dtype=np.intp), lin.reshape(-1, d),
-                                      off.reshape(-1))
+            self._delaunay = Barycentric.build(self.goals / self.scale) or False
         return self._delaunay or None  # type: ignore[return-value]
 
     def simplex(self, goal: FloatArray, tol: float = 1e-9) -> tuple[IntArray, FloatArray] | None:
@@ -138,34 +121,12 @@ class GoalGroup:
         -------
         (positions (d+1,), weights (d+1,)) or None
             Positions in the group; weights >= 0 summing to 1. None outside the triangulation (the hull) or
-            when the group has none (:meth:`_triangulation`).
+            when the group has none (:meth:`triangulation`).
         """
-        found = self._triangulation()
+        found = self.triangulation()
         if found is None:
             return None
-        tri, simplices, lin, off = found
-        d = self.goals.shape[1]
-        p = goal if self._unit else goal / self.scale
-        k = d + 1
-        if simplices.shape[0] <= 1024:  # one product over all simplices beats Qhull's walk for small groups
-            coords = lin @ p
-            coords += off
-            worst = coords.reshape(-1, k).min(axis=1)
-            s = int(worst.argmax())
-            low = float(worst[s])
-            row = coords[s * k:(s + 1) * k]
-        else:
-            s = int(tri.find_simplex(p))  # type: ignore[attr-defined]
-            if s < 0:
-                return None
-            row = lin[s * k:(s + 1) * k] @ p + off[s * k:(s + 1) * k]
-            low = float(row.min())
-        if not low >= -tol:
-            return None
-        if low < 0.0:  # on a face, to rounding
-            row = np.maximum(row, 0.0)
-            row /= row.sum()
-        return simplices[s], row  # barycentric coordinates: they sum to 1 (to rounding)
+        return found.inside(goal if self.unit else goal / self.scale, tol)
 
     def contains(self, goal: FloatArray, tol: float) -> bool:
         """Whether ``goal`` lies in the convex hull of the group's goals (to ``tol``)."""

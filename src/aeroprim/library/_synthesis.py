@@ -59,7 +59,7 @@ from aeroprim._checks import check_array, check_positive
 from aeroprim._errors import NotFoundError, ValidationError
 from aeroprim._format import format_exact
 from aeroprim.library._goal_index import GoalGroup, goal_index, table_bounds
-from aeroprim.library._warm import warm_parts
+from aeroprim.library._warm import WarmParts, warm_parts
 from aeroprim.primitives import DMP, Rollout, combine_parallel, common_duration
 
 if TYPE_CHECKING:
@@ -207,6 +207,7 @@ class SynthesisResult:
     duration: float | None = None
     _warm: Any = field(default=None, repr=False)
     _rows: Any = field(default=None, repr=False)
+    _info: Any = field(default=None, repr=False)
 
     @cached_property
     def dmp(self) -> DMP:
@@ -245,8 +246,9 @@ class SynthesisResult:
         warm, rows, parts = self._warm, self._rows, self.parts
         if self.duration is not None or warm is None:
             return LazyManeuver(parts, self.alpha, self.goal, dt, exact=lambda: self.dmp, yaw=yaw)
+        info = warm.info[rows] if self._info is None else self._info
         return LazyManeuver(parts, self.alpha, self.goal, dt, tables=lambda: warm.tables(rows, parts, dt),
-                            exact=lambda: self.dmp, yaw=yaw, info=warm.info[rows])
+                            exact=lambda: self.dmp, yaw=yaw, info=info)
 
 
 def hull_vertices(points: ArrayLike) -> NDArray[np.intp]:
@@ -361,6 +363,40 @@ def _simplex_weights(group: GoalGroup, g: FloatArray) -> tuple[NDArray[np.intp],
     return group.rows[pos], alpha
 
 
+def _from_simplex(library: Library, warm: WarmParts, group: GoalGroup, g: FloatArray, gs: FloatArray,
+                  hd: tuple[int, ...], meth: str) -> SynthesisResult | None:
+    """The result from the simplex of ``group`` holding ``gs``, from what the warm library keeps per simplex.
+
+    The same arithmetic as the general path of :func:`synthesize` (so the same result, bit for bit); None when
+    no simplex holds ``gs`` or the simplex's primitives differ in duration (the general path retimes them).
+    """
+    tri = group.triangulation()
+    if tri is None:
+        return None
+    s, row, low = tri.locate(gs if group.unit else gs / group.scale)
+    if not low >= -1e-9:
+        return None
+    part = warm.simplex(library, group, s, tri.simplices[s])
+    if not part.same_duration:
+        return None
+    if low < 0.0:  # on a face, to rounding
+        row = np.maximum(row, 0.0)
+        row /= row.sum()
+    weights = row.tolist()
+    used = sorted((i for i, v in enumerate(weights) if v > _DROP), key=weights.__getitem__, reverse=True)
+    kept = [weights[i] for i in used]
+    total = math.fsum(kept)
+    alpha = np.array([v / total for v in kept] if len(used) < len(weights) or abs(total - 1.0) > 1e-15 else kept)
+    o = part.ordered(tuple(used))
+    combined_goal = alpha @ o.goals
+    cg, gl = combined_goal.tolist(), g.tolist()
+    residual = math.sqrt(math.fsum((cg[i] - gl[i]) ** 2 for i in hd))
+    return SynthesisResult(
+        names=o.names, revisions=o.revisions, alpha=alpha, goal=g, combined_goal=combined_goal, residual=residual,
+        extrapolated=False, n_candidates=len(weights), rollout=None, dims=hd, method=meth, parts=o.dmps,
+        duration=None, _warm=warm, _rows=o.rows, _info=o.info)
+
+
 def synthesize(
     library: Library,
     goal: ArrayLike,
@@ -441,9 +477,14 @@ def synthesize(
     # groups of mutually combinable primitives (same DMP parameters), the one with the nearest goal first;
     # an index over their goals (k-d trees, hull facets, triangulations), so a dense library is not scanned
     groups = goal_index(table, hd, ss).by_distance(gs)
+    warm = warm_parts(table)
     alpha_c: FloatArray | None = None
     cand = np.zeros(0, dtype=np.intp)
     for group in groups:
+        if meth == "simplex" and not ang:
+            fast = _from_simplex(library, warm, group, g, gs, hd, meth)
+            if fast is not None:
+                return fast if not rollout else _rolled(fast, dt, start, start_velocity)
         found = (_simplex_weights(group, gs) if meth == "simplex" else None) or _convex_weights(group, gs)
         if found is not None:
             cand, alpha_c = found
@@ -470,7 +511,6 @@ def synthesize(
     alpha = np.array([v / total for v in kept] if len(used) < len(weights) or abs(total - 1.0) > 1e-15 else kept)
     row_list = [cand_list[i] for i in used]
     rows = np.array(row_list, dtype=np.intp)
-    warm = warm_parts(table)
     dmps = warm.dmps(library, row_list)
     tau: float | None = None
     d0 = dmps[0].duration
@@ -491,8 +531,11 @@ def synthesize(
         n_candidates=int(cand.size), rollout=None, dims=hd, method=meth, parts=tuple(dmps), duration=tau,
         _warm=warm, _rows=rows,
     )
-    if not rollout:
-        return res
-    ro = res.dmp.rollout(dt, start=start, start_velocity=start_velocity)
-    object.__setattr__(res, "rollout", ro)  # frozen for users; set once here, before anyone has seen it
+    return res if not rollout else _rolled(res, dt, start, start_velocity)
+
+
+def _rolled(res: SynthesisResult, dt: float, start: ArrayLike | None, start_velocity: ArrayLike | None
+            ) -> SynthesisResult:
+    """``res`` with its rollout (set once, before anyone has seen the result: frozen for users)."""
+    object.__setattr__(res, "rollout", res.dmp.rollout(dt, start=start, start_velocity=start_velocity))
     return res

@@ -11,7 +11,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-from aeroprim.primitives._cache import ByteLRU
+from aeroprim._lru import ByteLRU
 from aeroprim.primitives._params import DMPParams
 
 __all__ = ["Features", "basis_centres", "features", "gaussian_activations", "normalized_basis", "phase"]

@@ -18,8 +18,8 @@ from numpy.typing import NDArray
 from scipy.linalg import cho_factor, cho_solve
 
 from aeroprim._errors import ValidationError
+from aeroprim._lru import ByteLRU
 from aeroprim.primitives._basis import features
-from aeroprim.primitives._cache import ByteLRU
 from aeroprim.primitives._operator import RolloutOperator, rollout_operator
 from aeroprim.primitives._params import DMPParams
 

@@ -20,8 +20,8 @@ from functools import cached_property
 import numpy as np
 from numpy.typing import DTypeLike, NDArray
 
+from aeroprim._lru import ByteLRU
 from aeroprim.primitives._basis import Features, features
-from aeroprim.primitives._cache import ByteLRU
 from aeroprim.primitives._linear import expm2, linear_recurrence
 from aeroprim.primitives._params import DMPParams
 

@@ -1,0 +1,59 @@
+"""The one barycentric weighting (Delaunay simplex of the goals; nearest hull point outside): it reproduces a
+point inside, gives the nearest hull point outside, agrees with each simplex's own linear solve, and is the one
+the goal index uses."""
+
+from __future__ import annotations
+
+import numpy as np
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from aeroprim.library import Barycentric
+
+
+def _solve(points: np.ndarray, simplex: np.ndarray, p: np.ndarray) -> np.ndarray:
+    """Barycentric coordinates of ``p`` in one simplex by its own (d + 1) x (d + 1) solve."""
+    v = points[simplex]
+    m = np.vstack([v.T, np.ones(v.shape[0])])
+    return np.linalg.solve(m, np.append(p, 1.0))
+
+
+@settings(max_examples=40, deadline=None)
+@given(seed=st.integers(0, 10_000), d=st.sampled_from([2, 3]), n=st.sampled_from([8, 40]))
+def test_inside_the_weights_reproduce_the_point_and_equal_the_simplex_solve(seed: int, d: int, n: int) -> None:
+    rng = np.random.default_rng(seed)
+    pts = rng.uniform(-1, 1, size=(n, d))
+    tri = Barycentric.build(pts)
+    assert tri is not None and tri.dim == d
+    p = pts[rng.choice(n, d + 1, replace=False)].mean(axis=0)  # inside the hull
+    vertices, w, outside = tri.weights(p)
+    assert not outside and vertices.size == d + 1
+    assert np.all(w >= -1e-12) and abs(w.sum() - 1.0) < 1e-12
+    np.testing.assert_allclose(w @ pts[vertices], p, atol=1e-12)
+    np.testing.assert_allclose(w, _solve(pts, vertices, p), atol=1e-10)
+    found = tri.inside(p)
+    assert found is not None and np.array_equal(found[0], vertices)
+
+
+@settings(max_examples=40, deadline=None)
+@given(x=st.floats(-3, 3), y=st.floats(-3, 3), z=st.floats(-3, 3), d=st.sampled_from([2, 3]))
+def test_outside_the_weights_give_the_nearest_point_of_the_hull(x: float, y: float, z: float, d: int) -> None:
+    corners = np.array(np.meshgrid(*[[-1.0, 1.0]] * d, indexing="ij")).reshape(d, -1).T  # the hull: a cube
+    pts = np.vstack([corners, 0.3 * corners[:2]])  # and two points inside it
+    tri = Barycentric.build(pts)
+    assert tri is not None
+    p = np.array([x, y, z][:d])
+    vertices, w, outside = tri.weights(p)
+    inside = bool(np.all(np.abs(p) <= 1.0))
+    assert outside != inside or bool(np.any(np.isclose(np.abs(p), 1.0, atol=1e-12)))
+    assert np.all(w >= -1e-12) and abs(w.sum() - 1.0) < 1e-12
+    np.testing.assert_allclose(w @ pts[vertices], np.clip(p, -1.0, 1.0), atol=1e-9)
+    if outside:
+        assert tri.inside(p, tol=1e-9) is None
+
+
+def test_points_that_do_not_span_their_dimensions_have_no_triangulation() -> None:
+    assert Barycentric.build(np.array([[0.0, 0.0], [1.0, 1.0], [2.0, 2.0]])) is None  # on a line
+    assert Barycentric.build(np.array([[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [1.0, 1.0, 0.0]])) is None
+    assert Barycentric.build(np.array([[0.0], [1.0]])) is None  # one dimension
+    assert Barycentric.build(np.zeros((2, 2))) is None  # too few
