@@ -3,7 +3,9 @@
 Registered on the ``simulate`` group by :mod:`aeroprim.cli._simulate`. What it prints is measured on the
 flight RotorPy simulated (its Multirotor with aerodynamics and motor lag): tracking RMSE and largest error
 over the maneuver, largest tilt, peak thrust, the time the rotors were saturated, and RotorPy's exit status;
-beside it the feasibility predicted from the primitive's flat outputs.
+beside it the feasibility predicted from the primitive's flat outputs. A maneuver stored by ``synthesize --name``
+is flown as synthesis made it, the lazy sum of its parts' exact flat tables (``"trajectory": "lazy"``; the same
+flat outputs as the stored primitive's, to rounding).
 """
 
 from __future__ import annotations
@@ -15,7 +17,7 @@ from typing import Any
 
 import typer
 
-from aeroprim._errors import ValidationError
+from aeroprim._errors import AeroprimError, ValidationError
 from aeroprim.cli._output import emit_json, parse_vector, print_mapping
 
 __all__ = ["quadrotor"]
@@ -73,7 +75,8 @@ def quadrotor(
             new_goal[yaw_idx] = g[3]
     vehicle = quadrotor_params(params)
     predicted = maneuver_feasibility(dmp, vehicle, dt=dt, goal=new_goal, duration=duration)
-    traj = PrimitiveTrajectory(dmp, dt, goal=new_goal, duration=duration)
+    lazy = None if rec is None or duration is not None else _synthesized(rec, lib, dt, new_goal)
+    traj: Any = PrimitiveTrajectory(dmp, dt, goal=new_goal, duration=duration) if lazy is None else lazy
     flight = fly(traj, vehicle, wind=spec, dt=dt, rng=seed)
     m = flight.metrics()
     tilt_key = "max_tilt_deg" if deg else "max_tilt"
@@ -83,7 +86,9 @@ def quadrotor(
         "max_error": m["max_error"], "final_error": m["final_error"],
         tilt_key: math.degrees(m["max_tilt"]) if deg else m["max_tilt"],
         "peak_thrust": m["peak_thrust"], "peak_thrust_to_weight": m["peak_thrust"] / vehicle.weight,
-        "saturation_time": m["saturation_time"], "goal": traj.goal, "predicted": predicted.summary(),
+        "saturation_time": m["saturation_time"],
+        "goal": np.asarray(traj.goal)[pos_idx] if lazy is not None else traj.goal,
+        "trajectory": "lazy" if lazy is not None else "primitive", "predicted": predicted.summary(),
         "plot": str(plot) if plot is not None else None, "out": str(out) if out is not None else None,
     }
     cols = flight.time_series()
@@ -105,3 +110,39 @@ def quadrotor(
     print_mapping(f"{params} in RotorPy: {source}", result, units=units)
     if not flight.ok:
         typer.echo(f"aeroprim: warning: RotorPy ended the flight: {m['exit_status']}", err=True)
+
+
+def _synthesized(rec: Any, lib: Path, dt: float, goal: Any) -> Any:
+    """A maneuver stored by ``synthesize --name`` as :func:`aeroprim.library.synthesize` made it: the lazy sum of
+    its parts' exact flat tables (:class:`aeroprim.sim.LazyManeuver`), None for any other primitive.
+
+    Only when the stored primitive *is* the combination of the parts it names (same weights, to 1e-12 relative:
+    not learned or edited since) and the parts share its duration; else the stored primitive is flown.
+    """
+    import numpy as np
+
+    from aeroprim.library import open_library
+    from aeroprim.primitives import combine_parallel
+    from aeroprim.sim import LazyManeuver, flat_table
+
+    prov = rec.provenance if isinstance(rec.provenance, dict) else {}
+    used, alpha = prov.get("synthesized_from"), prov.get("alpha")
+    if not isinstance(used, list) or not used or alpha is None or len(alpha) != len(used):
+        return None
+    try:
+        with open_library(lib, readonly=True) as library:
+            parts = [library.get(str(p["name"]), int(p["revision"])).dmp for p in used]
+    except (AeroprimError, KeyError, TypeError, ValueError):  # a part removed since: fly the stored primitive
+        return None
+    a = np.asarray(alpha, dtype=np.float64)
+    dmp = rec.dmp
+    if any(p.duration != dmp.duration or p.weights.shape != dmp.weights.shape for p in parts):
+        return None
+    combined = combine_parallel(parts, a)
+    scale = max(1.0, float(np.max(np.abs(dmp.weights))))
+    if float(np.max(np.abs(np.asarray(combined.weights) - dmp.weights))) > 1e-12 * scale:
+        return None
+    target = np.asarray(dmp.goal, dtype=np.float64) if goal is None else np.asarray(goal, dtype=np.float64)
+    exact = dmp.with_(goal=target)
+    return LazyManeuver(parts, a, target, dt, tables=[flat_table(p, dt, 1.25 * p.duration) for p in parts],
+                        exact=lambda: exact)
