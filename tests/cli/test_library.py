@@ -150,7 +150,7 @@ def test_the_nearest_goal_a_refusal_suggests_is_accepted(tmp_path_factory: pytes
     suggested = re.search(r"nearest goal inside is --goal (\S+);", " ".join(res.output.split())).group(1)
     out = _run("synthesize", "--goal", suggested, "--library", str(path))
     assert out["residual"] < 1e-9 and not out["extrapolated"]
-    np.testing.assert_allclose(out["combined_goal"][:2], pa + along * (pb - pa), atol=1e-6)  # the projection
+    np.testing.assert_allclose(out["combined_goal"][:2], pa + along * (pb - pa), atol=1e-9)  # the projection
 
 
 def test_synthesize_takes_the_library_system_when_there_is_one(lib_path: Path) -> None:

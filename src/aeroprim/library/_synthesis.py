@@ -283,6 +283,29 @@ def _polish(goals: FloatArray, g: FloatArray, alpha: FloatArray) -> FloatArray:
     return alpha
 
 
+def _on_face(goals: FloatArray, g: FloatArray, scale: FloatArray, alpha: FloatArray) -> FloatArray:
+    """The projection ``alpha`` made exact on its face: least squares over its support with the weights summing
+    to 1 (the KKT system); keeps ``alpha`` if that would leave the simplex or land farther from ``g``.
+
+    NNLS with a weighted sum-1 row (:func:`_projection`) ends about 1e-7 off the face; the nearest goal a refusal
+    suggests is this point, so it is made exact (a goal on an edge reads as the edge's value, not 0.9999999).
+    """
+    support = np.flatnonzero(alpha > _DROP)
+    a = goals[support] / scale
+    k = support.size
+    kkt = np.block([[a @ a.T, np.ones((k, 1))], [np.ones((1, k)), np.zeros((1, 1))]])
+    sol = np.linalg.lstsq(kkt, np.append(a @ (g / scale), 1.0), rcond=None)[0][:k]
+    out = np.zeros_like(alpha)
+    out[support] = sol
+
+    def miss(w: FloatArray) -> float:
+        return float(np.linalg.norm((w @ goals - g) / scale))
+
+    if np.all(sol >= 0.0) and miss(out) <= miss(alpha) * (1.0 + 1e-12) + 1e-15:
+        return out
+    return alpha
+
+
 def _projection(goals: FloatArray, g: FloatArray, scale: FloatArray) -> FloatArray:
     """alpha on the simplex closest to reaching ``g`` (NNLS with a heavily weighted sum-1 row)."""
     w = 1e3 * (1.0 + float(np.max(np.abs(goals / scale))))
@@ -498,6 +521,7 @@ def synthesize(
         names_c = tuple(table.names[i] for i in cand)
         alpha_p = _projection(goals, gs, ss)
         if not extrapolate:
+            alpha_p = _on_face(goals, gs, ss, alpha_p)
             nearest = requested.copy()
             nearest[sel] = alpha_p @ goals
             raise _hull_error(requested, goals, names_c, system, len(groups) - 1, hd, nearest)
