@@ -116,8 +116,10 @@ class QuadFlights:
 
 
 def fly_plan(maneuver: QuadManeuver, uncertainty: QuadUncertainty, n: int, *, params: str = "crazyflie",
-             rng: np.random.Generator | int | None = 0, settle: float = 3.0) -> QuadFlights:
-    """Fly ``maneuver`` in RotorPy ``n`` times under draws of ``uncertainty`` (initial corners first).
+             rng: np.random.Generator | int | None = 0, settle: float = 3.0, backend: str = "auto",
+             workers: int | None = None) -> QuadFlights:
+    """Fly ``maneuver`` in RotorPy ``n`` times under draws of ``uncertainty`` (initial corners first), all at once
+    (:func:`aeroprim.sim.fly_many`).
 
     Parameters
     ----------
@@ -130,12 +132,16 @@ def fly_plan(maneuver: QuadManeuver, uncertainty: QuadUncertainty, n: int, *, pa
         Seeds the offsets and every flight's gusts.
     settle : float
         Flight time after the maneuver's end (s).
+    backend : {"auto", "numpy", "torch", "pool"}
+        :func:`aeroprim.sim.fly_many`'s: ``auto`` is ``numpy``, RotorPy's equations batched over the draws.
+    workers : int, optional
+        Processes of the ``pool`` backend.
 
     Returns
     -------
     QuadFlights
     """
-    from aeroprim.sim import fly, parse_wind
+    from aeroprim.sim import FlightJob, fly_many, parse_wind
 
     n = check_int(n, "n", minimum=1)
     gen = np.random.default_rng(rng)
@@ -145,8 +151,9 @@ def fly_plan(maneuver: QuadManeuver, uncertainty: QuadUncertainty, n: int, *, pa
     t0 = time.perf_counter()
     traj = maneuver.trajectory()
     t_final = maneuver.duration + settle
-    flown = [fly(traj, params, wind=wind, dt=maneuver.dt, t_final=t_final, maneuver_end=maneuver.duration,
-                 rng=int(seeds[i]), start_offset=offsets[i]) for i in range(n)]
+    jobs = [FlightJob(traj, t_final, maneuver.duration, wind=wind, seed=int(seeds[i]), start_offset=offsets[i])
+            for i in range(n)]
+    flown = fly_many(jobs, params, dt=maneuver.dt, backend=backend, workers=workers)
     m = max(f.t.size for f in flown)
     t = maneuver.dt * np.arange(m, dtype=np.float64)
     pos = np.stack([np.concatenate([f.position, np.repeat(f.position[-1:], m - f.t.size, axis=0)])

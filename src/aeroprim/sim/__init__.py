@@ -3,6 +3,8 @@
 - :class:`PrimitiveTrajectory`: a DMP over (x, y, z[, yaw]) as RotorPy's flat outputs, exactly.
 - :func:`fly` -> :class:`Flight`: RotorPy's ``Multirotor`` under its ``SE3Control`` along any trajectory,
   with wind (:func:`parse_wind`: constant, or seeded Dryden turbulence :class:`DrydenWind`).
+- :func:`fly_many` -> list of :class:`Flight`: many flights (:class:`FlightJob`) at once, RotorPy's equations
+  batched over the drones in numpy (or RotorPy's own torch ``simulate_batch``, or a process pool).
 - :func:`flown_errors`: every rollout of a batch (:class:`GridTrajectory`) flown, its tracking error on the
   grid (the flown-error term of :class:`aeroprim.learning.QuadrotorCost`).
 - :func:`maneuver_feasibility`: a primitive's flat outputs mapped to thrust, rotors, tilt and rates, checked
@@ -15,6 +17,7 @@
 
 from __future__ import annotations
 
+from aeroprim.sim._batched_flight import FLIGHT_BACKENDS, FlightJob, batched_backend_available, fly_many
 from aeroprim.sim._feasibility import maneuver_feasibility, maneuver_flat_state
 from aeroprim.sim._flight import Flight, fly
 from aeroprim.sim._grid_flight import GridTrajectory, flown_errors
@@ -25,18 +28,22 @@ from aeroprim.sim._trajectory import QUADROTOR_STATE_NAMES, PrimitiveTrajectory,
 from aeroprim.sim._wind import DrydenWind, WindSpec, parse_wind
 
 __all__ = [
+    "FLIGHT_BACKENDS",
     "HULL_DIMS",
     "QUADROTOR_STATE_NAMES",
     "DrydenWind",
     "Flight",
+    "FlightJob",
     "GridTrajectory",
     "LazyManeuver",
     "PrimitiveTrajectory",
     "QuadrotorSynthesizer",
     "WindSpec",
+    "batched_backend_available",
     "flat_table",
     "flown_errors",
     "fly",
+    "fly_many",
     "goal_change_scale",
     "maneuver_feasibility",
     "maneuver_flat_state",

@@ -12,6 +12,7 @@ for the whole flight up front; ``update(t, position)`` looks them up (frozen in 
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass
 from typing import Any
@@ -90,10 +91,19 @@ def parse_wind(text: str | None) -> WindSpec:
 
 
 def _tustin(num: list[float], den: list[float], dt: float) -> tuple[FloatArray, FloatArray]:
+    return _tustin_cached(tuple(num), tuple(den), float(dt))
+
+
+@functools.lru_cache(maxsize=64)
+def _tustin_cached(num: tuple[float, ...], den: tuple[float, ...], dt: float) -> tuple[FloatArray, FloatArray]:
+    """The filter's coefficients, kept: a Monte-Carlo batch draws many gusts of one spectrum (each 10-50 ms)."""
     from scipy.signal import cont2discrete
 
-    b, a, _ = cont2discrete((num, den), dt, method="bilinear")
-    return np.asarray(b, dtype=np.float64).ravel(), np.asarray(a, dtype=np.float64).ravel()
+    b, a, _ = cont2discrete((list(num), list(den)), dt, method="bilinear")
+    b, a = np.asarray(b, dtype=np.float64).ravel(), np.asarray(a, dtype=np.float64).ravel()
+    b.flags.writeable = False
+    a.flags.writeable = False
+    return b, a
 
 
 class DrydenWind:
