@@ -17,8 +17,10 @@ removed), a random start near (1, 1) and goal near (9, 9) at 0.8-2 m height. Cra
 Reported per method: success (every flight reached the goal within 0.3 m, RotorPy's exit not a failure, and
 never touched a tree), certified rate, planning time median and p99 (s), flown clearance minimum, path time
 median (s), certified plans whose flights left their tube or touched a tree (goal 0); for aeroprim also the
-success on the worlds where the baseline succeeded (goal >= 99 %). Flights run in ``AEROPRIM_PLAN3D_WORKERS``
-processes (default 1); each RotorPy flight of a 10 m route is several seconds of CPU.
+success on the worlds where the baseline succeeded (goal >= 99 %). Flights are flown together
+(:func:`aeroprim.sim.fly_positions`, backend ``AEROPRIM_PLAN3D_BACKEND``, default ``auto``: RotorPy's equations
+batched in numpy), ``AEROPRIM_PLAN3D_BATCH`` (default 2000) flights a batch; one RotorPy flight of a 10 m route
+alone is several seconds of CPU.
 """
 
 from __future__ import annotations
@@ -26,7 +28,6 @@ from __future__ import annotations
 import os
 import tempfile
 import time
-from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 from typing import Any
 
@@ -67,32 +68,6 @@ def _minsnap_path(points: np.ndarray) -> np.ndarray:
     if len(keep) > 1 and np.linalg.norm(points[-1] - keep[-1]) <= 0.15:
         keep.pop()
     return np.array([*keep, points[-1]])
-
-
-def _fly_one(kind: str, data: Any, offset: np.ndarray, seed: int) -> tuple[np.ndarray, np.ndarray, str]:
-    """One RotorPy flight (in a worker process): ``(position, reference, exit_status)``."""
-    from aeroprim.io import minsnap_trajectory
-    from aeroprim.sim import fly, parse_wind
-
-    if kind == "aeroprim":
-        traj, t_end = data.trajectory(), data.duration
-    else:
-        traj = minsnap_trajectory(data, v_avg=1.0)
-        t_end = float(traj.t_keyframes[-1])
-    f = fly(traj, "crazyflie", wind=parse_wind(WIND_3D), dt=0.01, t_final=t_end + _SETTLE, maneuver_end=t_end,
-            rng=int(seed), start_offset=offset)
-    return f.position, f.reference, f.exit_status
-
-
-def _flights(results: list[tuple[np.ndarray, np.ndarray, str]], offsets: np.ndarray) -> Any:
-    from aeroprim.planning import QuadFlights
-
-    m = max(p.shape[0] for p, _, _ in results)
-    pad = lambda a: np.concatenate([a, np.repeat(a[-1:], m - a.shape[0], axis=0)])  # noqa: E731
-    pos = np.stack([pad(p) for p, _, _ in results])
-    ref = pad(max(results, key=lambda r: r[1].shape[0])[1])
-    return QuadFlights(t=0.01 * np.arange(m, dtype=np.float64), position=pos, reference=ref,
-                       exit_status=tuple(s for _, _, s in results), offsets=offsets, seconds=0.0)
 
 
 def _new() -> dict[str, Any]:
@@ -138,6 +113,7 @@ def main_3d() -> None:
     n_worlds = int(os.environ.get("AEROPRIM_PLAN3D_WORLDS", "100" if full() else "2"))
     n_flights = int(os.environ.get("AEROPRIM_PLAN3D_FLIGHTS", "100" if full() else "2"))
     workers = int(os.environ.get("AEROPRIM_PLAN3D_WORKERS", "1"))
+    backend = os.environ.get("AEROPRIM_PLAN3D_BACKEND", "auto")
     settings = QuadPlanSettings(margin=0.1, uncertainty=QuadUncertainty(wind=WIND_3D),
                                 calibration_flights=int(os.environ.get("AEROPRIM_PLAN3D_CALIBRATION", "3")))
     lib_path = Path(tempfile.mkdtemp(prefix="bench-planning-3d-")) / "lib.sqlite"
@@ -196,48 +172,74 @@ def main_3d() -> None:
                       f" ({plan.route.planner}, {', '.join(f'{k} {v * 1e3:.1f}' for k, v in plan.seconds.items())}"
                       f" ms), replan {ours['replan'][-1] * 1e3 if ours['replan'] else float('nan'):.1f} ms",
                       flush=True)
-    draws = []
-    jobs = []
-    for i in range(n_worlds):
-        gen = np.random.default_rng(i)  # the draws fly_plan(rng=i) makes
-        offsets = start_offsets(settings.uncertainty, n_flights, gen)
-        seeds = gen.integers(0, 2**31 - 1, n_flights)
-        draws.append(offsets)
-        for kind, data in (("aeroprim", plans[i].maneuver if plans[i] is not None else None), ("baseline", routes[i])):
-            if data is not None:
-                jobs.extend((kind, i, k, data, offsets[k], int(seeds[k])) for k in range(n_flights))
+    from aeroprim.planning import QuadFlights
+    from aeroprim.sim import FlightJob, fly_positions, parse_wind
+
+    wind = parse_wind(WIND_3D)
     t0 = time.perf_counter()
-    print(f"  flying {len(jobs)} RotorPy flights in {workers} process(es)", flush=True)
-    flown: dict[tuple[str, int], list[Any]] = {}
-    if workers > 1:
-        with ProcessPoolExecutor(workers) as pool:
-            futures = [(j[0], j[1], pool.submit(_fly_one, j[0], j[3], j[4], j[5])) for j in jobs]
-            for kind, i, fut in futures:
-                flown.setdefault((kind, i), []).append(fut.result())
-    else:
-        for kind, i, _, data, off, seed in jobs:
-            flown.setdefault((kind, i), []).append(_fly_one(kind, data, off, seed))
-    print(f"  flights done in {time.perf_counter() - t0:.0f} s", flush=True)
-    for i, (world, _, goal) in enumerate(worlds):
-        for kind, r in (("aeroprim", ours), ("baseline", base)):
-            if (kind, i) not in flown:
-                r["ok"].append(False)
-                continue
-            fl = _flights(flown[(kind, i)], draws[i])
-            radius = plans[i].tube_radius if kind == "aeroprim" else np.inf
-            v = judge_flights(world, fl, radius, goal)
-            ok = v["flights_reached_goal"] == v["flights"] and v["flights_touching_obstacles"] == 0
-            r["ok"].append(ok)
-            r["clear"].append(v["flown_clearance_min_m"])
-            if kind == "aeroprim":
-                r["path"].append(plans[i].maneuver.duration)
-                r["violated"] += (v["flights_outside_tube"] + v["flights_touching_obstacles"]) > 0
-                extra = f", max error {v['flown_error_max_m']:.3f} m (tube {radius:.3f})"
-            else:
-                r["path"].append(t_ends[i])
-                extra = ""
-            print(f"  {world.name}: {kind} flown {v['flown_clearance_min_m']:.3f} m{extra}, success {ok}",
-                  flush=True)
+    c0 = time.process_time()
+    n_flown = 0
+    per_batch = max(1, int(os.environ.get("AEROPRIM_PLAN3D_BATCH", "2000")) // max(1, 2 * n_flights))
+    print(f"  flying {n_flights} RotorPy draws of every plan, {per_batch} worlds per batch ({backend} backend)",
+          flush=True)
+    for w0 in range(0, n_worlds, per_batch):
+        jobs: list[Any] = []
+        owners: list[tuple[str, int]] = []
+        offsets_of: dict[int, np.ndarray] = {}
+        for i in range(w0, min(n_worlds, w0 + per_batch)):
+            gen = np.random.default_rng(i)  # the draws fly_plan(rng=i) makes
+            offsets = start_offsets(settings.uncertainty, n_flights, gen)
+            seeds = gen.integers(0, 2**31 - 1, n_flights)
+            offsets_of[i] = offsets
+            for kind in ("aeroprim", "baseline"):
+                if kind == "aeroprim":
+                    if plans[i] is None:
+                        continue
+                    traj, t_end = plans[i].maneuver.trajectory(), plans[i].maneuver.duration
+                else:
+                    if routes[i] is None:
+                        continue
+                    traj = minsnap_trajectory(routes[i], v_avg=1.0)
+                    t_end = float(traj.t_keyframes[-1])
+                for k in range(n_flights):
+                    jobs.append(FlightJob(traj, t_end + _SETTLE, t_end, wind=wind, seed=int(seeds[k]),
+                                          start_offset=offsets[k]))
+                    owners.append((kind, i))
+        if not jobs:
+            continue
+        flown = fly_positions(jobs, "crazyflie", dt=0.01, backend=backend, workers=workers)
+        n_flown += len(jobs)
+        own = np.array([f"{k}:{i}" for k, i in owners])
+        for i in range(w0, min(n_worlds, w0 + per_batch)):
+            world, _, goal = worlds[i]
+            for kind, r in (("aeroprim", ours), ("baseline", base)):
+                rows = np.flatnonzero(own == f"{kind}:{i}")
+                if rows.size == 0:
+                    r["ok"].append(False)
+                    continue
+                fl = QuadFlights(t=flown.t, position=flown.position[rows], reference=flown.reference[rows],
+                                 exit_status=tuple(flown.exit_status[j] for j in rows), offsets=offsets_of[i],
+                                 seconds=0.0)
+                radius = plans[i].tube_radius if kind == "aeroprim" else np.inf
+                v = judge_flights(world, fl, radius, goal)
+                ok = v["flights_reached_goal"] == v["flights"] and v["flights_touching_obstacles"] == 0
+                r["ok"].append(ok)
+                r["clear"].append(v["flown_clearance_min_m"])
+                if kind == "aeroprim":
+                    r["path"].append(plans[i].maneuver.duration)
+                    r["violated"] += (v["flights_outside_tube"] + v["flights_touching_obstacles"]) > 0
+                    extra = (f", max error {v['flown_error_max_m']:.3f} m (tube {radius:.3f}), "
+                             f"{v['flights_outside_tube']} outside")
+                else:
+                    r["path"].append(t_ends[i])
+                    extra = ""
+                print(f"  {world.name}: {kind} flown {v['flown_clearance_min_m']:.3f} m{extra}, "
+                      f"{v['flights_touching_obstacles']} touching, success {ok}", flush=True)
+        print(f"  {n_flown} flights so far in {time.perf_counter() - t0:.0f} s wall, "
+              f"{time.process_time() - c0:.0f} s CPU", flush=True)
+    wall = time.perf_counter() - t0
+    print(f"  flights done: {n_flown} RotorPy flights in {wall:.0f} s wall ({n_flown / max(wall, 1e-9):.1f} "
+          f"flights/s), {time.process_time() - c0:.0f} s CPU", flush=True)
     both = [a for a, b in zip(ours["ok"], base["ok"], strict=True) if b]
     print(f"\n3-D: {n_worlds} RotorPy forests, {n_flights} RotorPy flights each (Crazyflie, {WIND_3D})")
     print(f"{'method':<10}{'success':>9}{'certified':>11}{'median s':>10}{'p99 s':>9}{'clear min':>11}"

@@ -6,7 +6,6 @@ calls and draws a seeded error (the cache does not care how the numbers were flo
 from __future__ import annotations
 
 import json
-from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -29,27 +28,27 @@ from aeroprim.planning._quad_tube import calibration_maneuver
 WIND = "dryden:0.3,0,0,0.2,0.2,0.1"
 
 
-@dataclass
-class _Flown:
-    t: np.ndarray
-    position: np.ndarray
-    exit_status: str
-
-
 class _FakeFly:
-    """Stands in for :func:`aeroprim.sim.fly`: the commanded positions plus a seeded error of a few cm."""
+    """Stands in for :func:`aeroprim.sim.fly_positions`: the commanded positions plus a seeded error of a few cm;
+    ``calls`` counts the flights."""
 
     def __init__(self) -> None:
         self.calls = 0
 
-    def __call__(self, traj: Any, params: Any, *, wind: Any, dt: float, t_final: float, maneuver_end: float,
-                 rng: int, start_offset: np.ndarray) -> _Flown:
-        self.calls += 1
-        t = dt * np.arange(round(t_final / dt))
-        ref = np.array([traj.update(float(tk))["x"] for tk in t[::10]])
-        ref = np.repeat(ref, 10, axis=0)[: t.size]
-        err = np.random.default_rng(rng).normal(0.0, 0.02, ref.shape)
-        return _Flown(t=t, position=ref + err + start_offset[:3], exit_status="complete")
+    def __call__(self, jobs: list[Any], params: Any, *, dt: float, **kwargs: Any) -> Any:
+        from aeroprim.sim import FlownPositions
+
+        self.calls += len(jobs)
+        pos, refs = [], []
+        t = dt * np.arange(round(max(j.t_final for j in jobs) / dt))
+        for j in jobs:
+            ref = np.array([j.trajectory.update(float(tk))["x"] for tk in t[::10]])
+            ref = np.repeat(ref, 10, axis=0)[: t.size]
+            err = np.random.default_rng(j.seed).normal(0.0, 0.02, ref.shape)
+            pos.append(ref + err + np.asarray(j.start_offset)[:3])
+            refs.append(ref)
+        return FlownPositions(t=t, position=np.stack(pos), reference=np.stack(refs),
+                              steps=np.full(len(jobs), t.size), exit_status=("complete",) * len(jobs))
 
 
 @pytest.fixture(scope="module")
@@ -62,7 +61,7 @@ def fake_fly(monkeypatch: pytest.MonkeyPatch) -> _FakeFly:
     import aeroprim.sim
 
     fake = _FakeFly()
-    monkeypatch.setattr(aeroprim.sim, "fly", fake)
+    monkeypatch.setattr(aeroprim.sim, "fly_positions", fake)
     return fake
 
 

@@ -114,7 +114,8 @@ def test_replanning_reuses_the_calibration_without_a_rotorpy_flight(planner: Qua
     def no_flight(*args: object, **kwargs: object) -> None:
         raise AssertionError("a RotorPy flight while replanning")
 
-    monkeypatch.setattr(aeroprim.sim, "fly", no_flight)
+    for name in ("fly", "fly_many", "fly_positions"):
+        monkeypatch.setattr(aeroprim.sim, name, no_flight)
     world = _wall(1.2)
     first = planner.plan(world, [1, 2.5, 1.5], [5, 2.5, 1.5], rng=0)
     moved = planner.plan(world.with_obstacles(Box([4.0, 2.0, 0.0], [4.4, 3.0, 3.0])), [1, 2.5, 1.5],

@@ -106,7 +106,8 @@ def test_planning_with_a_given_calibration_flies_nothing_and_repeats(library: Li
     def no_flight(*args: object, **kwargs: object) -> None:
         raise AssertionError("a RotorPy flight while planning")
 
-    monkeypatch.setattr(aeroprim.sim, "fly", no_flight)
+    for name in ("fly", "fly_many", "fly_positions"):
+        monkeypatch.setattr(aeroprim.sim, name, no_flight)
     s = QuadPlanSettings(uncertainty=QuadUncertainty(wind="none"))
     planner = QuadrotorPlanner(library, s)
     cal = TubeCalibration(radius=0.13, max_error=0.104, safety=1.25, flights=None, maneuver=None,

@@ -118,3 +118,20 @@ def test_the_batched_equations_are_rotorpys(seed: int) -> None:
         state = {"x": s[i, 0:3], "v": s[i, 3:6], "q": s[i, 6:10], "w": s[i, 10:13]}
         out = controller.update(0.0, state, {k: v[i] for k, v in flat.items()})
         np.testing.assert_allclose(speeds[i], out["cmd_motor_speeds"], rtol=1e-9, atol=1e-9)
+
+
+def test_positions_only_are_the_flights_positions(alone: list) -> None:
+    from aeroprim.sim import fly_positions
+
+    jobs = _jobs(2)
+    lean = fly_positions(jobs, backend="numpy")
+    full = fly_many(jobs, backend="numpy")
+    assert lean.exit_status == tuple(f.exit_status for f in full)
+    for i, f in enumerate(full):
+        m = f.t.size
+        assert lean.steps[i] == m
+        np.testing.assert_array_equal(lean.position[i, :m], f.position)
+        np.testing.assert_array_equal(lean.reference[i, :m], f.reference)
+        np.testing.assert_array_equal(lean.position[i, m:], np.repeat(f.position[-1:], lean.t.size - m, axis=0))
+    packed = fly_positions(jobs, backend="pool", workers=1, batch_size=1)
+    assert np.max(np.abs(packed.position - lean.position)) < TOL_M

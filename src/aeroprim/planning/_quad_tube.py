@@ -93,8 +93,8 @@ class QuadFlights:
         s (RotorPy's step); flights that stopped early are padded with their last sample.
     position : ndarray, shape (B, n, 3)
         Flown (m).
-    reference : ndarray, shape (n, 3)
-        Commanded (the maneuver, then its end at rest).
+    reference : ndarray, shape (n, 3) or (B, n, 3)
+        Commanded (the maneuver, then its end at rest); one for all flights, or each flight's own.
     exit_status : tuple of str
         RotorPy's, per flight.
     offsets : ndarray, shape (B, 6)
@@ -119,7 +119,7 @@ def fly_plan(maneuver: QuadManeuver, uncertainty: QuadUncertainty, n: int, *, pa
              rng: np.random.Generator | int | None = 0, settle: float = 3.0, backend: str = "auto",
              workers: int | None = None) -> QuadFlights:
     """Fly ``maneuver`` in RotorPy ``n`` times under draws of ``uncertainty`` (initial corners first), all at once
-    (:func:`aeroprim.sim.fly_many`).
+    (:func:`aeroprim.sim.fly_positions`).
 
     Parameters
     ----------
@@ -133,7 +133,7 @@ def fly_plan(maneuver: QuadManeuver, uncertainty: QuadUncertainty, n: int, *, pa
     settle : float
         Flight time after the maneuver's end (s).
     backend : {"auto", "numpy", "torch", "pool"}
-        :func:`aeroprim.sim.fly_many`'s: ``auto`` is ``numpy``, RotorPy's equations batched over the draws.
+        :func:`aeroprim.sim.fly_positions`'s: ``auto`` is ``numpy``, RotorPy's equations batched over the draws.
     workers : int, optional
         Processes of the ``pool`` backend.
 
@@ -141,7 +141,7 @@ def fly_plan(maneuver: QuadManeuver, uncertainty: QuadUncertainty, n: int, *, pa
     -------
     QuadFlights
     """
-    from aeroprim.sim import FlightJob, fly_many, parse_wind
+    from aeroprim.sim import FlightJob, fly_positions, parse_wind
 
     n = check_int(n, "n", minimum=1)
     gen = np.random.default_rng(rng)
@@ -153,13 +153,11 @@ def fly_plan(maneuver: QuadManeuver, uncertainty: QuadUncertainty, n: int, *, pa
     t_final = maneuver.duration + settle
     jobs = [FlightJob(traj, t_final, maneuver.duration, wind=wind, seed=int(seeds[i]), start_offset=offsets[i])
             for i in range(n)]
-    flown = fly_many(jobs, params, dt=maneuver.dt, backend=backend, workers=workers)
-    m = max(f.t.size for f in flown)
+    flown = fly_positions(jobs, params, dt=maneuver.dt, backend=backend, workers=workers)
+    m = flown.t.size
     t = maneuver.dt * np.arange(m, dtype=np.float64)
-    pos = np.stack([np.concatenate([f.position, np.repeat(f.position[-1:], m - f.t.size, axis=0)])
-                    for f in flown])
     ref = np.array([traj.update(float(tk))["x"] for tk in t])
-    return QuadFlights(t=t, position=pos, reference=ref, exit_status=tuple(f.exit_status for f in flown),
+    return QuadFlights(t=t, position=flown.position, reference=ref, exit_status=flown.exit_status,
                        offsets=offsets, seconds=time.perf_counter() - t0)
 
 

@@ -17,7 +17,14 @@
 
 from __future__ import annotations
 
-from aeroprim.sim._batched_flight import FLIGHT_BACKENDS, FlightJob, batched_backend_available, fly_many
+from aeroprim.sim._batched_flight import (
+    FLIGHT_BACKENDS,
+    FlightJob,
+    FlownPositions,
+    batched_backend_available,
+    fly_many,
+    fly_positions,
+)
 from aeroprim.sim._feasibility import maneuver_feasibility, maneuver_flat_state
 from aeroprim.sim._flight import Flight, fly
 from aeroprim.sim._grid_flight import GridTrajectory, flown_errors
@@ -34,6 +41,7 @@ __all__ = [
     "DrydenWind",
     "Flight",
     "FlightJob",
+    "FlownPositions",
     "GridTrajectory",
     "LazyManeuver",
     "PrimitiveTrajectory",
@@ -44,6 +52,7 @@ __all__ = [
     "flown_errors",
     "fly",
     "fly_many",
+    "fly_positions",
     "goal_change_scale",
     "maneuver_feasibility",
     "maneuver_flat_state",

@@ -40,7 +40,7 @@ from aeroprim.sim._flight import Flight, _wind_profile, fly
 from aeroprim.sim._wind import WindSpec
 from aeroprim.systems import QuadrotorParams, quadrotor_params
 
-__all__ = ["FLIGHT_BACKENDS", "FlightJob", "batched_backend_available", "fly_many"]
+__all__ = ["FLIGHT_BACKENDS", "FlightJob", "FlownPositions", "batched_backend_available", "fly_many", "fly_positions"]
 
 log = logging.getLogger(__name__)
 FloatArray = NDArray[np.float64]
@@ -72,6 +72,29 @@ class FlightJob:
     wind: WindSpec | None = None
     seed: int | None = None
     start_offset: Any = None
+
+
+@dataclass(frozen=True, eq=False)
+class FlownPositions:
+    """The flown and commanded positions of a batch of flights, without the rest of :class:`Flight`.
+
+    Attributes
+    ----------
+    t : ndarray, shape (N,)
+        The loop's times (s), up to the longest flight.
+    position, reference : ndarray, shape (B, N, 3)
+        Flown and commanded (m); each flight padded after its end with its last sample.
+    steps : ndarray of int, shape (B,)
+        Samples each flight has (the rest is padding).
+    exit_status : tuple of str
+        As :attr:`Flight.exit_status`.
+    """
+
+    t: FloatArray
+    position: FloatArray
+    reference: FloatArray
+    steps: NDArray[np.intp]
+    exit_status: tuple[str, ...]
 
 
 def batched_backend_available() -> bool:
@@ -142,6 +165,57 @@ def fly_many(jobs: Sequence[FlightJob], params: QuadrotorParams | str = "crazyfl
         return [_fly_job(params, dt, j) for j in jobs]
     with ProcessPoolExecutor(min(n, len(jobs))) as pool:
         return list(pool.map(_fly_job, [params] * len(jobs), [dt] * len(jobs), jobs))
+
+
+def fly_positions(jobs: Sequence[FlightJob], params: QuadrotorParams | str = "crazyflie", *, dt: float = 0.01,
+                  backend: str = "auto", workers: int | None = None, batch_size: int = 2048) -> FlownPositions:
+    """:func:`fly_many`, keeping only the positions (a batch of 2,048 twenty-second flights keeps 0.1 GB, not 1 GB).
+
+    Same parameters as :func:`fly_many`; the ``numpy`` backend records only positions, the others pack their
+    flights. Returns :class:`FlownPositions`.
+    """
+    check_choice(backend, "backend", FLIGHT_BACKENDS)
+    dt = check_positive(dt, "dt")
+    batch_size = check_int(batch_size, "batch_size", minimum=1)
+    jobs = list(jobs)
+    if not jobs:
+        raise ValidationError("jobs: expected at least one flight")
+    parts: list[FlownPositions] = []
+    for i in range(0, len(jobs), batch_size):
+        chunk = jobs[i:i + batch_size]
+        if backend in ("auto", "numpy"):
+            for j in chunk:
+                if not isinstance(j, FlightJob):
+                    raise ValidationError(f"jobs: expected FlightJob, got {type(j).__name__}")
+            parts.append(_fly_numpy(chunk, params, dt, positions_only=True))
+        else:
+            parts.append(_pack(fly_many(chunk, params, dt=dt, backend=backend, workers=workers), dt))
+    return _concat(parts)
+
+
+def _pack(flights: list[Flight], dt: float) -> FlownPositions:
+    m = max(f.t.size for f in flights)
+    pad = lambda a: np.concatenate([a, np.repeat(a[-1:], m - a.shape[0], axis=0)])  # noqa: E731
+    longest = max(flights, key=lambda f: f.t.size)
+    return FlownPositions(t=longest.t.copy(), position=np.stack([pad(f.position) for f in flights]),
+                          reference=np.stack([pad(f.reference) for f in flights]),
+                          steps=np.array([f.t.size for f in flights], dtype=np.intp),
+                          exit_status=tuple(f.exit_status for f in flights))
+
+
+def _concat(parts: list[FlownPositions]) -> FlownPositions:
+    if len(parts) == 1:
+        return parts[0]
+    m = max(p.t.size for p in parts)
+    t = max(parts, key=lambda p: p.t.size).t
+
+    def pad(a: FloatArray) -> FloatArray:
+        return np.concatenate([a, np.repeat(a[:, -1:], m - a.shape[1], axis=1)], axis=1)
+
+    return FlownPositions(t=t, position=np.concatenate([pad(p.position) for p in parts]),
+                          reference=np.concatenate([pad(p.reference) for p in parts]),
+                          steps=np.concatenate([p.steps for p in parts]),
+                          exit_status=tuple(s for p in parts for s in p.exit_status))
 
 
 @contextlib.contextmanager
@@ -308,7 +382,8 @@ def _flights(bt: _Batch, steps: NDArray[np.intp], status: list[str], t: FloatArr
     return out
 
 
-def _fly_numpy(jobs: list[FlightJob], params: QuadrotorParams | str, dt: float) -> list[Flight]:
+def _fly_numpy(jobs: list[FlightJob], params: QuadrotorParams | str, dt: float, *,
+               positions_only: bool = False) -> Any:
     """RotorPy's simulate() loop for every drone at once over :class:`BatchedQuadrotor`."""
     from aeroprim.sim._batched_engine import BatchedQuadrotor
 
@@ -328,11 +403,12 @@ def _fly_numpy(jobs: list[FlightJob], params: QuadrotorParams | str, dt: float) 
         return {key: tab[u, k] for key, tab in bt.flat.items()}
 
     all_rows = np.arange(b)
-    hist_s = np.zeros((n, b, s.shape[1]))
-    hist_c = np.zeros((n, b, p.n_rotors))
-    hist_r = np.zeros((n, b, 3))
+    hist_s = np.zeros((n, b, 3 if positions_only else s.shape[1]))
+    hist_c = np.zeros((0 if positions_only else n, b, p.n_rotors))
     cmd = quad.control(s, flat_at(0, all_rows))
-    hist_s[0], hist_c[0], hist_r[0] = s, cmd, bt.flat["x"][bt.index, 0]
+    hist_s[0] = s[:, :hist_s.shape[2]]
+    if not positions_only:
+        hist_c[0] = cmd
     steps = np.zeros(b, dtype=np.intp)
     status = ["timeout"] * b
     running = np.ones(b, dtype=bool)
@@ -358,12 +434,24 @@ def _fly_numpy(jobs: list[FlightJob], params: QuadrotorParams | str, dt: float) 
         rows = np.flatnonzero(running)
         k += 1
         s[rows, 13:16] = bt.wind[rows, k]  # RotorPy sets the wind of the state it steps from (and records it)
-        hist_s[k - 1, rows, 13:16] = bt.wind[rows, k]
+        if not positions_only:
+            hist_s[k - 1, rows, 13:16] = bt.wind[rows, k]
         s[rows] = quad.step(s[rows], cmd[rows], dt)
         cmd[rows] = quad.control(s[rows], flat_at(k, rows))
-        hist_s[k, rows], hist_c[k, rows] = s[rows], cmd[rows]
-        hist_r[k, rows] = bt.flat["x"][bt.index[rows], k]
-    return _flights(bt, steps, status, bt.times, hist_s, hist_c, hist_r)
+        hist_s[k, rows] = s[rows, :hist_s.shape[2]]
+        if not positions_only:
+            hist_c[k, rows] = cmd[rows]
+    m = int(steps.max())
+    ref = np.transpose(bt.flat["x"][bt.index, :m], (1, 0, 2))  # (m, B, 3)
+    if positions_only:
+        pos = np.transpose(hist_s[:m], (1, 0, 2)).copy()
+        ref_b = np.transpose(ref, (1, 0, 2)).copy()
+        for i in range(b):  # padded with the last sample
+            pos[i, steps[i]:] = pos[i, steps[i] - 1]
+            ref_b[i, steps[i]:] = ref_b[i, steps[i] - 1]
+        return FlownPositions(t=bt.times[:m].copy(), position=pos, reference=ref_b, steps=steps.copy(),
+                              exit_status=tuple(status))
+    return _flights(bt, steps, status, bt.times, hist_s, hist_c, ref)
 
 
 def _fly_torch(jobs: list[FlightJob], params: QuadrotorParams | str, dt: float) -> list[Flight]:
