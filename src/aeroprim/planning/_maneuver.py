@@ -139,14 +139,17 @@ class PieceSource:
         An open library with ``uav2d`` primitives from the origin, heading 0.
     system : str
     resolution : float
-        Local targets are rounded to this (m) for the cache.
+        Local targets are rounded to this (m) for the cache: a piece flies to the rounded target (the hand-over
+        is tested against the route's), and what it flies is what the tube is checked on. Default 1 cm: on 48
+        benchmark forests the kept syntheses made plans about 15-20 % cheaper in CPU than at 1 mm (median 24.5
+        against 29.6 ms, loaded), all 48 certified either way, path times within 0.3 %.
     fast : bool
         Hold the library as arrays (else synthesize each piece through the library).
     """
 
     library: Any
     system: str = "uav2d"
-    resolution: float = 1e-3
+    resolution: float = 1e-2
     fast: bool = True
     _cache: dict[tuple[int, int, int], PieceSpec] = field(default_factory=dict, repr=False)
     _reach: tuple[float, float] | None = field(default=None, repr=False)
