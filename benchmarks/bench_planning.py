@@ -16,6 +16,7 @@ Reported: success (every flight ends within 0.3 m of the goal and never touches 
 was issued), planning time median and p99 (s; the machine is shared and loaded: compare ratios), flown
 clearance minimum, path time (s), and the certified plans whose flights ever left their tube or touched an
 obstacle (goal 0). The library: ``AEROPRIM_PLAN_LIBRARY`` (a file), else a 6-goal grid is built first (MPC).
+``AEROPRIM_PLAN_BASELINE=0`` leaves the baseline out (its RRT* takes seconds a world; aeroprim's rows only).
 
 3-D (:mod:`benchmarks._planning_3d`): RotorPy's own seeded ``World.random_forest`` worlds, the quadrotor
 planner (warm library, cached tube calibration) against OMPL RRT* + RotorPy ``MinSnap``, both flown in
@@ -122,6 +123,7 @@ def main() -> None:
 def main_2d() -> None:
     n_worlds = int(os.environ.get("AEROPRIM_PLAN_WORLDS", "100" if full() else "4"))
     n_flights = int(os.environ.get("AEROPRIM_PLAN_FLIGHTS", "100" if full() else "10"))
+    with_baseline = os.environ.get("AEROPRIM_PLAN_BASELINE", "1") != "0"  # 0: aeroprim's rows only
     lib_path = _library()
     ours: dict[str, Any] = {"n": 0, "ok": 0, "cert": 0, "times": [], "clear": [], "path": [], "violated": 0}
     base: dict[str, Any] = {"n": 0, "ok": 0, "cert": 0, "times": [], "clear": [], "path": [], "violated": 0}
@@ -149,6 +151,8 @@ def main_2d() -> None:
                 ours["violated"] += (not inside) or clear <= 0.0
                 print(f"  {world.name}: aeroprim certified {plan.clearance:.3f} m, flown {clear:.3f} m, "
                       f"inside tube {inside}, {time.perf_counter() - t0:.1f} s", flush=True)
+            if not with_baseline:
+                continue
             base["n"] += 1
             t0 = time.perf_counter()
             try:
@@ -173,10 +177,12 @@ def main_2d() -> None:
     print(f"{'method':<10}{'success':>9}{'certified':>11}{'median s':>10}{'p99 s':>9}{'clear min':>11}"
           f"{'path s':>10}{'violated':>10}")
     print(_row("aeroprim", ours))
-    print(_row("RRT*", base))
+    if with_baseline:
+        print(_row("RRT*", base))
     _print_stages(ours)
     _record_rows("2-D", "aeroprim", ours)
-    _record_rows("2-D", "RRT*", base)
+    if with_baseline:
+        _record_rows("2-D", "RRT*", base)
 
 
 def _print_stages(r: dict[str, Any]) -> None:
