@@ -62,7 +62,7 @@ def _build_speedup(tmp: Path, n_goals: int) -> dict[str, Any]:
 
     goals = _grid(n_goals)
     settings = BuildSettings(certify=True)
-    kw: dict[str, Any] = {"threads_per_worker": 1, "processes": True, "dashboard_address": None,
+    kw: dict[str, Any] = {"threads_per_worker": 1, "processes": True, "dashboard_address": "127.0.0.1:0",
                           "silence_logs": logging.ERROR}
     seconds = {1: 0.0, 2: 0.0}
     stages: dict[int, dict[str, float]] = {1: {}, 2: {}}

@@ -47,7 +47,7 @@ def reference(tmp_path_factory: pytest.TempPathFactory) -> tuple[Any, dict[str, 
 def cluster() -> Iterator[Any]:
     from dask.distributed import Client, LocalCluster
 
-    with LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None,
+    with LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address="127.0.0.1:0",
                       silence_logs=40) as c, Client(c) as client:
         yield c, client
 
@@ -227,3 +227,28 @@ def test_a_killed_client_loses_at_most_its_batch_and_a_rerun_completes(tmp_path:
     res = build_library(GRID, settings=SETTINGS, library=path, workers=1)
     assert res.n_skipped == 4 and res.n_new == 14 and res.complete
     assert _content(path) == reference[1]
+
+
+def test_a_build_beside_another_cluster_does_not_warn_about_its_port() -> None:
+    """The cluster a build starts serves its HTTP routes on a free local port: with port 8787 taken (another
+    cluster, a notebook's), there is no "Port 8787 is already in use" warning in the user's output."""
+    import socket
+    import warnings
+
+    from aeroprim.library._build import _client
+
+    with contextlib.ExitStack() as stack:
+        taken = stack.enter_context(socket.socket())
+        with contextlib.suppress(OSError):  # already taken by someone else: as good
+            taken.bind(("127.0.0.1", 8787))
+            taken.listen()
+        caught = stack.enter_context(warnings.catch_warnings(record=True))
+        warnings.simplefilter("always")
+        client, cluster = _client(1, None)
+        try:
+            port = cluster.scheduler.http_server.port
+        finally:
+            client.close()
+            cluster.close()
+    assert port != 8787
+    assert not [w for w in caught if "already in use" in str(w.message)], [str(w.message) for w in caught]

@@ -151,13 +151,19 @@ class _Writer:
         self.last = time.monotonic()
 
 
+#: Where a cluster started here serves its HTTP routes: this machine only, any free port.
+LOCAL_HTTP = "127.0.0.1:0"
+
+
 def _client(workers: int | None, scheduler: str | None) -> tuple[Any, Any]:
     from dask.distributed import Client, LocalCluster
 
     if scheduler is not None:
         return Client(scheduler, timeout="30s"), None
     n = default_workers() if workers is None else workers
-    cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True, dashboard_address=None,
+    # the scheduler's HTTP routes (health, metrics) on a free local port: with dashboard_address=None it still
+    # takes 8787 and warns "Port 8787 is already in use" when another cluster (a notebook's, a second build) has it
+    cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True, dashboard_address=LOCAL_HTTP,
                            silence_logs=logging.ERROR)
     try:
         return Client(cluster), cluster
