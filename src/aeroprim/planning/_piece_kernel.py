@@ -7,9 +7,9 @@ alpha-weighted duration) and sent to the target by a goal change. :class:`Librar
 latest ``uav2d`` primitives once and does all of it with small array products:
 
 * ``alpha`` are the barycentric coordinates of the target in the triangle of the goals' Delaunay triangulation
-  that contains it (unique, and continuous in the target), over ``(x, y)`` as :func:`aeroprim.library.synthesize`
-  tests its hull; a target outside the hull takes those of its nearest point on the hull (an edge or a vertex)
-  and is reached by the goal change (``extrapolated``), as ``synthesize(..., extrapolate=True)`` does;
+  that contains it (:class:`aeroprim.library.Barycentric`, shared with synthesis by simplex; unique, and
+  continuous in the target), over ``(x, y)`` as :func:`aeroprim.library.synthesize` tests its hull; a target
+  outside the hull takes those of its nearest point on the hull (an edge or a vertex) and is reached by the goal change (``extrapolated``), as ``synthesize(..., extrapolate=True)`` does;
 * the combined duration is rounded to the planner's step (the maneuver's samples fall on the piece's grid, and
   the operators are shared by every piece of that duration);
 * a rollout is ``stacked @ [s w, -g, tau v0, g]`` with the cached rollout operator of its duration
@@ -32,6 +32,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from aeroprim.library import Barycentric
 from aeroprim.primitives import DMP, DMPParams, rollout_operator
 
 __all__ = ["LibraryPieces", "OperatorCache", "PieceSpec"]
@@ -173,12 +174,6 @@ class OperatorCache:
         return np.asarray(rows @ cols)
 
 
-def _rot_bary(tri: FloatArray) -> FloatArray:
-    """Per triangle (T, 3, 2) the (T, 3, 3) map from ``(x, y, 1)`` to barycentric coordinates."""
-    m = np.concatenate([np.swapaxes(tri, 1, 2), np.ones((tri.shape[0], 1, 3))], axis=1)  # (T, 3, 3)
-    return np.asarray(np.linalg.inv(m))
-
-
 @dataclass(frozen=True, eq=False)
 class LibraryPieces:
     """The latest ``uav2d`` primitives of a library as arrays; see the module docstring.
@@ -198,6 +193,10 @@ class LibraryPieces:
         Of their convex hull.
     table : object
         The library's goal table it was read from (a new one means the library changed).
+    bary : Barycentric
+        The goals' ``(x, y)`` triangulated (:class:`aeroprim.library.Barycentric`, the one barycentric weighting
+        synthesis by simplex uses too); ``triangles`` and ``edges`` are its simplices and facets. Built from
+        ``goals`` when not given.
     """
 
     names: tuple[str, ...]
@@ -212,16 +211,14 @@ class LibraryPieces:
     table: Any
     state_names: tuple[str, ...] = ()
     units: tuple[str, ...] = ()
-    _bary_rows: list[list[list[float]]] = field(init=False, repr=False)
-    _tri_rows: list[list[int]] = field(init=False, repr=False)
+    bary: Barycentric | None = field(default=None, repr=False)
     _taus: list[float] = field(init=False, repr=False)
     _nw: int = field(init=False, repr=False)
     _packed: FloatArray = field(init=False, repr=False)
 
     def __post_init__(self) -> None:
-        bary = _rot_bary(self.goals[self.triangles][:, :, :2])  # (T, 3, 3)
-        object.__setattr__(self, "_bary_rows", bary.tolist())
-        object.__setattr__(self, "_tri_rows", self.triangles.tolist())
+        if self.bary is None:
+            object.__setattr__(self, "bary", Barycentric.build(self.goals[:, :2]))
         object.__setattr__(self, "_taus", self.durations.tolist())
         object.__setattr__(self, "_nw", int(self.weights.shape[1] * self.weights.shape[2]))
         p = self.goals.shape[0]
@@ -232,49 +229,31 @@ class LibraryPieces:
     @classmethod
     def from_library(cls, library: Any, system: str = "uav2d") -> LibraryPieces | None:
         """Read ``library``'s latest 3-dimensional ``system`` primitives; None if they cannot be held."""
-        from scipy.spatial import Delaunay, QhullError
-
         table = library.goal_table(system, n_dims=3)
         if len(table.names) < 3 or len(set(table.signatures)) != 1:
             return None
         dmps = [library.get(n, int(r)).dmp for n, r in zip(table.names, table.revisions, strict=True)]
         goals = np.array([d.goal for d in dmps], dtype=np.float64)
-        try:
-            tri = Delaunay(goals[:, :2])
-        except QhullError:
+        bary = Barycentric.build(goals[:, :2])
+        if bary is None:
             return None
-        simplices = np.asarray(tri.simplices, dtype=np.intp)
+        simplices = bary.simplices
         m = np.concatenate([np.swapaxes(goals[simplices][:, :, :2], 1, 2), np.ones((simplices.shape[0], 1, 3))],
                            axis=1)
-        if simplices.shape[0] == 0 or np.min(np.abs(np.linalg.det(m))) < 1e-12:
+        if np.min(np.abs(np.linalg.det(m))) < 1e-12:
             return None
         ref = dmps[0]
         return cls(names=tuple(table.names), goals=goals,
                    weights=np.array([d.spatial_scale()[:, None] * d.weights for d in dmps]),
                    starts=np.array([d.start for d in dmps]), ranges=np.array([d.demo_range for d in dmps]),
                    durations=np.array([d.duration for d in dmps]), params=ref.params, triangles=simplices,
-                   edges=np.asarray(tri.convex_hull, dtype=np.intp), table=table, state_names=ref.state_names,
-                   units=ref.units)
+                   edges=bary.facets, table=table, state_names=ref.state_names, units=ref.units, bary=bary)
 
     def alpha(self, target: tuple[float, float] | FloatArray) -> tuple[list[int], list[float], bool]:
         """``(rows, alpha, extrapolated)``: convex weights (> 0, sum 1, largest first) for ``(x, y)`` (2,)."""
-        x, y = float(target[0]), float(target[1])
-        best, k, coords = -math.inf, 0, (0.0, 0.0, 0.0)
-        for i, (r0, r1, r2) in enumerate(self._bary_rows):  # a few triangles: scalar arithmetic, no array calls
-            c0 = r0[0] * x + r0[1] * y + r0[2]
-            c1 = r1[0] * x + r1[1] * y + r1[2]
-            c2 = r2[0] * x + r2[1] * y + r2[2]
-            low = min(c0, c1, c2)
-            if low > best:
-                best, k, coords = low, i, (c0, c1, c2)
-        if best >= -1e-12:
-            idx, a, extrapolated = self._tri_rows[k], list(coords), False
-        else:  # outside the hull: its nearest point, on an edge
-            a0, a1 = self.goals[self.edges[:, 0], :2], self.goals[self.edges[:, 1], :2]
-            d = a1 - a0
-            t = np.clip(np.sum((np.array([x, y]) - a0) * d, axis=1) / np.sum(d * d, axis=1), 0.0, 1.0)
-            e = int(np.argmin(np.sum((a0 + t[:, None] * d - [x, y]) ** 2, axis=1)))
-            idx, a, extrapolated = self.edges[e].tolist(), [1.0 - float(t[e]), float(t[e])], True
+        assert self.bary is not None
+        vertices, w, extrapolated = self.bary.weights((float(target[0]), float(target[1])), tol=1e-12)
+        idx, a = vertices.tolist(), w.tolist()  # outside the hull: its nearest point's, on an edge
         kept = sorted(((-ai, i, r) for i, (ai, r) in enumerate(zip(a, idx, strict=True)) if ai > _DROP))
         total = -sum(k[0] for k in kept)
         return [r for _, _, r in kept], [-ai / total for ai, _, _ in kept], extrapolated
