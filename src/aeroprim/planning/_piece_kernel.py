@@ -9,7 +9,8 @@ latest ``uav2d`` primitives once and does all of it with small array products:
 * ``alpha`` are the barycentric coordinates of the target in the triangle of the goals' Delaunay triangulation
   that contains it (:class:`aeroprim.library.Barycentric`, shared with synthesis by simplex; unique, and
   continuous in the target), over ``(x, y)`` as :func:`aeroprim.library.synthesize` tests its hull; a target
-  outside the hull takes those of its nearest point on the hull (an edge or a vertex) and is reached by the goal change (``extrapolated``), as ``synthesize(..., extrapolate=True)`` does;
+  outside the hull takes those of its nearest point on the hull (an edge or a vertex) and is reached by the
+  goal change (``extrapolated``), as ``synthesize(..., extrapolate=True)`` does;
 * the combined duration is rounded to the planner's step (the maneuver's samples fall on the piece's grid, and
   the operators are shared by every piece of that duration);
 * a rollout is ``stacked @ [s w, -g, tau v0, g]`` with the cached rollout operator of its duration
