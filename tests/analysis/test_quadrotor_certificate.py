@@ -171,6 +171,7 @@ def test_an_unstable_loop_is_refused(slow: object) -> None:
     c = certify_quadrotor(slow, gains=gains)
     assert not c.certificate.contracting and c.certificate.rate <= 0
     assert "not contracting over the tube" in c.why_not
+    assert not c.certificate.rigorous and c.region()["nominal_drift"] is None  # no rate: the drift is unbounded
 
 
 def test_certify_flight_refuses_a_metric_it_cannot_use(slow: object) -> None:
@@ -209,3 +210,48 @@ def test_rotorpy_flights_from_the_initial_box_stay_in_the_tube(cert: object, slo
             if (i + 1) % every == 0:
                 x = np.concatenate([state["x"], state["v"], quaternion_to_mrp(state["q"]), state["w"]])
                 assert np.all(np.abs(x - nominal[(i + 1) // every]) <= tube), f"left the tube at {(i + 1) * dt} s"
+
+
+def _rotorpy_deviation(cert: object, slow: object, tau_m: float) -> tuple[float, float]:
+    """Largest deviation from the certified nominal, in tube half-widths, of one RotorPy flight (SE3Control
+    every 5 ms, aerodynamics off) from the nominal's start with motor time constant ``tau_m``; and when."""
+    from rotorpy.controllers.quadrotor_control import SE3Control
+    from rotorpy.vehicles.multirotor import Multirotor
+
+    t, nominal = cert.t, cert.x  # type: ignore[attr-defined]
+    tube = DeviationBox().half_widths
+    p = quadrotor_params("crazyflie")
+    qp = {**p.rotorpy, "motor_noise_std": 0.0, "tau_m": tau_m}
+    dt = 0.005
+    every = round((t[1] - t[0]) / dt)
+    ref = PrimitiveTrajectory(slow, dt)  # type: ignore[arg-type]
+    hover = float(np.sqrt(p.weight / (p.n_rotors * p.k_eta)))
+    s = nominal[0, 6:9]
+    n2 = float(s @ s)
+    state = {"x": nominal[0, :3].copy(), "v": nominal[0, 3:6].copy(),
+             "q": np.concatenate([2.0 * s, [1.0 - n2]]) / (1.0 + n2), "w": np.zeros(3), "wind": np.zeros(3),
+             "rotor_speeds": np.full(p.n_rotors, hover)}
+    vehicle = Multirotor(qp, initial_state=state, control_abstraction="cmd_motor_speeds", aero=False)
+    controller = SE3Control(qp)
+    worst, when = 0.0, 0.0
+    for i in range((t.size - 1) * every):
+        state = vehicle.step(state, controller.update(i * dt, state, ref.update(i * dt)), dt)
+        if (i + 1) % every == 0:
+            x = np.concatenate([state["x"], state["v"], quaternion_to_mrp(state["q"]), state["w"]])
+            k = float(np.max(np.abs(x - nominal[(i + 1) // every]) / tube))
+            if k > worst:
+                worst, when = k, (i + 1) * dt
+    return worst, when
+
+
+def test_the_certificate_does_not_claim_the_rotorpy_flight(cert: object, slow: object) -> None:
+    """What the certificate says about RotorPy matches what RotorPy does: it covers the lag-free model only,
+    and the Crazyflie's own 72 ms motor lag takes a flight from the nominal's very start out of the tube (to
+    1.01x a half-width near 1.9 s, deterministic: no motor noise), while with a 5 ms lag it stays at 0.1x."""
+    region = cert.region()  # type: ignore[attr-defined]
+    assert region["rotorpy_flight_covered"] is False and "no motor lag" in region["model"]
+    assert "a RotorPy flight is not covered" in cert.certificate.notes  # type: ignore[attr-defined]
+    assert quadrotor_params("crazyflie").rotorpy["tau_m"] == pytest.approx(0.072)
+    lagged, when = _rotorpy_deviation(cert, slow, 0.072)
+    quick, _ = _rotorpy_deviation(cert, slow, 0.005)
+    assert lagged > 1.0 and lagged > 5.0 * quick and 1.5 < when < 2.3  # measured 1.01x at 1.9 s, and 0.098x

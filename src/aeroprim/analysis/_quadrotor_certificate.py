@@ -285,7 +285,8 @@ class QuadrotorCertificate:
         extent = max(self.rho - self.drift, 0.0) / np.sqrt(np.diag(self.certificate.metric))
         return {"tube": block(half), "initial_all_axes": block(self.initial_box),
                 "initial_one_axis": block(np.minimum(extent, half)), "metric_radius": float(self.rho),
-                "nominal_drift": float(self.drift), "model": QUADROTOR_CERTIFIED_MODEL,
+                "nominal_drift": float(self.drift) if np.isfinite(self.drift) else None,
+                "model": QUADROTOR_CERTIFIED_MODEL,
                 "rotorpy_flight_covered": False,
                 "t_span_s": list(self.certificate.t_span or (0.0, 0.0))}
 
