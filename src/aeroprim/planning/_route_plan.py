@@ -5,8 +5,8 @@ Both planners (2-D and quadrotor) know their tube radius ``r`` before they route
 the maneuver's deviation from the polyline first, then less). For each, the straight segment from start to
 goal is the route when, sampled every ``resolution``, it keeps the inflation (OMPL is not called); else
 OMPL's route (:func:`global_route`). When no slack gives a route, the plan is refused with the tightest
-passage any route must go through (:func:`tightest_passage`): ``no certified plan: tightest passage 0.31 m at
-(4.2, 5.0), tube radius 0.36 m (...)``.
+passage any route must go through (:func:`tightest_passage`; in 3-D :func:`bounded_tightest_passage`, on at
+most 200,000 grid nodes): ``no certified plan: tightest passage 0.31 m at (4.2, 5.0), tube radius 0.36 m (...)``.
 """
 
 from __future__ import annotations
@@ -20,6 +20,7 @@ from numpy.typing import NDArray
 from aeroprim._errors import NotCertifiedError
 from aeroprim.planning._bottleneck import tightest_passage
 from aeroprim.planning._no_plan import NoPlanError
+from aeroprim.planning._quad_passage import bounded_tightest_passage
 from aeroprim.planning._route import Route, densify, global_route
 from aeroprim.planning._world import World
 
@@ -81,7 +82,8 @@ def plan_route(world: World, start: FloatArray, goal: FloatArray, *, radius: flo
                                 time_limit=time_limit, rng=rng, simplify=simplify)
         except NotCertifiedError as exc:
             logger.info("route with slack %.3g m: %s", slack, exc)
-    b = tightest_passage(world, start, goal)
+    # 3-D: the bounded bisection (a forest's full grid graph has tens of millions of edges)
+    b = bounded_tightest_passage(world, start, goal) if world.dims == 3 else tightest_passage(world, start, goal)
     need = 2.0 * (radius + margin)
     where = ", ".join(f"{v:.1f}" for v in b.where)
     raise NoPlanError(
