@@ -175,3 +175,26 @@ def test_a_unit_in_a_key_is_said_once_after_the_number() -> None:
 
     rows = dict(render_rows({"solve_ms_median": 28.71, "solve_ms_max": 51.9, "n_steps": 3}, units=UNITS))
     assert rows == {"solve median": "28.71 ms", "solve max": "51.9 ms", "n steps": "3"}  # the unit once
+
+
+def test_names_and_labels_print_as_given_not_as_rich_markup(tmp_path: Path) -> None:
+    """Square brackets are the user's: a primitive named "[red]m[s]" is listed so, and a label's unit "[s]" shows
+    (rich read "[s]" as the strike style and dropped it: "time per stage [s]" printed as "time per stage")."""
+    from aeroprim.cli._output import print_mapping
+    from aeroprim.library import open_library
+    from aeroprim.primitives import DMP, DMPParams
+
+    path = tmp_path / "lib.sqlite"
+    with open_library(path) as lib:
+        lib.add("[red]m[s]", DMP(weights=np.zeros((3, 5)), start=np.zeros(3), goal=np.ones(3), duration=1.0,
+                                 params=DMPParams(n_basis=5)), system="uav2d")
+    res = runner.invoke(app, ["library", "list", "--library", str(path)], env={"COLUMNS": "120"})
+    assert res.exit_code == 0, res.output
+    assert "[red]m[s]" in res.output
+    res = runner.invoke(app, ["library", "show", "[red]m[s]", "--library", str(path)], env={"COLUMNS": "120"})
+    assert res.exit_code == 0 and "[red]m[s]" in res.output, res.output
+    from aeroprim.cli._output import console
+
+    with console.capture() as cap:
+        print_mapping("t", {"time per stage [s]": "mpc 85.1, fit 0.848"})
+    assert "time per stage [s]" in cap.get()

@@ -65,7 +65,8 @@ def build_cmd(
     if json_out:
         emit_json(summary)
         return
-    shown: dict[str, Any] = {k: v for k, v in summary.items() if k not in ("failures", "stage_seconds")}
+    shown: dict[str, Any] = {("wall_seconds" if k == "seconds" else k): v for k, v in summary.items()
+                             if k not in ("failures", "stage_seconds")}
     shown["failures"] = ", ".join(f"{k} {v}" for k, v in sorted(result.failures.items())) or "none"
     shown["time per stage [s]"] = ", ".join(f"{k} {v:.3g}" for k, v in result.stage_seconds.items())
     print_mapping(f"library build ({result.n_goals} goals)", shown)

@@ -42,7 +42,9 @@ def _quiet_pipe_console() -> Console:
                 pass
             raise SystemExit(0)
 
-    return QuietPipeConsole()
+    # no markup: names, paths and labels are the user's or the data's ("time per stage [s]", a primitive called
+    # "[bold]x"); rich would read "[s]" as a style and drop it. Styles are given as Text/style= where wanted.
+    return QuietPipeConsole(markup=False)
 
 
 class _Console:

@@ -43,6 +43,7 @@ def _measured_text(value: Any, unit: str) -> str:
 
 def _summary_table(result: ReproduceResult, written: dict[str, Path]) -> Table:
     from rich.table import Table
+    from rich.text import Text
 
     table = Table(title=f"aeroprim reproduce: {result.headline} "
                         f"({result.seconds:.1f} s, seed {result.seed}{', reduced' if result.reduced else ''})")
@@ -52,17 +53,19 @@ def _summary_table(result: ReproduceResult, written: dict[str, Path]) -> Table:
     for key in result.figures:
         rows = [r for r in result.measured if r.figure == key]
         agree = sum(r.agrees for r in rows)
-        lines = [f"{'[green]ok[/green]' if r.agrees else '[red]differs[/red]'} {r.claim}: "
-                 f"{_measured_text(r.measured, r.unit)}" for r in rows]
+        lines = [Text.assemble(("ok", "green") if r.agrees else ("differs", "red"),
+                               f" {r.claim}: {_measured_text(r.measured, r.unit)}") for r in rows]
         status = f"{written[key].name}" if key in written else "computed"
         counted = f"{agree}/{len(rows)} measured agree" if rows else "no measured claim"
-        table.add_row(key, f"{status}, {counted}", "\n".join(lines) or "settings and by-construction rows only")
+        table.add_row(key, f"{status}, {counted}",
+                      Text("\n").join(lines) if lines else "settings and by-construction rows only")
     return table
 
 
 def _beyond_table(result: ReproduceResult, written: dict[str, Path]) -> Table | None:
     """aeroprim's own experiments, apart from the paper's figures (None when none was asked for)."""
     from rich.table import Table
+    from rich.text import Text
 
     if not result.beyond:
         return None
@@ -72,7 +75,7 @@ def _beyond_table(result: ReproduceResult, written: dict[str, Path]) -> Table | 
     table.add_column("measured")
     for key, outcome in result.beyond.items():
         if outcome.skipped:
-            table.add_row(key, f"[yellow]skipped[/yellow]: {outcome.skipped}")
+            table.add_row(key, Text.assemble(("skipped", "yellow"), f": {outcome.skipped}"))
             continue
         lines = [f"{r.quantity}: {_measured_text(r.value, r.unit)}" for r in outcome.rows]
         status = written[key].name if key in written else "computed"
@@ -86,7 +89,7 @@ def _print_failures(data: dict[str, Any]) -> None:
 
     failed = failures(data)
     if failed:
-        console.print(f"[yellow]{len(failed)} certificate(s) or tube(s) failed:[/yellow]")
+        console.print(f"{len(failed)} certificate(s) or tube(s) failed:", style="yellow")
         for name, why in failed:
             console.print(f"  - {name}: {why}", highlight=False)
 
