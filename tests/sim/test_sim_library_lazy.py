@@ -82,3 +82,37 @@ def test_the_weights_move_continuously_with_the_goal(library) -> None:
     assert max(abs(wa.get(k, 0.0) - wb.get(k, 0.0)) for k in {*wa, *wb}) < 1e-3
     near = synthesize(library, [1.5, 0.4999, 1.25, 0.0], system="quadrotor", rollout=False, method="nearest")
     assert near.method == "nearest" and near.residual < 1e-9
+
+
+@settings(max_examples=25, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+@given(st.floats(-0.2, 1.2), st.floats(0.0, 1.0), st.floats(0.0, 1.0), st.floats(-1.0, 1.0))
+def test_the_warm_simplex_path_gives_the_general_paths_result_bit_for_bit(library, u: float, v: float, w: float,
+                                                                         yaw: float) -> None:
+    import dataclasses
+    from unittest import mock
+
+    import aeroprim.library._synthesis as synthesis
+    from aeroprim.library import OutsideHullError
+
+    def general(**kw: object):  # type: ignore[no-untyped-def]  # the simplex weights without the per-simplex cache
+        with mock.patch.object(synthesis, "_from_simplex", lambda *a: None):
+            return synthesize(library, goal, system="quadrotor", rollout=False, **kw)  # type: ignore[arg-type]
+
+    goal = np.array([1.0 + u, -1.0 + 2.0 * v, 0.5 + 1.5 * w, yaw])  # some outside the hull (x < 1 or x > 2)
+    try:
+        fast = synthesize(library, goal, system="quadrotor", rollout=False)  # the defaults: the per-simplex cache
+    except OutsideHullError:
+        with pytest.raises(OutsideHullError):
+            general()
+        return
+    slow = general()
+    for f in dataclasses.fields(fast):
+        a, b = getattr(fast, f.name), getattr(slow, f.name)
+        if f.name in ("_warm", "_info"):  # the same warm library; the parts' info kept or looked up
+            continue
+        if isinstance(a, np.ndarray):
+            assert a.dtype == b.dtype and np.array_equal(a, b), f.name
+        else:
+            assert a == b, f.name
+    np.testing.assert_array_equal(fast.maneuver(0.01).table()[1], slow.maneuver(0.01).table()[1])
+    assert set(vars(fast)) == {f.name for f in dataclasses.fields(fast)}  # the fast path sets every field

@@ -51,9 +51,14 @@ class Barycentric:
     off: FloatArray
     _delaunay: object = field(repr=False)
     _k: int = field(init=False, repr=False)
+    _lin3: FloatArray = field(init=False, repr=False)
+    _off2: FloatArray = field(init=False, repr=False)
 
     def __post_init__(self) -> None:
-        object.__setattr__(self, "_k", int(self.points.shape[1]) + 1)
+        k = int(self.points.shape[1]) + 1
+        object.__setattr__(self, "_k", k)
+        object.__setattr__(self, "_lin3", self.lin.reshape(-1, k, k - 1))  # (S, d + 1, d): views of lin, off
+        object.__setattr__(self, "_off2", self.off.reshape(-1, k))
 
     @classmethod
     def build(cls, points: ArrayLike) -> Barycentric | None:
@@ -98,11 +103,11 @@ class Barycentric:
         """
         k = self._k
         if self.simplices.shape[0] <= DIRECT_LIMIT:
-            coords = self.lin @ point
-            coords += self.off
-            worst = coords.reshape(-1, k).min(axis=1)
+            coords = self._lin3 @ point  # (S, d + 1)
+            coords += self._off2
+            worst = coords.min(axis=1)
             s = int(worst.argmax())
-            return s, coords[s * k:(s + 1) * k], float(worst[s])
+            return s, coords[s], float(worst[s])
         s = int(self._delaunay.find_simplex(point))  # type: ignore[attr-defined]
         if s < 0:
             return -1, np.full(k, np.nan), -np.inf

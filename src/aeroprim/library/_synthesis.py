@@ -58,7 +58,9 @@ from scipy.optimize import nnls
 from aeroprim._checks import check_array, check_positive
 from aeroprim._errors import NotFoundError, ValidationError
 from aeroprim._format import format_exact
+from aeroprim.library._barycentric import Barycentric
 from aeroprim.library._goal_index import GoalGroup, goal_index, table_bounds
+from aeroprim.library._queries import GoalTable
 from aeroprim.library._warm import WarmParts, warm_parts
 from aeroprim.primitives import DMP, Rollout, combine_parallel, common_duration
 
@@ -386,16 +388,14 @@ def _simplex_weights(group: GoalGroup, g: FloatArray) -> tuple[NDArray[np.intp],
     return group.rows[pos], alpha
 
 
-def _from_simplex(library: Library, warm: WarmParts, group: GoalGroup, g: FloatArray, gs: FloatArray,
-                  hd: tuple[int, ...], meth: str) -> SynthesisResult | None:
-    """The result from the simplex of ``group`` holding ``gs``, from what the warm library keeps per simplex.
+def _from_simplex(library: Library, warm: WarmParts, group: GoalGroup, tri: Barycentric, g: FloatArray,
+                  gs: FloatArray, hd: tuple[int, ...], meth: str) -> SynthesisResult | None:
+    """The result from the simplex of ``group`` (triangulation ``tri``) holding ``gs``, from what the warm
+    library keeps per simplex.
 
     The same arithmetic as the general path of :func:`synthesize` (so the same result, bit for bit); None when
     no simplex holds ``gs`` or the simplex's primitives differ in duration (the general path retimes them).
     """
-    tri = group.triangulation()
-    if tri is None:
-        return None
     s, row, low = tri.locate(gs if group.unit else gs / group.scale)
     if not low >= -1e-9:
         return None
@@ -406,7 +406,10 @@ def _from_simplex(library: Library, warm: WarmParts, group: GoalGroup, g: FloatA
         row = np.maximum(row, 0.0)
         row /= row.sum()
     weights = row.tolist()
-    used = sorted((i for i, v in enumerate(weights) if v > _DROP), key=weights.__getitem__, reverse=True)
+    if min(weights) > _DROP:
+        used = sorted(range(len(weights)), key=weights.__getitem__, reverse=True)
+    else:
+        used = sorted((i for i, v in enumerate(weights) if v > _DROP), key=weights.__getitem__, reverse=True)
     kept = [weights[i] for i in used]
     total = math.fsum(kept)
     alpha = np.array([v / total for v in kept] if len(used) < len(weights) or abs(total - 1.0) > 1e-15 else kept)
@@ -414,10 +417,51 @@ def _from_simplex(library: Library, warm: WarmParts, group: GoalGroup, g: FloatA
     combined_goal = alpha @ o.goals
     cg, gl = combined_goal.tolist(), g.tolist()
     residual = math.sqrt(math.fsum((cg[i] - gl[i]) ** 2 for i in hd))
-    return SynthesisResult(
+    # the frozen dataclass's __init__ sets its 17 fields one object.__setattr__ at a time; the same fields at once
+    res = object.__new__(SynthesisResult)
+    res.__dict__.update(
         names=o.names, revisions=o.revisions, alpha=alpha, goal=g, combined_goal=combined_goal, residual=residual,
         extrapolated=False, n_candidates=len(weights), rollout=None, dims=hd, method=meth, parts=o.dmps,
         duration=None, _warm=warm, _rows=o.rows, _info=o.info)
+    return res
+
+
+def _warm_simplex(library: Library, system: str, g: FloatArray, meth: str) -> SynthesisResult | None:
+    """:func:`synthesize` with the default scale, dimensions and angles, from what the warm library prepared.
+
+    Per library state and ``(system, n_dims, method)`` the warm library keeps the default hull dimensions, the
+    one group of combinable primitives and its triangulation (:meth:`WarmParts.plan`); None (the general path
+    answers) when the method is not ``"simplex"``, there are angles, several groups or no triangulation, or
+    the goal is outside every simplex.
+    """
+    table = library.goal_table(system, n_dims=g.size)
+    if not table.names:
+        return None
+    warm = warm_parts(table)
+    key = (system, g.size, meth)
+    plan = warm.plans.get(key)
+    if plan is None:
+        plan = warm.plans[key] = _plan(table, system, g.size, meth)
+    if plan is False:
+        return None
+    hd, sel, group, tri = plan  # type: ignore[misc]
+    return _from_simplex(library, warm, group, tri, g.copy(), g[sel], hd, meth)
+
+
+def _plan(table: GoalTable, system: str, n_dims: int, meth: str) -> tuple[Any, ...] | bool:
+    """``(dims, selector, group, triangulation)`` of :func:`_warm_simplex`, or False when it does not apply."""
+    hd, ang = hull_dims(system, n_dims)
+    if meth != "simplex" or ang:
+        return False
+    index = goal_index(table, hd, _ones(len(hd)))
+    if len(index.groups) != 1:
+        return False
+    group = index.groups[0]
+    tri = group.triangulation()
+    if tri is None:
+        return False
+    sel: Any = slice(hd[0], hd[-1] + 1) if hd == tuple(range(hd[0], hd[-1] + 1)) else _index_array(hd)
+    return hd, sel, group, tri
 
 
 def synthesize(
@@ -476,6 +520,10 @@ def synthesize(
     meth = default_method(system) if method is None else method
     if meth not in METHODS:
         raise ValidationError(f"method: expected one of {', '.join(METHODS)}, got {method!r}")
+    if scale is None and dims is None and angles is None:  # a warm library's common case: all prepared
+        fast = _warm_simplex(library, system, g, meth)
+        if fast is not None:
+            return fast if not rollout else _rolled(fast, dt, start, start_velocity)
     if scale is None:
         s = _ones(g.size)
     else:
@@ -504,8 +552,9 @@ def synthesize(
     alpha_c: FloatArray | None = None
     cand = np.zeros(0, dtype=np.intp)
     for group in groups:
-        if meth == "simplex" and not ang:
-            fast = _from_simplex(library, warm, group, g, gs, hd, meth)
+        tri = group.triangulation() if meth == "simplex" and not ang else None
+        if tri is not None:
+            fast = _from_simplex(library, warm, group, tri, g, gs, hd, meth)
             if fast is not None:
                 return fast if not rollout else _rolled(fast, dt, start, start_velocity)
         found = (_simplex_weights(group, gs) if meth == "simplex" else None) or _convex_weights(group, gs)

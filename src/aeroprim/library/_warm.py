@@ -122,6 +122,8 @@ class WarmParts:
         self.info = np.full((n, 3, d), np.nan)
         self._dmps: ByteLRU[DMP] = ByteLRU(MAX_PRIMITIVE_BYTES, MAX_PRIMITIVES, _dmp_bytes)
         self._tables: ByteLRU[FloatArray] = ByteLRU(MAX_TABLE_BYTES, MAX_TABLES, lambda t: int(t.nbytes))
+        #: per ``(system, n_dims, method)``, what synthesis with the default options prepared (or False)
+        self.plans: dict[tuple[str, int, str], object] = {}
         self._simplices: ByteLRU[SimplexParts] = ByteLRU(MAX_PRIMITIVE_BYTES, MAX_SIMPLICES,
                                                          lambda p: int(p.goals.nbytes + p.info.nbytes) + 256)
 
