@@ -444,6 +444,10 @@ def _warm_simplex(library: Library, system: str, g: FloatArray, meth: str) -> Sy
         plan = warm.plans[key] = _plan(table, system, g.size, meth)
     if plan is False:
         return None
+    hd: tuple[int, ...]
+    group: GoalGroup
+    tri: Barycentric
+    sel: Any
     hd, sel, group, tri = plan  # type: ignore[misc]
     return _from_simplex(library, warm, group, tri, g.copy(), g[sel], hd, meth)
 
