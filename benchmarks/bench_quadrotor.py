@@ -12,8 +12,8 @@ both flown by RotorPy's Multirotor (Crazyflie parameters) under its SE3Control:
 - the adapter's cost per ``update(t)`` (eager table, and the lazy maneuver) against MinSnap's ``update(t)``;
 - flown maneuvers per second (one process; and two processes in a pool);
 - tracking RMSE, peak thrust and peak tilt in RotorPy for 6 held-out goals, without and with Dryden wind;
-- the table of 20 flights: the real PX4 hop (as flown by the pilot, and re-targeted) and synthesized
-  maneuvers, each without and with wind, every number measured in RotorPy.
+- the table of 20 flights (with ``--full``, or :func:`flights_table`): the real PX4 hop (as flown by the pilot,
+  and re-targeted) and synthesized maneuvers, each without and with wind, every number measured in RotorPy.
 
 The issue's goals: within 10 % of MinSnap's tracking error, at >= 100x less time to produce a new maneuver.
 """
@@ -39,7 +39,7 @@ from aeroprim.sim import (
     parse_wind,
     store_quadrotor_primitives,
 )
-from benchmarks._timing import fmt_time, interleaved, ratio_of_medians
+from benchmarks._timing import fmt_time, full, interleaved, ratio_of_medians
 
 START = np.array([0.0, 0.0, 1.0, 0.0])
 CORNERS = np.array([[x, y, z, 0.4] for x in (1.0, 2.0) for y in (-1.0, 1.0) for z in (0.5, 2.0)])
@@ -156,7 +156,10 @@ def main() -> None:
         _row("peak thrust [N]", [x[1] for x in a], [x[1] for x in b])
         _row("peak tilt [deg]", [math.degrees(x[2]) for x in a], [math.degrees(x[2]) for x in b])
         print(f"  exit: aeroprim {[x[3] for x in a]}, MinSnap {[x[3] for x in b]}")
-    flights_table()
+    if full():
+        flights_table()
+    else:
+        print("(the table of 20 RotorPy flights runs with --full, or flights_table() directly)")
 
 
 def flights_table() -> None:
