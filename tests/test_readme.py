@@ -52,3 +52,28 @@ def test_readme_commands_run_as_written(tmp_path: Path) -> None:
     assert written == {".venv", "out"}, written
     assert (repo / "out" / "mid.csv").is_file() and (repo / "out" / "lib.sqlite").is_file()
     assert "not reached" not in run.stderr
+
+
+def planning_block() -> str:
+    text = (ROOT / "README.md").read_text(encoding="utf-8")
+    section = text.split("### Planning through clutter", 1)[1]
+    match = re.search(r"```\n(.*?)```", section, flags=re.S)
+    assert match is not None, "README: no command block under '### Planning through clutter'"
+    return match.group(1)
+
+
+@pytest.mark.slow
+def test_readme_planning_commands_plan_as_written(tmp_path: Path) -> None:
+    """The planning example's commands (library build, the 2-D plan, the 3-D plan) run as written and issue
+    certified plans (the 2-D example was refused at the default margin while the README said it planned)."""
+    repo = tmp_path / "repo"
+    (repo / "out").mkdir(parents=True)
+    (repo / "examples").symlink_to(ROOT / "examples")
+    env = {**os.environ, "PYTHONPATH": str(ROOT / "src"), "AEROPRIM_CACHE": str(tmp_path / "cache"),
+           "PATH": f"{Path(sys.executable).parent}:{os.environ.get('PATH', '')}"}
+    script = "set -euo pipefail\n" + planning_block()
+    run = subprocess.run(["bash", "-c", script], cwd=repo, env=env, capture_output=True, text=True, timeout=1500,
+                         check=False)
+    assert run.returncode == 0, run.stdout[-3000:] + run.stderr[-3000:]
+    assert run.stdout.count("certified plan through") == 2, run.stdout[-2000:]  # the 2-D and the 3-D plan
+    assert (repo / "out" / "plan.png").is_file() and (repo / "out" / "plan3d.png").is_file()
