@@ -106,6 +106,8 @@ def test_a_slow_maneuver_is_certified_over_its_tube(cert: object) -> None:
     assert region["tube"]["position_m"] == pytest.approx(DeviationBox().position)
     assert 0 < region["initial_all_axes"]["position_m"] <= region["initial_one_axis"]["position_m"]
     assert region["initial_one_axis"]["position_m"] <= region["tube"]["position_m"]
+    lo, hi = region["t_span_s"]  # whole dt intervals: the span stops at or before the maneuver's end, said so
+    assert lo == 0.0 and hi <= region["maneuver_end_s"] < hi + 0.02 and "nothing after it" in c.notes
 
 
 def _point_jacobian(gains: SE3Gains, x: np.ndarray, r: dict[str, np.ndarray]) -> np.ndarray:

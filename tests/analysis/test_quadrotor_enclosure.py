@@ -3,9 +3,11 @@
 from __future__ import annotations
 
 import numpy as np
+import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+from aeroprim._errors import ValidationError
 from aeroprim.analysis._interval import Interval
 from aeroprim.analysis._quadrotor_certificate import _rotorpy_gains, _SE3ClosedLoop
 from aeroprim.analysis._quadrotor_enclosure import SE3Gains, enclose_hessian, enclose_loop
@@ -99,3 +101,11 @@ def test_the_position_rows_are_exact() -> None:
     j = _enclose(x, ref, HALF).jacobian  # type: ignore[attr-defined]
     assert np.all(j.lo[0, :3] == j.hi[0, :3])
     np.testing.assert_array_equal(j.lo[0, :3, 3:6], np.eye(3))
+
+
+@pytest.mark.parametrize("hessian", [False, True])
+def test_a_box_with_downward_thrust_demand_is_refused(hessian: bool) -> None:
+    x, ref = _case(5)
+    ref = {**ref, "x_ddot": np.array([0.0, 0.0, -3.0 * GAINS.gravity])}  # F_des_z < 0 over the whole box
+    with pytest.raises(ValidationError, match="thrust demand"):
+        _enclose(x, ref, HALF, hessian=hessian)

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import re
 from pathlib import Path
 
 import numpy as np
@@ -10,6 +11,7 @@ import pytest
 from typer.testing import CliRunner
 
 from aeroprim.analysis import ContractionCertificate
+from aeroprim.analysis._quadrotor_certificate import QUADROTOR_CERTIFIED_MODEL
 from aeroprim.cli import app
 from aeroprim.primitives import DMPParams, fit_dmp, save_dmp
 
@@ -122,6 +124,20 @@ def test_quadrotor_closed_loop_of_a_library_primitive(tmp_path: Path) -> None:
     assert human.exit_code == 0, human.output
     assert "tube" in human.output and "covers all axes" in human.output and "deg" in human.output
     assert max(len(line) for line in human.output.splitlines()) <= 80
+    squeezed = re.sub(r"[^A-Za-z0-9]", "", human.output)  # the model text once (its row), not again in the notes
+    assert squeezed.count(re.sub(r"[^A-Za-z0-9]", "", QUADROTOR_CERTIFIED_MODEL)) == 1
+    assert "certified time span" in human.output and region["t_span_s"][1] <= region["maneuver_end_s"]
+
+
+def test_the_human_notes_drop_what_the_table_shows() -> None:
+    from aeroprim.cli._certify import _notes_without, _span_text
+
+    notes = "tube: x; model: rigid body; why"
+    assert _notes_without(notes, "why", "rigid body") == "tube: x"
+    assert _notes_without(notes, "", None) == notes
+    text = _span_text({"t_span_s": [0.0, 3.12], "maneuver_end_s": 3.125})
+    assert text == "[0, 3.12] s of the maneuver's 3.125 s, nothing after"
+    assert _span_text({"t_span_s": [0.0, 1.0], "maneuver_end_s": None}) == "[0, 1] s"
 
 
 def test_tube_needs_the_quadrotor(tmp_path: Path) -> None:

@@ -15,9 +15,9 @@ and since the measure is convex in the matrix and 1-Lipschitz in the induced nor
 (``eps_k = 64 n eps cond(M) max ||A||``, the rounding of the corners' measures). The enclosures are interval
 arithmetic on the loop's formulas (:mod:`aeroprim.analysis._quadrotor_enclosure`), so given ``C_k`` and
 ``R_k`` the bound is sound. ``R_k`` is enclosed from the primitive's closed form
-(:mod:`aeroprim.analysis._flat_enclosure`); ``C_k`` is the hull of samples every ``h / n_sub`` widened by an
-estimated second-order margin (``|g - linear| <= h^2 max|g''| / 8`` with ``g''`` from second differences,
-times 2): that step is not a bound.
+(:mod:`aeroprim.analysis._flat_enclosure`); ``C_k`` is the enclosed range of the tube's centre, the RK4
+nominal's cubic Hermite interpolant over each step (:mod:`aeroprim.analysis._nominal_enclosure`, a known
+curve whose distance to the true nominal is bounded there): both are bounds.
 """
 
 from __future__ import annotations

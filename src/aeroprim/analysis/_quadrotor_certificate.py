@@ -12,7 +12,8 @@ The attitude is in modified Rodrigues parameters (MRP) ``s = q_v / (1 + q_w)``, 
 (12 states: p, v, s, w) whose kinematics ``s' = ((1 - |s|^2) I + 2 [s]x + 2 s s^T) w / 4`` are smooth for
 rotations below 360 deg; the quaternion's norm direction, along which no metric contracts, is gone.
 
-**Region.** The tube is ``x*(t) + D``: the nominal closed loop ``x*`` (RK4 every ``dt / 4``) and the deviation
+**Region.** The tube is ``x*(t) + D``: the computed nominal ``x*`` (RK4 every ``dt / 8``, its cubic Hermite
+interpolant between steps: :mod:`aeroprim.analysis._nominal_enclosure`) and the deviation
 box :class:`DeviationBox` ``D`` (position, velocity, attitude MRP and rate half-widths). Over every time interval
 of length ``dt`` the closed loop's Jacobian is enclosed over the whole tube by interval arithmetic on its
 formulas (:mod:`aeroprim.analysis._quadrotor_enclosure`: values, gradients and Hessians as outward-rounded
@@ -28,10 +29,15 @@ aerodynamic drag are not in the model.
 **Rigour.** Given the hull of the nominal over each interval, every step is sound (interval arithmetic with
 outward rounding, the convexity of the measure, a rounding margin; the metric re-verified from ``M`` alone by
 :func:`~aeroprim.analysis.verify_metric`). The reference's hulls (acceleration, velocity, yaw, yaw rate) are
-enclosed from the primitive's closed form over every ``dt / 4`` (:mod:`aeroprim.analysis._flat_enclosure`:
-the transformation system's a-priori enclosure about the exact rollout's table). The nominal's hull is not:
-it is taken from RK4 samples every ``dt / 4`` widened by an estimated second-order margin, and RK4's error is
-not bounded. So ``rigorous=False``, and ``notes`` say so.
+enclosed from the primitive's closed form over every ``dt / 8`` (:mod:`aeroprim.analysis._flat_enclosure`:
+the transformation system's a-priori enclosure about the exact rollout's table). The tube is centred on the
+RK4 nominal's Hermite interpolant, a known curve (its hulls are exact polynomial ranges); it is not a solution,
+and its defect, bounded by Taylor's theorem with interval derivatives, gives how far the true nominal can drift
+from it at the certified rate (``drift``), which must stay below ``rho``. Then ``rigorous=True``.
+
+**Time span.** The intervals are whole ``dt`` steps: ``t_span = [0, n dt]`` with ``n = round(t_end / dt)``
+(e.g. 3.12 s of a 3.125 s maneuver); nothing after ``t_span`` (the rest of the maneuver, the hold at the goal)
+is certified, and ``notes`` say so.
 """
 
 from __future__ import annotations
@@ -249,6 +255,9 @@ class QuadrotorCertificate:
     drift : float
         ``delta``: the true nominal stays within this metric distance of the computed one (``x``'s interpolant,
         the tube's centre); initial deviations within ``rho - delta`` are covered. ``inf`` when not bounded.
+    maneuver_end : float
+        The reference's end, s; the certificate covers ``certificate.t_span`` (whole ``dt`` intervals), nothing
+        after it.
     """
 
     certificate: ContractionCertificate
@@ -263,6 +272,7 @@ class QuadrotorCertificate:
     gains: dict[str, Any]
     why_not: str
     drift: float = 0.0
+    maneuver_end: float = float("nan")
 
     @property
     def initial_box(self) -> FloatArray:
@@ -275,7 +285,8 @@ class QuadrotorCertificate:
         ``tube``: the box about the computed nominal the deviations stay in (the metric ball of radius
         :attr:`rho` lies inside it); ``initial_all_axes``: a box of initial deviations from the nominal, all axes
         at once, inside the ball of radius ``rho - drift``; ``initial_one_axis``: the largest initial deviation
-        along one state alone (that ball's extent), the worst of the 3 axes of each.
+        along one state alone (that ball's extent), the worst of the 3 axes of each; ``t_span_s``: the time span
+        certified (nothing after it, e.g. the last ``maneuver_end_s - t_span_s[1]`` of the maneuver and the hold).
         """
         def block(v: FloatArray) -> dict[str, float]:
             return {"position_m": float(np.min(v[0:3])), "velocity_m_s": float(np.min(v[3:6])),
@@ -288,7 +299,8 @@ class QuadrotorCertificate:
                 "nominal_drift": float(self.drift) if np.isfinite(self.drift) else None,
                 "model": QUADROTOR_CERTIFIED_MODEL,
                 "rotorpy_flight_covered": False,
-                "t_span_s": list(self.certificate.t_span or (0.0, 0.0))}
+                "t_span_s": list(self.certificate.t_span or (0.0, 0.0)),
+                "maneuver_end_s": float(self.maneuver_end) if np.isfinite(self.maneuver_end) else None}
 
     @property
     def metric_distance(self) -> Any:
@@ -407,7 +419,7 @@ def _samples(lin: Any, half: FloatArray, extra: FloatArray | None) -> FloatArray
 
 def _undefined(loop: _SE3ClosedLoop, x: FloatArray, t: FloatArray, r: dict[str, FloatArray], per: int,
                box: DeviationBox, p: Any, gains: dict[str, Any], thrust_range: tuple[float, float], reason: str,
-               require: bool) -> QuadrotorCertificate:
+               require: bool, maneuver_end: float) -> QuadrotorCertificate:
     """Not certified: the desired thrust may point down (or vanish) in the tube, where SE3Control's attitude is
     undefined; the rate reported is the identity metric's at the nominal samples (central differences)."""
     rs = {k: v[::per] for k, v in r.items()}
@@ -415,8 +427,12 @@ def _undefined(loop: _SE3ClosedLoop, x: FloatArray, t: FloatArray, r: dict[str, 
     mu = np.linalg.eigvalsh(0.5 * (jacs + np.swapaxes(jacs, -1, -2)))[..., -1]
     rate = min(float(-np.max(mu)), 0.0)
     thrusts = loop.rotor_thrusts(x, rs)
-    why = (f"the controller's thrust direction is undefined in the tube ({reason}: F_des may point down or "
-           f"vanish); the nominal asks for {float(thrusts.min()):.4g} to {float(thrusts.max()):.4g} N per rotor, "
+    what = reason if "thrust demand" in reason else (
+        f"the SE3 law's formulas could not be enclosed over the tube ({reason}): the desired thrust F_des may "
+        f"point down or vanish there")
+    why = (f"the controller's thrust direction is undefined in the tube: {what}; the rate shown is the identity "
+           f"metric's at the nominal samples, not a certified rate; the nominal asks for "
+           f"{float(thrusts.min()):.4g} to {float(thrusts.max()):.4g} N per rotor, "
            f"the rotors give {thrust_range[0]:.4g} to {thrust_range[1]:.4g} N")
     if float(thrusts.min()) < thrust_range[0] or float(thrusts.max()) > thrust_range[1]:
         why = "rotors saturate: " + why
@@ -429,7 +445,8 @@ def _undefined(loop: _SE3ClosedLoop, x: FloatArray, t: FloatArray, r: dict[str, 
     finalize(cert, require=require)
     return QuadrotorCertificate(certificate=cert, t=t, x=x, box=box, rho=0.0, initial_scale=0.0,
                                 max_rotor_thrust=float(thrusts.max()), min_rotor_thrust=float(thrusts.min()),
-                                rotor_thrust_range=thrust_range, gains=gains, why_not=why)
+                                rotor_thrust_range=thrust_range, gains=gains, why_not=why,
+                                maneuver_end=maneuver_end)
 
 
 def certify_quadrotor(
@@ -505,7 +522,8 @@ def certify_quadrotor(
         boxes = hull_boxes(centre, errors, ref_hulls, per)
         lin = linear_parts(se3, boxes, half)
     except ValidationError as exc:  # F_des_z may vanish in the tube: the SE3 law's attitude is undefined there
-        return _undefined(loop, xs[::per], fine[::per], r, per, dbox, p, gains, (lo, hi), str(exc), require)
+        return _undefined(loop, xs[::per], fine[::per], r, per, dbox, p, gains, (lo, hi), str(exc), require,
+                          float(ref.t_end))
     log.info("quadrotor certificate: enclosures over %d intervals in %.2f s", n, time.perf_counter() - t0)
     t_low, t_high = float(lin.thrust.lo.min()), float(lin.thrust.hi.max())
     saturated = t_high > hi or t_low < lo
@@ -576,7 +594,11 @@ def certify_quadrotor(
              + ("rigorous about: " if rigorous else "would be rigorous (it is not certified) about: ")
              + "the continuous-time rigid body under SE3Control tracking the transformation system's solution "
              "through the exact rollout's table (which a 20x finer rollout matches to ~1e-9 in jerk); "
-             f"model: {QUADROTOR_CERTIFIED_MODEL}")
+             f"model: {QUADROTOR_CERTIFIED_MODEL}; time span certified: [0, {n * h:.4g}] s of the maneuver's "
+             f"[0, {ref.t_end:.4g}] s (whole {h:g} s intervals), nothing after it; "
+             "rate is the certified bound; verified_rate only re-checks the worst corner matrices found "
+             "(verify_metric on M alone) and interpolation_bound is sampled_rate - rate (the corners' measure "
+             "against the sound bound): neither is a certified rate")
     cert = _issue((metric, theta, "identity" if saturated else "sdp", notes), jacobians=worst_j,
                   rate=rate, sampled_rate=sampled, rigorous=rigorous, region="tube",
                   n_samples=int(n * _CORNERS_PER_INTERVAL),
@@ -592,4 +614,5 @@ def certify_quadrotor(
     tt = fine[::per]
     return QuadrotorCertificate(certificate=cert, t=tt, x=xs[::per], box=dbox, rho=rho, initial_scale=initial,
                                 max_rotor_thrust=t_high, min_rotor_thrust=t_low,
-                                rotor_thrust_range=(lo, hi), gains=gains, why_not="; ".join(why), drift=drift)
+                                rotor_thrust_range=(lo, hi), gains=gains, why_not="; ".join(why), drift=drift,
+                                maneuver_end=float(ref.t_end))

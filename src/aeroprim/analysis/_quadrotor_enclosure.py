@@ -31,6 +31,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from aeroprim._errors import ValidationError
 from aeroprim.analysis._interval import Dual, Dual2, Interval
 
 __all__ = ["LoopEnclosure", "SE3Gains", "enclose_hessian", "enclose_loop"]
@@ -148,6 +149,11 @@ def _terms(gains: SE3Gains, x: list[Any], a_ref: Any, v_ref: Any, yaw: Any,
     u1 = _dot(f_des, rot[2])
     # b3 = F_des / |F_des| depends on F_des's direction only: written in the tilt ratios q = F_xy / F_z
     # (F_z > 0 in the tube), an enclosure does not see the (cancelling) dependence on |F_des|
+    if np.any(np.asarray(f_des[2].val.lo) <= 0.0):  # b3 would point down (or be undefined): refuse, do not flip
+        raise ValidationError(
+            "the rotor thrust demand would have to be zero or negative somewhere in the tube (F_des_z <= 0: the "
+            "maneuver plus the feedback over the deviation box asks for more downward acceleration than gravity "
+            "gives); the SE3 law's attitude is undefined there")
     inv_z = f_des[2].recip()
     q = [f_des[0] * inv_z, f_des[1] * inv_z]
     inv_norm = (q[0].sqr() + q[1].sqr() + 1.0).sqrt().recip()

@@ -68,13 +68,25 @@ def _region_rows(region: dict[str, Any] | None) -> dict[str, Any]:
     if region is None:
         return {}
     return {"tube": _region_text(region["tube"]), "covers_all_axes": _region_text(region["initial_all_axes"]),
-            "covers_one_axis": _region_text(region["initial_one_axis"]), "certified_model": region.get("model")}
+            "covers_one_axis": _region_text(region["initial_one_axis"]), "certified_model": region.get("model"),
+            "certified_time_span": _span_text(region)}
 
 
-def _notes_without(notes: str, why_not: str) -> str | None:
-    """The certificate's notes for a person, without the diagnosis the table already shows as ``why not``."""
+def _span_text(region: dict[str, Any]) -> str | None:
+    """``[0, 3.12] s of the maneuver's 3.125 s`` (nothing after the span is certified)."""
+    span, end = region.get("t_span_s"), region.get("maneuver_end_s")
+    if not span:
+        return None
+    text = f"[{span[0]:.4g}, {span[1]:.4g}] s"
+    return text + (f" of the maneuver's {end:.4g} s, nothing after" if end is not None else "")
+
+
+def _notes_without(notes: str, why_not: str, model: str | None = None) -> str | None:
+    """The certificate's notes for a person, without what the table already shows (``why not``, the model)."""
     if why_not:
         notes = notes.replace("; " + why_not, "").replace(why_not, "")
+    if model:
+        notes = notes.replace("; model: " + model, "").replace("model: " + model, "")
     return notes.strip().strip(";").strip() or None
 
 
@@ -200,5 +212,5 @@ def register(app: typer.Typer) -> None:
         else:
             print_mapping(f"contraction certificate: {source}",
                           {**cert.summary(), **_region_rows(region), "why_not": why_not or None,
-                           "notes": _notes_without(cert.notes, why_not),
+                           "notes": _notes_without(cert.notes, why_not, region.get("model") if region else None),
                            "stored_revision": stored_revision}, units=_CERT_UNITS)
