@@ -16,6 +16,7 @@ import os
 import pkgutil
 import sys
 import time
+import traceback
 from pathlib import Path
 
 from benchmarks._timing import FULL_ENV, full
@@ -48,13 +49,18 @@ def main(argv: list[str]) -> int:
           flush=True)
     before = _machine.report()
     seconds: dict[str, float] = {}
+    failed: list[str] = []
     for name in names:
         print(f"\n=== {name} ===", flush=True)
         _record.begin(name)
         t0 = time.perf_counter()
-        importlib.import_module(f"benchmarks.{name}").main()
+        try:
+            importlib.import_module(f"benchmarks.{name}").main()
+        except Exception:  # one broken module must not cost the others' rows: say so, go on, fail at the end
+            traceback.print_exc()
+            failed.append(name)
         seconds[name] = time.perf_counter() - t0
-        print(f"({name}: {seconds[name]:.0f} s)", flush=True)
+        print(f"({name}: {seconds[name]:.0f} s{', FAILED' if name in failed else ''})", flush=True)
     print("\n=== machine (after) ===", flush=True)
     _machine.measure.cache_clear()
     after = _machine.report()
@@ -62,6 +68,9 @@ def main(argv: list[str]) -> int:
     if save is not None:
         _record.save(save, before, after, seconds)
         print(f"saved {len(_record.ROWS)} rows to {save} (python -m benchmarks.table {save} prints the table)")
+    if failed:
+        print(f"FAILED: {', '.join(failed)} (tracebacks above; their rows are missing)", flush=True)
+        return 1
     return 0
 
 

@@ -24,6 +24,7 @@ import math
 import statistics
 import tempfile
 import time
+from collections.abc import Iterator
 from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 
@@ -84,8 +85,15 @@ def _row(name: str, a: list[float], b: list[float], unit: str = "") -> None:
 def new_maneuver_times(lib: object, synthesizer: QuadrotorSynthesizer, rng: np.random.Generator,
                        rounds: int = 7) -> dict[str, list[float]]:
     """Time a new maneuver to a new goal: the warm library path, MinSnap, in memory, eager (interleaved)."""
-    fresh = _goals(rng, 20_000)  # every case draws the same goals in the same order: one new goal per call
-    draws = {k: iter(fresh) for k in ("library", "memory", "eager", "minsnap")}
+    seed = int(rng.integers(2**32))
+
+    def fresh() -> Iterator[np.ndarray]:
+        """An endless stream of goals, the same for every case (a fast case makes ~10^5 calls on a quiet machine)."""
+        stream = np.random.default_rng(seed)
+        while True:
+            yield from _goals(stream, 4096)
+
+    draws = {k: fresh() for k in ("library", "memory", "eager", "minsnap")}  # one new goal per call
 
     def library() -> object:  # what a user of a warm library gets: weights, and a lazy, exact maneuver
         return synthesize(lib, next(draws["library"]), system="quadrotor", rollout=False).maneuver(DT)
