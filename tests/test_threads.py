@@ -105,3 +105,42 @@ def test_parallel_map_runs_blocks_on_the_calling_thread_too() -> None:
     assert sorted(ran_on) == list(range(10))
     assert threading.get_ident() in {ran_on[0], ran_on[1]}
     assert ran_on[0] != ran_on[1]
+
+
+def test_aeroprim_threads_caps_the_block_split_and_the_result_is_the_same(monkeypatch: pytest.MonkeyPatch) -> None:
+    import os
+
+    import aeroprim._threads as threads
+
+    w = np.random.default_rng(3).normal(size=(3000, 2, 10))
+    calls: list[int] = []
+    real = threads.parallel_map
+
+    def spy(fn, items, *, workers):  # type: ignore[no-untyped-def]
+        calls.append(workers)
+        return real(fn, items, workers=workers)
+
+    monkeypatch.setattr("aeroprim.primitives._rollout.parallel_map", spy)
+    monkeypatch.setattr("aeroprim._threads.n_cores", lambda: 2)  # as on a 2-core machine, whatever this one is
+    monkeypatch.setattr("aeroprim.primitives._rollout.n_cores", threads.n_cores)
+    split = rollout_batch(_dmp(), weights=w, dt=0.001, derivatives=False).y  # large enough for the block split
+    assert calls == [2]
+    monkeypatch.undo()
+    monkeypatch.setattr("aeroprim.primitives._rollout.parallel_map", spy)
+    monkeypatch.setenv(threads.THREADS_ENV_VAR, "1")
+    assert threads.n_cores() == 1
+    one = rollout_batch(_dmp(), weights=w, dt=0.001, derivatives=False).y
+    assert calls == [2]  # capped at one thread: the product runs on the caller alone, no block split
+    np.testing.assert_allclose(one, split, rtol=1e-12, atol=1e-12)
+    monkeypatch.setenv(threads.THREADS_ENV_VAR, "64")  # a cap above the cores leaves the cores
+    assert threads.n_cores() == len(os.sched_getaffinity(0))
+
+
+@pytest.mark.parametrize("bad", ["0", "-1", "two", "1.5"])
+def test_a_bad_aeroprim_threads_is_refused_by_name(monkeypatch: pytest.MonkeyPatch, bad: str) -> None:
+    from aeroprim import ValidationError
+    from aeroprim._threads import THREADS_ENV_VAR, n_cores
+
+    monkeypatch.setenv(THREADS_ENV_VAR, bad)
+    with pytest.raises(ValidationError, match=r"\$AEROPRIM_THREADS: expected a positive whole number"):
+        n_cores()

@@ -23,7 +23,9 @@ from concurrent.futures import ThreadPoolExecutor
 from contextlib import contextmanager
 from typing import Any, ParamSpec, TypeVar
 
-__all__ = ["blas_thread_counts", "n_cores", "parallel_map", "single_threaded", "single_threaded_blas"]
+__all__ = [
+    "THREADS_ENV_VAR", "blas_thread_counts", "n_cores", "parallel_map", "single_threaded", "single_threaded_blas",
+]
 
 P = ParamSpec("P")
 R = TypeVar("R")
@@ -37,12 +39,25 @@ _n_modules = 0
 _pool: ThreadPoolExecutor | None = None
 
 
+THREADS_ENV_VAR = "AEROPRIM_THREADS"
+
+
 def n_cores() -> int:
-    """Cores this process may run on (its CPU affinity)."""
+    """Threads aeroprim's own parallel products may use: the cores this process may run on (its CPU affinity),
+    at most ``$AEROPRIM_THREADS`` when that is set (a positive integer; ``1`` keeps every call on one core, the
+    steadiest figures on a machine that other processes share)."""
     try:
-        return max(1, len(os.sched_getaffinity(0)))
+        cores = max(1, len(os.sched_getaffinity(0)))
     except AttributeError:  # pragma: no cover - not Linux
-        return max(1, os.cpu_count() or 1)
+        cores = max(1, os.cpu_count() or 1)
+    text = os.environ.get(THREADS_ENV_VAR, "").strip()
+    if not text:
+        return cores
+    if not text.isdigit() or int(text) < 1:
+        from aeroprim._errors import ValidationError
+
+        raise ValidationError(f"${THREADS_ENV_VAR}: expected a positive whole number of threads, got {text!r}")
+    return min(cores, int(text))
 
 
 def _blas_libraries() -> list[Any]:
