@@ -299,17 +299,22 @@ class _Batch:
     specs: tuple[WindSpec, ...]
 
     def settled(self, t: float, x: FloatArray, v: FloatArray, q: FloatArray, rows: NDArray[np.intp]) -> Any:
-        """fly()'s exit test (RotorPy's hover at the end after the maneuver) for drones ``rows``."""
+        """fly()'s exit test (RotorPy's hover at the end after the maneuver) for drones ``rows``; the attitude
+        (scipy's rotations) is only looked at where the time, position and speed tests already hold."""
         from scipy.spatial.transform import Rotation
 
-        yawf = self.final["yaw"][self.index[rows]]
-        rotf = Rotation.from_rotvec(np.outer(yawf, [0.0, 0.0, 1.0]))
-        q = q.copy()
-        q[~(np.linalg.norm(q, axis=1) > 0.5)] = [0.0, 0.0, 0.0, 1.0]  # drones already stopped may hold zeros
-        angle = np.linalg.norm((rotf * Rotation.from_quat(q).inv()).as_rotvec(), axis=1)
         xf = self.final["x"][self.index[rows]]
-        return ((t >= self.ends[rows] - 1e-9) & (t >= self.min_time[rows]) & (np.linalg.norm(x - xf, axis=1) < 0.02)
-                & (np.linalg.norm(v, axis=1) <= 0.03) & (angle <= 0.02))
+        out = ((t >= self.ends[rows] - 1e-9) & (t >= self.min_time[rows]) & (np.linalg.norm(x - xf, axis=1) < 0.02)
+               & (np.linalg.norm(v, axis=1) <= 0.03))
+        k = np.flatnonzero(out)
+        if k.size:
+            yawf = self.final["yaw"][self.index[rows[k]]]
+            rotf = Rotation.from_rotvec(np.outer(yawf, [0.0, 0.0, 1.0]))
+            qk = q[k].copy()
+            qk[~(np.linalg.norm(qk, axis=1) > 0.5)] = [0.0, 0.0, 0.0, 1.0]  # drones already stopped may hold zeros
+            angle = np.linalg.norm((rotf * Rotation.from_quat(qk).inv()).as_rotvec(), axis=1)
+            out[k] = angle <= 0.02
+        return out
 
 
 def _prepare(jobs: list[FlightJob], params: QuadrotorParams | str, dt: float) -> _Batch:
