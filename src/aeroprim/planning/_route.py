@@ -3,7 +3,9 @@
 The state space is OMPL's ``RealVectorStateSpace`` over the world's envelope shrunk by ``inflate``. The
 validity checker reads the signed distance (:meth:`World.signed_distance`) sampled once per world on a grid
 of spacing ``h``: a state is valid when the value at its nearest grid node is at least ``inflate`` (a Python
-callback costs a list look-up, not a distance query). The distance being 1-Lipschitz, the route then keeps
+callback costs a look-up of one bit, :class:`FreeBits`, not a distance query; the grid is marked in a
+per-thread scratch buffer and kept packed, so a new world does not pay page faults for a fresh 1.7 MB array
+and its copy). The distance being 1-Lipschitz, the route then keeps
 ``inflate`` up to ``h sqrt(dims) / 2 + resolution / 2`` (re-checked densely at the end). The route is a
 guide: what a plan certifies is its tube's clearance, measured exactly. The planner stops
 after ``iterations`` of its loop (deterministic: OMPL's generator is seeded
@@ -15,6 +17,7 @@ from __future__ import annotations
 
 import itertools
 import logging
+import threading
 import time
 import weakref
 from dataclasses import dataclass
@@ -36,9 +39,8 @@ ROUTE_PLANNERS = ("rrtstar", "informed-rrtstar", "rrtconnect")
 _GRID_CELLS = 200
 _MAX_NODES = 2_000_000
 _GRIDS: weakref.WeakKeyDictionary[World, tuple[float, FloatArray]] = weakref.WeakKeyDictionary()
-_FREE: weakref.WeakKeyDictionary[World, dict[float, tuple[float, NDArray[np.bool_]]]] = weakref.WeakKeyDictionary()
-_BYTES: weakref.WeakKeyDictionary[World, dict[float, tuple[float, tuple[int, ...], bytes]]] = (
-    weakref.WeakKeyDictionary())
+_BITS: weakref.WeakKeyDictionary[World, dict[float, FreeBits]] = weakref.WeakKeyDictionary()
+_scratch = threading.local()  # a thread's bool buffer the free grid is marked in (its pages stay mapped)
 
 
 def grid_axes(world: World) -> tuple[float, list[FloatArray]]:
@@ -61,13 +63,14 @@ def _at_least(r: float) -> float:
     return t
 
 
-def _blocked(ob: Box | Cylinder, axes: list[FloatArray], r: float, r2: float) -> NDArray[np.bool_]:
-    """Whether each node of the grid ``axes`` (one 1-D array per axis) is less than ``r`` from ``ob``.
+def _clear(ob: Box | Cylinder, axes: list[FloatArray], r: float, r2: float) -> NDArray[np.bool_]:
+    """Whether each node of the grid ``axes`` (one 1-D array per axis) is at least ``r`` from ``ob``.
 
     The same floating-point operations as :meth:`World.signed_distance`, broadcast from per-axis arrays: for
-    ``r > 0`` a node is blocked exactly when the Euclidean part of the distance is below ``r`` (inside, the
-    distance is at most 0), for ``r = 0`` when it is strictly inside on every axis. ``r2`` is
-    :func:`_at_least` of ``r``.
+    ``r > 0`` a node is clear exactly when the Euclidean part of the distance is at least ``r`` (inside, the
+    distance is at most 0), for ``r = 0`` when it is not strictly inside on every axis. ``r2`` is
+    :func:`_at_least` of ``r``. The squared distances of the first two axes are summed once, in 2-D, and the
+    last axis is added by broadcasting, so the full-size work is one addition and one comparison.
     """
     dims = len(axes)
 
@@ -87,32 +90,77 @@ def _blocked(ob: Box | Cylinder, axes: list[FloatArray], r: float, r2: float) ->
         inside = parts[0] < 0.0
         for part in parts[1:]:
             inside = inside & (part < 0.0)
-        return np.asarray(inside)
+        return np.asarray(~inside)
     if isinstance(ob, Cylinder):
         if dims == 2:
-            return np.asarray(parts[0] < r)
-        return np.asarray(np.hypot(np.maximum(parts[0], 0.0), np.maximum(parts[1], 0.0)) < r)
-    outside = np.square(np.maximum(parts[0], 0.0))
-    for part in parts[1:]:
-        outside = outside + np.square(np.maximum(part, 0.0))
-    return np.asarray(outside < r2)
+            return np.asarray(parts[0] >= r)
+        return np.asarray(np.hypot(np.maximum(parts[0], 0.0), np.maximum(parts[1], 0.0)) >= r)
+    sq = [np.square(np.maximum(part, 0.0)) for part in parts]
+    outside = sq[0] + sq[1]  # (n0, n1[, 1]): the first two axes, summed in 2-D as the signed distance sums them
+    for part in sq[2:]:
+        outside = outside + part
+    return np.asarray(outside >= r2)
 
 
-def free_grid(world: World, inflate: float) -> tuple[float, NDArray[np.bool_]]:
-    """``(h, free)``: whether each node of the grid (:func:`grid_axes`) is at least ``inflate`` from every
-    obstacle, cached.
+@dataclass(frozen=True, eq=False)
+class FreeBits:
+    """The inflated free-space grid of :func:`free_grid`, one bit a node (C order, most significant bit first).
+
+    Attributes
+    ----------
+    h : float
+        Spacing (m).
+    shape : tuple of int
+        Nodes along each axis.
+    bits : bytes
+        ``np.packbits`` of the flattened grid: node ``i`` is free when bit ``7 - i % 8`` of byte ``i // 8`` is
+        set. A Python ``bytes`` look-up is what OMPL's validity callback makes per state, and the packed grid
+        is an eighth of a byte grid (a 10 x 10 x 4 m forest: 0.2 MB, not 1.7 MB).
+    """
+
+    h: float
+    shape: tuple[int, ...]
+    bits: bytes
+
+    def free_at(self, flat: NDArray[np.intp]) -> NDArray[np.bool_]:
+        """Whether the nodes of flat (C-order) indices ``flat`` are free, vectorized."""
+        b = np.frombuffer(self.bits, dtype=np.uint8)
+        return np.asarray(((b[flat >> 3] >> (7 - (flat & 7)).astype(np.uint8)) & 1).astype(bool))
+
+    def unpack(self) -> NDArray[np.bool_]:
+        """The grid as booleans, shape :attr:`shape`."""
+        n = int(np.prod(self.shape))
+        return np.unpackbits(np.frombuffer(self.bits, dtype=np.uint8), count=n).reshape(self.shape).view(bool)
+
+
+def _buffer(shape: tuple[int, ...]) -> NDArray[np.bool_]:
+    """This thread's scratch grid of ``shape``, reused from world to world (a fresh 1.7 MB array costs about
+    1.5 ms of page faults; the packed copy kept per world is an eighth of it)."""
+    buf: NDArray[np.bool_] | None = getattr(_scratch, "grid", None)
+    n = int(np.prod(shape))
+    if buf is None or buf.size < n:
+        buf = np.empty(n, dtype=bool)
+        _scratch.grid = buf
+    return buf[:n].reshape(shape)
+
+
+def free_bits(world: World, inflate: float) -> FreeBits:
+    """Whether each node of the grid (:func:`grid_axes`) is at least ``inflate`` from every obstacle, packed
+    (:class:`FreeBits`), cached per world and inflation.
 
     Each obstacle marks only the nodes of its bounding box widened by ``inflate``, with its exact distance
-    there computed from per-axis arrays (:func:`_blocked`), so the cost goes with the obstacles' volume, not the
+    there computed from per-axis arrays (:func:`_clear`), so the cost goes with the obstacles' volume, not the
     world's (the full distance grid, :func:`distance_grid`, is only needed to explain a refusal).
     """
-    per_world = _FREE.setdefault(world, {})
+    per_world = _BITS.setdefault(world, {})
     key = round(float(inflate), 9)
     hit = per_world.get(key)
     if hit is not None:
         return hit
     h, axes = grid_axes(world)
-    free = np.ones(tuple(a.size for a in axes), dtype=bool)
+    shape = tuple(a.size for a in axes)
+    free = _buffer(shape)
+    free.fill(True)
     r = float(inflate)
     r2 = _at_least(r) if r > 0 else 0.0
     obstacles: tuple[Box | Cylinder, ...] = (*world.boxes, *world.cylinders)
@@ -129,23 +177,16 @@ def free_grid(world: World, inflate: float) -> tuple[float, NDArray[np.bool_]]:
             idx.append(slice(a, b))
         if any(sl.start >= sl.stop for sl in idx):
             continue
-        free[tuple(idx)] &= ~_blocked(ob, [ax[sl] for ax, sl in zip(axes, idx, strict=True)], r, r2)
-    out = (h, free)
+        free[tuple(idx)] &= _clear(ob, [ax[sl] for ax, sl in zip(axes, idx, strict=True)], r, r2)
+    out = FreeBits(h=h, shape=shape, bits=np.packbits(free.reshape(-1)).tobytes())
     per_world[key] = out
     return out
 
 
-def free_bytes(world: World, inflate: float) -> tuple[float, tuple[int, ...], bytes]:
-    """``(h, shape, cells)``: :func:`free_grid` as bytes in C order (1 free, 0 blocked), cached: what OMPL's
-    validity checker indexes (a bytes look-up is as fast as a list's and costs no 10^6-element list)."""
-    per_world = _BYTES.setdefault(world, {})
-    key = round(float(inflate), 9)
-    hit = per_world.get(key)
-    if hit is None:
-        h, free = free_grid(world, inflate)
-        hit = (h, free.shape, free.tobytes())
-        per_world[key] = hit
-    return hit
+def free_grid(world: World, inflate: float) -> tuple[float, NDArray[np.bool_]]:
+    """``(h, free)``: :func:`free_bits` unpacked, a bool array of the grid's shape (a new array each call)."""
+    bits = free_bits(world, inflate)
+    return bits.h, bits.unpack()
 
 
 def distance_grid(world: World) -> tuple[float, FloatArray]:
@@ -199,7 +240,8 @@ def densify(waypoints: FloatArray, spacing: float) -> FloatArray:
     return np.concatenate(out)
 
 
-def shortcut(points: FloatArray, free: NDArray[np.bool_], low: FloatArray, h: float, resolution: float) -> FloatArray:
+def shortcut(points: FloatArray, free: NDArray[np.bool_] | FreeBits, low: FloatArray, h: float,
+             resolution: float) -> FloatArray:
     """Drop the polyline's vertices greedily: from each kept vertex, straight to the farthest later one whose
     segment is free on the grid (``free``, spacing ``h`` from ``low``; points at most ``resolution`` apart,
     each on a free nearest node: the test OMPL's motion checker makes), vectorized over the candidates.
@@ -207,7 +249,7 @@ def shortcut(points: FloatArray, free: NDArray[np.bool_], low: FloatArray, h: fl
     Parameters
     ----------
     points : ndarray, shape (K, dims)
-    free : ndarray of bool, shape of the grid
+    free : ndarray of bool, shape of the grid, or FreeBits
     low : ndarray, shape (dims,)
     h, resolution : float
 
@@ -216,9 +258,14 @@ def shortcut(points: FloatArray, free: NDArray[np.bool_], low: FloatArray, h: fl
     ndarray, shape (K', dims)
         A subsequence of ``points`` with the same ends (an edge of ``points`` is kept when nothing skips it).
     """
-    flat = free.ravel()
-    strides = np.array([int(np.prod(free.shape[i + 1 :])) for i in range(free.ndim)], dtype=np.intp)
-    top = np.array(free.shape, dtype=np.intp) - 1
+    packed = free if isinstance(free, FreeBits) else None
+    flat = None if isinstance(free, FreeBits) else free.ravel()
+    shape = free.shape
+
+    def lookup(nodes: NDArray[np.intp]) -> NDArray[np.bool_]:
+        return packed.free_at(nodes) if packed is not None else np.asarray(flat[nodes])  # type: ignore[index]
+    strides = np.array([int(np.prod(shape[i + 1 :])) for i in range(len(shape))], dtype=np.intp)
+    top = np.array(shape, dtype=np.intp) - 1
     keep = [0]
     i, k = 0, points.shape[0]
     while i < k - 1:
@@ -230,7 +277,7 @@ def shortcut(points: FloatArray, free: NDArray[np.bool_], low: FloatArray, h: fl
         frac = (np.arange(seg.size) - first[seg] + 1) / m[seg]
         pts = points[i] + d[seg] * frac[:, None]
         node = np.clip(np.floor((pts - low) / h + 0.5).astype(np.intp), 0, top)
-        ok = np.logical_and.reduceat(flat[node @ strides], first)
+        ok = np.logical_and.reduceat(lookup(node @ strides), first)
         ok[0] = True  # the route's own edge
         j = i + 1 + int(np.flatnonzero(ok)[-1])
         keep.append(j)
@@ -316,20 +363,24 @@ def global_route(
     space.setBounds(bounds)
     ss = og.SimpleSetup(space)
     dims = world.dims
-    h, shape, free = free_bytes(world, r)
+    grid = free_bits(world, r)
+    h, shape, free = grid.h, grid.shape, grid.bits
     x0, inv = world.low.tolist(), 1.0 / h
+    # node n is free when bit 7 - n % 8 (= ~n & 7) of byte n >> 3 is set (FreeBits)
     if dims == 2:
         ny = shape[1]
 
         def valid(state: object) -> bool:
-            return free[int((state[0] - x0[0]) * inv + 0.5) * ny + int((state[1] - x0[1]) * inv + 0.5)] == 1  # type: ignore[index]
+            n = int((state[0] - x0[0]) * inv + 0.5) * ny + int((state[1] - x0[1]) * inv + 0.5)  # type: ignore[index]
+            return free[n >> 3] >> (~n & 7) & 1 == 1
     else:
         ny, nz = shape[1], shape[2]
 
         def valid(state: object) -> bool:
             i = int((state[0] - x0[0]) * inv + 0.5)  # type: ignore[index]
             j = int((state[1] - x0[1]) * inv + 0.5)  # type: ignore[index]
-            return free[(i * ny + j) * nz + int((state[2] - x0[2]) * inv + 0.5)] == 1  # type: ignore[index]
+            n = (i * ny + j) * nz + int((state[2] - x0[2]) * inv + 0.5)  # type: ignore[index]
+            return free[n >> 3] >> (~n & 7) & 1 == 1
 
     ss.setStateValidityChecker(valid)
     si = ss.getSpaceInformation()
@@ -357,7 +408,7 @@ def global_route(
     path = ss.getSolutionPath()
     pts = np.array([[s[i] for i in range(dims)] for s in path.getStates()], dtype=np.float64)
     if simplify != "ompl":
-        pts = shortcut(pts, free_grid(world, r)[1], world.low, h, res)
+        pts = shortcut(pts, grid, world.low, h, res)
     seconds = time.perf_counter() - t0
     clearance = float(np.min(world.signed_distance(densify(pts, res / 4))))
     if clearance < r - h * np.sqrt(dims) / 2 - res / 2 - 1e-9:
