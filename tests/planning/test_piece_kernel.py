@@ -127,3 +127,32 @@ def test_warm_and_cold_caches_give_the_same_plan(lib: Library) -> None:
     np.testing.assert_array_equal(a.tube.radius, b.tube.radius)
     assert a.clearance == b.clearance
     assert [p.names for p in a.maneuver.parts] == [p.names for p in b.maneuver.parts]
+
+
+@settings(max_examples=60, deadline=None)
+@given(i=st.integers(1, 170), j=st.integers(-80, 80))
+def test_the_table_holds_the_pieces_the_kernel_synthesizes_one_by_one(kernel: LibraryPieces, i: int, j: int) -> None:
+    from aeroprim.planning._piece_table import PieceTable
+
+    table = PieceTable.build(kernel, 0.01, 0.1, 1.65, 0.75)
+    got = table.spec(i, j)
+    if i > table.n_ahead or abs(j) > table.n_side:
+        assert got is None
+        return
+    assert got is not None
+    want = kernel.spec(i * 0.01, j * 0.01, 0.1)  # a batch of one: the same arithmetic, bit for bit
+    for name in ("weights", "start", "goal", "amplitude", "demo_range", "cols", "alpha", "scale"):
+        np.testing.assert_array_equal(getattr(got, name), getattr(want, name), err_msg=name)
+    assert (got.names, got.duration, got.extrapolated) == (want.names, want.duration, want.extrapolated)
+    rows, alpha, extrapolated = kernel.alpha((i * 0.01, j * 0.01))  # the Barycentric weighting, one at a time
+    assert [kernel.names[r] for r in rows] == list(got.names) and extrapolated == got.extrapolated
+    np.testing.assert_allclose(got.alpha, alpha, rtol=0, atol=1e-12)
+
+
+def test_the_piece_cache_is_bounded(lib: Library) -> None:
+    src = PieceSource(lib, cache_items=16)
+    for k in range(40):
+        src.spec(0.3 + 0.02 * k, 0.01 * k, dt=0.1)
+    assert src._cache is not None and len(src._cache) == 16 and src.syntheses == 40
+    again = src.spec(0.3, 0.0, dt=0.1)  # dropped, rebuilt from the table: the same piece
+    np.testing.assert_array_equal(again.cols, PieceSource(lib).spec(0.3, 0.0, dt=0.1).cols)

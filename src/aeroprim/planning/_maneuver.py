@@ -37,8 +37,10 @@ from numpy.typing import NDArray
 
 from aeroprim._checks import check_positive, check_range
 from aeroprim._errors import ValidationError
+from aeroprim._lru import ByteLRU
 from aeroprim.library import OutsideHullError, synthesize
 from aeroprim.planning._piece_kernel import LibraryPieces, OperatorCache, PieceSpec
+from aeroprim.planning._piece_table import PieceTable
 from aeroprim.primitives import DMP
 
 __all__ = ["Maneuver", "ManeuverPart", "PieceSource", "build_maneuver"]
@@ -145,13 +147,22 @@ class PieceSource:
         against 29.6 ms, loaded), all 48 certified either way, path times within 0.3 %.
     fast : bool
         Hold the library as arrays (else synthesize each piece through the library).
+    cache_items : int
+        Pieces kept (least recently used dropped first; a piece on the table is rebuilt from it in microseconds).
+
+    With the library held as arrays, the pieces of every local target on the ``resolution`` grid within 1.1 x
+    the library's reach ahead and half of it to the side are computed at once, the first time a step ``dt`` is
+    asked for (:class:`aeroprim.planning._piece_table.PieceTable`, about 10 MB for the benchmark's library);
+    targets beyond it are synthesized one by one, with the same arithmetic.
     """
 
     library: Any
     system: str = "uav2d"
     resolution: float = 1e-2
     fast: bool = True
-    _cache: dict[tuple[int, int, int], PieceSpec] = field(default_factory=dict, repr=False)
+    cache_items: int = 8192
+    _cache: ByteLRU[PieceSpec] | None = field(default=None, repr=False)
+    _tables: dict[int, PieceTable] = field(default_factory=dict, repr=False)
     _reach: tuple[float, float] | None = field(default=None, repr=False)
     _kernel: LibraryPieces | None = field(default=None, repr=False)
     _table: Any = field(default=None, repr=False)
@@ -163,7 +174,8 @@ class PieceSource:
         table = self.library.goal_table(self.system, n_dims=3)
         if table is not self._table:
             self._table = table
-            self._cache.clear()
+            self._cache = ByteLRU(max_bytes=64 << 20, max_items=self.cache_items, size=_spec_bytes)
+            self._tables.clear()
             self._reach = None
             self._kernel = LibraryPieces.from_library(self.library, self.system) if self.fast else None
 
@@ -206,13 +218,14 @@ class PieceSource:
             ops = self._ops[key] = OperatorCache(params, dt)
         return ops
 
-    def warm(self, dt: float, longest: float = 30.0) -> int:
-        """Build the rollout operators of every duration a piece may take up to ``longest`` (s) on the step
-        ``dt``: the library's own (rounded to ``dt``) and the slowed ones (:func:`slower_duration`). Returns how
-        many were built."""
+    def warm(self, dt: float, longest: float = 100.0) -> int:
+        """Build the table of pieces for the step ``dt`` and the rollout operators of every duration a piece may
+        take up to ``longest`` (s) on it: the library's own (rounded to ``dt``) and the slowed ones
+        (:func:`slower_duration`). Returns how many operators were built."""
         self.refresh()
         if self._kernel is None:
             return 0
+        self.table(dt)
         ops = self.operators(self._kernel.params, dt)
         before = len(ops._rows)
         lo = max(1, round(float(self._kernel.durations.min()) / dt))
@@ -228,15 +241,37 @@ class PieceSource:
         """The piece to the local goal ``(ahead, side)`` (rounded to ``resolution``, heading towards it), its
         duration a multiple of ``dt``; outside the library's hull: extrapolated by a goal change."""
         key = (round(ahead / self.resolution), round(side / self.resolution), round(dt * 1e9))
-        hit = self._cache.get(key)
-        if hit is not None:
-            return hit
+        cache = self._cache
+        if cache is None:
+            self.refresh()
+            cache = self._cache
+            assert cache is not None
+        return cache.get(key, lambda: self._build(key, ahead, dt))
+
+    def table(self, dt: float) -> PieceTable | None:
+        """The table of pieces on the step ``dt`` (built the first time), None when the library is not held as
+        arrays."""
+        self.refresh()
+        if self._kernel is None:
+            return None
+        key = round(dt * 1e9)
+        table = self._tables.get(key)
+        if table is None:
+            reach = self.reach()[1]
+            table = self._tables[key] = PieceTable.build(self._kernel, self.resolution, dt, 1.1 * reach, 0.5 * reach)
+        return table
+
+    def _build(self, key: tuple[int, int, int], ahead: float, dt: float) -> PieceSpec:
         if key[0] <= 0:
             check_positive(ahead, "ahead")
             raise ValidationError(f"ahead: expected at least {self.resolution} m, got {ahead}")
         gx, gy = key[0] * self.resolution, key[1] * self.resolution
+        out: PieceSpec | None = None
+        table = self.table(dt)
         if self._kernel is not None:
-            out = self._kernel.spec(gx, gy, dt)
+            out = table.spec(key[0], key[1]) if table is not None else None
+            if out is None:
+                out = self._kernel.spec(gx, gy, dt)
         else:
             res = synthesize(self.library, [gx, gy, math.atan2(gy, gx)], system=self.system, extrapolate=True,
                              rollout=False, dt=dt)
@@ -245,7 +280,6 @@ class PieceSource:
             out = PieceSpec.from_dmp(dmp if tau == dmp.duration else dmp.with_(duration=tau), res.names, res.alpha,
                                      res.extrapolated)
         self.syntheses += 1
-        self._cache[key] = out
         return out
 
     def piece(self, ahead: float, side: float = 0.0, *, dt: float = 0.1) -> tuple[DMP, tuple[str, ...], FloatArray,
@@ -254,6 +288,10 @@ class PieceSource:
         self.refresh()
         s = self.spec(ahead, side, dt=dt)
         return s.dmp(), s.names, s.alpha, s.extrapolated
+
+
+def _spec_bytes(spec: PieceSpec) -> int:
+    return int(spec.weights.nbytes + spec.cols.nbytes) + 1024
 
 
 #: Relative step of the durations a slowed piece may take (see :func:`slower_duration`).

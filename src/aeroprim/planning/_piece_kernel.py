@@ -25,7 +25,6 @@ primitives do not share their DMP parameters, or whose goals do not span a trian
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass, field
 from functools import cached_property
 from typing import Any
@@ -262,33 +261,8 @@ class LibraryPieces:
     def spec(self, ahead: float, side: float, dt: float) -> PieceSpec:
         """The piece to the local target ``(ahead, side)``, heading towards it; its duration a multiple of ``dt``.
 
-        The combination (one product of ``alpha`` with the primitives' packed rows), its spatial scale and the
-        rollout's columns are computed here with scalar arithmetic where the arrays are a few numbers long."""
-        rows, a, extrapolated = self.alpha((ahead, side))
-        comb = np.dot(a, self._packed[rows]) if len(rows) > 1 else self._packed[rows[0]] * a[0]
-        nw, d, b = self._nw, self.goals.shape[1], self.weights.shape[2]
-        tail = comb[nw:].tolist()  # goal, start, range (d each), duration
-        taus = [self._taus[r] for r in rows]
-        tau = taus[0] if all(t == taus[0] for t in taus) else tail[-1]
-        tau = max(1, round(tau / dt)) * dt
-        goal = (ahead, side, math.atan2(side, ahead))
-        amp = [tail[i] - tail[d + i] for i in range(d)]
-        rng = [max(tail[2 * d + i], abs(amp[i])) for i in range(d)]
-        p = self.params
-        if p.spatial_scaling:
-            scale = [g / am if (abs(am) >= p.min_amplitude_ratio * r and abs(am) > 1e-12) else 1.0
-                     for g, am, r in zip(goal, amp, rng, strict=True)]
-        else:
-            scale = [1.0] * d
-        weights = comb[:nw].reshape(d, b)
-        cols = np.empty((b + 3, 2))
-        np.multiply(weights[:2].T, scale[:2], out=cols[:b])
-        cols[b, 0], cols[b, 1] = -ahead, -side  # rolled out from the origin
-        cols[b + 1, 0] = cols[b + 1, 1] = 0.0  # tau v0, set per rollout
-        cols[b + 2, 0], cols[b + 2, 1] = ahead, side
-        out = PieceSpec(weights=weights, start=np.array(tail[d : 2 * d]), goal=np.array(goal),
-                        amplitude=np.array(amp), demo_range=np.array(rng), duration=tau, params=self.params,
-                        names=tuple(self.names[i] for i in rows), alpha=np.array(a), extrapolated=extrapolated,
-                        state_names=self.state_names, units=self.units, cols=cols)
-        object.__setattr__(out, "scale", np.array(scale))  # the cached property, computed above
-        return out
+        Computed as one target of :func:`aeroprim.planning._piece_table.piece_arrays` (the same numbers as in a
+        batch of targets: elementwise arithmetic only)."""
+        from aeroprim.planning._piece_table import piece_arrays, spec_from
+
+        return spec_from(self, piece_arrays(self, np.array([float(ahead)]), np.array([float(side)]), dt), 0)

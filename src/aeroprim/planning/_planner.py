@@ -155,9 +155,11 @@ class Planner:
             raise ValidationError(f"settings: expected PlanSettings, got {type(self.settings).__name__}")
         self.source = PieceSource(library)
 
-    def warm(self, longest: float = 30.0) -> int:
+    def warm(self, longest: float = 100.0) -> int:
         """Build what no query changes before the first plan: the rollout operators of every piece duration up
-        to ``longest`` (s; :meth:`PieceSource.warm`), the tube's radius at the start speed, OMPL's import.
+        to ``longest`` (s; :meth:`PieceSource.warm`; on the benchmark forests slowed pieces took up to about
+        60 s, and an operator built during a plan cost about 3.5 ms), the table of pieces of the settings' step
+        (:class:`aeroprim.planning._piece_table.PieceTable`), the tube's radius at the start speed, OMPL's import.
         Optional: a plan builds what it needs and keeps it. Returns the operators built."""
         import ompl.base
         import ompl.geometric  # noqa: F401  (imported once, not on the first route)
