@@ -171,8 +171,25 @@ def fly_positions(jobs: Sequence[FlightJob], params: QuadrotorParams | str = "cr
                   backend: str = "auto", workers: int | None = None, batch_size: int = 2048) -> FlownPositions:
     """:func:`fly_many`, keeping only the positions (a batch of 2,048 twenty-second flights keeps 0.1 GB, not 1 GB).
 
-    Same parameters as :func:`fly_many`; the ``numpy`` backend records only positions, the others pack their
-    flights. Returns :class:`FlownPositions`.
+    The ``numpy`` backend records only positions; the others fly whole flights and pack their positions.
+
+    Parameters
+    ----------
+    jobs : sequence of FlightJob
+    params : QuadrotorParams or str
+        One vehicle for all.
+    dt : float
+        Simulator step (s).
+    backend : {"auto", "numpy", "torch", "pool"}
+    workers : int, optional
+        Processes of the ``pool`` backend.
+    batch_size : int
+        Most flights in one batch (bounds the memory of a batch).
+
+    Returns
+    -------
+    FlownPositions
+        Flown and commanded positions of every flight, in the order of ``jobs``.
     """
     check_choice(backend, "backend", FLIGHT_BACKENDS)
     dt = check_positive(dt, "dt")
