@@ -28,7 +28,7 @@ from aeroprim.planning import (
     rotorpy_forest,
     store_planning_pieces,
 )
-from aeroprim.planning._quad_maneuver import STRETCHES
+from aeroprim.planning._quad_maneuver import STRETCHES, max_norm
 from aeroprim.planning._quad_planner import least_clearance
 
 
@@ -126,3 +126,10 @@ def test_planning_with_a_given_calibration_flies_nothing_and_repeats(library: Li
     assert float(np.min(sd)) - 0.13 >= a.clearance - 1e-12  # the certified clearance is what every sample keeps
     moved = planner.plan(world, start, goal + rng.uniform(-0.3, 0.3, 3), rng=3)  # replanning: same warm planner
     assert moved.seconds["calibration"] < 0.01
+
+
+@settings(max_examples=60, deadline=None)
+@given(seed=st.integers(0, 10_000), n=st.integers(1, 600), scale=st.floats(-6.0, 6.0))
+def test_max_norm_is_the_largest_row_norm_bit_for_bit(seed: int, n: int, scale: float) -> None:
+    v = np.random.default_rng(seed).normal(size=(n, 3)) * 10.0**scale
+    assert max_norm(v) == float(np.max(np.linalg.norm(v, axis=1)))

@@ -26,7 +26,7 @@ from aeroprim._checks import check_positive, check_range
 from aeroprim._errors import ValidationError
 from aeroprim.planning._quad_pieces import QuadPieceSource
 
-__all__ = ["STRETCHES", "QuadManeuver", "QuadPiece", "SampledTrajectory", "build_quad_maneuver"]
+__all__ = ["STRETCHES", "QuadManeuver", "QuadPiece", "SampledTrajectory", "build_quad_maneuver", "max_norm"]
 
 FloatArray = NDArray[np.float64]
 
@@ -133,6 +133,14 @@ class SampledTrajectory:
         return out
 
 
+def max_norm(v: FloatArray) -> float:
+    """``max_i ||v_i||`` of vectors ``v`` (N, 3): the same value as ``np.max(np.linalg.norm(v, axis=1))`` (the
+    squares summed in the same order, ``sqrt`` monotone and correctly rounded), without a reduction over a
+    3-long axis (most of that call's time)."""
+    x, y, z = v[:, 0], v[:, 1], v[:, 2]
+    return float(np.sqrt(np.max(x * x + y * y + z * z)))
+
+
 #: Temporal scalings tried, in order (the rollouts of each are cached by the piece source).
 STRETCHES = (1.0, 1.25, 1.5, 2.0, 2.5, 3.0, 4.0, 5.0, 6.0, 8.0, 10.0)
 
@@ -213,8 +221,8 @@ def build_quad_maneuver(
     # The sum at stretch s is the sum at 1 slowed down s times (up to rounding of the shift): speed ~ 1/s,
     # acceleration ~ 1/s^2; the ladder is walked from one step below that estimate, each step checked exactly.
     fast, shift1, m1 = superpose(STRETCHES[0], slice(0, 5))  # all orders: often the answer
-    v1 = float(np.max(np.linalg.norm(fast[1], axis=1)))
-    a1 = float(np.max(np.linalg.norm(fast[2], axis=1)))
+    v1 = max_norm(fast[1])
+    a1 = max_norm(fast[2])
     guess = max(1.0, v1 / speed_limit, math.sqrt(a1 / accel_limit))
     first = max(0, int(np.searchsorted(STRETCHES, guess * (1 - 1e-9))) - 1)
     speed, accel = v1, a1
@@ -227,8 +235,8 @@ def build_quad_maneuver(
         full = stretch >= guess * (1 - 1e-9)  # expected to pass: all orders at once
         out, shift, m = superpose(stretch, slice(0, 5) if full else slice(1, 3))
         va = out[1:3] if full else out
-        speed = float(np.max(np.linalg.norm(va[0], axis=1)))
-        accel = float(np.max(np.linalg.norm(va[1], axis=1)))
+        speed = max_norm(va[0])
+        accel = max_norm(va[1])
         if speed <= speed_limit and accel <= accel_limit:
             if not full:
                 out, shift, m = superpose(stretch, slice(0, 5))

@@ -29,7 +29,7 @@ from aeroprim._checks import check_array, check_choice, check_int, check_positiv
 from aeroprim._errors import ValidationError
 from aeroprim.planning._no_plan import NoPlanError
 from aeroprim.planning._quad_cache import cached_calibration
-from aeroprim.planning._quad_maneuver import STRETCHES, QuadManeuver, build_quad_maneuver
+from aeroprim.planning._quad_maneuver import STRETCHES, QuadManeuver, build_quad_maneuver, max_norm
 from aeroprim.planning._quad_pieces import QuadPieceSource
 from aeroprim.planning._quad_tube import QuadUncertainty, TubeCalibration, calibrate_tube
 from aeroprim.planning._route import ROUTE_PLANNERS, Route
@@ -177,7 +177,7 @@ class QuadrotorPlan:
         }
 
 
-def least_clearance(world: World, points: FloatArray, stride: int = 8) -> tuple[FloatArray, int, int]:
+def least_clearance(world: World, points: FloatArray, stride: int = 16) -> tuple[FloatArray, int, int]:
     """The least of ``min(signed distance, envelope distance)`` over ``points`` (N, dims), exactly, with the
     obstacle distance evaluated on every ``stride``-th point and only where the minimum can be.
 
@@ -196,21 +196,24 @@ def least_clearance(world: World, points: FloatArray, stride: int = 8) -> tuple[
         The nearest obstacle there (-1: the envelope).
     """
     n = points.shape[0]
-    env = world.bounds_distance(points)
-    coarse = np.unique(np.concatenate([np.arange(0, n, stride), [n - 1]]))
+    coarse = np.arange(0, n, stride)
+    if coarse[-1] != n - 1:
+        coarse = np.append(coarse, n - 1)
     sd = np.full(n, np.inf)
+    env = np.full(n, np.inf)
     idx = np.full(n, -1, dtype=np.intp)
     sd[coarse], idx[coarse] = world.nearest_obstacle(points[coarse])
+    env[coarse] = world.bounds_distance(points[coarse])
     clear_c = np.minimum(sd[coarse], env[coarse])
-    nearest = coarse[np.clip(np.rint(np.arange(n) / stride).astype(np.intp), 0, coarse.size - 1)]
-    bound = np.minimum(sd[nearest], env[nearest]) - np.linalg.norm(points - points[nearest], axis=1)
+    nearest = np.clip(np.rint(np.arange(n) / stride).astype(np.intp), 0, coarse.size - 1)
+    d = points - points[coarse[nearest]]
+    bound = clear_c[nearest] - np.sqrt(np.sum(d * d, axis=1))
+    bound[coarse] = np.inf  # evaluated already
     todo = np.flatnonzero(bound <= float(np.min(clear_c)))
-    todo = todo[~np.isin(todo, coarse)]
     if todo.size:
         sd[todo], idx[todo] = world.nearest_obstacle(points[todo])
-    clear = np.full(n, np.inf)
-    done = np.concatenate([coarse, todo])
-    clear[done] = np.minimum(sd[done], env[done])
+        env[todo] = world.bounds_distance(points[todo])
+    clear = np.minimum(sd, env)  # +inf where not evaluated
     k = int(np.argmin(clear))
     return clear, k, int(-1 if env[k] < sd[k] else idx[k])
 
@@ -218,7 +221,7 @@ def least_clearance(world: World, points: FloatArray, stride: int = 8) -> tuple[
 def tube_clearance(world: World, maneuver: QuadManeuver, radius: float) -> tuple[float, int, int]:
     """``(clearance, k, obstacle)``: the tube's least clearance (m), at sample ``k``, from obstacle (-1: envelope)."""
     clear, k, obstacle = least_clearance(world, maneuver.y)
-    speed = 2.0 * float(np.max(np.linalg.norm(maneuver.yd, axis=1)))
+    speed = 2.0 * max_norm(maneuver.yd)
     return float(clear[k]) - radius - speed * maneuver.dt / 2, k, obstacle  # between samples too (1-Lipschitz)
 
 
