@@ -27,6 +27,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from aeroprim._checks import check_array, check_choice, check_int, check_positive, check_rng
 from aeroprim._errors import NotCertifiedError
+from aeroprim.planning._motion import grid_motions, motion_validator
 from aeroprim.planning._world import Box, Cylinder, World
 
 __all__ = ["ROUTE_PLANNERS", "Route", "global_route"]
@@ -41,6 +42,7 @@ _MAX_NODES = 2_000_000
 _GRIDS: weakref.WeakKeyDictionary[World, tuple[float, FloatArray]] = weakref.WeakKeyDictionary()
 _BITS: weakref.WeakKeyDictionary[World, dict[float, FreeBits]] = weakref.WeakKeyDictionary()
 _scratch = threading.local()  # a thread's bool buffer the free grid is marked in (its pages stay mapped)
+_GRID_MOTIONS = [True]  # 2-D: planning._motion's validator (False: OMPL's discrete one, one callback a state)
 
 
 def grid_axes(world: World) -> tuple[float, list[FloatArray]]:
@@ -385,6 +387,8 @@ def global_route(
     ss.setStateValidityChecker(valid)
     si = ss.getSpaceInformation()
     si.setStateValidityCheckingResolution(min(1.0, res / space.getMaximumExtent()))
+    if dims == 2 and _GRID_MOTIONS[0]:  # motions checked in strides the free grid certifies (_motion.py)
+        si.setMotionValidator(motion_validator(grid_motions(world, r), res))
     s0, s1 = si.allocState(), si.allocState()
     for i in range(dims):
         s0[i], s1[i] = float(p0[i]), float(p1[i])
