@@ -9,8 +9,11 @@ removed), a random start near (1, 1) and goal near (9, 9) at 0.8-2 m height. Cra
 * **aeroprim**: :class:`QuadrotorPlanner` with a library of 8 minimum-snap pieces, warm (:meth:`warm`: the
   pieces' rollouts, and the tube's calibration, read from the calibration cache when it holds it, else
   measured by ``AEROPRIM_PLAN3D_CALIBRATION`` (default 3) RotorPy flights before any timing), margin 0.1 m.
-  Timed: the first plan on each world (the world's inflated grid built inside), then a replan on the same
-  world to a goal moved by up to 0.3 m (the grid reused).
+  Timed, CPU (this process's) and wall: the first plan on each world (a world the planner has not seen: its
+  inflated grid built inside), a plan for a new random start and goal in that world (seen: the grid reused),
+  and a replan to the goal moved by up to 0.3 m. The process's context switches over the planning loop are
+  printed: voluntary ones would be waits (sleep, I/O, threads), involuntary ones are preemption by other
+  processes, which is what makes the wall time exceed the CPU time on a loaded machine.
 * **baseline**: OMPL RRT* on the free space inflated by the margin only (same iterations and time limit), OMPL's
   path simplifier, RotorPy's ``MinSnap`` through its waypoints at 1 m/s average. Timed: route and MinSnap.
 
@@ -26,6 +29,7 @@ alone is several seconds of CPU.
 from __future__ import annotations
 
 import os
+import resource
 import tempfile
 import time
 from pathlib import Path
@@ -71,8 +75,9 @@ def _minsnap_path(points: np.ndarray) -> np.ndarray:
 
 
 def _new() -> dict[str, Any]:
-    return {"n": 0, "ok": [], "cert": 0, "times": [], "cpu": [], "replan": [], "replan_cpu": [], "clear": [],
-            "path": [], "violated": 0}
+    return {"n": 0, "ok": [], "cert": 0, "times": [], "cpu": [], "replan": [], "replan_cpu": [], "seen": [],
+            "seen_cpu": [], "clear": [], "path": [], "violated": 0, "flights": 0, "outside": 0, "touching": 0,
+            "error_max": 0.0}
 
 
 def _row(name: str, r: dict[str, Any]) -> str:
@@ -92,6 +97,10 @@ def _record(name: str, r: dict[str, Any]) -> None:
     if r["replan"]:
         record(group, f"{name} replanning time median", float(np.median(r["replan"])))
         record(group, f"{name} replanning CPU time median", float(np.median(r["replan_cpu"])))
+    if r["seen"]:
+        record(group, f"{name} planning time median, new start and goal in a seen world", float(np.median(r["seen"])))
+        record(group, f"{name} planning CPU time median, new start and goal in a seen world",
+               float(np.median(r["seen_cpu"])))
     if r["clear"]:
         record(group, f"{name} flown clearance min", min(r["clear"]), "m")
     if r["path"]:
@@ -132,6 +141,11 @@ def main_3d() -> None:
               f"flights, max error {cal.max_error:.3f} m, radius {cal.radius:.3f} m (x{settings.safety:g}; not "
               f"rigorous); warm in {time.perf_counter() - t0:.1f} s", flush=True)
         record("planning 3-D", "tube radius (calibrated)", cal.radius, "m")
+        load0 = os.getloadavg()[0]
+        ctx = [0, 0]  # voluntary, involuntary context switches during aeroprim's plans
+        seen_cert = 0
+        ru0 = resource.getrusage(resource.RUSAGE_SELF)
+        c_plan = 0.0
         for i, (world, start, goal) in enumerate(worlds):
             ours["n"] += 1
             t0, c0 = time.perf_counter(), time.process_time()
@@ -142,6 +156,20 @@ def main_3d() -> None:
                 print(f"  {world.name}: aeroprim refused: {exc}", flush=True)
             ours["times"].append(time.perf_counter() - t0)
             ours["cpu"].append(time.process_time() - c0)
+            c_plan += ours["cpu"][-1]
+            pair = np.random.default_rng(5000 + i)  # a new start and goal in this world, drawn as the first were
+            s2 = np.concatenate([pair.uniform(0.6, 1.6, 2), pair.uniform(0.8, 2.0, 1)])
+            g2 = np.concatenate([pair.uniform(8.4, 9.4, 2), pair.uniform(0.8, 2.0, 1)])
+            if min(float(world.signed_distance(s2)), float(world.signed_distance(g2))) > 0.5:  # not in a tree
+                t0, c0 = time.perf_counter(), time.process_time()
+                try:
+                    planner.plan(world, s2, g2, rng=i)
+                    seen_cert += 1
+                except AeroprimError:
+                    pass
+                ours["seen"].append(time.perf_counter() - t0)  # refusals too, as for the first plans
+                ours["seen_cpu"].append(time.process_time() - c0)
+                c_plan += ours["seen_cpu"][-1]
             if plan is not None:
                 ours["cert"] += 1
                 moved = goal + np.random.default_rng(i).uniform(-0.3, 0.3, 3)
@@ -152,6 +180,10 @@ def main_3d() -> None:
                     ours["replan_cpu"].append(time.process_time() - c0)
                 except AeroprimError:
                     pass
+                c_plan += time.process_time() - c0
+            ru1 = resource.getrusage(resource.RUSAGE_SELF)
+            ctx[0] += ru1.ru_nvcsw - ru0.ru_nvcsw
+            ctx[1] += ru1.ru_nivcsw - ru0.ru_nivcsw
             plans.append(plan)
             base["n"] += 1
             t0, c0 = time.perf_counter(), time.process_time()
@@ -167,11 +199,15 @@ def main_3d() -> None:
             base["times"].append(time.perf_counter() - t0)
             base["cpu"].append(time.process_time() - c0)
             routes.append(pts)
+            ru0 = resource.getrusage(resource.RUSAGE_SELF)  # the next world's aeroprim plans count from here
             if plan is not None:
                 print(f"  {world.name}: aeroprim certified {plan.clearance:.3f} m in {ours['times'][-1] * 1e3:.1f} ms"
                       f" ({plan.route.planner}, {', '.join(f'{k} {v * 1e3:.1f}' for k, v in plan.seconds.items())}"
                       f" ms), replan {ours['replan'][-1] * 1e3 if ours['replan'] else float('nan'):.1f} ms",
                       flush=True)
+        print(f"  new start and goal in a seen world: {seen_cert} of {len(ours['seen'])} certified", flush=True)
+        print(f"  aeroprim's plans: {c_plan:.2f} s CPU, {ctx[0]} voluntary and {ctx[1]} involuntary context "
+              f"switches (load average {load0:.1f} -> {os.getloadavg()[0]:.1f})", flush=True)
     from aeroprim.planning import QuadFlights
     from aeroprim.sim import FlightJob, fly_positions, parse_wind
 
@@ -225,9 +261,13 @@ def main_3d() -> None:
                 ok = v["flights_reached_goal"] == v["flights"] and v["flights_touching_obstacles"] == 0
                 r["ok"].append(ok)
                 r["clear"].append(v["flown_clearance_min_m"])
+                r["flights"] += v["flights"]
+                r["touching"] += v["flights_touching_obstacles"]
                 if kind == "aeroprim":
                     r["path"].append(plans[i].maneuver.duration)
                     r["violated"] += (v["flights_outside_tube"] + v["flights_touching_obstacles"]) > 0
+                    r["outside"] += v["flights_outside_tube"]
+                    r["error_max"] = max(r["error_max"], v["flown_error_max_m"] / radius)
                     extra = (f", max error {v['flown_error_max_m']:.3f} m (tube {radius:.3f}), "
                              f"{v['flights_outside_tube']} outside")
                 else:
@@ -241,7 +281,8 @@ def main_3d() -> None:
     print(f"  flights done: {n_flown} RotorPy flights in {wall:.0f} s wall ({n_flown / max(wall, 1e-9):.1f} "
           f"flights/s), {time.process_time() - c0:.0f} s CPU", flush=True)
     both = [a for a, b in zip(ours["ok"], base["ok"], strict=True) if b]
-    print(f"\n3-D: {n_worlds} RotorPy forests, {n_flights} RotorPy flights each (Crazyflie, {WIND_3D})")
+    print(f"\n3-D: {n_worlds} RotorPy forests, {n_flights} RotorPy flights each (Crazyflie, {WIND_3D}); load "
+          f"average now {os.getloadavg()[0]:.1f}")
     print(f"{'method':<10}{'success':>9}{'certified':>11}{'median s':>10}{'p99 s':>9}{'clear min':>11}"
           f"{'path s':>10}{'violated':>10}")
     print(_row("aeroprim", ours))
@@ -249,6 +290,13 @@ def main_3d() -> None:
     for name, r in (("aeroprim", ours), ("RRT*+MS", base)):
         print(f"{name} planning CPU time (this process's, not the wall clock): median "
               f"{np.median(r['cpu']) * 1e3:.1f} ms, p99 {np.quantile(r['cpu'], 0.99) * 1e3:.1f} ms")
+    if ours["seen"]:
+        print(f"aeroprim planning a new start and goal in a world it has seen ({len(ours['seen'])} worlds): CPU "
+              f"median {np.median(ours['seen_cpu']) * 1e3:.1f} ms, p99 {np.quantile(ours['seen_cpu'], 0.99) * 1e3:.1f}"
+              f" ms; wall median {np.median(ours['seen']) * 1e3:.1f} ms")
+    print(f"aeroprim flights: {ours['flights']} RotorPy flights of {ours['cert']} certified plans, {ours['outside']} "
+          f"left their tube, {ours['touching']} touched a tree (largest error {ours['error_max']:.2f} x the tube "
+          f"radius); baseline: {base['touching']} of {base['flights']} flights touched a tree")
     if ours["replan"]:
         print(f"aeroprim replanning (moved goal, same world): median {np.median(ours['replan']) * 1e3:.1f} ms, "
               f"p99 {np.quantile(ours['replan'], 0.99) * 1e3:.1f} ms; CPU median "
