@@ -101,3 +101,21 @@ def test_concurrent_writers_lose_nothing(lib_path: Path) -> None:
         assert [r.revision for r in revs] == list(range(1, 2 + n_procs * n_each))
         by = sorted(f"{(r.learning or {}).get('by')}-{(r.learning or {}).get('i')}" for r in revs[1:])
         assert by == sorted(f"w{p}-{i}" for p in range(n_procs) for i in range(n_each))
+
+
+def test_an_open_library_sees_every_write_of_another_process(lib_path: Path) -> None:
+    """A library this process created, and a second connection opened beside it, keep seeing another
+    process's commits, through WAL checkpoints and restarts (a descriptor of the file opened and closed here
+    while a connection was open dropped SQLite's shared lock: the other process then reset the WAL under it,
+    and every later read was stale)."""
+    from _libhelpers import copy_in_another_process, make_dmp
+
+    with open_library(lib_path) as lib:  # created: the schema is written under this connection's locks
+        lib.add("a", make_dmp((1.0, 1.0)), system="uav2d")
+        with open_library(lib_path) as beside:  # opening it again reads the file's header
+            names = {"a"}
+            for i, mode in enumerate(["none", "TRUNCATE", "PASSIVE", "RESTART"]):
+                copy_in_another_process(lib_path, f"b{i}", mode)
+                names.add(f"b{i}")
+                assert set(lib.names()) == names and set(beside.names()) == names, mode
+                assert set(lib.goal_table("uav2d").names) == names

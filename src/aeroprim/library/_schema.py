@@ -30,7 +30,7 @@ from typing import TypeVar
 from aeroprim import __version__
 from aeroprim._errors import LibraryBusyError, LibraryError, SchemaError, ValidationError
 
-__all__ = ["APPLICATION_ID", "BUSY_ENV_VAR", "MIGRATIONS", "SCHEMA_VERSION", "busy_timeout", "connect",
+__all__ = ["APPLICATION_ID", "BUSY_ENV_VAR", "MIGRATIONS", "SCHEMA_VERSION", "busy_timeout", "connect", "open_fd",
            "write_transaction"]
 
 logger = logging.getLogger(__name__)
@@ -176,10 +176,45 @@ def write_transaction(conn: sqlite3.Connection, body: Callable[[sqlite3.Connecti
             raise
 
 
+def _read_head(path: Path, n: int) -> bytes:
+    """The first ``n`` bytes of ``path``, without closing a descriptor SQLite may hold locks through.
+
+    POSIX drops every lock a process holds on a file when it closes *any* descriptor of it: opening and closing
+    the database file while a connection of this process has it open releases that connection's shared lock,
+    and another process may then reset the WAL under it (its reads go stale). So where this process already
+    holds a descriptor of the file (``/proc/self/fd``, Linux) the bytes are read through it with ``pread``;
+    otherwise no lock of this process is on the file and it is opened and closed as usual.
+    """
+    fd = open_fd(path)
+    if fd is not None:
+        try:
+            return os.pread(fd, n, 0)
+        except OSError:
+            pass
+    with path.open("rb") as fh:
+        return fh.read(n)
+
+
+def open_fd(path: Path) -> int | None:
+    """A descriptor this process holds open on ``path``, from ``/proc/self/fd``; None if none (or not Linux)."""
+    if not os.path.isdir("/proc/self/fd"):
+        return None
+    try:
+        target = os.path.realpath(path)
+        for name in os.listdir("/proc/self/fd"):
+            try:
+                if os.readlink(f"/proc/self/fd/{name}") == target:
+                    return int(name)
+            except OSError:
+                continue
+    except OSError:
+        return None
+    return None
+
+
 def _check_size(conn: sqlite3.Connection, path: Path) -> None:
     """The file holds at least the pages its header counts (a truncated file is refused without reading it)."""
-    with path.open("rb") as fh:
-        head = fh.read(100)
+    head = _read_head(path, 100)
     if len(head) < 100:
         return
     page_size = int.from_bytes(head[16:18], "big")
@@ -263,8 +298,7 @@ def _check_file(path: Path) -> bool:
         kind = "a FIFO" if stat.S_ISFIFO(st.st_mode) else "a device" if (
             stat.S_ISCHR(st.st_mode) or stat.S_ISBLK(st.st_mode)) else "not a regular file"
         raise SchemaError(f"{path}: is {kind}, expected a library file")
-    with path.open("rb") as fh:
-        head = fh.read(len(_SQLITE_HEADER))
+    head = _read_head(path, len(_SQLITE_HEADER))
     if head and head != _SQLITE_HEADER:
         raise SchemaError(f"{path}: not an SQLite database (header {head[:16]!r})")
     return True
