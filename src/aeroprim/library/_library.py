@@ -38,6 +38,7 @@ from aeroprim.library._sql_rows import (
     sequence_from_row,
     validate_name,
 )
+from aeroprim.library._wal_index import WalIndex
 from aeroprim.primitives import DMP
 
 __all__ = ["ENV_VAR", "KEEP", "Library", "default_library_path", "open_library"]
@@ -80,7 +81,10 @@ class Library:
         self.readonly = bool(readonly)
         wait = None if busy_timeout is None else check_positive(busy_timeout, "busy_timeout", allow_zero=True)
         self._conn: sqlite3.Connection | None = connect(self.path, readonly=self.readonly, timeout=wait)
-        self._goal_cache: dict[tuple[str | None, int | None], tuple[tuple[int, int], GoalTable]] = {}
+        self._goal_cache: dict[tuple[str | None, int | None], tuple[tuple[object, int], GoalTable]] = {}
+        self._wal: WalIndex | None = None  # the WAL-index header of the file, mapped on first use
+        #: per ``(system, n_dims, method)``, what synthesis prepared for one state (``aeroprim.library._synthesis``)
+        self._plans: dict[tuple[str, int, str], tuple[Any, ...]] = {}
 
     # -- plumbing ---------------------------------------------------------------------------------------------
     @property
@@ -92,6 +96,9 @@ class Library:
 
     def close(self) -> None:
         """Close the file (idempotent)."""
+        if self._wal is not None:  # read only while the connection is open
+            self._wal.close()
+            self._wal = None
         if self._conn is not None:
             self._conn.close()
             self._conn = None
@@ -264,10 +271,11 @@ class Library:
     def goal_table(self, system: str | None = None, n_dims: int | None = None) -> GoalTable:
         """Names, revisions and goals of the latest primitives (of ``system``, with ``n_dims`` dimensions).
 
-        Cached until the database changes. Without ``n_dims`` the primitives must agree on their dimension.
+        Cached until the database changes (:meth:`_state`). Without ``n_dims`` the primitives must agree on their
+        dimension.
         """
         conn = self.conn
-        stamp = (int(conn.execute("PRAGMA data_version").fetchone()[0]), conn.total_changes)
+        stamp = self._state()
         key = (system, n_dims)
         hit = self._goal_cache.get(key)
         if hit is not None and hit[0] == stamp:
@@ -275,6 +283,23 @@ class Library:
         table = read_goal_table(conn, system, n_dims)
         self._goal_cache[key] = (stamp, table)
         return table
+
+    def _state(self) -> tuple[object, int]:
+        """A token that changes whenever the database may have changed, by this connection or any other.
+
+        In WAL mode the WAL-index header of the ``-shm`` file, read without a transaction
+        (:class:`~aeroprim.library._wal_index.WalIndex`: every commit rewrites it); else, or while another
+        connection is writing it, SQLite's ``PRAGMA data_version``. With this connection's ``total_changes``.
+        """
+        conn = self.conn
+        changes = conn.total_changes  # first: ProgrammingError if the connection was closed behind our back
+        wal = self._wal
+        if wal is None:
+            wal = self._wal = WalIndex.open(conn)
+        head = wal.header()
+        if head is None:
+            return int(conn.execute("PRAGMA data_version").fetchone()[0]), changes
+        return head, changes
 
     def query(
         self,
