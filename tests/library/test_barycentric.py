@@ -5,6 +5,7 @@ the goal index uses."""
 from __future__ import annotations
 
 import numpy as np
+import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
@@ -57,3 +58,47 @@ def test_points_that_do_not_span_their_dimensions_have_no_triangulation() -> Non
     assert Barycentric.build(np.array([[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [1.0, 1.0, 0.0]])) is None
     assert Barycentric.build(np.array([[0.0], [1.0]])) is None  # one dimension
     assert Barycentric.build(np.zeros((2, 2))) is None  # too few
+
+
+@settings(max_examples=40, deadline=None)
+@given(seed=st.integers(0, 10_000), d=st.sampled_from([2, 3]), n=st.sampled_from([5, 9, 40, 400]))
+def test_find_in_scalars_agrees_with_the_stacked_product(seed: int, d: int, n: int) -> None:
+    """find (a grid and scalar coordinates, or locate beyond GRID_LIMIT simplices) holds a point exactly where
+    locate does, in a simplex holding it, with that simplex's coordinates to rounding; outside, it says so."""
+    from aeroprim.library._barycentric import GRID_LIMIT
+
+    rng = np.random.default_rng(seed)
+    pts = rng.uniform(-1, 1, size=(n, d))
+    if n == 9:  # a box's corners and its centre: degenerate (cospherical) corners, flat simplices in Qhull's output
+        pts = np.vstack([np.array(np.meshgrid(*[[-1.0, 1.0]] * d, indexing="ij")).reshape(d, -1).T, np.zeros(d)])
+    tri = Barycentric.build(pts)
+    assert tri is not None
+    if n == 400:
+        assert tri.simplices.shape[0] > GRID_LIMIT  # the fallback is exercised too
+    queries = np.vstack([rng.uniform(-1.3, 1.3, size=(60, d)), pts[:5],  # the vertices themselves
+                         pts[tri.simplices[:5]].mean(axis=1)])  # centroids
+    for q in queries:
+        s, row, low = tri.find(q.tolist())
+        s_ref, row_ref, low_ref = tri.locate(q)
+        assert isinstance(row, list) and len(row) == d + 1 and low == (min(row) if s >= 0 else -np.inf)
+        if low_ref > 1e-9 or low_ref < -1e-9:  # away from a face: the same decision
+            assert (low >= 0.0) == (low_ref >= 0.0)
+        if low >= -1e-9:
+            np.testing.assert_allclose(np.array(row) @ pts[tri.simplices[s]], q, atol=1e-12)
+            np.testing.assert_allclose(row, _solve(pts, tri.simplices[s], q), atol=1e-10)
+            if low_ref > 1e-9:
+                assert s == s_ref
+                np.testing.assert_allclose(row, row_ref, rtol=0, atol=1e-13)
+        assert tri.find(q.tolist()) == (s, row, low)  # a function of the point alone
+
+
+def test_find_on_the_hull_and_off_it() -> None:
+    corners = np.array(np.meshgrid(*[[-1.0, 1.0]] * 3, indexing="ij")).reshape(3, -1).T
+    tri = Barycentric.build(corners)
+    assert tri is not None
+    for c in corners:  # a corner, and a point on a face: inside (the upper edges of the grid included)
+        _, row, low = tri.find(c.tolist())
+        assert low >= -1e-12 and max(row) == pytest.approx(1.0)
+    assert tri.find([1.0, 0.0, 0.3])[2] >= -1e-12
+    assert tri.find([1.0 + 1e-6, 0.0, 0.3])[2] < -1e-9  # just outside the box: the fallback decides
+    assert not tri.find([float("nan"), 0.0, 0.0])[2] >= -1e-9

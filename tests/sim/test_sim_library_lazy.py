@@ -106,13 +106,14 @@ def test_the_warm_simplex_path_gives_the_general_paths_result_bit_for_bit(librar
             general()
         return
     slow = general()
+    assert "combined_goal" not in vars(fast) and "residual" not in vars(fast)  # computed when first read
     for f in dataclasses.fields(fast):
         a, b = getattr(fast, f.name), getattr(slow, f.name)
-        if f.name in ("_warm", "_info"):  # the same warm library; the parts' info kept or looked up
+        if f.name in ("_warm", "_info", "_goals"):  # the same warm library; what the lazy fields are made of
             continue
         if isinstance(a, np.ndarray):
             assert a.dtype == b.dtype and np.array_equal(a, b), f.name
         else:
             assert a == b, f.name
     np.testing.assert_array_equal(fast.maneuver(0.01).table()[1], slow.maneuver(0.01).table()[1])
-    assert set(vars(fast)) == {f.name for f in dataclasses.fields(fast)}  # the fast path sets every field
+    assert set(vars(fast)) == {f.name for f in dataclasses.fields(fast)}  # every field set, or made when read

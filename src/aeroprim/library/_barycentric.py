@@ -7,22 +7,35 @@ target. :class:`Barycentric` triangulates once and keeps, for every simplex, the
 coordinates, so that locating a point among a few hundred simplices is one small product (Qhull's walk beyond
 :data:`DIRECT_LIMIT` simplices). Outside the hull, :meth:`Barycentric.weights` gives those of the nearest point
 of the hull (on a facet, an edge or a vertex).
+
+:meth:`Barycentric.find` locates a point given as Python floats without a numpy call (a new maneuver to a new
+goal costs a few microseconds; a numpy call costs one): in 2 and 3 dimensions, up to :data:`GRID_LIMIT`
+simplices, a grid over the points' bounding box lists per cell the simplices that may hold a point of the
+cell (every simplex except those with a barycentric coordinate below ``-1e-7`` on the whole cell), and the
+point's coordinates in those are computed in scalars.
 """
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-__all__ = ["Barycentric"]
+__all__ = ["Barycentric", "clamped"]
 
 FloatArray = NDArray[np.float64]
 IntArray = NDArray[np.intp]
 
 #: Up to this many simplices, every simplex's coordinates are computed at once (one product beats the walk).
 DIRECT_LIMIT = 1024
+#: Up to this many simplices (in 2 and 3 dimensions), :meth:`Barycentric.find` looks the point up in a grid.
+GRID_LIMIT = 256
+#: Cells per dimension of that grid, by dimension.
+GRID_CELLS = {2: 32, 3: 12}
+#: A simplex is left out of a cell when one of its coordinates is below this on the whole cell.
+_GRID_MARGIN = 1e-7
 
 
 @dataclass(frozen=True, eq=False)
@@ -53,6 +66,7 @@ class Barycentric:
     _k: int = field(init=False, repr=False)
     _lin3: FloatArray = field(init=False, repr=False)
     _off2: FloatArray = field(init=False, repr=False)
+    _grid: _Grid | bool | None = field(default=None, init=False, repr=False)
 
     def __post_init__(self) -> None:
         k = int(self.points.shape[1]) + 1
@@ -113,6 +127,35 @@ class Barycentric:
             return -1, np.full(k, np.nan), -np.inf
         row = self.lin[s * k:(s + 1) * k] @ point + self.off[s * k:(s + 1) * k]
         return s, row, float(row.min())
+
+    def find(self, point: list[float]) -> tuple[int, list[float], float]:
+        """:meth:`locate` for a point given as ``d`` Python floats, its coordinates as floats.
+
+        ``(simplex, coordinates (d + 1 floats), lowest coordinate)``: the point lies in that simplex when the
+        lowest coordinate is >= 0 (to rounding); ``(-1, [nan, ...], -inf)`` or a simplex with a negative lowest
+        coordinate outside the hull. The coordinates are the simplex's affine map evaluated in scalars, so they
+        are the same whichever way the simplex was found (the grid, or :meth:`locate` for a point the grid does
+        not settle: outside it, or on a face to rounding).
+        """
+        grid = self._grid
+        if grid is None:
+            grid = _Grid.build(self) or False
+            object.__setattr__(self, "_grid", grid)
+        if grid:
+            found = grid.find(point)  # type: ignore[union-attr]
+            if found is not None:
+                return found
+        s, _, low = self.locate(np.array(point, dtype=np.float64))
+        if s < 0:
+            return s, [math.nan] * self._k, low
+        row = _coordinates(grid.affine[s] if grid else self._affine(s), point)  # type: ignore[union-attr]
+        return s, row, min(row)
+
+    def _affine(self, s: int) -> tuple[tuple[float, ...], ...]:
+        """Simplex ``s``'s affine map as ``d + 1`` rows ``(lin..., off)`` of Python floats."""
+        k = self._k
+        rows = np.column_stack([self.lin[s * k:(s + 1) * k], self.off[s * k:(s + 1) * k]]).tolist()
+        return tuple(tuple(r) for r in rows)
 
     def inside(self, point: FloatArray, tol: float = 1e-9) -> tuple[IntArray, FloatArray] | None:
         """The simplex holding ``point`` (d,): ``(vertices (d + 1,), weights (d + 1,))``, or None outside.
@@ -187,3 +230,99 @@ def _nearest_on_simplex(v: FloatArray, p: FloatArray) -> FloatArray:
             best = (dist, full)
     assert best is not None
     return best[1]
+
+
+def clamped(row: list[float], low: float) -> list[float]:
+    """Coordinates ``row`` of a point on a face to rounding (lowest ``low < 0``) set to 0 there and renormalised.
+
+    Parameters
+    ----------
+    row : list of float, length d + 1
+        Barycentric coordinates (:meth:`Barycentric.find`).
+    low : float
+        ``min(row)``.
+
+    Returns
+    -------
+    list of float
+        ``row`` itself when ``low >= 0``; else >= 0 and summing to 1.
+    """
+    if low >= 0.0:
+        return row
+    row = [v if v > 0.0 else 0.0 for v in row]
+    total = math.fsum(row)
+    return [v / total for v in row]
+
+
+def _coordinates(affine: tuple[tuple[float, ...], ...], p: list[float]) -> list[float]:
+    """The barycentric coordinates ``lin @ p + off`` in scalars (``affine``: rows ``(lin..., off)``)."""
+    if len(p) == 3:
+        x, y, z = p
+        return [a * x + b * y + c * z + o for a, b, c, o in affine]
+    if len(p) == 2:
+        x, y = p
+        return [a * x + b * y + o for a, b, o in affine]
+    return [math.fsum(a * v for a, v in zip(r, p, strict=False)) + r[-1] for r in affine]
+
+
+@dataclass(frozen=True, eq=False)
+class _Grid:
+    """Per cell of a grid over the points' bounding box, the simplices that may hold a point of the cell."""
+
+    low: tuple[float, ...]
+    high: tuple[float, ...]
+    inv: tuple[float, ...]
+    m: int
+    cells: tuple[tuple[int, ...], ...]
+    affine: tuple[tuple[tuple[float, ...], ...], ...]
+
+    @classmethod
+    def build(cls, bary: Barycentric) -> _Grid | None:
+        """The grid of ``bary``, or None beyond :data:`GRID_LIMIT` simplices or outside 2 and 3 dimensions."""
+        d, n_s = bary.dim, int(bary.simplices.shape[0])
+        if d not in GRID_CELLS or n_s > GRID_LIMIT:
+            return None
+        m = GRID_CELLS[d]
+        low, high = bary.points.min(axis=0), bary.points.max(axis=0)
+        width = high - low
+        if not np.all(width > 0):
+            return None
+        axes = [low[j] + width[j] * np.arange(m + 1) / m for j in range(d)]
+        nodes = np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1)  # (m + 1, ..., d)
+        coords = nodes.reshape(-1, d) @ bary.lin.T + bary.off  # (nodes, S (d + 1))
+        coords = coords.reshape((m + 1,) * d + (n_s * (d + 1),))
+        # the largest value of each coordinate over a cell's corners (an affine function peaks at a corner)
+        peak = coords
+        for j in range(d):
+            lo_side = np.take(peak, np.arange(m), axis=j)
+            hi_side = np.take(peak, np.arange(1, m + 1), axis=j)
+            peak = np.maximum(lo_side, hi_side)
+        peak = peak.reshape(m**d, n_s, d + 1)
+        keep = ~np.any(peak < -_GRID_MARGIN, axis=2)  # (cells, S)
+        cells = tuple(tuple(np.flatnonzero(row).tolist()) for row in keep)
+        k = d + 1
+        rows = np.column_stack([bary.lin, bary.off]).reshape(n_s, k, d + 1).tolist()
+        affine = tuple(tuple(tuple(r) for r in simplex) for simplex in rows)
+        return cls(low=tuple(low.tolist()), high=tuple(high.tolist()), inv=tuple((m / width).tolist()), m=m,
+                   cells=cells, affine=affine)
+
+    def find(self, p: list[float]) -> tuple[int, list[float], float] | None:
+        """``(simplex, coordinates, lowest)`` of the cell's simplex with the largest lowest coordinate when that is
+        >= 0; ``(-1, ...)`` in a cell no simplex reaches; None when the grid does not settle it."""
+        m, idx = self.m, 0
+        for v, lo, hi, inv in zip(p, self.low, self.high, self.inv, strict=True):
+            if not lo <= v <= hi:  # outside the box (or NaN): locate decides
+                return None
+            c = int((v - lo) * inv)
+            idx = idx * m + (c if c < m else m - 1)
+        candidates = self.cells[idx]
+        if not candidates:
+            return -1, [math.nan] * (len(p) + 1), -math.inf
+        best_s, best_row, best_low = -1, [], -math.inf
+        affine = self.affine
+        for s in candidates:
+            row = _coordinates(affine[s], p)
+            low = min(row)
+            if low > best_low:
+                best_s, best_row, best_low = s, row, low
+        return (best_s, best_row, best_low) if best_low >= 0.0 else None

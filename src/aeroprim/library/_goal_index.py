@@ -16,7 +16,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from numpy.typing import NDArray
 
-from aeroprim.library._barycentric import Barycentric
+from aeroprim.library._barycentric import Barycentric, clamped
 from aeroprim.library._queries import GoalTable
 
 __all__ = ["GoalGroup", "GoalIndex", "goal_index", "table_bounds"]
@@ -126,7 +126,10 @@ class GoalGroup:
         found = self.triangulation()
         if found is None:
             return None
-        return found.inside(goal if self.unit else goal / self.scale, tol)
+        s, row, low = found.find((goal if self.unit else goal / self.scale).tolist())
+        if not low >= -tol:
+            return None
+        return found.simplices[s], np.array(clamped(row, low))
 
     def contains(self, goal: FloatArray, tol: float) -> bool:
         """Whether ``goal`` lies in the convex hull of the group's goals (to ``tol``)."""

@@ -58,7 +58,7 @@ from scipy.optimize import nnls
 from aeroprim._checks import check_array, check_positive
 from aeroprim._errors import NotFoundError, ValidationError
 from aeroprim._format import format_exact
-from aeroprim.library._barycentric import Barycentric
+from aeroprim.library._barycentric import Barycentric, clamped
 from aeroprim.library._goal_index import GoalGroup, goal_index, table_bounds
 from aeroprim.library._queries import GoalTable
 from aeroprim.library._warm import WarmParts, warm_parts
@@ -74,6 +74,7 @@ logger = logging.getLogger(__name__)
 
 FloatArray = NDArray[np.float64]
 _DROP = 1e-10
+_F64 = np.dtype(np.float64)
 
 #: Per system and dimension count: (the dimensions the hull test runs over by default, the angle dimensions).
 #: A quadrotor's (x, y, z, yaw): the hull over the position, the yaw reached by the goal change.
@@ -82,6 +83,8 @@ _SYSTEM_DIMS: dict[tuple[str, int], tuple[tuple[int, ...], tuple[int, ...]]] = {
 #: Per system, how the weights are chosen by default (else ``"nearest"``).
 _SYSTEM_METHOD: dict[str, str] = {"quadrotor": "simplex"}
 METHODS = ("nearest", "simplex")
+#: Fields of a :class:`SynthesisResult` that a warm library's result computes when first read.
+_LAZY_FIELDS = frozenset({"combined_goal", "residual"})
 
 
 def hull_dims(system: str, n_dims: int) -> tuple[tuple[int, ...], tuple[int, ...]]:
@@ -210,6 +213,19 @@ class SynthesisResult:
     _warm: Any = field(default=None, repr=False)
     _rows: Any = field(default=None, repr=False)
     _info: Any = field(default=None, repr=False)
+    _goals: Any = field(default=None, repr=False)
+
+    def __getattr__(self, name: str) -> Any:
+        """``combined_goal`` and ``residual`` of a result from a warm library, computed when first read."""
+        d = self.__dict__
+        if name in _LAZY_FIELDS and d.get("_goals") is not None:
+            goals, gl = d["_goals"]
+            combined_goal = d["alpha"] @ goals
+            cg = combined_goal.tolist()
+            d["combined_goal"] = combined_goal
+            d["residual"] = math.sqrt(math.fsum((cg[i] - gl[i]) ** 2 for i in d["dims"]))
+            return d[name]
+        raise AttributeError(f"{type(self).__name__!r} object has no attribute {name!r}")
 
     @cached_property
     def dmp(self) -> DMP:
@@ -241,16 +257,23 @@ class SynthesisResult:
         aeroprim.sim.LazyManeuver
             Also its ``t_end`` (1.25 x the duration) and ``dmp()`` (this :attr:`dmp`).
         """
-        from aeroprim.sim import LazyManeuver
-
+        lazy = _lazy_maneuver()
         if not (type(dt) is float and 0.0 < dt < math.inf):
             dt = check_positive(dt, "dt")
         warm, rows, parts = self._warm, self._rows, self.parts
         if self.duration is not None or warm is None:
-            return LazyManeuver(parts, self.alpha, self.goal, dt, exact=lambda: self.dmp, yaw=yaw)
+            return lazy(parts, self.alpha, self.goal, dt, exact=lambda: self.dmp, yaw=yaw)
         info = warm.info[rows] if self._info is None else self._info
-        return LazyManeuver(parts, self.alpha, self.goal, dt, tables=lambda: warm.tables(rows, parts, dt),
-                            exact=lambda: self.dmp, yaw=yaw, info=info)
+        return lazy(parts, self.alpha, self.goal, dt, tables=lambda: warm.tables(rows, parts, dt),
+                    exact=lambda: self.dmp, yaw=yaw, info=info)
+
+
+@functools.cache
+def _lazy_maneuver() -> Any:
+    """:class:`aeroprim.sim.LazyManeuver` (imported on first use: ``sim`` builds on the library)."""
+    from aeroprim.sim import LazyManeuver
+
+    return LazyManeuver
 
 
 def hull_vertices(points: ArrayLike) -> NDArray[np.intp]:
@@ -389,23 +412,21 @@ def _simplex_weights(group: GoalGroup, g: FloatArray) -> tuple[NDArray[np.intp],
 
 
 def _from_simplex(library: Library, warm: WarmParts, group: GoalGroup, tri: Barycentric, g: FloatArray,
-                  gs: FloatArray, hd: tuple[int, ...], meth: str) -> SynthesisResult | None:
-    """The result from the simplex of ``group`` (triangulation ``tri``) holding ``gs``, from what the warm
-    library keeps per simplex.
+                  gl: list[float], gs: list[float], hd: tuple[int, ...], meth: str) -> SynthesisResult | None:
+    """The result from the simplex of ``group`` (triangulation ``tri``) holding ``gs`` (the goal ``g``, also as
+    the floats ``gl``, over ``hd``), from what the warm library keeps per simplex.
 
     The same arithmetic as the general path of :func:`synthesize` (so the same result, bit for bit); None when
     no simplex holds ``gs`` or the simplex's primitives differ in duration (the general path retimes them).
+    ``combined_goal`` and ``residual`` are computed when first read (a flight needs neither).
     """
-    s, row, low = tri.locate(gs if group.unit else gs / group.scale)
+    s, row, low = tri.find(gs if group.unit else [v / c for v, c in zip(gs, group.scale.tolist(), strict=True)])
     if not low >= -1e-9:
         return None
-    part = warm.simplex(library, group, s, tri.simplices[s])
+    part = warm.simplex(library, group, tri, s)
     if not part.same_duration:
         return None
-    if low < 0.0:  # on a face, to rounding
-        row = np.maximum(row, 0.0)
-        row /= row.sum()
-    weights = row.tolist()
+    weights = clamped(row, low)
     if min(weights) > _DROP:
         used = sorted(range(len(weights)), key=weights.__getitem__, reverse=True)
     else:
@@ -414,42 +435,46 @@ def _from_simplex(library: Library, warm: WarmParts, group: GoalGroup, tri: Bary
     total = math.fsum(kept)
     alpha = np.array([v / total for v in kept] if len(used) < len(weights) or abs(total - 1.0) > 1e-15 else kept)
     o = part.ordered(tuple(used))
-    combined_goal = alpha @ o.goals
-    cg, gl = combined_goal.tolist(), g.tolist()
-    residual = math.sqrt(math.fsum((cg[i] - gl[i]) ** 2 for i in hd))
-    # the frozen dataclass's __init__ sets its 17 fields one object.__setattr__ at a time; the same fields at once
+    # the frozen dataclass's __init__ sets its fields one object.__setattr__ at a time; the same fields at once
     res = object.__new__(SynthesisResult)
     res.__dict__.update(
-        names=o.names, revisions=o.revisions, alpha=alpha, goal=g, combined_goal=combined_goal, residual=residual,
-        extrapolated=False, n_candidates=len(weights), rollout=None, dims=hd, method=meth, parts=o.dmps,
-        duration=None, _warm=warm, _rows=o.rows, _info=o.info)
+        names=o.names, revisions=o.revisions, alpha=alpha, goal=g, extrapolated=False, n_candidates=len(weights),
+        rollout=None, dims=hd, method=meth, parts=o.dmps, duration=None, _warm=warm, _rows=o.rows, _info=o.info,
+        _goals=(o.goals, gl))
     return res
 
 
-def _warm_simplex(library: Library, system: str, g: FloatArray, meth: str) -> SynthesisResult | None:
+def _warm_simplex(library: Library, system: str, g: FloatArray, gl: list[float], meth: str
+                  ) -> SynthesisResult | None:
     """:func:`synthesize` with the default scale, dimensions and angles, from what the warm library prepared.
 
-    Per library state and ``(system, n_dims, method)`` the warm library keeps the default hull dimensions, the
-    one group of combinable primitives and its triangulation (:meth:`WarmParts.plan`); None (the general path
-    answers) when the method is not ``"simplex"``, there are angles, several groups or no triangulation, or
-    the goal is outside every simplex.
+    Per library state (:meth:`Library._state`) and ``(system, n_dims, method)`` the library keeps the default
+    hull dimensions, the one group of combinable primitives, its triangulation and the warm parts; None (the
+    general path answers) when the method is not ``"simplex"``, there are angles, several groups or no
+    triangulation, or the goal is outside every simplex.
     """
-    table = library.goal_table(system, n_dims=g.size)
-    if not table.names:
-        return None
-    warm = warm_parts(table)
-    key = (system, g.size, meth)
-    plan = warm.plans.get(key)
-    if plan is None:
-        plan = warm.plans[key] = _plan(table, system, g.size, meth)
+    key = (system, len(gl), meth)
+    stamp = library._state()
+    hit = library._plans.get(key)
+    if hit is None or hit[0] != stamp:
+        table = library.goal_table(system, n_dims=len(gl))
+        if not table.names:
+            return None
+        warm = warm_parts(table)
+        plan = warm.plans.get(key)
+        if plan is None:
+            plan = warm.plans[key] = _plan(table, system, len(gl), meth)
+        hit = library._plans[key] = (stamp, table, warm, plan)  # the table: what the warm parts belong to
+    plan = hit[3]
     if plan is False:
         return None
     hd: tuple[int, ...]
     group: GoalGroup
     tri: Barycentric
     sel: Any
-    hd, sel, group, tri = plan  # type: ignore[misc]
-    return _from_simplex(library, warm, group, tri, g.copy(), g[sel], hd, meth)
+    hd, sel, group, tri = plan
+    gs = gl[sel] if type(sel) is slice else [gl[i] for i in hd]
+    return _from_simplex(library, hit[2], group, tri, g.copy(), gl, gs, hd, meth)
 
 
 def _plan(table: GoalTable, system: str, n_dims: int, meth: str) -> tuple[Any, ...] | bool:
@@ -516,16 +541,19 @@ def synthesize(
         maneuver as RotorPy flies it.
     """
     # the checks, fast for what a warm library's caller passes (a float vector, a float step)
-    g = goal if type(goal) is np.ndarray and goal.dtype == np.float64 and goal.ndim == 1 else None
-    if g is None or g.size < 1 or not math.isfinite(float(g @ g)):  # (g @ g overflows: check_array decides)
-        g = check_array(goal, "goal", ndim=1, min_size=1)
+    gl: list[float] | None = None
+    if type(goal) is np.ndarray and goal.ndim == 1 and goal.size and (goal.dtype is _F64 or goal.dtype == _F64):
+        gl = goal.tolist()
+        if not all(map(math.isfinite, gl)):
+            gl = None
+    g: FloatArray = goal if gl is not None else check_array(goal, "goal", ndim=1, min_size=1)  # type: ignore[assignment]
     if not (type(dt) is float and 0.0 < dt < math.inf):
         dt = check_positive(dt, "dt")
     meth = default_method(system) if method is None else method
     if meth not in METHODS:
         raise ValidationError(f"method: expected one of {', '.join(METHODS)}, got {method!r}")
     if scale is None and dims is None and angles is None:  # a warm library's common case: all prepared
-        fast = _warm_simplex(library, system, g, meth)
+        fast = _warm_simplex(library, system, g, g.tolist() if gl is None else gl, meth)
         if fast is not None:
             return fast if not rollout else _rolled(fast, dt, start, start_velocity)
     if scale is None:
@@ -558,7 +586,7 @@ def synthesize(
     for group in groups:
         tri = group.triangulation() if meth == "simplex" and not ang else None
         if tri is not None:
-            fast = _from_simplex(library, warm, group, tri, g, gs, hd, meth)
+            fast = _from_simplex(library, warm, group, tri, g, g.tolist(), gs.tolist(), hd, meth)
             if fast is not None:
                 return fast if not rollout else _rolled(fast, dt, start, start_velocity)
         found = (_simplex_weights(group, gs) if meth == "simplex" else None) or _convex_weights(group, gs)

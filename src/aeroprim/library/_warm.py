@@ -33,6 +33,7 @@ from aeroprim.library._queries import GoalTable
 from aeroprim.primitives import DMP
 
 if TYPE_CHECKING:
+    from aeroprim.library._barycentric import Barycentric
     from aeroprim.library._goal_index import GoalGroup
     from aeroprim.library._library import Library
 
@@ -137,9 +138,9 @@ class WarmParts:
         get = self._dmps.get
         return [get(r, lambda r=r: self._decode(library, r)) for r in rows]  # type: ignore[misc]
 
-    def simplex(self, library: Library, group: GoalGroup, s: int, positions: NDArray[np.intp]) -> SimplexParts:
-        """The :class:`SimplexParts` of simplex ``s`` of ``group``'s triangulation (vertices ``positions``)."""
-        return self._simplices.get((group, s), lambda: self._simplex(library, group, positions))
+    def simplex(self, library: Library, group: GoalGroup, tri: Barycentric, s: int) -> SimplexParts:
+        """The :class:`SimplexParts` of simplex ``s`` of ``group``'s triangulation ``tri``."""
+        return self._simplices.get((group, s), lambda: self._simplex(library, group, tri.simplices[s]))
 
     def _simplex(self, library: Library, group: GoalGroup, positions: NDArray[np.intp]) -> SimplexParts:
         table = self._table()
