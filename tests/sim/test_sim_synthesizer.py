@@ -24,6 +24,45 @@ def synth() -> QuadrotorSynthesizer:
 
 
 
+@pytest.fixture(scope="module")
+def same_library(synth: QuadrotorSynthesizer, tmp_path_factory: pytest.TempPathFactory):  # type: ignore[no-untyped-def]
+    """The synthesizer's primitives in a library, in the same order (names sort as the list)."""
+    from aeroprim.library import open_library
+
+    with open_library(tmp_path_factory.mktemp("same") / "q.sqlite") as lib:
+        for i, d in enumerate(synth.dmps):
+            lib.add(f"p{i}", d, system="quadrotor")
+        yield lib
+
+
+@settings(max_examples=30, deadline=None)
+@given(st.floats(0.0, 1.0), st.floats(0.0, 1.0), st.floats(0.0, 1.0), st.floats(-1.0, 1.0))
+def test_the_weights_are_the_librarys_barycentric_ones(synth: QuadrotorSynthesizer, same_library, u: float,
+                                                       v: float, w: float, yaw: float) -> None:
+    """The one weighting: the library's synthesis to the same goal combines the same primitives with the same
+    weights, bit for bit; and they are the simplex's coordinates from Qhull's own affine map, to rounding."""
+    from scipy.spatial import Delaunay
+
+    from aeroprim.library import synthesize
+
+    goal = np.array([1.0 + u, -1.0 + 2.0 * v, 0.5 + 1.5 * w, yaw])
+    m = synth.maneuver(goal)
+    res = synthesize(same_library, goal, system="quadrotor", rollout=False)
+    mine = {f"p{i}": a for i, a in zip(m.indices.tolist(), m.alpha.tolist(), strict=True) if a > 1e-10}
+    theirs = dict(zip(res.names, res.alpha.tolist(), strict=True))
+    if m.alpha.min() > 1e-10:
+        assert mine == theirs
+    else:  # the library drops weights <= 1e-10 and renormalises the rest
+        assert mine.keys() == theirs.keys() and all(abs(mine[k] - theirs[k]) < 1e-9 for k in mine)
+    tri = Delaunay(synth.goals[:, :3])  # what the synthesizer computed before it used aeroprim.library.Barycentric
+    s = int(tri.find_simplex(goal[:3], tol=1e-12))
+    c = tri.transform[s, :3] @ (goal[:3] - tri.transform[s, 3])
+    old = np.maximum(np.append(c, 1.0 - c.sum()), 0.0)
+    ref = dict(zip(tri.simplices[s].tolist(), (old / old.sum()).tolist(), strict=True))
+    for i, a in zip(m.indices.tolist(), m.alpha.tolist(), strict=True):
+        assert abs(a - ref.get(i, 0.0)) < 1e-12
+
+
 @settings(max_examples=15)
 @given(st.floats(0.05, 0.95), st.floats(0.05, 0.95), st.floats(0.05, 0.95), st.floats(-1.0, 1.0))
 def test_the_maneuver_is_the_combined_primitive_sent_to_the_goal(synth: QuadrotorSynthesizer, u: float, v: float,

@@ -11,12 +11,14 @@ motion from the start by ``(g - y0) / (g_comb - y0)`` (exact for the spatially s
 maneuver is the same as :meth:`LazyManeuver.dmp` (``combine_parallel(...).with_(goal=g)``) flown through
 :class:`~aeroprim.sim.PrimitiveTrajectory`; the tests check it to rounding.
 
-The weights are the Delaunay simplex's barycentric coordinates: a different convex combination than
-:func:`aeroprim.library.synthesize`'s (nearest primitives first); both reach the goal.
+The weights are the barycentric coordinates of the goal's Delaunay simplex (:class:`aeroprim.library.Barycentric`,
+the one weighting, as :func:`aeroprim.library.synthesize`'s default for the quadrotor: the same primitives in the
+same order give the same weights, bit for bit).
 """
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 from typing import Any
 
@@ -25,6 +27,8 @@ from numpy.typing import ArrayLike, NDArray
 
 from aeroprim._checks import check_array, check_positive
 from aeroprim._errors import IncompatibleError, ValidationError
+from aeroprim.library import Barycentric
+from aeroprim.library._barycentric import clamped
 from aeroprim.primitives import DMP
 from aeroprim.sim._lazy import LazyManeuver, flat_table
 from aeroprim.sim._trajectory import position_yaw_indices
@@ -46,8 +50,6 @@ class QuadrotorSynthesizer:
     """
 
     def __init__(self, dmps: Sequence[DMP], dt: float = 0.01) -> None:
-        from scipy.spatial import Delaunay
-
         if len(dmps) < 4:
             raise ValidationError(f"dmps: expected at least 4 primitives (a 3-D hull), got {len(dmps)}")
         self.dmps = tuple(dmps)
@@ -70,17 +72,13 @@ class QuadrotorSynthesizer:
         self.t_end = 1.25 * float(first.duration)
         # (P, N, 5, 4): position, velocity, acceleration, jerk, snap of every primitive on the grid
         self.tables = np.stack([flat_table(d, self.dt, self.t_end) for d in self.dmps])
-        tri = Delaunay(self.goals[:, self.pos_idx])
-        self._simplices = np.asarray(tri.simplices)
-        inv = np.asarray(tri.transform[:, :3, :])  # (S, 3, 3): barycentric coordinates of x - r
-        origin = np.asarray(tri.transform[:, 3, :])  # (S, 3)
-        n_s = inv.shape[0]
-        # all four barycentric coordinates of every simplex as one affine map of the position: (4S, 3), (4S,)
-        lin = np.concatenate([inv, -inv.sum(axis=1, keepdims=True)], axis=1)  # (S, 4, 3)
-        off = -np.einsum("sij,sj->si", lin, origin) + np.concatenate([np.zeros((n_s, 3)), np.ones((n_s, 1))], 1)
-        self._lin, self._off, self._n_simplices = lin.reshape(4 * n_s, 3), off.reshape(4 * n_s), n_s
-        simp = self._simplices  # per simplex, what a maneuver needs of its 4 primitives (basic indexing later)
+        tri = Barycentric.build(self.goals[:, self.pos_idx])  # the one barycentric weighting, as the library's
+        if tri is None:
+            raise ValidationError("dmps: expected goals whose positions span 3-D (a hull to synthesize inside)")
+        self._tri = tri
+        simp = tri.simplices  # per simplex, what a maneuver needs of its 4 primitives (basic indexing later)
         self._s_info = np.stack([self.starts[simp], self.goals[simp], self.demo_ranges[simp]], axis=2)  # (S, 4, 3, 4)
+        self._s_parts = [(tuple(self.dmps[i] for i in v), [self.tables[i] for i in v]) for v in simp.tolist()]
 
     @classmethod
     def from_library(cls, library: Any, names: Sequence[str] | None = None, *, dt: float = 0.01
@@ -100,19 +98,20 @@ class QuadrotorSynthesizer:
         g = np.asarray(goal, dtype=np.float64)
         if g.shape != (4,):
             g = check_array(goal, "goal", shape=(4,))
-        p = g[self.pos_idx]
-        full = (self._lin @ p + self._off).reshape(self._n_simplices, 4)  # barycentric coordinates per simplex
-        worst = full.min(axis=1)
-        s = int(worst.argmax())
-        if worst[s] < -1e-9:
-            raise ValidationError(f"goal: position {p.tolist()} m is outside the hull of the primitives' goals")
-        if not np.isfinite(worst[s]) or not np.isfinite(g[self.yaw_idx]):
+        gl = g.tolist()
+        if not all(map(math.isfinite, gl)):
             g = check_array(goal, "goal", shape=(4,))  # says which value is not finite
-        alpha = np.maximum(full[s], 0.0)
-        alpha /= alpha.sum()
-        idx = self._simplices[s]
-        tables = self.tables
-        m = LazyManeuver([self.dmps[i] for i in idx], alpha, g, self.dt, tables=[tables[i] for i in idx],
-                         pos_idx=self.pos_idx, yaw_idx=self.yaw_idx, info=self._s_info[s])
-        m.indices = idx
+        g = g.copy()  # the caller's array may change after
+        pos = self.pos_idx
+        p = gl[pos] if type(pos) is slice else [gl[i] for i in pos]
+        s, row, low = self._tri.find(p)
+        if not low >= -1e-9:
+            raise ValidationError(f"goal: position {p} m is outside the hull of the primitives' goals")
+        w = clamped(row, low)
+        total = math.fsum(w)
+        alpha = np.array(w if abs(total - 1.0) <= 1e-15 else [v / total for v in w])
+        parts, tables = self._s_parts[s]
+        m = LazyManeuver(parts, alpha, g, self.dt, tables=tables, pos_idx=pos, yaw_idx=self.yaw_idx,
+                         info=self._s_info[s])
+        m.indices = self._tri.simplices[s]
         return m
