@@ -143,3 +143,42 @@ def test_the_human_notes_drop_what_the_table_shows() -> None:
 def test_tube_needs_the_quadrotor(tmp_path: Path) -> None:
     res = runner.invoke(app, ["certify", "uav2d", "--tube", "0.005,0.015,0.3,0.3", "--json"])
     assert res.exit_code != 0 and "--tube" in res.output and "quadrotor" in res.output
+
+
+def _curve(duration: float):
+    t = np.linspace(0.0, duration, 401)
+    s = t / duration
+    shape, rate = 10 * s**3 - 15 * s**4 + 6 * s**5, 30 * s**2 * (1 - s) ** 2
+    beta = np.arctan2(2 * shape * rate, rate + 1e-12)
+    return fit_dmp(t, np.stack([shape, shape**2, beta], 1), params=DMPParams(n_basis=30),
+                   state_names=["x", "y", "beta"], units=["m", "m", "rad"]).dmp
+
+
+def test_a_uav2d_primitive_is_certified_as_flown_while_it_moves(tmp_path: Path) -> None:
+    """certify NAME --system uav2d: the IO-linearized loop in its linearizing coordinates, over the part of the
+    flight where the UAV moves (said in a row at 80 columns); too fast a primitive says why not; --span."""
+    from aeroprim.cli._schemas import check_json
+    from aeroprim.library import open_library
+
+    lib_path = tmp_path / "lib.sqlite"
+    with open_library(lib_path) as lib:
+        lib.add("slow", _curve(12.0), system="uav2d")
+        lib.add("fast", _curve(3.0), system="uav2d")
+    out = _run("slow", "--library", str(lib_path), "--system", "uav2d")
+    assert check_json("certify", out) == []
+    assert out["contracting"] and 0.9 < out["rate"] <= 1.0 and out["why_not"] == ""
+    assert out["state_names"] == ["x", "y", "v_cos_beta", "v_sin_beta"] and 0 < out["t_span"][0] < out["t_span"][1]
+    human = runner.invoke(app, ["certify", "slow", "--library", str(lib_path), "--system", "uav2d"],
+                          env={"COLUMNS": "80"})
+    assert human.exit_code == 0, human.output
+    assert "certified time span" in human.output and "of the maneuver's 12 s" in human.output
+    assert max(len(line) for line in human.output.splitlines()) <= 80
+    bad = _run("fast", "--library", str(lib_path), "--system", "uav2d")
+    assert not bad["contracting"] and "the primitive's own path turns at" in bad["why_not"]
+    whole = _run("slow", "--library", str(lib_path), "--system", "uav2d", "--span", "2:10")
+    assert whole["t_span"] == [2.0, 10.0] and whole["state_names"] == ["x", "y", "beta", "v"]
+    for args, word in ((["--span", "3:1"], "--span"), (["--span", "soon"], "--span")):
+        res = runner.invoke(app, ["certify", "slow", "--library", str(lib_path), "--system", "uav2d", *args])
+        assert res.exit_code == 2 and word in res.output, res.output
+    res = runner.invoke(app, ["certify", "slow", "--library", str(lib_path), "--span", "moving"])
+    assert res.exit_code == 2 and "--system uav2d or helicopter" in res.output

@@ -170,7 +170,7 @@ def test_a_unit_in_a_key_is_said_once_after_the_number() -> None:
     assert rows["clearance"] == "0.154 m" and rows["wind"] == "0 m/s" and rows["tightest at"] == "(6.1, 5.4) m"
     assert rows["tube horizon"] == "60 s" and rows["n flights"] == "20" and rows["certified"] == "yes"
     assert rows["world s"] == "w"  # not a number: the key is not a unit
-    assert rows["planning"] == "" and rows["  route"] == "0.1 s" and rows["  total"] == "0.6 s"
+    assert rows["planning"] == "" and rows["  route"] == "100 ms" and rows["  total"] == "600 ms"
     from aeroprim.cli._render import UNITS
 
     rows = dict(render_rows({"solve_ms_median": 28.71, "solve_ms_max": 51.9, "n_steps": 3}, units=UNITS))
@@ -198,3 +198,20 @@ def test_names_and_labels_print_as_given_not_as_rich_markup(tmp_path: Path) -> N
     with console.capture() as cap:
         print_mapping("t", {"time per stage [s]": "mpc 85.1, fit 0.848"})
     assert "time per stage [s]" in cap.get()
+
+
+def test_times_a_stage_took_are_said_in_us_ms_or_s() -> None:
+    """Stage times (keys ending _seconds) read as a person says them: 3 significant digits in us, ms or s, at the
+    unit where the number lies in [1, 1000) (``aeroprim plan`` printed "1.093e-05 s")."""
+    from aeroprim.cli._render import format_duration, render_rows
+
+    cases = {1.093e-05: "10.9 us", 4.2e-7: "0.42 us", 0.0009996: "1 ms", 0.00123456: "1.23 ms", 0.5: "500 ms",
+             0.9996: "1 s", 1.0: "1 s", 12.345: "12.3 s", 999.6: "1000 s", 1234.5: "1234 s", 0.0: "0 s",
+             -0.0025: "-2.5 ms"}
+    for value, text in cases.items():
+        assert format_duration(value) == text, value
+    assert format_duration(float("inf")) == "inf s"
+    rows = dict(render_rows({"planning_seconds": {"route": 1.093e-05, "maneuver": 0.0587, "total": 2.5},
+                             "wall_seconds": 83.25}))
+    assert rows["  route"] == "10.9 us" and rows["  maneuver"] == "58.7 ms" and rows["  total"] == "2.5 s"
+    assert rows["wall"] == "83.2 s"

@@ -8,7 +8,8 @@
   :func:`combine_certificates` (Appendix B.4) -> :class:`ContractionCertificate`.
 * :func:`verify_metric` — re-checks a certificate's metric and rate independently (rigorous only if it passes).
 * :func:`certify_flight` — what flies: vehicle + controller tracking a primitive's rollout, with
-  :func:`diagnose_closed_loop` saying where and why it is not contracting.
+  :func:`diagnose_closed_loop` saying where and why it is not contracting; the 2-D UAV under IO linearization
+  in its linearizing coordinates (:func:`iol_generalized_jacobian`, a state-dependent metric).
 * :func:`certify_closed_loop` — a model + controller + reference closed loop along its trajectory.
 * :func:`certify_quadrotor` -> :class:`QuadrotorCertificate` — the quadrotor under RotorPy's SE3Control along a
   primitive, over a tube (:class:`DeviationBox`) in reduced attitude coordinates (MRP), its Jacobian enclosed
@@ -29,8 +30,9 @@ from aeroprim.analysis._constraints import ConstraintCheck, StateBox, check_boxe
 from aeroprim.analysis._contraction_certificate import CERTIFICATE_SCHEMA, REGION_KINDS, ContractionCertificate
 from aeroprim.analysis._diagnose import ClosedLoopDiagnosis, diagnose_closed_loop
 from aeroprim.analysis._dmp import certify_dmp, combine_certificates, dmp_jacobian, dmp_phase_rate
-from aeroprim.analysis._flight import FLIGHT_CONTROLLERS, certify_flight
+from aeroprim.analysis._flight import FLIGHT_CONTROLLERS, FLIGHT_SPANS, certify_flight
 from aeroprim.analysis._integrate import simulate_batch
+from aeroprim.analysis._iol_coordinates import IOL_COORDINATES, iol_generalized_jacobian, iol_transform
 from aeroprim.analysis._jordan import JordanMetric, jordan_metric
 from aeroprim.analysis._linear_tube import linearization_tube
 from aeroprim.analysis._measures import matrix_measure, metric_transform, weighted_norm
@@ -44,6 +46,8 @@ from aeroprim.analysis._verify import MAX_CONDITION, MetricVerification, verify_
 __all__ = [
     "CERTIFICATE_SCHEMA",
     "FLIGHT_CONTROLLERS",
+    "FLIGHT_SPANS",
+    "IOL_COORDINATES",
     "MAX_CONDITION",
     "REGION_KINDS",
     "TUBE_METHODS",
@@ -77,6 +81,8 @@ __all__ = [
     "dmp_jacobian",
     "dmp_phase_rate",
     "find_metric",
+    "iol_generalized_jacobian",
+    "iol_transform",
     "jordan_metric",
     "linearization_tube",
     "matrix_measure",

@@ -8,7 +8,7 @@ perturbation directions; step ``h`` relative to ``1 + |x|``, error ``O(h^2)``.
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, replace
 from typing import Any
 
@@ -16,14 +16,19 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from aeroprim._checks import check_array, check_positive
+from aeroprim._errors import ValidationError
 from aeroprim.analysis._certify_jacobians import MetricChoice, certify_trajectory, finalize
 from aeroprim.analysis._contraction_certificate import ContractionCertificate
 from aeroprim.analysis._diagnose import ClosedLoopDiagnosis, diagnose_closed_loop
 from aeroprim.analysis._integrate import simulate_batch
 
-__all__ = ["ClosedLoopCertificate", "ClosedLoopField", "certify_closed_loop", "closed_loop_field"]
+__all__ = ["ClosedLoopCertificate", "ClosedLoopField", "SpanChoice", "certify_closed_loop", "closed_loop_field"]
 
 FloatArray = NDArray[np.float64]
+
+#: The part of the nominal flight that is certified: ``(t_start, t_end)`` in s, or a function of the nominal
+#: ``(t (N,), x (N, n)) -> (t_start, t_end)``; None: all of it.
+SpanChoice = tuple[float, float] | Callable[[FloatArray, FloatArray], tuple[float, float]] | None
 
 
 @dataclass(frozen=True, eq=False)
@@ -116,7 +121,7 @@ class ClosedLoopCertificate:
     certificate : ContractionCertificate
     t : ndarray, shape (N,)
     x : ndarray, shape (N, n)
-        Nominal plant trajectory.
+        Nominal plant trajectory: the samples certified (all of the flight, or its ``span``).
     field : ClosedLoopField
     diagnosis : ClosedLoopDiagnosis
         The measure, spectrum and input saturation at every sample; ``why_not`` says where and why the loop
@@ -149,6 +154,8 @@ def certify_closed_loop(
     saturate: bool = True,
     substeps: int = 4,
     state_names: Sequence[str] | None = None,
+    span: SpanChoice = None,
+    coordinates: Callable[[ClosedLoopField], Any] | None = None,
 ) -> ClosedLoopCertificate:
     """Simulate the closed loop from ``x0`` on the grid ``t`` and certify it along that trajectory.
 
@@ -166,6 +173,14 @@ def certify_closed_loop(
         RK4 steps per interval of the nominal simulation.
     state_names : sequence of str, optional
         Defaults to the plant's.
+    span : (float, float) or callable, optional
+        Certify only the samples of the nominal flight with ``t_start <= t <= t_end`` (it is still flown from
+        ``t[0]``); a callable gets the whole nominal ``(t, x)`` and returns the span. The certificate's ``t_span``
+        says which part it covers. Default: the whole flight.
+    coordinates : callable, optional
+        ``coordinates(field)`` returns the generalized Jacobian ``jac(x, t)`` of the loop in other coordinates
+        (``(Theta' + Theta J) Theta^-1``, e.g. :func:`~aeroprim.analysis.iol_generalized_jacobian`); the metric
+        is then constant in those coordinates (give their ``state_names``). Default: the plant's states.
 
     Returns
     -------
@@ -175,8 +190,15 @@ def certify_closed_loop(
     x_init = controller.initial_state(system, system.check_state(x0, "x0"))
     tt = check_array(t, "t", ndim=1)
     xs = simulate_batch(field.f, tt, x_init, substeps=substeps)
+    if span is not None:
+        lo, hi = span(tt, xs) if callable(span) else span
+        keep = np.flatnonzero((tt >= float(lo) - 1e-12) & (tt <= float(hi) + 1e-12))
+        if keep.size < 2:
+            raise ValidationError(f"span: expected at least two samples of t in [{lo:g}, {hi:g}] s, got {keep.size}")
+        tt, xs = tt[keep[0] : keep[-1] + 1], xs[keep[0] : keep[-1] + 1]
+    jac = field.jac if coordinates is None else coordinates(field)
     cert = certify_trajectory(
-        field.jac,
+        jac,
         tt,
         xs,
         metric=metric,
@@ -187,7 +209,7 @@ def certify_closed_loop(
         system=f"{getattr(system, 'name', 'system')} + {type(controller).__name__}",
         subject="closed_loop",
     )
-    diagnosis = diagnose_closed_loop(field, tt, xs, cert)
+    diagnosis = diagnose_closed_loop(field, tt, xs, cert, jac=None if coordinates is None else jac)
     if diagnosis.why_not:
         cert = replace(cert, notes=(cert.notes + "; " if cert.notes else "") + diagnosis.why_not)
     finalize(cert, require=require)

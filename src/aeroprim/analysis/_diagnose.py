@@ -63,7 +63,7 @@ def _spans(t: FloatArray, mask: BoolArray) -> str:
 
 
 def diagnose_closed_loop(
-    field: Any, t: FloatArray, x: FloatArray, certificate: ContractionCertificate
+    field: Any, t: FloatArray, x: FloatArray, certificate: ContractionCertificate, *, jac: Any = None
 ) -> ClosedLoopDiagnosis:
     """Diagnose a closed-loop certificate along its nominal trajectory.
 
@@ -76,6 +76,9 @@ def diagnose_closed_loop(
         Nominal plant trajectory.
     certificate : ContractionCertificate
         Its certificate along ``(t, x)``.
+    jac : callable, optional
+        The Jacobian the certificate measured (``jac(x, t)``; e.g. a generalized Jacobian in other
+        coordinates); default ``field.jac``.
 
     Returns
     -------
@@ -83,7 +86,7 @@ def diagnose_closed_loop(
     """
     tt = np.asarray(t, dtype=np.float64)
     xx = np.asarray(x, dtype=np.float64)
-    jacs = field.jac(xx, tt)
+    jacs = (field.jac if jac is None else jac)(xx, tt)
     mu = np.asarray(matrix_measure(jacs, 2, transform=certificate.transform), dtype=np.float64).reshape(-1)
     spec = np.max(np.linalg.eigvals(jacs).real, axis=-1)
     plant = field.plant

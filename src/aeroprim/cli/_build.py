@@ -39,6 +39,7 @@ def build_cmd(
     from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeRemainingColumn
 
     from aeroprim.cli._output import option_names
+    from aeroprim.cli._render import format_duration
     from aeroprim.library import BuildSettings, build_library, parse_grid
     from aeroprim.systems import Unicycle2D
 
@@ -68,7 +69,7 @@ def build_cmd(
     shown: dict[str, Any] = {("wall_seconds" if k == "seconds" else k): v for k, v in summary.items()
                              if k not in ("failures", "stage_seconds")}
     shown["failures"] = ", ".join(f"{k} {v}" for k, v in sorted(result.failures.items())) or "none"
-    shown["time per stage [s]"] = ", ".join(f"{k} {v:.3g}" for k, v in result.stage_seconds.items())
+    shown["time per stage"] = ", ".join(f"{k} {format_duration(v)}" for k, v in result.stage_seconds.items())
     print_mapping(f"library build ({result.n_goals} goals)", shown)
     if not result.complete:
         console.print(f"{result.n_lost} task(s) could not finish; run the same command again to complete the build")

@@ -35,12 +35,24 @@ def _uav_certificate(kappa: float | None, metric: str) -> Any:
                                kappa=1e3 if kappa is None else kappa).certificate
 
 
+def _parse_span(text: str | None) -> Any:
+    """``--span``: ``auto`` (None), ``all``, ``moving`` or ``T0:T1`` (s)."""
+    if text is None or text in ("auto", "all", "moving"):
+        return text or "auto"
+    from aeroprim.cli._output import parse_vector
+
+    lo, hi = (float(v) for v in parse_vector(text.replace(":", ","), "--span", size=2))
+    if not 0.0 <= lo < hi:
+        raise ValidationError(f"--span: expected auto, all, moving or T0:T1 with 0 <= T0 < T1 (s), got {text!r}")
+    return (lo, hi)
+
+
 def _flight_certificate(dmp: Any, system: str, controller: str | None, dt: float | None, kappa: float | None,
-                        metric: str, tube: str | None = None) -> Any:
+                        metric: str, tube: str | None = None, span: str | None = None) -> Any:
     from aeroprim.analysis import certify_flight
 
     if tube is None:
-        return certify_flight(dmp, system, controller, dt=dt, kappa=kappa, metric=metric)
+        return certify_flight(dmp, system, controller, dt=dt, kappa=kappa, metric=metric, span=_parse_span(span))
     import math
 
     from aeroprim.analysis import DeviationBox, certify_quadrotor
@@ -79,6 +91,11 @@ def _span_text(region: dict[str, Any]) -> str | None:
         return None
     text = f"[{span[0]:.4g}, {span[1]:.4g}] s"
     return text + (f" of the maneuver's {end:.4g} s, nothing after" if end is not None else "")
+
+
+def _flight_span_text(t_span: tuple[float, float], duration: float) -> str:
+    """``[0.35, 9.2] s of the maneuver's 10 s`` (a closed-loop certificate along a flight)."""
+    return f"[{t_span[0]:.3g}, {t_span[1]:.3g}] s of the maneuver's {duration:.4g} s"
 
 
 def _notes_without(notes: str, why_not: str, model: str | None = None) -> str | None:
@@ -124,6 +141,10 @@ def register(app: typer.Typer) -> None:
         dt: float | None = typer.Option(
             None, "--dt", help="With --system: grid of the rollout and certificate, s (default 0.05; quadrotor: "
             "0.02)."),
+        span: str | None = typer.Option(
+            None, "--span", help="With --system uav2d or helicopter: the part of the flight certified: auto (uav2d "
+            "iol: moving, else all), all, moving (where the UAV flies at least the controller's least speed; at "
+            "rest it cannot move sideways) or T0:T1 in s."),
         tube: str | None = typer.Option(
             None, "--tube", help="With --system quadrotor: the tube's half-widths P,V,A,W (position m, velocity m/s, "
             "attitude deg, rate rad/s; default 0.005,0.015,0.344,0.3)."),
@@ -148,19 +169,25 @@ def register(app: typer.Typer) -> None:
                 raise ValidationError("--metric: 'jordan' applies to the DMP alone, not to a closed loop (--system)")
         elif controller is not None:
             raise ValidationError("--controller: expected --system as well (the controller flies a vehicle)")
+        if span is not None and system not in ("uav2d", "helicopter"):
+            raise ValidationError("--span: expected --system uav2d or helicopter (the quadrotor's certificate states "
+                                  "its own span; the DMP alone is certified for all time)")
         if tube is not None and system != "quadrotor":
             raise ValidationError("--tube: expected --system quadrotor (the tube is the quadrotor certificate's)")
         dmp_metric = "jordan" if metric == "auto" else metric
         why_not = ""
         region: dict[str, Any] | None = None
+        spans: list[str] = []  # the certified time span of a uav2d or helicopter flight, for people
 
         def certify_primitive(dmp: Any) -> Any:
             nonlocal why_not, region
             if system is None:
                 return certify_dmp(dmp, metric=dmp_metric, scale=scale)
-            flown = _flight_certificate(dmp, system, controller, dt, kappa, metric, tube)
+            flown = _flight_certificate(dmp, system, controller, dt, kappa, metric, tube, span)
             why_not = flown.why_not
             region = flown.region() if hasattr(flown, "region") else None  # the quadrotor's tube
+            if region is None and flown.certificate.t_span is not None:
+                spans.append(_flight_span_text(flown.certificate.t_span, float(dmp.duration)))
             return flown.certificate
 
         source: str
@@ -211,6 +238,7 @@ def register(app: typer.Typer) -> None:
             emit_json(payload)
         else:
             print_mapping(f"contraction certificate: {source}",
-                          {**cert.summary(), **_region_rows(region), "why_not": why_not or None,
+                          {**cert.summary(), **_region_rows(region),
+                           "certified_time_span": spans[0] if spans else None, "why_not": why_not or None,
                            "notes": _notes_without(cert.notes, why_not, region.get("model") if region else None),
                            "stored_revision": stored_revision}, units=_CERT_UNITS)

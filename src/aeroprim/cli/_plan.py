@@ -180,5 +180,6 @@ def register(app: typer.Typer) -> None:
             home = str(Path.home())
             f = str(shown["tube_cache_file"])
             shown["tube_cache_file"] = "~" + f[len(home):] if f.startswith(home + "/") else f
-        start_unit = "m" if system == "quadrotor" else "(x, y m; heading rad; speed m/s)"
-        print_mapping(f"certified plan through {name}", shown, units={"start": start_unit, "goal": "m"})
+        start_units = ("m", "m", "m") if system == "quadrotor" else ("m", "m", "rad", "m/s")  # x, y, beta, v
+        print_mapping(f"certified plan through {name}", shown, state_units=start_units,
+                      units={"start": "m", "goal": "m"})

@@ -14,7 +14,7 @@ from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
-__all__ = ["UNITS", "format_number", "format_value", "render_rows"]
+__all__ = ["ELAPSED", "UNITS", "format_duration", "format_number", "format_value", "render_rows"]
 
 #: Units of the result keys the commands share (s, ms, ...); per-state vectors use the states' own units.
 UNITS: dict[str, str] = {
@@ -51,6 +51,28 @@ def format_number(value: float | int) -> str:
     return "0" if text == "-0" else text
 
 
+#: The unit of a time something took (keys ending ``_seconds``: stage and wall times): said in us, ms or s.
+ELAPSED = "elapsed s"
+
+
+def format_duration(seconds: float) -> str:
+    """A time something took, for a person: 3 significant digits in us, ms or s (``10.9 us``, ``1.09 ms``, ``12 s``).
+
+    Whole seconds from 1,000 s on (``1234 s``); ``nan``/``inf`` spelled out.
+    """
+    v = float(seconds)
+    if not math.isfinite(v):
+        return f"{v} s"
+    rounded = abs(float(f"{v:.3g}"))
+    if rounded == 0.0:
+        return "0 s"
+    if rounded >= 1000.0:
+        return f"{v:.0f} s"
+    scale, unit = (1.0, "s") if rounded >= 1.0 else (1e3, "ms") if rounded >= 1e-3 else (1e6, "us")
+    text = f"{v * scale:.3g}"
+    return f"{'0' if text == '-0' else text} {unit}"
+
+
 def _flat(value: Any) -> list[Any] | None:
     """A list of numbers from a (nested) list, tuple or array, or None if it is not numeric."""
     try:
@@ -80,7 +102,10 @@ def format_value(key: str, value: Any, state_units: Sequence[str] | None = None,
         return "yes" if value else "no"
     if isinstance(value, (int, float)) or (type(value).__module__ == "numpy" and getattr(value, "ndim", 1) == 0):
         number = value.item() if hasattr(value, "item") else value
+        if unit == ELAPSED:
+            return format_duration(number)
         return format_number(number) + (f" {unit}" if unit else "")
+    unit = "s" if unit == ELAPSED else unit
     if isinstance(value, (str, Path)):
         return str(value)
     if isinstance(value, (list, tuple)):
@@ -105,7 +130,7 @@ def format_value(key: str, value: Any, state_units: Sequence[str] | None = None,
 #: Unit suffixes of --json keys (``clearance_m``, ``wind_m_s``, ``peak_beta_deg``): in a table the unit follows
 #: the number instead ("clearance 0.154 m"); longest first, so ``_m_s`` is m/s, not s.
 _KEY_UNITS: tuple[tuple[str, str], ...] = (
-    ("_m_s", "m/s"), ("_seconds", "s"), ("_deg", "deg"), ("_ms", "ms"), ("_m", "m"), ("_s", "s"),
+    ("_m_s", "m/s"), ("_seconds", ELAPSED), ("_deg", "deg"), ("_ms", "ms"), ("_m", "m"), ("_s", "s"),
 )
 
 
@@ -143,7 +168,8 @@ def render_rows(obj: Mapping[str, Any], state_units: Sequence[str] | None = None
     """``(label, text)`` rows of ``obj``: ``None`` left out, nested mappings indented under their key.
 
     A key's unit suffix (``_m``, ``_s``, ``_m_s``, ``_deg``, ``_ms``, ``_seconds``) is said once, after the number;
-    a mapping under such a key (``planning_seconds``) gives its numbers that unit.
+    a mapping under such a key (``planning_seconds``) gives its numbers that unit. Times under ``_seconds`` (what a
+    stage took) are said in us, ms or s (:func:`format_duration`).
     """
     rows: list[tuple[str, str]] = []
     pad = "  " * indent
