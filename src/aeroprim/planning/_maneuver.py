@@ -250,8 +250,7 @@ class PieceSource:
 
     def table(self, dt: float) -> PieceTable | None:
         """The table of pieces on the step ``dt`` (built the first time), None when the library is not held as
-        arrays."""
-        self.refresh()
+        arrays (as read by the last :meth:`refresh`)."""
         if self._kernel is None:
             return None
         key = round(dt * 1e9)

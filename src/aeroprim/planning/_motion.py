@@ -75,20 +75,26 @@ class GridMotions:
         bx, by = -(-nx // _BLOCK), -(-ny // _BLOCK)
         pad = np.zeros((bx * _BLOCK, by * _BLOCK), dtype=bool)
         pad[:nx, :ny] = free
-        cur = pad.reshape(bx, _BLOCK, by, _BLOCK).all(axis=(1, 3))
-        level = np.zeros((bx, by), dtype=np.uint8)
-        ring = np.zeros((bx + 2, by + 2), dtype=bool)
-        for _ in range(_LEVELS):
-            level += cur
-            ring[1:-1, 1:-1] = cur
-            nxt = cur.copy()
-            for di in (0, 1, 2):
-                for dj in (0, 1, 2):
-                    if di != 1 or dj != 1:
-                        nxt &= ring[di : di + bx, dj : dj + by]
-            if not nxt.any():
+        rows = pad[0::_BLOCK].copy()  # a block is entirely free: the AND of its nodes (strided, not a 4-D reduce)
+        for k in range(1, _BLOCK):
+            rows &= pad[k::_BLOCK]
+        cur = rows[:, 0::_BLOCK].copy()
+        for k in range(1, _BLOCK):
+            cur &= rows[:, k::_BLOCK]
+        level = cur.astype(np.uint8)
+        for _ in range(_LEVELS - 1):  # erode by the 3 x 3 square (separably; outside the grid is not free)
+            e = cur.copy()
+            e[1:] &= cur[:-1]
+            e[:-1] &= cur[1:]
+            e[0] = e[-1] = False
+            f = e.copy()
+            f[:, 1:] &= e[:, :-1]
+            f[:, :-1] &= e[:, 1:]
+            f[:, 0] = f[:, -1] = False
+            if not f.any():
                 break
-            cur = nxt
+            level += f
+            cur = f
         strides = tuple(max(0.0, ((k - 1) * _BLOCK - 2) * grid.h) for k in range(_LEVELS + 1))
         return cls(h=grid.h, low=(float(world.low[0]), float(world.low[1])), ny=ny, bits=grid.bits, nby=by,
                    levels=level.tobytes(), strides=strides)
