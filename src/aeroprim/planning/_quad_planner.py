@@ -27,6 +27,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from aeroprim._checks import check_array, check_choice, check_int, check_positive, check_range, check_rng
 from aeroprim._errors import ValidationError
+from aeroprim.planning._clearance import least_clearance
 from aeroprim.planning._no_plan import NoPlanError
 from aeroprim.planning._quad_cache import cached_calibration
 from aeroprim.planning._quad_maneuver import STRETCHES, QuadManeuver, build_quad_maneuver, max_norm
@@ -175,47 +176,6 @@ class QuadrotorPlan:
             "planning_seconds": dict(self.seconds), "wind_m_s": None, "wind": self.settings.uncertainty.wind,
             "vehicle": self.settings.params, "start": self.start.tolist(), "goal": self.goal.tolist(),
         }
-
-
-def least_clearance(world: World, points: FloatArray, stride: int = 16) -> tuple[FloatArray, int, int]:
-    """The least of ``min(signed distance, envelope distance)`` over ``points`` (N, dims), exactly, with the
-    obstacle distance evaluated on every ``stride``-th point and only where the minimum can be.
-
-    Every point's clearance is at least its nearest evaluated point's less the distance between them (the
-    clearance is 1-Lipschitz), so only the points whose bound is at most the least evaluated clearance are
-    evaluated too; the others cannot be the minimum. The result is the same as evaluating every point
-    (ties: the first index).
-
-    Returns
-    -------
-    clear : ndarray, shape (N,)
-        Exact where evaluated, ``+inf`` elsewhere (never the minimum).
-    k : int
-        The index of the minimum.
-    obstacle : int
-        The nearest obstacle there (-1: the envelope).
-    """
-    n = points.shape[0]
-    coarse = np.arange(0, n, stride)
-    if coarse[-1] != n - 1:
-        coarse = np.append(coarse, n - 1)
-    sd = np.full(n, np.inf)
-    env = np.full(n, np.inf)
-    idx = np.full(n, -1, dtype=np.intp)
-    sd[coarse], idx[coarse] = world.nearest_obstacle(points[coarse])
-    env[coarse] = world.bounds_distance(points[coarse])
-    clear_c = np.minimum(sd[coarse], env[coarse])
-    nearest = np.clip(np.rint(np.arange(n) / stride).astype(np.intp), 0, coarse.size - 1)
-    d = points - points[coarse[nearest]]
-    bound = clear_c[nearest] - np.sqrt(np.sum(d * d, axis=1))
-    bound[coarse] = np.inf  # evaluated already
-    todo = np.flatnonzero(bound <= float(np.min(clear_c)))
-    if todo.size:
-        sd[todo], idx[todo] = world.nearest_obstacle(points[todo])
-        env[todo] = world.bounds_distance(points[todo])
-    clear = np.minimum(sd, env)  # +inf where not evaluated
-    k = int(np.argmin(clear))
-    return clear, k, int(-1 if env[k] < sd[k] else idx[k])
 
 
 def tube_clearance(world: World, maneuver: QuadManeuver, radius: float) -> tuple[float, int, int]:

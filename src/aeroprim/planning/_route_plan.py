@@ -19,6 +19,7 @@ from numpy.typing import NDArray
 
 from aeroprim._errors import NotCertifiedError
 from aeroprim.planning._bottleneck import tightest_passage
+from aeroprim.planning._clearance import least_clearance
 from aeroprim.planning._no_plan import NoPlanError
 from aeroprim.planning._quad_passage import bounded_tightest_passage
 from aeroprim.planning._route import Route, densify, global_route
@@ -33,10 +34,16 @@ FloatArray = NDArray[np.float64]
 def straight_route(world: World, a: FloatArray, b: FloatArray, inflate: float,
                    resolution: float = 0.02) -> Route | None:
     """The segment ``a -> b`` as a :class:`Route` when every sample (at most ``resolution`` apart) keeps
-    ``inflate`` from the obstacles and the envelope's faces, else None."""
+    ``inflate`` from the obstacles and the envelope's faces, else None.
+
+    Every 8th sample is looked at first: one below ``inflate`` refuses the segment at once (in a forest most
+    segments are); else the least clearance of all samples is found exactly (:func:`least_clearance`)."""
     pts = densify(np.stack([a, b]), resolution)
-    clear = np.minimum(world.signed_distance(pts), world.bounds_distance(pts))
-    c = float(np.min(clear))
+    few = pts[::8]
+    if float(np.min(np.minimum(world.signed_distance(few), world.bounds_distance(few)))) < inflate:
+        return None
+    clear, k, _ = least_clearance(world, pts, stride=8)
+    c = float(clear[k])
     if c < inflate:
         return None
     return Route(waypoints=np.stack([a, b]), length=float(np.linalg.norm(b - a)), inflate=inflate, clearance=c,
