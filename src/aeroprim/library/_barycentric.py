@@ -11,8 +11,9 @@ of the hull (on a facet, an edge or a vertex).
 :meth:`Barycentric.find` locates a point given as Python floats without a numpy call (a new maneuver to a new
 goal costs a few microseconds; a numpy call costs one): in 2 and 3 dimensions, up to :data:`GRID_LIMIT`
 simplices, a grid over the points' bounding box lists per cell the simplices that may hold a point of the
-cell (every simplex except those with a barycentric coordinate below ``-1e-7`` on the whole cell), and the
-point's coordinates in those are computed in scalars.
+cell (every simplex except those with a barycentric coordinate below ``-1e-7`` on the whole cell; only the
+simplex when one holds the whole cell), and the point's coordinates in those are computed in scalars, the
+first simplex that holds the point answering.
 """
 
 from __future__ import annotations
@@ -291,24 +292,35 @@ class _Grid:
         nodes = np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1)  # (m + 1, ..., d)
         coords = nodes.reshape(-1, d) @ bary.lin.T + bary.off  # (nodes, S (d + 1))
         coords = coords.reshape((m + 1,) * d + (n_s * (d + 1),))
-        # the largest value of each coordinate over a cell's corners (an affine function peaks at a corner)
-        peak = coords
+        # the largest and smallest value of each coordinate over a cell's corners (an affine function has its
+        # extremes over a box at corners)
+        peak, trough = coords, coords
         for j in range(d):
-            lo_side = np.take(peak, np.arange(m), axis=j)
-            hi_side = np.take(peak, np.arange(1, m + 1), axis=j)
-            peak = np.maximum(lo_side, hi_side)
+            lo_side, hi_side = np.arange(m), np.arange(1, m + 1)
+            peak = np.maximum(np.take(peak, lo_side, axis=j), np.take(peak, hi_side, axis=j))
+            trough = np.minimum(np.take(trough, lo_side, axis=j), np.take(trough, hi_side, axis=j))
         peak = peak.reshape(m**d, n_s, d + 1)
-        keep = ~np.any(peak < -_GRID_MARGIN, axis=2)  # (cells, S)
-        cells = tuple(tuple(np.flatnonzero(row).tolist()) for row in keep)
+        trough = trough.reshape(m**d, n_s, d + 1)
+        keep = ~np.any(peak < -_GRID_MARGIN, axis=2)  # (cells, S): may hold a point of the cell
+        holds = np.all(trough >= 0.0, axis=2)  # holds the whole cell: no other simplex holds an inner point
+        share = trough.min(axis=2) + peak.min(axis=2)  # the likelier simplices first
+        cells = []
+        for c in range(m**d):
+            whole = np.flatnonzero(holds[c])
+            if whole.size:
+                cells.append((int(whole[0]),))
+                continue
+            members = np.flatnonzero(keep[c])
+            cells.append(tuple(members[np.argsort(-share[c, members], kind="stable")].tolist()))
         k = d + 1
         rows = np.column_stack([bary.lin, bary.off]).reshape(n_s, k, d + 1).tolist()
         affine = tuple(tuple(tuple(r) for r in simplex) for simplex in rows)
         return cls(low=tuple(low.tolist()), high=tuple(high.tolist()), inv=tuple((m / width).tolist()), m=m,
-                   cells=cells, affine=affine)
+                   cells=tuple(cells), affine=affine)
 
     def find(self, p: list[float]) -> tuple[int, list[float], float] | None:
-        """``(simplex, coordinates, lowest)`` of the cell's simplex with the largest lowest coordinate when that is
-        >= 0; ``(-1, ...)`` in a cell no simplex reaches; None when the grid does not settle it."""
+        """``(simplex, coordinates, lowest)`` of the first of the cell's simplices that holds ``p`` (all coordinates
+        >= 0); ``(-1, ...)`` in a cell no simplex reaches; None when the grid does not settle it."""
         m, idx = self.m, 0
         for v, lo, hi, inv in zip(p, self.low, self.high, self.inv, strict=True):
             if not lo <= v <= hi:  # outside the box (or NaN): locate decides
@@ -318,11 +330,10 @@ class _Grid:
         candidates = self.cells[idx]
         if not candidates:
             return -1, [math.nan] * (len(p) + 1), -math.inf
-        best_s, best_row, best_low = -1, [], -math.inf
         affine = self.affine
         for s in candidates:
             row = _coordinates(affine[s], p)
             low = min(row)
-            if low > best_low:
-                best_s, best_row, best_low = s, row, low
-        return (best_s, best_row, best_low) if best_low >= 0.0 else None
+            if low >= 0.0:
+                return s, row, low
+        return None
