@@ -6,8 +6,9 @@ trees) to dense (45), a random start near (1, 1) and goal near (11, 11) each. Bo
 start, goal and OMPL budget (``iterations``):
 
 * **aeroprim**: :meth:`Planner.plan` (warm library, margin 0.1 m, wind bound 0.02 m/s, start box +-5 cm,
-  +-2 deg, +-2 cm/s), then ``AEROPRIM_PLAN_FLIGHTS`` (default 10) Monte-Carlo flights (box corners and wind
-  draws) of its maneuver under input-output linearization;
+  +-2 deg, +-2 cm/s) in a world it has not seen (the headline times), then ``AEROPRIM_PLAN_FLIGHTS`` (default 10)
+  Monte-Carlo flights (box corners and wind draws) of its maneuver under input-output linearization; then once
+  more in the same world between a new start and goal (its free grids kept: the seen-world time, not flown);
 * **baseline**: OMPL RRT* on the free space inflated by the margin only, its path simplified and flown at a
   constant 0.2 m/s (the reference's derivatives by finite differences) by the same controller, under the same
   draws.
@@ -127,6 +128,7 @@ def main_2d() -> None:
     lib_path = _library()
     ours: dict[str, Any] = {"n": 0, "ok": 0, "cert": 0, "times": [], "clear": [], "path": [], "violated": 0}
     base: dict[str, Any] = {"n": 0, "ok": 0, "cert": 0, "times": [], "clear": [], "path": [], "violated": 0}
+    seen: dict[str, Any] = {"n": 0, "cert": 0, "cpu": []}  # a second start/goal in a world already planned in
     with open_library(lib_path, readonly=True) as lib:
         planner = Planner(lib, SETTINGS)
         t_warm = time.perf_counter()
@@ -151,6 +153,7 @@ def main_2d() -> None:
                 ours["violated"] += (not inside) or clear <= 0.0
                 print(f"  {world.name}: aeroprim certified {plan.clearance:.3f} m, flown {clear:.3f} m, "
                       f"inside tube {inside}, {time.perf_counter() - t0:.1f} s", flush=True)
+            _seen_world_plan(planner, world, i, seen)
             if not with_baseline:
                 continue
             base["n"] += 1
@@ -180,6 +183,12 @@ def main_2d() -> None:
     if with_baseline:
         print(_row("RRT*", base))
     _print_stages(ours)
+    if seen["cpu"]:
+        cpu = np.array(seen["cpu"])
+        print(f"aeroprim CPU time per plan, a new start and goal in a world planned in before (its grids kept): "
+              f"median {1e3 * np.median(cpu):.1f} ms, p99 {1e3 * np.quantile(cpu, 0.99):.1f} ms; "
+              f"{seen['cert']} of {seen['n']} certified")
+        record("planning 2-D", "aeroprim planning CPU time median, seen world", float(np.median(cpu)))
     _record_rows("2-D", "aeroprim", ours)
     if with_baseline:
         _record_rows("2-D", "RRT*", base)
@@ -198,6 +207,23 @@ def _print_stages(r: dict[str, Any]) -> None:
         v = np.array([st.get(k, 0.0) for st in stages])
         print(f"  stage {k:<9} median {1e3 * np.median(v):8.1f} ms   p99 {1e3 * np.quantile(v, 0.99):8.1f} ms")
         record("planning 2-D", f"aeroprim stage {k} median", float(np.median(v)))
+
+
+def _seen_world_plan(planner: Any, world: World, seed: int, seen: dict[str, Any]) -> None:
+    """Plan once more in ``world`` (its free grids already built) between a new start and goal drawn as the
+    first ones were, timed (CPU) into ``seen``; not flown."""
+    rng = np.random.default_rng(5000 + seed)
+    start, goal = rng.uniform(0.6, 1.6, 2), rng.uniform(10.4, 11.4, 2)
+    if float(world.signed_distance(start)) < 1.0 or float(world.signed_distance(goal)) < 1.0:
+        return  # the forest was drawn clear of the first start and goal only
+    seen["n"] += 1
+    c0 = time.process_time()
+    try:
+        planner.plan(world, start, goal, rng=seed)
+        seen["cert"] += 1
+    except AeroprimError:
+        pass
+    seen["cpu"].append(time.process_time() - c0)
 
 
 def _timed_plan(planner: Any, world: Any, start: Any, goal: Any, seed: int, ours: dict[str, Any]) -> Any:
