@@ -118,6 +118,7 @@ def _bisect(
     tol: float,
     max_iter: int,
     upper: float,
+    failed_is_infeasible: bool = False,
 ) -> tuple[FloatArray, float, int, float]:
     """Bisection on lambda with the LMIs of ``active``.
 
@@ -149,7 +150,12 @@ def _bisect(
         try:
             solve_clarabel(problem)
         except cp.error.SolverError as exc:
-            raise SolverError(f"find_metric: Clarabel failed at lambda = {mid:.6g}: {exc}", "error") from None
+            if not failed_is_infeasible:
+                raise SolverError(f"find_metric: Clarabel failed at lambda = {mid:.6g}: {exc}", "error") from None
+            logger.info("find_metric: Clarabel failed at lambda = %.6g (%s): taken as infeasible", mid, exc)
+            solves += 1
+            hi = mid
+            continue
         solves += 1
         status = str(problem.status)
         if status in _FEASIBLE and mat.value is not None:
@@ -181,6 +187,7 @@ def find_metric(
     max_constraints: int = 24,
     max_rounds: int = 20,
     require: bool = False,
+    failed_is_infeasible: bool = False,
 ) -> MetricSearchResult:
     """Search a constant metric that maximizes the contraction rate over sampled Jacobians.
 
@@ -202,6 +209,9 @@ def find_metric(
         Rounds of constraint generation.
     require : bool
         Raise :class:`NotCertifiedError` when no metric gives a positive rate.
+    failed_is_infeasible : bool
+        Take a Clarabel failure at some ``lambda`` as infeasible there (bisect lower) instead of raising; the
+        rate is still the one the returned metric achieves, so this only costs rate, never soundness.
 
     Returns
     -------
@@ -240,7 +250,8 @@ def find_metric(
         # most and repeat; the rate is always evaluated on all samples, so the subset only affects speed.
         active = _initial_subset(samples, max_constraints)
         for _round in range(max_rounds):
-            metric_r, rate_r, solves, hi_r = _bisect(samples[active], samples, lo, hi, kappa, tol, max_iter, upper)
+            metric_r, rate_r, solves, hi_r = _bisect(samples[active], samples, lo, hi, kappa, tol, max_iter, upper,
+                                                     failed_is_infeasible)
             n_solves += solves
             if rate_r > best_rate:
                 best_metric, best_rate = metric_r, rate_r
