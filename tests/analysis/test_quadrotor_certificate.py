@@ -1,4 +1,5 @@
-"""The quadrotor under RotorPy's SE3Control, certified over a tube in MRP coordinates."""
+"""The quadrotor under RotorPy's SE3Control, certified over a tube in MRP coordinates: the rigid-body model
+(``model="rigid"``, 12 states, the wrench as commanded); RotorPy's rotors are in test_quadrotor_rotor_certificate."""
 
 from __future__ import annotations
 
@@ -88,7 +89,7 @@ def test_the_field_is_the_quadrotor_model_in_mrp(loop: _SE3ClosedLoop, seed: int
 
 @pytest.fixture(scope="module")
 def cert(slow: object) -> object:
-    return certify_quadrotor(slow)
+    return certify_quadrotor(slow, model="rigid")
 
 
 def test_a_slow_maneuver_is_certified_over_its_tube(cert: object) -> None:
@@ -170,7 +171,7 @@ def test_a_maneuver_beyond_the_rotors_is_not_certified(slow: object) -> None:
 def test_an_unstable_loop_is_refused(slow: object) -> None:
     p = quadrotor_params("crazyflie")
     gains = {**_rotorpy_gains(p), "kd_pos": [-1.0, -1.0, -1.0]}  # negative velocity damping: unstable
-    c = certify_quadrotor(slow, gains=gains)
+    c = certify_quadrotor(slow, gains=gains, model="rigid")
     assert not c.certificate.contracting and c.certificate.rate <= 0
     assert "not contracting over the tube" in c.why_not
     assert not c.certificate.rigorous and c.region()["nominal_drift"] is None  # no rate: the drift is unbounded

@@ -11,7 +11,7 @@ import pytest
 from typer.testing import CliRunner
 
 from aeroprim.analysis import ContractionCertificate
-from aeroprim.analysis._quadrotor_certificate import QUADROTOR_CERTIFIED_MODEL
+from aeroprim.analysis._quadrotor_certificate import QUADROTOR_ROTORPY_MODEL, ROTORPY_TUBE
 from aeroprim.cli import app
 from aeroprim.primitives import DMPParams, fit_dmp, save_dmp
 
@@ -118,14 +118,15 @@ def test_quadrotor_closed_loop_of_a_library_primitive(tmp_path: Path) -> None:
     assert "SE3Control" in out["system"] and "initial deviations within" in out["notes"]
     region = out["covered_region"]  # SI: m, m/s, rad, rad/s
     assert 0 < region["initial_all_axes"]["position_m"] <= region["tube"]["position_m"]
-    assert region["tube"]["attitude_rad"] == pytest.approx(0.006, rel=1e-6)
+    assert region["tube"]["attitude_rad"] == pytest.approx(ROTORPY_TUBE.attitude, rel=1e-6)  # RotorPy's rotors in
+    assert region["model"] == QUADROTOR_ROTORPY_MODEL and "rotor_speed_rad_s" in region["tube"]
     human = runner.invoke(app, ["certify", "hop", "--library", str(lib_path), "--system", "quadrotor"],
                           env={"COLUMNS": "80"})
     assert human.exit_code == 0, human.output
     assert "tube" in human.output and "covers all axes" in human.output and "deg" in human.output
     assert max(len(line) for line in human.output.splitlines()) <= 80
     squeezed = re.sub(r"[^A-Za-z0-9]", "", human.output)  # the model text once (its row), not again in the notes
-    assert squeezed.count(re.sub(r"[^A-Za-z0-9]", "", QUADROTOR_CERTIFIED_MODEL)) == 1
+    assert squeezed.count(re.sub(r"[^A-Za-z0-9]", "", QUADROTOR_ROTORPY_MODEL)) == 1
     assert "certified time span" in human.output and region["t_span_s"][1] <= region["maneuver_end_s"]
 
 

@@ -239,6 +239,14 @@ class Dual:
         root = self.val.sqrt()
         return Dual(root, _scale(self.grad, (root * 2.0).recip()))
 
+    def cos(self) -> Dual:
+        """``cos(x)`` (``d = -sin(x) x'``)."""
+        return Dual(self.val.cos(), _scale(self.grad, -(self.val.sin())))
+
+    def sin(self) -> Dual:
+        """``sin(x)`` (``d = cos(x) x'``)."""
+        return Dual(self.val.sin(), _scale(self.grad, self.val.cos()))
+
 
 def _scale(grad: Interval, factor: Interval) -> Interval:
     """``grad * factor`` with ``factor`` broadcast over the gradient's last axis."""

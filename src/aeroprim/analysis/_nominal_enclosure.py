@@ -51,7 +51,7 @@ class NominalCurve:
 
     Attributes
     ----------
-    coef : ndarray, shape (N, 4, 12)
+    coef : ndarray, shape (N, 4, n)
     h : float
         Step, s.
     """
@@ -60,12 +60,12 @@ class NominalCurve:
     h: float
 
     def taylor(self) -> list[Taylor]:
-        """Per state (12): the polynomial's coefficients as point intervals, each (N,)."""
-        return [[_pt(self.coef[:, k, j]) for k in range(4)] for j in range(12)]
+        """Per state (n): the polynomial's coefficients as point intervals, each (N,)."""
+        return [[_pt(self.coef[:, k, j]) for k in range(4)] for j in range(self.coef.shape[2])]
 
 
 def nominal_curve(x: FloatArray, slope: FloatArray, h: float) -> NominalCurve:
-    """The cubic Hermite interpolant through ``x`` (N+1, 12) with slopes ``slope`` (N+1, 12), step ``h``."""
+    """The cubic Hermite interpolant through ``x`` (N+1, n) with slopes ``slope`` (N+1, n), step ``h``."""
     x0, x1, s0, s1 = x[:-1], x[1:], slope[:-1], slope[1:]
     a2 = (3.0 * (x1 - x0) / h - 2.0 * s0 - s1) / h
     a3 = (2.0 * (x0 - x1) / h + s0 + s1) / (h * h)
@@ -143,8 +143,9 @@ def defect_bounds(gains: SE3Gains, curve: NominalCurve, enc: FlatEnclosure, pos_
     Returns
     -------
     centre : Interval
-        (N, 12): position and velocity errors of ``p`` (m, m/s), its MRP and rates, over each step.
-    defect : ndarray, shape (N, 12)
+        (N, n): position and velocity errors of ``p`` (m, m/s), its MRP and rates (and rotor speeds), over
+        each step.
+    defect : ndarray, shape (N, n)
         ``max |d_j|`` over each step (1/s units of each state).
     """
     n = curve.coef.shape[0]
@@ -161,7 +162,8 @@ def defect_bounds(gains: SE3Gains, curve: NominalCurve, enc: FlatEnclosure, pos_
     whole = Interval(np.zeros(n), np.full(n, np.nextafter(curve.h, np.inf)))
     centre = [_evaluate(t, whole) for t in states]
     centre_iv = Interval(np.stack([c.lo for c in centre], -1), np.stack([c.hi for c in centre], -1))
-    bound = np.zeros((n, 12))
+    dim = len(p)
+    bound = np.zeros((n, dim))
     piece = curve.h / pieces
     dp = [_derivative(t) for t in p]
     for q in range(pieces):
@@ -170,7 +172,7 @@ def defect_bounds(gains: SE3Gains, curve: NominalCurve, enc: FlatEnclosure, pos_
         span = Interval(start.lo, np.full(n, np.nextafter((q + 1) * piece, np.inf)))
         at = _field(gains, states, ref, start)
         over = _field(gains, states, ref, span)
-        for j in range(3, 12):
+        for j in range(3, dim):
             d0 = _evaluate(dp[j], start) - at[j].val
             d1 = _evaluate(_derivative(dp[j]), start) - Interval(at[j].grad.lo[..., 0], at[j].grad.hi[..., 0])
             d2 = _evaluate(_derivative(_derivative(dp[j])), span) - Interval(over[j].hess.lo[..., 0, 0],

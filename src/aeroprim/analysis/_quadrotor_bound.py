@@ -10,7 +10,7 @@ and ``J(C_k, R_k)`` enclosed (mid ``Jm``, radius ``Jr``)::
 
 and since the measure is convex in the matrix and 1-Lipschitz in the induced norm,
 
-    mu_M(J) <= max over the 2^12 corners d of mu_M(Jm + sum_j Hm_j d_j) + || |Theta| E |Theta^-1| ||_2 + eps_k
+    mu_M(J) <= max over the 2^n corners d of mu_M(Jm + sum_j Hm_j d_j) + || |Theta| E |Theta^-1| ||_2 + eps_k
 
 (``eps_k = 64 n eps cond(M) max ||A||``, the rounding of the corners' measures). The enclosures are interval
 arithmetic on the loop's formulas (:mod:`aeroprim.analysis._quadrotor_enclosure`), so given ``C_k`` and
@@ -35,7 +35,6 @@ __all__ = ["IntervalBoxes", "TubeBound", "bound_tube", "corner_jacobians", "hull
            "reach_corners", "refine"]
 
 FloatArray = NDArray[np.float64]
-_CORNERS = np.asarray(list(product((1.0, -1.0), repeat=12)))  # (4096, 12)
 
 
 @dataclass(frozen=True, eq=False)
@@ -45,8 +44,8 @@ class IntervalBoxes:
     Attributes
     ----------
     centre : Interval
-        (K, 12): position and velocity errors of the nominal (m, m/s), its MRP and body rates.
-    mid : ndarray, shape (K, 12)
+        (K, n): position and velocity errors of the nominal (m, m/s), its MRP and body rates (and rotor speeds).
+    mid : ndarray, shape (K, n)
         The same at the middle of each interval.
     a_ref, v_ref : Interval
         (K, 3): the reference's acceleration and velocity.
@@ -67,11 +66,11 @@ class IntervalBoxes:
                              v_ref=self.v_ref[idx], yaw=self.yaw[idx], yaw_dot=self.yaw_dot[idx])
 
     def widened(self, half: FloatArray) -> Interval:
-        """The boxes ``C_k + D``, (K, 12)."""
+        """The boxes ``C_k + D``, (K, n)."""
         return Interval(self.centre.lo - half, self.centre.hi + half)
 
     def reach(self, half: FloatArray) -> FloatArray:
-        """Half-widths about :attr:`mid` that cover ``C_k + D``, (K, 12)."""
+        """Half-widths about :attr:`mid` that cover ``C_k + D``, (K, n)."""
         return np.asarray(np.maximum(self.centre.hi - self.mid, self.mid - self.centre.lo) + half)
 
 
@@ -84,8 +83,8 @@ def _union(iv: Interval, per: int) -> Interval:
 
 def hull_boxes(centre: Interval, errors: FloatArray, reference: dict[str, Interval], per: int) -> IntervalBoxes:
     """The boxes of K coarse intervals from the enclosures over K*per fine ones: the tube's centre ``centre``
-    (K*per, 12) and the reference (``a_ref``, ``v_ref`` (K*per, 3), ``yaw``, ``yaw_dot`` (K*per,)); ``mid``: the
-    centre's samples ``errors`` (K*per+1, 12) in the middle of each interval for an even ``per``, else at its
+    (K*per, n) and the reference (``a_ref``, ``v_ref`` (K*per, 3), ``yaw``, ``yaw_dot`` (K*per,)); ``mid``: the
+    centre's samples ``errors`` (K*per+1, n) in the middle of each interval for an even ``per``, else at its
     left end."""
     mid = errors[per // 2::per][: (errors.shape[0] - 1) // per]
     return IntervalBoxes(centre=_union(centre, per), mid=mid, a_ref=_union(reference["a_ref"], per),
@@ -107,7 +106,7 @@ class TubeBound:
         ``|| |Theta| E |Theta^-1| ||_2``.
     rounding : float
         ``eps_k`` (the same for all intervals), 1/s.
-    worst_corner : ndarray, shape (K, 12)
+    worst_corner : ndarray, shape (K, n)
         Signs of the corner that attains ``corner_max`` (0 in the directions bounded by the triangle inequality).
     thrust_low, thrust_high : ndarray, shape (K,)
         Enclosure of the rotor thrusts asked over each (interval x tube), N.
@@ -124,32 +123,33 @@ class TubeBound:
 
 @dataclass(frozen=True, eq=False)
 class _Linear:
-    jm: FloatArray  # (K, 12, 12)
-    hm: FloatArray  # (K, 12, 12, 12): [..., i, j, k] = d J_ij / d x_k
-    err: FloatArray  # (K, 12, 12): E
-    reach: FloatArray  # (K, 12): half-widths about the interval's middle covering C_k + D
+    jm: FloatArray  # (K, n, n)
+    hm: FloatArray  # (K, n, n, n): [..., i, j, k] = d J_ij / d x_k
+    err: FloatArray  # (K, n, n): E
+    reach: FloatArray  # (K, n): half-widths about the interval's middle covering C_k + D
     thrust: Interval  # (K, n_rotors)
 
 
 def _linear_parts(gains: SE3Gains, boxes: IntervalBoxes, half: FloatArray) -> _Linear:
     c = Interval(boxes.mid, boxes.mid)
     args = (boxes.a_ref, boxes.v_ref, boxes.yaw, boxes.yaw_dot)
-    j0 = enclose_loop(gains, c[:, 0:3], c[:, 3:6], c[:, 6:9], c[:, 9:12], *args).jacobian
     x = boxes.widened(half)
-    whole = enclose_loop(gains, x[:, 0:3], x[:, 3:6], x[:, 6:9], x[:, 9:12], *args)
-    hess = enclose_hessian(gains, x[:, 0:3], x[:, 3:6], x[:, 6:9], x[:, 9:12], *args)
+    lag = gains.rotors is not None
+    j0 = enclose_loop(gains, c[:, 0:3], c[:, 3:6], c[:, 6:9], c[:, 9:12], *args, c[:, 12:] if lag else None).jacobian
+    whole = enclose_loop(gains, x[:, 0:3], x[:, 3:6], x[:, 6:9], x[:, 9:12], *args, x[:, 12:] if lag else None)
+    hess = enclose_hessian(gains, x[:, 0:3], x[:, 3:6], x[:, 6:9], x[:, 9:12], *args, x[:, 12:] if lag else None)
     reach = boxes.reach(half)
     err = j0.rad + np.einsum("...ijk,...k->...ij", hess.rad, reach)
     return _Linear(jm=j0.mid, hm=hess.mid, err=err, reach=reach, thrust=whole.rotor_thrusts)
 
 
 def corner_jacobians(lin: _Linear, half: FloatArray, signs: FloatArray) -> FloatArray:
-    """``Jm + sum_j Hm_j s_j r_j`` for signs (V, 12): (K, V, 12, 12)."""
+    """``Jm + sum_j Hm_j s_j r_j`` for signs (V, n): (K, V, n, n)."""
     return np.asarray(lin.jm[:, None] + np.einsum("kabj,vj->kvab", lin.hm, signs * half))
 
 
 def reach_corners(lin: _Linear, signs: FloatArray) -> FloatArray:
-    """``Jm + sum_j Hm_j s_j reach_j`` with one sign vector per interval (K, 12): (K, 12, 12)."""
+    """``Jm + sum_j Hm_j s_j reach_j`` with one sign vector per interval (K, n): (K, n, n)."""
     return np.asarray(lin.jm + np.einsum("kabj,kj->kab", lin.hm, signs * lin.reach))
 
 
@@ -157,11 +157,12 @@ def refine(lin: _Linear, bound: TubeBound, sub_lin: _Linear, sub: TubeBound, whi
            per: int) -> tuple[TubeBound, FloatArray]:
     """Replace the bounds of the intervals ``which`` by the worst of their ``per`` sub-intervals' when lower.
 
-    Returns the merged bound and each interval's worst corner matrix (K, 12, 12), the one its ``corner_max``
+    Returns the merged bound and each interval's worst corner matrix (K, n, n), the one its ``corner_max``
     was measured at (for the metric's re-verification).
     """
     mats = reach_corners(lin, bound.worst_corner)
-    sub_mats = reach_corners(sub_lin, sub.worst_corner).reshape(which.size, per, 12, 12)
+    n = lin.jm.shape[-1]
+    sub_mats = reach_corners(sub_lin, sub.worst_corner).reshape(which.size, per, n, n)
     b, c, r, w = bound.bound.copy(), bound.corner_max.copy(), bound.remainder.copy(), bound.worst_corner.copy()
     sb = sub.bound.reshape(which.size, per)
     pick = np.argmax(sb, axis=1)
@@ -191,17 +192,17 @@ def bound_tube(lin: _Linear, half: FloatArray, theta: FloatArray, *, enumerate_d
     inv = np.linalg.inv(theta)
     n = theta.shape[0]
     base = theta @ lin.jm @ inv  # (K, n, n)
-    slopes = np.einsum("ab,kbcj,cd->kjad", theta, lin.hm, inv) * lin.reach[:, :, None, None]  # (K, 12, n, n)
+    slopes = np.einsum("ab,kbcj,cd->kjad", theta, lin.hm, inv) * lin.reach[:, :, None, None]  # (K, n, n, n)
     base = 0.5 * (base + np.swapaxes(base, -1, -2))
     slopes = 0.5 * (slopes + np.swapaxes(slopes, -1, -2))
-    size = np.linalg.norm(slopes, ord=2, axis=(-2, -1))  # (K, 12)
-    m = int(min(max(enumerate_dims, 0), 12))
+    size = np.linalg.norm(slopes, ord=2, axis=(-2, -1))  # (K, n)
+    m = int(min(max(enumerate_dims, 0), n))
     order = np.argsort(-size, axis=1)
     picked, rest = order[:, :m], order[:, m:]
     signs = np.asarray(list(product((1.0, -1.0), repeat=m))) if m else np.zeros((1, 0))
     k = lin.jm.shape[0]
     corner_max = np.empty(k)
-    worst = np.zeros((k, 12))
+    worst = np.zeros((k, n))
     chunk = max(1, 65536 // signs.shape[0])
     for lo in range(0, k, chunk):
         sl = slice(lo, min(k, lo + chunk))

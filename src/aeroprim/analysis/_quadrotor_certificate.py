@@ -1,8 +1,8 @@
 """The quadrotor under its SE(3) controller along a primitive, certified in reduced attitude coordinates.
 
-The closed loop certified is the rigid body of :class:`aeroprim.systems.Quadrotor` with RotorPy's
-``SE3Control`` (Lee, Leok & McClamroch 2010; RotorPy's gains, read from the installed package) tracking the
-primitive's exact flat outputs (:class:`aeroprim.sim.PrimitiveTrajectory`)::
+The closed loop certified (``model="rigid"``) is the rigid body of :class:`aeroprim.systems.Quadrotor` with
+RotorPy's ``SE3Control`` (Lee, Leok & McClamroch 2010; RotorPy's gains, read from the installed package)
+tracking the primitive's exact flat outputs (:class:`aeroprim.sim.PrimitiveTrajectory`)::
 
     p' = v,   v' = -g e3 + (u1 / m) R e3,   R' = R [w]x,   w' = J^-1 (u2 - w x J w)
     u1 = F_des . R e3,   F_des = m (a_ref - kp (p - p_ref) - kd (v - v_ref) + g e3)
@@ -11,6 +11,15 @@ primitive's exact flat outputs (:class:`aeroprim.sim.PrimitiveTrajectory`)::
 The attitude is in modified Rodrigues parameters (MRP) ``s = q_v / (1 + q_w)``, a minimal parametrization
 (12 states: p, v, s, w) whose kinematics ``s' = ((1 - |s|^2) I + 2 [s]x + 2 s s^T) w / 4`` are smooth for
 rotations below 360 deg; the quaternion's norm direction, along which no metric contracts, is gone.
+
+**RotorPy's multirotor** (``model="rotorpy"``, the default). The rigid body does not get ``(u1, u2)``: as in
+RotorPy's ``Multirotor`` (what :func:`aeroprim.sim.fly` flies), SE3Control's rotor thrusts become speed commands
+``sqrt(A^-1 (u1, u2) / k_eta)``, each rotor's speed ``W_i`` follows its command with the motor time constant
+``tau_m`` (Crazyflie: 72 ms), and the body feels the thrust ``k_eta W^2``, the yaw moment ``k_m W^2`` of the actual
+speeds and the rotor drag RotorPy's ``aero=True`` adds (:mod:`aeroprim.analysis._rotor_model`): 12 + 4 states.
+The certificate is about this loop in continuous time. RotorPy samples SE3Control every 0.01 s and holds the
+command in between: that hold is bounded as a disturbance (:mod:`aeroprim.analysis._hold_bound`) and a flight is
+covered (``region()["rotorpy_flight_covered"]``) only when the bound, integrated at the rate, keeps it inside.
 
 **Region.** The tube is ``x*(t) + D``: the computed nominal ``x*`` (RK4 every ``dt / 8``, its cubic Hermite
 interpolant between steps: :mod:`aeroprim.analysis._nominal_enclosure`) and the deviation
@@ -23,8 +32,8 @@ controller asks for are enclosed over the tube too (no saturation). One constant
 SDP in box-scaled states (``x / r``, where the tube is the unit cube, ``cond <= kappa`` there). With ``rate``
 the negated worst bound over the intervals, deviations with ``sqrt(d^T M d) <= rho`` (``rho``: the largest
 ``M``-ball inside ``D``) shrink like ``exp(-rate t)`` and stay in ``D``; :meth:`QuadrotorCertificate.region`
-gives that ball's extent and the box of initial deviations inside it, in SI units. Motor lag and RotorPy's
-aerodynamic drag are not in the model.
+gives that ball's extent and the box of initial deviations inside it, in SI units. In the rigid model motor
+lag and RotorPy's aerodynamic drag are not in the model.
 
 **Rigour.** Given the hull of the nominal over each interval, every step is sound (interval arithmetic with
 outward rounding, the convexity of the measure, a rounding margin; the metric re-verified from ``M`` alone by
@@ -57,61 +66,48 @@ from aeroprim.analysis._certify_jacobians import _issue, finalize
 from aeroprim.analysis._contraction_certificate import ContractionCertificate
 from aeroprim.analysis._interval import Interval
 from aeroprim.analysis._metric_search import find_metric
+from aeroprim.analysis._rotor_model import RotorModel
+from aeroprim.analysis._se3_loop import SE3ClosedLoop, mrp_to_matrix, quaternion_to_mrp
 
-__all__ = ["QUADROTOR_CERTIFIED_MODEL", "QUADROTOR_CL_STATE_NAMES", "DeviationBox", "QuadrotorCertificate",
-           "certify_quadrotor", "mrp_to_matrix", "quaternion_to_mrp"]
+_SE3ClosedLoop = SE3ClosedLoop  # the tests' name for it
+
+__all__ = ["QUADROTOR_CERTIFIED_MODEL", "QUADROTOR_CL_STATE_NAMES", "QUADROTOR_ROTORPY_MODEL", "ROTORPY_TUBE",
+           "DeviationBox", "QuadrotorCertificate", "certify_quadrotor", "mrp_to_matrix", "quaternion_to_mrp"]
 
 FloatArray = NDArray[np.float64]
 log = logging.getLogger(__name__)
 _PER_INTERVAL = 8  # RK4 steps per interval: the nominal's interpolant and the reference are enclosed per step
 _DEFECT_PIECES = 2  # pieces of each step for the defect's Taylor bound
-_CORNERS_PER_INTERVAL = 4096
 _REFINE_BELOW = 0.1  # 1/s: intervals whose bound is above -this are bounded again on their 4 sub-intervals
 
-#: What the certificate is about, and what it is not: RotorPy flies more than this.
+#: What the ``model="rigid"`` certificate is about, and what it is not: RotorPy flies more than this.
 QUADROTOR_CERTIFIED_MODEL = ("rigid body under continuous-time SE3Control, rotor thrusts as commanded: no motor "
                              "lag (RotorPy's Crazyflie has a 0.072 s motor time constant), no drag, no "
                              "sample-and-hold; a RotorPy flight is not covered")
+
+#: What the ``model="rotorpy"`` certificate (the default) is about.
+QUADROTOR_ROTORPY_MODEL = ("RotorPy's Multirotor as aeroprim.sim.fly builds it (aero on: rotor drag and induced "
+                           "inflow; each rotor's first-order motor lag tau_m on its speed, thrust k_eta w^2 and "
+                           "yaw moment k_m w^2 from its actual speed; speed limits; no wind, no motor noise) under "
+                           "SE3Control in continuous time")
 
 #: States of the certified closed loop: position, velocity (world ENU), attitude MRP, body rates.
 QUADROTOR_CL_STATE_NAMES = ("x", "y", "z", "vx", "vy", "vz", "s1", "s2", "s3", "wx", "wy", "wz")
 
 
-def _skew(v: FloatArray) -> FloatArray:
-    out = np.zeros((*v.shape[:-1], 3, 3))
-    out[..., 0, 1], out[..., 0, 2], out[..., 1, 2] = -v[..., 2], v[..., 1], -v[..., 0]
-    out[..., 1, 0], out[..., 2, 0], out[..., 2, 1] = v[..., 2], -v[..., 1], v[..., 0]
-    return out
-
-
-def _cross(a: FloatArray, b: FloatArray) -> FloatArray:
-    """``a x b`` over the last axis (broadcast), faster than ``np.cross`` for small batches."""
-    a0, a1, a2 = a[..., 0], a[..., 1], a[..., 2]
-    b0, b1, b2 = b[..., 0], b[..., 1], b[..., 2]
-    return np.stack([a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0], axis=-1)
-
-
-def mrp_to_matrix(s: FloatArray) -> FloatArray:
-    """Rotation matrices (body -> world) of MRPs ``s = q_v / (1 + q_w)``: (..., 3) -> (..., 3, 3)."""
-    s = np.asarray(s, dtype=np.float64)
-    n2 = np.sum(s * s, axis=-1)[..., None, None]
-    k = _skew(s)
-    return np.asarray(np.eye(3) + (8.0 * k @ k + 4.0 * (1.0 - n2) * k) / (1.0 + n2) ** 2)
-
-
-def quaternion_to_mrp(q: FloatArray) -> FloatArray:
-    """MRPs of unit quaternions ``[qx, qy, qz, qw]`` (the short way: ``q_w >= 0``): (..., 4) -> (..., 3)."""
-    q = np.asarray(q, dtype=np.float64)
-    q = np.where(q[..., 3:] < 0, -q, q)
-    return np.asarray(q[..., :3] / (1.0 + q[..., 3:]))
+def _state_names(n: int) -> tuple[str, ...]:
+    """The 12 rigid-body states, then the rotor speeds relative to hover ``W1/W_hover ..`` of a loop with ``n``
+    states."""
+    return QUADROTOR_CL_STATE_NAMES + tuple(f"W{i + 1}/W_hover" for i in range(n - 12))
 
 
 @dataclass(frozen=True)
 class DeviationBox:
     """Half-widths of the deviations from the nominal closed loop that the certificate covers.
 
-    The default is a tube the SE3 loop of the Crazyflie is certified over along a 3 s minimum-snap maneuver
-    (the bound's remainder grows like the square of the tube's size).
+    The default is a tube the rigid-body SE3 loop of the Crazyflie is certified over along a 3 s minimum-snap
+    maneuver (the bound's remainder grows like the square of the tube's size); with RotorPy's rotors the
+    default tube is :data:`ROTORPY_TUBE`, 0.3 times as wide.
 
     Attributes
     ----------
@@ -123,22 +119,30 @@ class DeviationBox:
         rad, per axis of the attitude error (as an MRP component ``~ angle / 4``).
     rate : float
         rad/s, per body axis.
+    rotor_speed : float
+        rad/s, per rotor (the loop with RotorPy's rotors, ``model="rotorpy"``).
     """
 
     position: float = 0.005
     velocity: float = 0.015
     attitude: float = 0.006
     rate: float = 0.3
+    rotor_speed: float = 6.0
 
     def __post_init__(self) -> None:
-        for name in ("position", "velocity", "attitude", "rate"):
+        for name in ("position", "velocity", "attitude", "rate", "rotor_speed"):
             object.__setattr__(self, name, check_positive(getattr(self, name), name, allow_zero=True))
 
     @property
     def half_widths(self) -> FloatArray:
-        """Per state, shape (12,) (the attitude as MRP components: ``tan(angle / 4)``)."""
+        """Per rigid-body state, shape (12,) (the attitude as MRP components: ``tan(angle / 4)``)."""
+        return self.widths(0)
+
+    def widths(self, n_rotors: int) -> FloatArray:
+        """Per state of a loop with ``n_rotors`` rotor speeds after the 12 rigid-body states: (12 + n_rotors,)."""
         s = float(np.tan(self.attitude / 4.0))
-        return np.repeat([self.position, self.velocity, s, self.rate], 3).astype(np.float64)
+        rigid = np.repeat([self.position, self.velocity, s, self.rate], 3)
+        return np.concatenate([rigid, np.full(n_rotors, self.rotor_speed)]).astype(np.float64)
 
     def offsets(self) -> FloatArray:
         """Displacements sampled: 0, every axis point +-, and the 16 corners whose signs are the same within
@@ -155,77 +159,10 @@ class DeviationBox:
         return np.asarray(out)
 
 
-class _SE3ClosedLoop:
-    """The closed loop's vector field ``F(x, t)`` on the 12 reduced states, batched over x (..., 12)."""
-
-    def __init__(self, params: Any, reference: Any, gains: dict[str, Any]) -> None:
-        self.p, self.ref = params, reference
-        self.kp, self.kd = np.asarray(gains["kp_pos"], float), np.asarray(gains["kd_pos"], float)
-        self.kr, self.kw = float(gains["kp_att"]), float(gains["kd_att"])
-        self.inertia = np.asarray(params.inertia, dtype=np.float64)
-        self.inv_inertia = np.linalg.inv(self.inertia)
-        self.to_thrusts = np.linalg.inv(np.asarray(params.allocation, dtype=np.float64))
-
-    def reference(self, t: FloatArray | float) -> dict[str, FloatArray]:
-        """The flat outputs at times ``t`` (shape (...)), each of shape (..., 3) or (...)."""
-        tt = np.asarray(t, dtype=np.float64)
-        rows = [self.ref.update(float(v)) for v in tt.reshape(-1)]
-        return {k: np.asarray([r[k] for r in rows], dtype=np.float64).reshape(tt.shape + np.shape(rows[0][k]))
-                for k in ("x", "x_dot", "x_ddot", "yaw", "yaw_dot")}
-
-    def wrench(self, x: FloatArray, r: dict[str, FloatArray]) -> FloatArray:
-        """SE3Control's (u1, u2) at states x (..., 12) with flat outputs ``r`` (broadcast): (..., 4), N and N m."""
-        p, v, s, w = x[..., 0:3], x[..., 3:6], x[..., 6:9], x[..., 9:12]
-        m, g = self.p.mass, self.p.gravity
-        f_des = m * (r["x_ddot"] - self.kp * (p - r["x"]) - self.kd * (v - r["x_dot"]) + np.array([0.0, 0.0, g]))
-        rot = mrp_to_matrix(s)
-        u1 = np.sum(f_des * rot[..., :, 2], axis=-1)
-        b3 = f_des / np.linalg.norm(f_des, axis=-1, keepdims=True)
-        yaw = np.asarray(r["yaw"])
-        c1 = np.stack([np.cos(yaw), np.sin(yaw), np.zeros_like(yaw)], axis=-1)
-        b2 = _cross(b3, c1)
-        b2 = b2 / np.linalg.norm(b2, axis=-1, keepdims=True)
-        rd = np.stack([_cross(b2, b3), b2, b3], axis=-1)
-        e = 0.5 * (np.swapaxes(rd, -1, -2) @ rot - np.swapaxes(rot, -1, -2) @ rd)
-        e_r = np.stack([-e[..., 1, 2], e[..., 0, 2], -e[..., 0, 1]], axis=-1)
-        yaw_dot = np.asarray(r["yaw_dot"])
-        e_w = w - np.stack([np.zeros_like(yaw_dot), np.zeros_like(yaw_dot), yaw_dot], axis=-1)
-        jw = w @ self.inertia.T
-        u2 = (-self.kr * e_r - self.kw * e_w) @ self.inertia.T + _cross(w, jw)
-        return np.concatenate([u1[..., None], u2], axis=-1)
-
-    def rotor_thrusts(self, x: FloatArray, r: dict[str, FloatArray]) -> FloatArray:
-        """What the controller asks each rotor for, N: (..., 12) -> (..., n_rotors)."""
-        return np.asarray(self.wrench(x, r) @ self.to_thrusts.T)
-
-    def field(self, x: FloatArray, r: dict[str, FloatArray]) -> FloatArray:
-        """``F`` at states x (..., 12) with flat outputs ``r``: (..., 12)."""
-        x = np.asarray(x, dtype=np.float64)
-        u = self.wrench(x, r)
-        v, s, w = x[..., 3:6], x[..., 6:9], x[..., 9:12]
-        rot = mrp_to_matrix(s)
-        vdot = rot[..., :, 2] * (u[..., :1] / self.p.mass)
-        vdot[..., 2] -= self.p.gravity
-        n2 = np.sum(s * s, axis=-1, keepdims=True)
-        sdot = 0.25 * ((1.0 - n2) * w + 2.0 * _cross(s, w) + 2.0 * s * np.sum(s * w, axis=-1, keepdims=True))
-        wdot = (u[..., 1:] - _cross(w, w @ self.inertia.T)) @ self.inv_inertia.T
-        return np.concatenate([v, vdot, sdot, wdot], axis=-1)
-
-    def f(self, x: FloatArray, t: float) -> FloatArray:
-        """``F(x, t)``: (..., 12) -> (..., 12)."""
-        return self.field(x, self.reference(float(t)))
-
-    def jac(self, x: FloatArray, r: dict[str, FloatArray], step: float = 1e-6) -> FloatArray:
-        """``dF/dx`` by central differences at x (..., 12) with flat outputs ``r`` (leading shape ...):
-        (..., 12, 12)."""
-        x = np.asarray(x, dtype=np.float64)
-        h = step * (1.0 + np.abs(x))  # (..., 12)
-        pert = h[..., None, :] * np.eye(12)  # (..., 12, 12): row j perturbs component j
-        xs = np.concatenate([x[..., None, :] + pert, x[..., None, :] - pert], axis=-2)  # (..., 24, 12)
-        rr = {k: (v[..., None] if k in ("yaw", "yaw_dot") else v[..., None, :]) for k, v in r.items()}  # over the 24
-        fs = self.field(xs, rr)
-        diff = (fs[..., :12, :] - fs[..., 12:, :]) / (2.0 * h[..., :, None])  # (..., j, i) = dF_i / dx_j
-        return np.asarray(np.swapaxes(diff, -1, -2))
+#: The default tube with RotorPy's rotors (``model="rotorpy"``): the Crazyflie's loop with its 72 ms motor lag is
+#: certified over it along 3 s minimum-snap maneuvers (0.3 x the rigid model's tube; the default's box is not:
+#: the remainder, 7 1/s, outweighs the corners' -1 1/s).
+ROTORPY_TUBE = DeviationBox(position=0.0015, velocity=0.0045, attitude=0.0018, rate=0.09, rotor_speed=6.0)
 
 
 @dataclass(frozen=True, eq=False)
@@ -237,8 +174,9 @@ class QuadrotorCertificate:
     certificate : ContractionCertificate
         ``subject == "closed_loop"``, ``region == "tube"``, ``region_low``/``region_high``: the deviation box.
     t : ndarray, shape (N,)
-    x : ndarray, shape (N, 12)
-        Nominal closed loop (p, v, MRP, w).
+    x : ndarray, shape (N, n)
+        Nominal closed loop (p, v, MRP, w[, rotor speeds / speed_unit]): ``n = 12 + n_rotors`` for
+        ``model="rotorpy"``.
     box : DeviationBox
     rho : float
         Radius of the certified tube in the metric: deviations ``d`` with ``sqrt(d^T M d) <= rho`` (inside the box).
@@ -258,6 +196,19 @@ class QuadrotorCertificate:
     maneuver_end : float
         The reference's end, s; the certificate covers ``certificate.t_span`` (whole ``dt`` intervals), nothing
         after it.
+    model : str
+        What the certificate is about (:data:`QUADROTOR_ROTORPY_MODEL` or :data:`QUADROTOR_CERTIFIED_MODEL`).
+    flight_covered : bool
+        Whether a flight of :func:`aeroprim.sim.fly` (RotorPy, its controller sampled every ``flight_dt``) from
+        the initial region is covered: the model is RotorPy's and the sample-and-hold's effect, bounded as a
+        disturbance, keeps it inside the tube (:attr:`hold_drift`).
+    hold_drift : float
+        How far (metric distance) the sample-and-hold can take a RotorPy flight from the certified loop's
+        solution, on top of :attr:`drift`; ``inf`` when not bounded.
+    flight_dt : float
+        RotorPy's control period the hold is bounded for, s.
+    speed_unit : float
+        rad/s per unit of the rotor-speed states (the hover speed): they are ``W / speed_unit``.
     """
 
     certificate: ContractionCertificate
@@ -273,11 +224,22 @@ class QuadrotorCertificate:
     why_not: str
     drift: float = 0.0
     maneuver_end: float = float("nan")
+    model: str = QUADROTOR_CERTIFIED_MODEL
+    flight_covered: bool = False
+    hold_drift: float = float("inf")
+    flight_dt: float = 0.01
+    speed_unit: float = 1.0
+
+    @property
+    def half_widths(self) -> FloatArray:
+        """The tube's half-widths per state (p m, v m/s, MRP, w rad/s[, rotor speeds / speed_unit]), shape (n,)."""
+        return np.asarray(self.certificate.region_high, dtype=np.float64)
 
     @property
     def initial_box(self) -> FloatArray:
-        """Half-widths of the initial deviations covered, per state (p m, v m/s, MRP, w rad/s), shape (12,)."""
-        return np.asarray(self.initial_scale * self.box.half_widths)
+        """Half-widths of the initial deviations covered, per state (p m, v m/s, MRP, w rad/s[, rotor speeds /
+        speed_unit]), shape (n,)."""
+        return np.asarray(self.initial_scale * self.half_widths)
 
     def region(self) -> dict[str, Any]:
         """What the certificate covers, SI (attitude as the rotation angle of an MRP deviation, ``4 atan |ds|``).
@@ -289,22 +251,24 @@ class QuadrotorCertificate:
         certified (nothing after it, e.g. the last ``maneuver_end_s - t_span_s[1]`` of the maneuver and the hold).
         """
         def block(v: FloatArray) -> dict[str, float]:
-            return {"position_m": float(np.min(v[0:3])), "velocity_m_s": float(np.min(v[3:6])),
-                    "attitude_rad": float(4.0 * np.arctan(np.min(v[6:9]))), "rate_rad_s": float(np.min(v[9:12]))}
+            out = {"position_m": float(np.min(v[0:3])), "velocity_m_s": float(np.min(v[3:6])),
+                   "attitude_rad": float(4.0 * np.arctan(np.min(v[6:9]))), "rate_rad_s": float(np.min(v[9:12]))}
+            return out | ({"rotor_speed_rad_s": float(np.min(v[12:])) * self.speed_unit} if v.size > 12 else {})
 
-        half = self.box.half_widths
+        half = self.half_widths
         extent = max(self.rho - self.drift, 0.0) / np.sqrt(np.diag(self.certificate.metric))
         return {"tube": block(half), "initial_all_axes": block(self.initial_box),
                 "initial_one_axis": block(np.minimum(extent, half)), "metric_radius": float(self.rho),
                 "nominal_drift": float(self.drift) if np.isfinite(self.drift) else None,
-                "model": QUADROTOR_CERTIFIED_MODEL,
-                "rotorpy_flight_covered": False,
+                "model": self.model,
+                "rotorpy_flight_covered": bool(self.flight_covered),
+                "hold_drift": float(self.hold_drift) if np.isfinite(self.hold_drift) else None,
                 "t_span_s": list(self.certificate.t_span or (0.0, 0.0)),
                 "maneuver_end_s": float(self.maneuver_end) if np.isfinite(self.maneuver_end) else None}
 
     @property
     def metric_distance(self) -> Any:
-        """``d -> sqrt(d^T M d)`` for deviations d (..., 12)."""
+        """``d -> sqrt(d^T M d)`` for deviations d (..., n)."""
         m = self.certificate.metric
         return lambda d: np.sqrt(np.einsum("...i,ij,...j->...", d, m, d))
 
@@ -323,12 +287,48 @@ def _drift(defect: FloatArray, rate: float, h: float) -> float:
     return worst * (1.0 + 1e-12)
 
 
-def _search_metric(samples: FloatArray, half: FloatArray, kappa: float) -> tuple[FloatArray, str]:
-    """A constant metric over Jacobian samples (K, 12, 12), searched in box-scaled states: ``Theta``, what was done.
+def _hold(se3: Any, boxes: Any, enc: Any, ref: Any, half: FloatArray, theta: FloatArray, per_step: FloatArray,
+          rate: float, h: float, per: int, flight_dt: float, rotors: RotorModel) -> tuple[float, str]:
+    """How far a RotorPy flight sampled every ``flight_dt`` can get from the computed nominal (metric distance,
+    the interpolant's defect and the sample-and-hold's disturbance integrated at the rate), and what was done."""
+    from aeroprim.analysis._hold_bound import command_rates
+    from aeroprim.analysis._quadrotor_bound import _union
+
+    ratio = h / flight_dt
+    if abs(ratio - round(ratio)) > 1e-9 or round(ratio) < 1:
+        return float("inf"), (f"RotorPy's sample-and-hold every {flight_dt:g} s is not bounded (the certificate's "
+                              f"{h:g} s intervals are not a whole number of its periods): a flight is not covered")
+    speeds = boxes.widened(half)[:, 12:]  # W / unit
+    if (float(speeds.lo.min()) * rotors.unit < rotors.speed_min
+            or float(speeds.hi.max()) * rotors.unit > rotors.speed_max):
+        return float("inf"), ("the tube's rotor speeds reach RotorPy's limits, where it clips the rotor states: a "
+                              "flight is not covered")
+    k = boxes.mid.shape[0]
+    jerk = _union(enc.hull(3)[:, ref.pos_idx], per)
+    yaw_dd = (_union(enc.hull(2)[:, ref.yaw_idx], per) if ref.yaw_idx is not None
+              else Interval(np.zeros(k), np.zeros(k)))
+    g = command_rates(se3, boxes, half, jerk, yaw_dd)  # (K, n_rotors), rad/s^2
+    delta = np.zeros((k, half.size))
+    delta[:, 12:] = flight_dt * g / (rotors.tau * rotors.unit)  # in the states W / unit
+    hold = np.linalg.norm(np.abs(theta) @ delta.T, axis=0) * (1.0 + 1e-9)  # (K,): max |delta|_M
+    total = _drift(per_step + np.repeat(hold, per)[: per_step.size], rate, h / per)
+    text = (f"RotorPy's sample-and-hold of the speed command every {flight_dt:g} s, bounded as a disturbance on the "
+            f"rotor rows (|delta| <= dt_c sup|dC/dt| / tau_m, up to "
+            f"{float(np.max(delta[:, 12:])) * rotors.unit:.3g} rad/s^2, "
+            f"{float(np.max(hold)):.3g} in M; sup|dC/dt| {float(np.max(g)):.3g} rad/s^2 over the tube) and "
+            f"integrated at the rate with the defect, keeps a flight within {total:.3g} of the computed nominal")
+    return total, text
+
+
+def _search_metric(samples: FloatArray, half: FloatArray, kappa: float,
+                   lenient: bool = False) -> tuple[FloatArray, str]:
+    """A constant metric over Jacobian samples (K, n, n), searched in box-scaled states: ``Theta``, what was done.
 
     In the coordinates ``x / r`` (``r`` the tube's half-widths) the tube is the unit cube; ``kappa`` bounds
     the metric's condition number there, which is what the region costs (the largest ellipsoid in the cube
-    and the largest cube in that ellipsoid differ by ``sqrt(12 cond)`` at most).
+    and the largest cube in that ellipsoid differ by ``sqrt(n cond)`` at most). ``lenient``: a Clarabel failure
+    at some rate counts as infeasible there from the first search on (the 16-state loop's SDPs fail near the
+    optimum; the rate is the one the metric achieves either way).
     """
     from aeroprim._errors import SolverError
 
@@ -337,7 +337,8 @@ def _search_metric(samples: FloatArray, half: FloatArray, kappa: float) -> tuple
     found = None
     for tol in (3e-2, 4.1e-2, 1e-1):  # Clarabel may fail numerically at one lambda: bisect on other points
         try:
-            found = find_metric(scaled, kappa=kappa, tol=tol, max_constraints=16, max_rounds=2)
+            found = find_metric(scaled, kappa=kappa, tol=tol, max_constraints=16, max_rounds=2,
+                                failed_is_infeasible=lenient or tol == 1e-1)
             break
         except SolverError as exc:
             log.info("quadrotor certificate: metric search failed at tol %g (%s)", tol, exc)
@@ -389,8 +390,8 @@ def _reference_hulls(dmp: Any, ref: Any, h: float, n: int, every: int) -> tuple[
 
 def _nominal(loop: _SE3ClosedLoop, table: dict[str, FloatArray], x0: FloatArray, steps: int,
              h: float) -> FloatArray:
-    """RK4 of the closed loop from ``x0`` (..., 12), ``steps`` steps of ``h``, on a reference tabulated every
-    ``h / 2``: (steps + 1, ..., 12)."""
+    """RK4 of the closed loop from ``x0`` (..., n), ``steps`` steps of ``h``, on a reference tabulated every
+    ``h / 2``: (steps + 1, ..., n)."""
     def at(j: int) -> dict[str, FloatArray]:
         return {key: v[j] for key, v in table.items()}
 
@@ -412,41 +413,48 @@ def _samples(lin: Any, half: FloatArray, extra: FloatArray | None) -> FloatArray
     """What the metric is searched on: each interval's centre and axis points of the tube (plus ``extra``)."""
     from aeroprim.analysis._quadrotor_bound import corner_jacobians
 
-    signs = np.concatenate([np.zeros((1, 12)), np.eye(12), -np.eye(12)])
-    out = corner_jacobians(lin, half, signs).reshape(-1, 12, 12)
+    n = half.size
+    signs = np.concatenate([np.zeros((1, n)), np.eye(n), -np.eye(n)])
+    out = corner_jacobians(lin, half, signs).reshape(-1, n, n)
     return out if extra is None else np.concatenate([out, extra])
 
 
 def _undefined(loop: _SE3ClosedLoop, x: FloatArray, t: FloatArray, r: dict[str, FloatArray], per: int,
                box: DeviationBox, p: Any, gains: dict[str, Any], thrust_range: tuple[float, float], reason: str,
-               require: bool, maneuver_end: float) -> QuadrotorCertificate:
+               require: bool, maneuver_end: float, model: str) -> QuadrotorCertificate:
     """Not certified: the desired thrust may point down (or vanish) in the tube, where SE3Control's attitude is
-    undefined; the rate reported is the identity metric's at the nominal samples (central differences)."""
+    undefined, or (RotorPy's rotors) a rotor's commanded thrust may reach zero, where RotorPy clips its speed
+    command; the rate reported is the identity metric's at the nominal samples (central differences)."""
     rs = {k: v[::per] for k, v in r.items()}
     jacs = loop.jac(x, rs)
     mu = np.linalg.eigvalsh(0.5 * (jacs + np.swapaxes(jacs, -1, -2)))[..., -1]
     rate = min(float(-np.max(mu)), 0.0)
     thrusts = loop.rotor_thrusts(x, rs)
-    what = reason if "thrust demand" in reason else (
+    what = reason if ("thrust demand" in reason or "commanded thrust" in reason) else (
         f"the SE3 law's formulas could not be enclosed over the tube ({reason}): the desired thrust F_des may "
         f"point down or vanish there")
-    why = (f"the controller's thrust direction is undefined in the tube: {what}; the rate shown is the identity "
+    head = ("a rotor's speed command is clipped in the tube" if "commanded thrust" in reason
+            else "the controller's thrust direction is undefined in the tube")
+    why = (f"{head}: {what}; the rate shown is the identity "
            f"metric's at the nominal samples, not a certified rate; the nominal asks for "
            f"{float(thrusts.min()):.4g} to {float(thrusts.max()):.4g} N per rotor, "
            f"the rotors give {thrust_range[0]:.4g} to {thrust_range[1]:.4g} N")
     if float(thrusts.min()) < thrust_range[0] or float(thrusts.max()) > thrust_range[1]:
         why = "rotors saturate: " + why
-    half = box.half_widths
-    cert = _issue((np.eye(12), np.eye(12), "identity", f"no tube bound; rate: identity metric at the nominal; {why}"),
+    unit = loop.rotors.unit if loop.rotors is not None else 1.0
+    half = box.widths(loop.n - 12)
+    half[12:] /= unit
+    eye = np.eye(loop.n)
+    cert = _issue((eye, eye, "identity", f"no tube bound; rate: identity metric at the nominal; {why}"),
                   jacobians=jacs, rate=rate, sampled_rate=rate, rigorous=False, region="tube", n_samples=int(t.size),
-                  norm="2", required=0.0, require=False, state_names=QUADROTOR_CL_STATE_NAMES,
+                  norm="2", required=0.0, require=False, state_names=_state_names(loop.n),
                   system=f"quadrotor ({p.name}) + SE3Control", region_low=-half, region_high=half,
                   t_span=(0.0, float(t[-1])), subject="closed_loop")
     finalize(cert, require=require)
     return QuadrotorCertificate(certificate=cert, t=t, x=x, box=box, rho=0.0, initial_scale=0.0,
                                 max_rotor_thrust=float(thrusts.max()), min_rotor_thrust=float(thrusts.min()),
                                 rotor_thrust_range=thrust_range, gains=gains, why_not=why,
-                                maneuver_end=maneuver_end)
+                                maneuver_end=maneuver_end, model=model, speed_unit=unit)
 
 
 def certify_quadrotor(
@@ -459,6 +467,8 @@ def certify_quadrotor(
     rounds: int = 1,
     gains: dict[str, Any] | None = None,
     require: bool = False,
+    model: str = "rotorpy",
+    flight_dt: float = 0.01,
 ) -> QuadrotorCertificate:
     """Certify the quadrotor under RotorPy's SE3Control along the primitive ``dmp`` over (x, y, z[, yaw]).
 
@@ -471,7 +481,8 @@ def certify_quadrotor(
     dt : float
         Length of the certificate's time intervals, s.
     box : DeviationBox, optional
-        The tube: deviations from the nominal covered (default :class:`DeviationBox`).
+        The tube: deviations from the nominal covered (default :data:`ROTORPY_TUBE` for ``model="rotorpy"``,
+        ``DeviationBox()`` for ``"rigid"``).
     kappa : float
         Bound on cond(M) in box-scaled states (the metric search).
     rounds : int
@@ -480,6 +491,14 @@ def certify_quadrotor(
         SE3Control's gains (``kp_pos``, ``kd_pos``, ``kp_att``, ``kd_att``); default RotorPy's for ``params``.
     require : bool
         Raise :class:`~aeroprim.NotCertifiedError` when not contracting.
+    model : {"rotorpy", "rigid"}
+        ``"rotorpy"``: RotorPy's ``Multirotor`` as :func:`aeroprim.sim.fly` flies it (motor lag, rotor drag,
+        :data:`QUADROTOR_ROTORPY_MODEL`; 12 + n_rotors states); ``"rigid"``: the rigid body given the wrench as
+        commanded (:data:`QUADROTOR_CERTIFIED_MODEL`; 12 states).
+    flight_dt : float
+        RotorPy's control period (:func:`aeroprim.sim.fly`'s ``dt``), s: its sample-and-hold is bounded as a
+        disturbance (:mod:`aeroprim.analysis._hold_bound`) to decide whether a flight is covered; ``dt`` must be
+        a whole multiple of it.
 
     Returns
     -------
@@ -495,15 +514,22 @@ def certify_quadrotor(
     if not isinstance(p, QuadrotorParams):
         raise ValidationError(f"params: expected QuadrotorParams or a name, got {type(params).__name__}")
     h = check_positive(dt, "dt")
+    if model not in ("rotorpy", "rigid"):
+        raise ValidationError(f"model: expected 'rotorpy' or 'rigid', got {model!r}")
+    rotors = RotorModel.of(p.rotorpy) if model == "rotorpy" else None
+    what = QUADROTOR_ROTORPY_MODEL if rotors is not None else QUADROTOR_CERTIFIED_MODEL
     per = _PER_INTERVAL
     ref = PrimitiveTrajectory(dmp, h / per / 2)  # RK4's stage times fall on the reference's grid
     n = max(1, round(ref.t_end / h))
     fine: FloatArray = np.arange(n * per + 1, dtype=np.float64) * (h / per)
     gains = _rotorpy_gains(p) if gains is None else dict(gains)
-    loop = _SE3ClosedLoop(p, ref, gains)
+    loop = _SE3ClosedLoop(p, ref, gains, rotors)
     first = ref.update(0.0)
     yaw0 = float(first["yaw"])
-    x0 = np.concatenate([first["x"], first["x_dot"], [0.0, 0.0, np.tan(yaw0 / 4.0)], [0.0, 0.0, 0.0]])
+    hover = float(np.sqrt(p.weight / (p.n_rotors * p.k_eta)))  # as aeroprim.sim.fly starts RotorPy's rotors
+    unit = rotors.unit if rotors is not None else 1.0
+    x0 = np.concatenate([first["x"], first["x_dot"], [0.0, 0.0, np.tan(yaw0 / 4.0)], [0.0, 0.0, 0.0],
+                         np.full(loop.n - 12, hover / unit)])
     t0 = time.perf_counter()
     table = _reference_table(ref)
     n = max(1, min(n, (table["x"].shape[0] - 1) // (2 * per)))
@@ -511,10 +537,11 @@ def certify_quadrotor(
     xs = _nominal(loop, table, x0, n * per, h / per)
     r = {k: v[: 2 * n * per + 1 : 2] for k, v in table.items()}
     errors = np.concatenate([xs[:, :3] - r["x"], xs[:, 3:6] - r["x_dot"], xs[:, 6:]], axis=1)
-    dbox = DeviationBox() if box is None else box
-    half = dbox.half_widths
+    dbox = (DeviationBox() if rotors is None else ROTORPY_TUBE) if box is None else box
+    half = dbox.widths(loop.n - 12)
+    half[12:] /= unit
     lo, hi = p.k_eta * p.limits.rotor_speed_min ** 2, p.k_eta * p.limits.rotor_speed_max ** 2
-    se3 = SE3Gains.of(p, gains)
+    se3 = SE3Gains.of(p, gains, rotors)
     try:
         ref_hulls, enc = _reference_hulls(dmp, ref, h / per, n * per, 2)
         curve = nominal_curve(xs, loop.field(xs, r), h / per)  # the tube's centre: a known C^1 curve
@@ -523,14 +550,14 @@ def certify_quadrotor(
         lin = linear_parts(se3, boxes, half)
     except ValidationError as exc:  # F_des_z may vanish in the tube: the SE3 law's attitude is undefined there
         return _undefined(loop, xs[::per], fine[::per], r, per, dbox, p, gains, (lo, hi), str(exc), require,
-                          float(ref.t_end))
+                          float(ref.t_end), what)
     log.info("quadrotor certificate: enclosures over %d intervals in %.2f s", n, time.perf_counter() - t0)
     t_low, t_high = float(lin.thrust.lo.min()), float(lin.thrust.hi.max())
     saturated = t_high > hi or t_low < lo
-    theta, search, best, extra = np.eye(12), "identity metric (no search: the rotors saturate)", None, None
+    theta, search, best, extra = np.eye(loop.n), "identity metric (no search: the rotors saturate)", None, None
     for _ in range(1 if saturated else max(1, rounds)):
         if not saturated:
-            theta_r, search_r = _search_metric(_samples(lin, half, extra), half, kappa)
+            theta_r, search_r = _search_metric(_samples(lin, half, extra), half, kappa, lenient=rotors is not None)
         else:
             theta_r, search_r = theta, search
         bound = bound_tube(lin, half, theta_r)
@@ -546,7 +573,7 @@ def certify_quadrotor(
     if close.size and not saturated:  # the intervals that (nearly) fail: their 4 sub-intervals, thinner hulls
         sub_boxes = hull_boxes(centre, errors, ref_hulls, 1)
         idx = (close[:, None] * per + np.arange(per)[None, :]).ravel()
-        sub_lin = linear_parts(SE3Gains.of(p, gains), sub_boxes.take(idx), half)
+        sub_lin = linear_parts(se3, sub_boxes.take(idx), half)
         bound, worst_j = refine(lin, bound, sub_lin, bound_tube(sub_lin, half, theta), close, per)
         n_refined = int(close.size)
     log.info("quadrotor certificate: bound after %.2f s (%d intervals refined)", time.perf_counter() - t0,
@@ -557,7 +584,7 @@ def certify_quadrotor(
     sampled = float(-np.max(bound.corner_max))
     m_inv = np.linalg.inv(metric)
     rho = float(np.min(half / np.sqrt(np.diag(m_inv))))
-    corners = np.asarray(list(product((1.0, -1.0), repeat=12))) * half  # (4096, 12)
+    corners = np.asarray(list(product((1.0, -1.0), repeat=loop.n))) * half  # (2^n, n)
     worst_corner = float(np.sqrt(np.max(np.einsum("ki,ij,kj->k", corners, metric, corners))))
     rho = rho * (1.0 - 1e-9)  # the ball's extent, rounded: a little inside the box
     per_step = np.linalg.norm(np.abs(theta) @ defect.T, axis=0) * (1.0 + 1e-9)  # max |d|_M over each step
@@ -565,6 +592,15 @@ def certify_quadrotor(
     drift = _drift(per_step, rate, h / per)
     covered = max(rho - drift, 0.0)
     initial = covered / worst_corner if worst_corner > 0 else 0.0  # the box scaled by this is inside the ball
+    flight_drift, hold_text = float("inf"), "the model has no rotors: a RotorPy flight is not covered"
+    if rotors is not None:
+        flight_drift, hold_text = _hold(se3, boxes, enc, ref, half, theta, per_step, rate, h, per, flight_dt,
+                                        rotors)
+    flight_covered = bool(rate > 0 and not saturated and flight_drift < rho)
+    if rotors is not None and np.isfinite(flight_drift):
+        hold_text += (f": a RotorPy flight starting within {rho - flight_drift:.3g} of the nominal is covered"
+                      if flight_covered else f", not below the tube's radius {rho:.3g}: a RotorPy flight is not "
+                      f"covered (the continuous-time loop is)")
     why = []
     uncovered = (f"the true nominal is not bounded inside the tube: the interpolant's defect (up to {peak:.3g} "
                  f"in M) at the rate {rate:.3g} 1/s drives it {drift:.3g} away, not below the tube's radius {rho:.3g}"
@@ -579,30 +615,34 @@ def certify_quadrotor(
                    f"rotor, the rotors give {lo:.4g} to {hi:.4g} N")
     b, f = dbox, initial
     rigorous = rate > 0 and not saturated and drift < rho
+    flight_covered = flight_covered and rigorous
+    speed, speed0 = ((f", {b.rotor_speed:g} rad/s", f", {f * b.rotor_speed:.3g} rad/s") if rotors is not None
+                     else ("", ""))
     notes = (f"tube: deviations d from the computed nominal with sqrt(d^T M d) <= {rho:.4g}, inside the box "
-             f"+-({b.position:g} m, {b.velocity:g} m/s, {b.attitude:g} rad, {b.rate:g} rad/s); the true nominal "
+             f"+-({b.position:g} m, {b.velocity:g} m/s, {b.attitude:g} rad, {b.rate:g} rad/s{speed}); the true nominal "
              f"stays within {drift:.3g} of it (the RK4 nominal's cubic Hermite interpolant every {h / per:g} s, "
              f"its defect bounded by Taylor's theorem with interval derivatives, up to {peak:.3g} in M, and "
              f"integrated at the rate: dV <= -rate V + |d|_M); "
              f"initial deviations within {covered:.4g}, so within +-({f * b.position:.3g} m, "
-             f"{f * b.velocity:.3g} m/s, {f * b.attitude:.3g} rad, {f * b.rate:.3g} rad/s), are covered; "
+             f"{f * b.velocity:.3g} m/s, {f * b.attitude:.3g} rad, {f * b.rate:.3g} rad/s{speed0}), are covered; "
              f"{search}; the Jacobian enclosed by interval arithmetic over {n} intervals x the whole tube "
              f"({n_refined} of them again over {per} sub-intervals; mean-value form, every corner of its linear "
              f"part, remainder {float(np.max(bound.remainder)):.3g} 1/s, rounding {bound.rounding:.2g} 1/s), rotor "
              f"thrusts enclosed over the tube, the reference's acceleration, velocity, yaw and yaw rate enclosed "
              f"from the primitive's closed form over every {h / per:g} s; "
              + ("rigorous about: " if rigorous else "would be rigorous (it is not certified) about: ")
-             + "the continuous-time rigid body under SE3Control tracking the transformation system's solution "
+             + ("the continuous-time rigid body" if rotors is None else "RotorPy's continuous-time multirotor")
+             + " under SE3Control tracking the transformation system's solution "
              "through the exact rollout's table (which a 20x finer rollout matches to ~1e-9 in jerk); "
-             f"model: {QUADROTOR_CERTIFIED_MODEL}; time span certified: [0, {n * h:.4g}] s of the maneuver's "
+             f"model: {what}; time span certified: [0, {n * h:.4g}] s of the maneuver's "
              f"[0, {ref.t_end:.4g}] s (whole {h:g} s intervals), nothing after it; "
              "rate is the certified bound; verified_rate only re-checks the worst corner matrices found "
              "(verify_metric on M alone) and interpolation_bound is sampled_rate - rate (the corners' measure "
-             "against the sound bound): neither is a certified rate")
+             "against the sound bound): neither is a certified rate; " + hold_text)
     cert = _issue((metric, theta, "identity" if saturated else "sdp", notes), jacobians=worst_j,
                   rate=rate, sampled_rate=sampled, rigorous=rigorous, region="tube",
-                  n_samples=int(n * _CORNERS_PER_INTERVAL),
-                  norm="2", required=0.0, require=False, state_names=QUADROTOR_CL_STATE_NAMES,
+                  n_samples=int(n * 2 ** loop.n),
+                  norm="2", required=0.0, require=False, state_names=_state_names(loop.n),
                   system=f"quadrotor ({p.name}) + SE3Control", region_low=-half, region_high=half,
                   t_span=(0.0, float(n * h)), subject="closed_loop")
     if why:
@@ -615,4 +655,5 @@ def certify_quadrotor(
     return QuadrotorCertificate(certificate=cert, t=tt, x=xs[::per], box=dbox, rho=rho, initial_scale=initial,
                                 max_rotor_thrust=t_high, min_rotor_thrust=t_low,
                                 rotor_thrust_range=(lo, hi), gains=gains, why_not="; ".join(why), drift=drift,
-                                maneuver_end=float(ref.t_end))
+                                maneuver_end=float(ref.t_end), model=what, flight_covered=flight_covered,
+                                hold_drift=flight_drift, flight_dt=float(flight_dt), speed_unit=unit)

@@ -21,6 +21,16 @@ themselves::
 ``R(s) = I + (8 [s]x^2 + 4 (1 - |s|^2) [s]x) / (1 + |s|^2)^2``. The rotor thrusts the controller asks for,
 ``A^-1 (u1, u2)``, are enclosed from the same values (``u2`` is formed with ``w x J w``), so saturation is
 checked over the box too.
+
+With :attr:`SE3Gains.rotors` the loop is RotorPy's ``Multirotor`` (16 states for four rotors): the rotor speeds
+``W`` (states ``W / unit``, :attr:`~aeroprim.analysis._rotor_model.RotorModel.unit`) follow the commanded ones
+through the motors' lag, and the body feels the wrench of the actual speeds and the rotor drag
+(:func:`aeroprim.analysis._rotor_model.body_wrench`, the velocity in body axes ``R^T v``)::
+
+    W' = (sqrt(A^-1 (u1, u2) / k_eta) - W) / tau,   v' = R F_body(R^T v, w, W) / m - g e3,
+    w' = J^-1 (M_body(R^T v, w, W) - w x J w)
+
+(the square root needs every commanded thrust positive over the box: else refused, RotorPy would clip there).
 """
 
 from __future__ import annotations
@@ -33,6 +43,7 @@ from numpy.typing import NDArray
 
 from aeroprim._errors import ValidationError
 from aeroprim.analysis._interval import Dual, Dual2, Interval
+from aeroprim.analysis._rotor_model import RotorModel, body_wrench
 
 __all__ = ["LoopEnclosure", "SE3Gains", "enclose_hessian", "enclose_loop"]
 
@@ -58,6 +69,10 @@ class SE3Gains:
         Row-major 3x3, kg m^2.
     to_thrusts : tuple of floats
         Row-major ``A^-1`` (n_rotors x 4): rotor thrusts from ``(u1, u2)``.
+    rotors : RotorModel, optional
+        With it, the loop is RotorPy's ``Multirotor`` (:mod:`aeroprim.analysis._rotor_model`): 12 + n_rotors
+        states (the rotor speeds last), the commanded thrusts reach the body through the motors' lag and the
+        rotor drag; without, the rigid body gets ``(u1, u2)`` as commanded (12 states).
     """
 
     kp: tuple[float, float, float]
@@ -68,9 +83,15 @@ class SE3Gains:
     gravity: float
     inertia: tuple[float, ...]
     to_thrusts: tuple[float, ...]
+    rotors: RotorModel | None = None
+
+    @property
+    def n_states(self) -> int:
+        """12, plus the rotor speeds with :attr:`rotors`."""
+        return 12 + (self.rotors.n if self.rotors is not None else 0)
 
     @staticmethod
-    def of(params: Any, gains: dict[str, Any]) -> SE3Gains:
+    def of(params: Any, gains: dict[str, Any], rotors: RotorModel | None = None) -> SE3Gains:
         """From :class:`~aeroprim.systems.QuadrotorParams` and RotorPy's gains (``kp_pos`` ...)."""
         inv = np.linalg.inv(np.asarray(params.allocation, dtype=np.float64))
         kp = tuple(float(v) for v in gains["kp_pos"])
@@ -78,7 +99,7 @@ class SE3Gains:
         return SE3Gains(kp=(kp[0], kp[1], kp[2]), kd=(kd[0], kd[1], kd[2]), kr=float(gains["kp_att"]),
                         kw=float(gains["kd_att"]), mass=float(params.mass), gravity=float(params.gravity),
                         inertia=tuple(np.asarray(params.inertia, float).reshape(-1).tolist()),
-                        to_thrusts=tuple(inv.reshape(-1).tolist()))
+                        to_thrusts=tuple(inv.reshape(-1).tolist()), rotors=rotors)
 
 
 @dataclass(frozen=True, eq=False)
@@ -171,7 +192,6 @@ def _terms(gains: SE3Gains, x: list[Any], a_ref: Any, v_ref: Any, yaw: Any,
     e_r = [-e(1, 2), e(0, 2), -e(0, 1)]
     e_w = [ww[0], ww[1], ww[2] - yaw_dot]
     wdot = [e_r[i] * (-gains.kr) - e_w[i] * gains.kw for i in range(3)]
-    vdot = [rot[2][i] * u1 / m - (g if i == 2 else 0.0) for i in range(3)]
     n2 = ss[0].sqr() + ss[1].sqr() + ss[2].sqr()
     sxw = _cross(ss, ww)
     sw = _dot(ss, ww)
@@ -187,24 +207,45 @@ def _terms(gains: SE3Gains, x: list[Any], a_ref: Any, v_ref: Any, yaw: Any,
     u2 = [times(inertia, wdot, i) + wxjw[i] for i in range(3)]
     a_inv = np.asarray(gains.to_thrusts).reshape(-1, 4)
     thrusts = [times(a_inv, [u1, *u2], r) for r in range(a_inv.shape[0])]
-    return pdot + vdot + sdot + wdot, thrusts
+    rm = gains.rotors
+    if rm is None:
+        vdot = [rot[2][i] * u1 / m - (g if i == 2 else 0.0) for i in range(3)]
+        return pdot + vdot + sdot + wdot, thrusts
+    # RotorPy's Multirotor: the speeds commanded (sqrt of the commanded thrusts, unclipped inside the tube)
+    # lag by tau; the body feels the rotors' actual speeds x[12:] and their drag (no wind)
+    if any(np.any(np.asarray(f.val.lo) <= 0.0) for f in thrusts):
+        raise ValidationError(
+            "a rotor's commanded thrust may be zero or negative somewhere in the tube: RotorPy clips its speed "
+            "command at the rotors' minimum there, which the certified (unclipped) loop does not have")
+    speeds = [w_i * rm.unit for w_i in x[12:]]  # the states are W / unit
+    cmd = [(f * (1.0 / rm.k_eta)).sqrt() for f in thrusts]
+    wsp = [(cmd[i] - speeds[i]) * (1.0 / (rm.tau * rm.unit)) for i in range(rm.n)]
+    v_abs = [ev[i] + v_ref[..., i] for i in range(3)]
+    v_body = [_dot(rot[j], v_abs) for j in range(3)]
+    force, moment = body_wrench(rm, v_body, list(ww), speeds)
+    vdot = [(rot[0][i] * force[0] + rot[1][i] * force[1] + rot[2][i] * force[2]) * (1.0 / m)
+            - (g if i == 2 else 0.0) for i in range(3)]
+    inv_inertia = np.linalg.inv(inertia)
+    torque = [moment[i] - wxjw[i] for i in range(3)]
+    wdot_actual = [times(inv_inertia, torque, i) for i in range(3)]
+    return pdot + vdot + sdot + wdot_actual + wsp, thrusts
 
 
-def _state_box(e_p: Interval, e_v: Interval, s: Interval, w: Interval) -> Interval:
-    return Interval(np.concatenate([e_p.lo, e_v.lo, s.lo, w.lo], axis=-1),
-                    np.concatenate([e_p.hi, e_v.hi, s.hi, w.hi], axis=-1))
+def _state_box(e_p: Interval, e_v: Interval, s: Interval, w: Interval, speeds: Interval | None = None) -> Interval:
+    parts = [e_p, e_v, s, w] if speeds is None else [e_p, e_v, s, w, speeds]
+    return Interval(np.concatenate([b.lo for b in parts], axis=-1), np.concatenate([b.hi for b in parts], axis=-1))
 
 
 def _exact_position_rows(jac: Interval) -> Interval:
     """``p' = v``: rows 0-2 of the Jacobian are exactly ``[0 I 0 0]``."""
-    exact = np.zeros((*jac.lo.shape[:-2], 3, 12))
+    exact = np.zeros((*jac.lo.shape[:-2], 3, jac.lo.shape[-1]))
     exact[..., 3:6] = np.eye(3)
     return Interval(np.concatenate([exact, jac.lo[..., 3:, :]], -2), np.concatenate([exact, jac.hi[..., 3:, :]], -2))
 
 
 def enclose_loop(
     gains: SE3Gains, e_p: Interval, e_v: Interval, s: Interval, w: Interval, a_ref: Interval, v_ref: Interval,
-    yaw: Interval, yaw_dot: Interval,
+    yaw: Interval, yaw_dot: Interval, speeds: Interval | None = None,
 ) -> LoopEnclosure:
     """Enclose the closed loop's Jacobian, field and rotor thrusts over boxes.
 
@@ -216,12 +257,14 @@ def enclose_loop(
         reference's acceleration and velocity (m/s^2, m/s).
     yaw, yaw_dot : Interval
         Bounds of shape (B,): the reference's yaw and yaw rate (rad, rad/s).
+    speeds : Interval, optional
+        Bounds of shape (B, n_rotors): the rotor speeds (rad/s), the states after the rates when ``gains.rotors``.
 
     Returns
     -------
     LoopEnclosure
     """
-    x = Dual.seed(_state_box(e_p, e_v, s, w))
+    x = Dual.seed(_state_box(e_p, e_v, s, w, speeds))
     rows, thrusts = _terms(gains, x, a_ref, v_ref, yaw, yaw_dot)
     return LoopEnclosure(jacobian=_exact_position_rows(_stack_grads(rows)), field=_stack_vals(rows),
                          rotor_thrusts=_stack_vals(thrusts))
@@ -229,16 +272,16 @@ def enclose_loop(
 
 def enclose_hessian(
     gains: SE3Gains, e_p: Interval, e_v: Interval, s: Interval, w: Interval, a_ref: Interval, v_ref: Interval,
-    yaw: Interval, yaw_dot: Interval,
+    yaw: Interval, yaw_dot: Interval, speeds: Interval | None = None,
 ) -> Interval:
     """Enclose the second derivatives ``d^2 F_i / dx_j dx_k`` over boxes (arguments as :func:`enclose_loop`).
 
     Returns
     -------
     Interval
-        Shape (B, 12, 12, 12): ``[..., i, j, k]``; rows 0-2 (``p' = v``) are exactly 0.
+        Shape (B, n, n, n) (``n = gains.n_states``): ``[..., i, j, k]``; rows 0-2 (``p' = v``) are exactly 0.
     """
-    x = Dual2.seed(_state_box(e_p, e_v, s, w))
+    x = Dual2.seed(_state_box(e_p, e_v, s, w, speeds))
     rows, _ = _terms(gains, x, a_ref, v_ref, yaw, yaw_dot)
     lo = np.stack([r.hess.lo for r in rows], axis=-3)
     hi = np.stack([r.hess.hi for r in rows], axis=-3)
