@@ -239,6 +239,7 @@ def register(app: typer.Typer) -> None:
         else:
             print_mapping(f"contraction certificate: {source}",
                           {**cert.summary(), **_region_rows(region),
-                           "certified_time_span": spans[0] if spans else None, "why_not": why_not or None,
+                           "certified_time_span": spans[0] if spans else _span_text(region) if region else None,
+                           "why_not": why_not or None,
                            "notes": _notes_without(cert.notes, why_not, region.get("model") if region else None),
                            "stored_revision": stored_revision}, units=_CERT_UNITS)
