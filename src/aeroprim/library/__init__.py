@@ -20,13 +20,13 @@ unpickles or runs code.
 
 Modules: ``_library`` (the :class:`Library` handle), ``_schema`` (tables, versions, migrations), ``_sql_rows``
 (table rows to and from records), ``_record_types`` (the records), ``_codec`` (arrays as bytes, strict JSON),
-``_queries``, ``_goal_index``, ``_barycentric``, ``_warm``, ``_synthesis``, ``_coverage``, ``_exchange``,
+``_queries``, ``_goal_index``, ``_warm``, ``_synthesis``, ``_coverage``, ``_exchange``,
 ``_grid``, ``_build*``.
 """
 
 from __future__ import annotations
 
-from aeroprim.library._barycentric import Barycentric
+from aeroprim._barycentric import Barycentric
 from aeroprim.library._build import BuildResult, build_library
 from aeroprim.library._build_store import TaskRow, read_tasks
 from aeroprim.library._build_task import BuildSettings

@@ -16,7 +16,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from numpy.typing import NDArray
 
-from aeroprim.library._barycentric import Barycentric, clamped
+from aeroprim._barycentric import Barycentric, clamped
 from aeroprim.library._queries import GoalTable
 
 __all__ = ["GoalGroup", "GoalIndex", "goal_index", "table_bounds"]

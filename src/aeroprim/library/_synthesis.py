@@ -55,10 +55,10 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from scipy.optimize import nnls
 
+from aeroprim._barycentric import Barycentric, clamped
 from aeroprim._checks import check_array, check_positive
 from aeroprim._errors import NotFoundError, ValidationError
 from aeroprim._format import format_exact
-from aeroprim.library._barycentric import Barycentric, clamped
 from aeroprim.library._goal_index import GoalGroup, goal_index, table_bounds
 from aeroprim.library._queries import GoalTable
 from aeroprim.library._warm import WarmParts, warm_parts
@@ -270,7 +270,7 @@ class SynthesisResult:
 
 @functools.cache
 def _lazy_maneuver() -> Any:
-    """:class:`aeroprim.sim.LazyManeuver` (imported on first use: ``sim`` builds on the library)."""
+    """:class:`aeroprim.sim.LazyManeuver` (imported on first use: ``sim`` is a layer below, and costly to import)."""
     from aeroprim.sim import LazyManeuver
 
     return LazyManeuver

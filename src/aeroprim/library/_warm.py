@@ -33,7 +33,7 @@ from aeroprim.library._queries import GoalTable
 from aeroprim.primitives import DMP
 
 if TYPE_CHECKING:
-    from aeroprim.library._barycentric import Barycentric
+    from aeroprim._barycentric import Barycentric
     from aeroprim.library._goal_index import GoalGroup
     from aeroprim.library._library import Library
 

@@ -25,10 +25,9 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from aeroprim._barycentric import Barycentric, clamped
 from aeroprim._checks import check_array, check_positive
 from aeroprim._errors import IncompatibleError, ValidationError
-from aeroprim.library import Barycentric
-from aeroprim.library._barycentric import clamped
 from aeroprim.primitives import DMP
 from aeroprim.sim._lazy import LazyManeuver, flat_table
 from aeroprim.sim._trajectory import position_yaw_indices

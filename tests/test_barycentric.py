@@ -65,7 +65,7 @@ def test_points_that_do_not_span_their_dimensions_have_no_triangulation() -> Non
 def test_find_in_scalars_agrees_with_the_stacked_product(seed: int, d: int, n: int) -> None:
     """find (a grid and scalar coordinates, or locate beyond GRID_LIMIT simplices) holds a point exactly where
     locate does, in a simplex holding it, with that simplex's coordinates to rounding; outside, it says so."""
-    from aeroprim.library._barycentric import GRID_LIMIT
+    from aeroprim._barycentric import GRID_LIMIT
 
     rng = np.random.default_rng(seed)
     pts = rng.uniform(-1, 1, size=(n, d))
@@ -88,7 +88,9 @@ def test_find_in_scalars_agrees_with_the_stacked_product(seed: int, d: int, n: i
             np.testing.assert_allclose(row, _solve(pts, tri.simplices[s], q), atol=1e-10)
             if low_ref > 1e-9:
                 assert s == s_ref
-                np.testing.assert_allclose(row, row_ref, rtol=0, atol=1e-13)
+                k = d + 1  # the two evaluations of lin @ q + off differ by rounding: a few ulps of its terms
+                terms = np.abs(tri.lin[s * k:(s + 1) * k]) @ np.abs(q) + np.abs(tri.off[s * k:(s + 1) * k])
+                assert np.all(np.abs(np.array(row) - row_ref) <= 4 * (d + 1) * np.finfo(float).eps * terms)
         assert tri.find(q.tolist()) == (s, row, low)  # a function of the point alone
 
 

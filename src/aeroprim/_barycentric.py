@@ -6,7 +6,9 @@ Delaunay simplex of the goals that holds it: the weights are unique, sum to 1 an
 target. :class:`Barycentric` triangulates once and keeps, for every simplex, the affine map from a point to its
 coordinates, so that locating a point among a few hundred simplices is one small product (Qhull's walk beyond
 :data:`DIRECT_LIMIT` simplices). Outside the hull, :meth:`Barycentric.weights` gives those of the nearest point
-of the hull (on a facet, an edge or a vertex).
+of the hull (on a facet, an edge or a vertex). It sits with the package-wide helpers (the bottom layer) so that
+``aeroprim.sim``'s :class:`~aeroprim.sim.QuadrotorSynthesizer` weights by it too; the public name is
+:class:`aeroprim.library.Barycentric`.
 
 :meth:`Barycentric.find` locates a point given as Python floats without a numpy call (a new maneuver to a new
 goal costs a few microseconds; a numpy call costs one): in 2 and 3 dimensions, up to :data:`GRID_LIMIT`
