@@ -72,6 +72,7 @@ SURFACE: dict[str, tuple[str, ...]] = {
         "dmp_jacobian",
         "dmp_phase_rate",
         "find_metric",
+        "flight_retime_factor",
         "iol_generalized_jacobian",
         "iol_transform",
         "jordan_metric",

@@ -117,6 +117,21 @@ def test_a_uav_maneuver_too_fast_for_the_vehicle_says_its_path_turns_beyond_the_
         certify_flight(_curve_primitive(3.0), "uav2d", require=True)
 
 
+def test_the_retime_factor_scales_the_path_into_the_limits() -> None:
+    """Temporal scaling by k divides the path's turn rate by k and its acceleration by k^2 (exact for a DMP), and
+    fewer samples move faster than zeta_min, so the factor of the 3 s curve is at most 1/k of it after stretching by
+    k, and 1 once stretched by the factor itself; the same path in 12 s (certified above) needs no stretch."""
+    from aeroprim.analysis import flight_retime_factor
+
+    fast = _curve_primitive(3.0).with_(duration=3.0)
+    k = flight_retime_factor(fast)
+    assert k > 1.1  # it turns beyond the 0.785 rad/s limit (the test above)
+    half = flight_retime_factor(fast.with_(duration=3.0 * 1.05))
+    assert 1.0 < half <= k / 1.05 * 1.01  # (1 %: the grid's samples move with the duration)
+    assert flight_retime_factor(fast.with_(duration=3.0 * k * 1.02)) == 1.0
+    assert flight_retime_factor(_curve_primitive(12.0)) == 1.0
+
+
 def test_a_uav_that_never_moves_is_refused() -> None:
     t = np.linspace(0.0, 4.0, 101)
     y = np.stack([1e-3 * t / 4, np.zeros_like(t), np.zeros_like(t)], 1)

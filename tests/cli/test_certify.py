@@ -176,6 +176,23 @@ def test_a_uav2d_primitive_is_certified_as_flown_while_it_moves(tmp_path: Path) 
     assert max(len(line) for line in human.output.splitlines()) <= 80
     bad = _run("fast", "--library", str(lib_path), "--system", "uav2d")
     assert not bad["contracting"] and "the primitive's own path turns at" in bad["why_not"]
+    # it says at which duration the same path is flown and certified, and how to store that
+    retimed = bad["retimed"]
+    assert retimed["contracting"] and retimed["duration_s"] > 3.0 and 0.9 < retimed["rate"] <= 1.0
+    assert retimed["command"] == f"aeroprim library retime fast --duration {retimed['duration_s']:g}"
+    res = runner.invoke(app, [*retimed["command"].split()[1:], "--library", str(lib_path), "--json"])
+    assert res.exit_code == 0, res.output
+    stored = json.loads(res.stdout)
+    assert check_json("library retime", stored) == [] and stored["revision"] == 2
+    assert stored["factor"] == pytest.approx(retimed["duration_s"] / 3.0)
+    again = _run("fast", "--library", str(lib_path), "--system", "uav2d")
+    assert again["contracting"] and again["rate"] == pytest.approx(retimed["rate"]) and "retimed" not in again
+    text = runner.invoke(app, ["certify", "fast", "--library", str(lib_path), "--system", "uav2d", "--json"])
+    assert text.exit_code == 0
+    with open_library(lib_path) as lib:
+        assert lib.get("fast", 1).dmp.duration == pytest.approx(3.0)  # the old revision is kept
+    res = runner.invoke(app, ["library", "retime", "fast", "--library", str(lib_path)])
+    assert res.exit_code == 2 and "--duration/--factor" in res.output
     whole = _run("slow", "--library", str(lib_path), "--system", "uav2d", "--span", "2:10")
     assert whole["t_span"] == [2.0, 10.0] and whole["state_names"] == ["x", "y", "beta", "v"]
     for args, word in ((["--span", "3:1"], "--span"), (["--span", "soon"], "--span")):

@@ -78,6 +78,16 @@ def test_uav2d_from_mpc_flights_to_a_certified_plan(tmp_path: Path, user_env: di
     assert flown_cert["contracting"] is False and flown_cert["subject"] == "closed_loop"
     assert "the primitive's own path turns at" in flown_cert["why_not"]
     assert "a longer duration slows the path" in flown_cert["why_not"]
+    # ... and at which duration the same path is flown within the limits and certified; retimed so, it is
+    slower = flown_cert["retimed"]
+    assert slower["contracting"] and slower["command"].startswith("aeroprim library retime to-1-1 --duration ")
+    assert "if retimed" in _human(env, "certify", "to-1-1", "--system", "uav2d")
+    _json(env, *slower["command"].split()[1:])
+    certified = _json(env, "certify", "to-1-1", "--system", "uav2d")
+    assert certified["contracting"] and 0.9 < certified["rate"] <= 1.0 and certified["why_not"] == ""
+    slow_flight = _json(env, "simulate", "uav2d", "to-1-1")
+    # measured 1.9 cm: after the certified span, at rest, the regularized law of eq. 44 still turns the UAV
+    assert slow_flight["final_distance_to_goal"] < 0.03
     for args in (["certify", "to-1-1", "--system", "uav2d"], ["simulate", "uav2d", "mid"],
                  ["library", "show", "to-1-1", "--history"], ["library", "list"]):
         _human(env, *args)

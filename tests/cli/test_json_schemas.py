@@ -54,6 +54,8 @@ def _cases(m: dict[str, str]) -> list[tuple[str, list[str]]]:
         ("library show", ["library", "show", "a", "--history", "--plot", str(d / "h.png"), *lib]),
         ("library export", ["library", "export", "a", str(d / "e.npz"), *lib]),
         ("library import", ["library", "import", str(d / "e.npz"), "--name", "e", *lib]),
+        ("library retime", ["library", "retime", "e", "--factor", "1.5", *lib]),
+        ("library retime", ["library", "retime", "e", "--duration", "9", "--name", "e-slow", *lib]),
         ("library remove", ["library", "remove", "e", *lib]),
         ("library coverage", ["library", "coverage", *lib]),
     ]

@@ -30,7 +30,7 @@ from aeroprim.analysis._constraints import ConstraintCheck, StateBox, check_boxe
 from aeroprim.analysis._contraction_certificate import CERTIFICATE_SCHEMA, REGION_KINDS, ContractionCertificate
 from aeroprim.analysis._diagnose import ClosedLoopDiagnosis, diagnose_closed_loop
 from aeroprim.analysis._dmp import certify_dmp, combine_certificates, dmp_jacobian, dmp_phase_rate
-from aeroprim.analysis._flight import FLIGHT_CONTROLLERS, FLIGHT_SPANS, certify_flight
+from aeroprim.analysis._flight import FLIGHT_CONTROLLERS, FLIGHT_SPANS, certify_flight, flight_retime_factor
 from aeroprim.analysis._integrate import simulate_batch
 from aeroprim.analysis._iol_coordinates import IOL_COORDINATES, iol_generalized_jacobian, iol_transform
 from aeroprim.analysis._jordan import JordanMetric, jordan_metric
@@ -81,6 +81,7 @@ __all__ = [
     "dmp_jacobian",
     "dmp_phase_rate",
     "find_metric",
+    "flight_retime_factor",
     "iol_generalized_jacobian",
     "iol_transform",
     "jordan_metric",

@@ -38,7 +38,7 @@ from aeroprim.analysis._closed_loop_certificate import ClosedLoopCertificate, Sp
 from aeroprim.analysis._iol_coordinates import IOL_COORDINATES, iol_generalized_jacobian
 from aeroprim.analysis._quadrotor_certificate import QuadrotorCertificate
 
-__all__ = ["FLIGHT_CONTROLLERS", "FLIGHT_SPANS", "certify_flight"]
+__all__ = ["FLIGHT_CONTROLLERS", "FLIGHT_SPANS", "certify_flight", "flight_retime_factor"]
 
 #: Controllers :func:`certify_flight` knows per system; the first is the default.
 FLIGHT_CONTROLLERS: dict[str, tuple[str, ...]] = {"uav2d": ("iol", "feedforward"), "helicopter": ("fl",),
@@ -222,20 +222,68 @@ def certify_flight(
     return res
 
 
+def _path_demands(roll: Any) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The primitive's path speed, heading rate and tangential acceleration, each (N,) (uav2d: x, y by name)."""
+    names = tuple(getattr(roll, "names", ()) or ())
+    ix, iy = (names.index("x"), names.index("y")) if {"x", "y"} <= set(names) else (0, 1)
+    yd, ydd = np.asarray(roll.yd), np.asarray(roll.ydd)
+    vx, vy, ax, ay = yd[:, ix], yd[:, iy], ydd[:, ix], ydd[:, iy]
+    speed = np.hypot(vx, vy)
+    safe = np.maximum(speed, 1e-6)
+    turn = np.where(speed > 1e-6, (vx * ay - vy * ax) / safe**2, 0.0)
+    tangential = np.where(speed > 1e-6, (vx * ax + vy * ay) / safe, np.hypot(ax, ay))
+    return speed, turn, tangential
+
+
+def flight_retime_factor(dmp: Any, controller: Any = None, *, dt: float = 0.05) -> float:
+    """A stretch ``k >= 1`` of a uav2d primitive's duration after which its path keeps within what the UAV flies.
+
+    Under input-output linearization the UAV turns at the path's heading rate ``(x' y'' - y' x'') / |v|^2`` and
+    accelerates at its tangential acceleration; stretching the duration by ``k`` (exact temporal scaling) divides
+    the first by ``k`` and the second by ``k^2``. With the turn rate over the samples where the path moves at
+    least ``zeta_min``,
+    ``k = max(1, max |turn| / w_max, sqrt(max |a_t| / a_max))`` (the acceleration over all samples: from rest
+    the law asks for ``a = x_d''``). Slowed down, fewer samples move faster than ``zeta_min``, so a smaller stretch
+    may do; ``k`` is enough. It is a necessary condition for the loop not to
+    saturate, not a sufficient one (the feedback needs headroom too): certify the retimed primitive.
+
+    Parameters
+    ----------
+    dmp : DMP
+        A uav2d primitive (x, y by name, else its first two dimensions).
+    controller : UnicycleIOLinearization, optional
+        Its gains' ``a_max`` and ``zeta_min`` (default gains).
+    dt : float
+        Grid of the rollout, s.
+
+    Returns
+    -------
+    float
+    """
+    from aeroprim.control import UnicycleIOLinearization
+    from aeroprim.systems import Unicycle2D
+
+    ctrl = UnicycleIOLinearization() if controller is None else controller
+    h = check_positive(dt, "dt")
+    roll = dmp.rollout(t=np.linspace(0.0, float(dmp.duration), max(3, round(float(dmp.duration) / h) + 1)))
+    speed, turn, tangential = _path_demands(roll)
+    moving = speed >= ctrl.gains.zeta_min
+    if not np.any(moving):
+        return 1.0
+    params = Unicycle2D().params
+    w_max = float(min(abs(params.w_min), params.w_max))
+    k_turn = float(np.max(np.abs(turn[moving]))) / w_max
+    k_acc = math.sqrt(float(np.max(np.abs(tangential))) / float(ctrl.gains.a_max))  # from rest on: a = x_d'' there
+    return max(1.0, k_turn, k_acc)
+
+
 def _reference_beyond_limits(res: ClosedLoopCertificate, roll: Any, ctrl: Any, model: Any) -> str:
     """Where the loop saturates, whether the primitive's own path asks for more than the limits (uav2d)."""
     sat = res.diagnosis.saturated  # (N, 2): a, w on the certified samples
     if not np.any(sat):
         return ""
-    t_all = np.asarray(roll.t)
-    k = np.searchsorted(t_all, res.t - 1e-9)
-    yd, ydd = np.asarray(roll.yd)[k], np.asarray(roll.ydd)[k]
-    names = tuple(getattr(roll, "names", ()) or ())
-    ix, iy = (names.index("x"), names.index("y")) if {"x", "y"} <= set(names) else (0, 1)
-    vx, vy, ax, ay = yd[:, ix], yd[:, iy], ydd[:, ix], ydd[:, iy]
-    speed = np.hypot(vx, vy)
-    turn = np.where(speed > 1e-6, (vx * ay - vy * ax) / np.maximum(speed, 1e-6) ** 2, 0.0)  # the path's heading rate
-    tangential = np.where(speed > 1e-6, (vx * ax + vy * ay) / np.maximum(speed, 1e-6), np.hypot(ax, ay))
+    k = np.searchsorted(np.asarray(roll.t), res.t - 1e-9)
+    _, turn, tangential = (arr[k] for arr in _path_demands(roll))
     parts = []
     w_max = float(max(abs(model.params.w_min), model.params.w_max))
     over = sat[:, 1] & (np.abs(turn) > w_max)
@@ -252,4 +300,3 @@ def _reference_beyond_limits(res: ClosedLoopCertificate, roll: Any, ctrl: Any, m
     if not parts:
         return ""
     return "; ".join(parts) + " (a longer duration slows the path: turn rate and speed scale with 1/duration)"
-

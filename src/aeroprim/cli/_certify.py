@@ -93,6 +93,43 @@ def _span_text(region: dict[str, Any]) -> str | None:
     return text + (f" of the maneuver's {end:.4g} s, nothing after" if end is not None else "")
 
 
+#: Stretches tried after :func:`~aeroprim.analysis.flight_retime_factor` (which is necessary, not sufficient).
+_RETIME_STEPS = (1.0, 1.2, 1.5, 2.0)
+
+
+def _retimed(dmp: Any, name: str | None, controller: str | None, dt: float | None, kappa: float | None,
+             metric: str) -> dict[str, Any] | None:
+    """A uav2d primitive whose flight is not certified: the shortest duration tried (0.1 s steps) at which it is."""
+    import math
+
+    from aeroprim.analysis import certify_flight, flight_retime_factor
+
+    base = flight_retime_factor(dmp)
+    tried: list[float] = []
+    for step in _RETIME_STEPS:
+        duration = math.ceil(base * step * float(dmp.duration) * 10.0 - 1e-9) / 10.0
+        if duration <= float(dmp.duration) + 1e-9 or duration in tried:
+            continue
+        tried.append(duration)
+        cert = certify_flight(dmp.with_(duration=duration), "uav2d", controller, dt=dt, kappa=kappa,
+                              metric=metric).certificate
+        if cert.contracting:
+            return {"duration_s": duration, "factor": duration / float(dmp.duration), "contracting": True,
+                    "rate": cert.rate,
+                    "command": None if name is None else f"aeroprim library retime {name} --duration {duration:g}"}
+    if not tried:
+        return None
+    return {"duration_s": tried[-1], "factor": tried[-1] / float(dmp.duration), "contracting": False, "rate": None,
+            "command": None}
+
+
+def _retimed_text(block: dict[str, Any]) -> str:
+    head = f"to {block['duration_s']:.4g} s (x{block['factor']:.3g})"
+    if not block["contracting"]:
+        return head + ": still not contracting"
+    return f"{head}: contracting at {block['rate']:.3g} 1/s" + (f"; {block['command']}" if block["command"] else "")
+
+
 def _flight_span_text(t_span: tuple[float, float], duration: float) -> str:
     """``[0.35, 9.2] s of the maneuver's 10 s`` (a closed-loop certificate along a flight)."""
     return f"[{t_span[0]:.3g}, {t_span[1]:.3g}] s of the maneuver's {duration:.4g} s"
@@ -178,6 +215,7 @@ def register(app: typer.Typer) -> None:
         why_not = ""
         region: dict[str, Any] | None = None
         spans: list[str] = []  # the certified time span of a uav2d or helicopter flight, for people
+        retimed: list[dict[str, Any] | None] = []  # a uav2d flight not certified: at which duration it is
 
         def certify_primitive(dmp: Any) -> Any:
             nonlocal why_not, region
@@ -188,6 +226,9 @@ def register(app: typer.Typer) -> None:
             region = flown.region() if hasattr(flown, "region") else None  # the quadrotor's tube
             if region is None and flown.certificate.t_span is not None:
                 spans.append(_flight_span_text(flown.certificate.t_span, float(dmp.duration)))
+            if system == "uav2d" and controller in (None, "iol") and span in (None, "auto", "moving") and \
+                    not flown.certificate.contracting:
+                retimed.append(_retimed(dmp, target if library is not None else None, controller, dt, kappa, metric))
             return flown.certificate
 
         source: str
@@ -234,6 +275,8 @@ def register(app: typer.Typer) -> None:
             payload["covered_region"] = region
         if stored_revision is not None:
             payload["stored_revision"] = stored_revision
+        if retimed and retimed[0] is not None:
+            payload["retimed"] = retimed[0]
         if as_json:
             emit_json(payload)
         else:
@@ -241,5 +284,6 @@ def register(app: typer.Typer) -> None:
                           {**cert.summary(), **_region_rows(region),
                            "certified_time_span": spans[0] if spans else _span_text(region) if region else None,
                            "why_not": why_not or None,
+                           "if_retimed": _retimed_text(payload["retimed"]) if "retimed" in payload else None,
                            "notes": _notes_without(cert.notes, why_not, region.get("model") if region else None),
                            "stored_revision": stored_revision}, units=_CERT_UNITS)

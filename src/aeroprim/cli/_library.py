@@ -430,8 +430,10 @@ def register(app: typer.Typer) -> None:
     """Add ``library`` (sub-commands, with ``build`` and ``coverage`` from :mod:`aeroprim.cli._build`),
     ``combine``, ``synthesize`` and ``sequence``."""
     from aeroprim.cli._build import add_commands
+    from aeroprim.cli._retime import add_commands as add_retime
 
     add_commands(library_app)
+    add_retime(library_app)
     app.add_typer(library_app, name="library")
     app.command("combine")(combine)
     app.command("synthesize")(synthesize_cmd)

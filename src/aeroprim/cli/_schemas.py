@@ -60,7 +60,7 @@ SCHEMAS: dict[str, dict[str, str]] = {
         "noise_last": "number[]|null", "skipped_updates": "integer[]|array", **_FEAS, "initial_feasibility": "object",
     },
     "certify": {**_CERT, "margin": "number", "target": "string", "why_not": "string", "stored_revision?": "integer",
-                "covered_region?": "object"},
+                "covered_region?": "object", "retimed?": "object"},
     "combine": {
         "name": "string", "system": "string", "parts": "string[]", "alpha": "number[]", "goal": "number[]",
         "start": "number[]", "duration": "number", **_FEAS,
@@ -125,6 +125,10 @@ SCHEMAS: dict[str, dict[str, str]] = {
         "learning": "object|null", "certificate": "object|null", **_FEAS, "history?": "object[]", "plot?": "string",
     },
     "library remove": {"removed": "string", "primitives_left": "integer"},
+    "library retime": {
+        "name": "string", "revision": "integer", "from_revision": "integer", "system": "string", "duration": "number",
+        "previous_duration": "number", "factor": "number", **_FEAS,
+    },
     "library export": {"name": "string", "revision": "integer", "path": "string", "sha256": "string"},
     "library import": {"name": "string", "revision": "integer", "system": "string", "source": "string"},
     "library build": {
