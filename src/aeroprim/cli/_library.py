@@ -23,7 +23,7 @@ log = logging.getLogger(__name__)
 
 _LIBRARY_HELP = "Library path (else $AEROPRIM_LIBRARY, else the user data directory)."
 
-library_app = typer.Typer(help="The maneuver library: list, show, remove, export, import, build, coverage.",
+library_app = typer.Typer(help="The maneuver library: list, show, remove, export, import, build, coverage, retime.",
                           no_args_is_help=True)
 
 
