@@ -22,8 +22,9 @@ never touched a tree), certified rate, planning time median and p99 (s), flown c
 median (s), certified plans whose flights left their tube or touched a tree (goal 0); for aeroprim also the
 success on the worlds where the baseline succeeded (goal >= 99 %). Flights are flown together
 (:func:`aeroprim.sim.fly_positions`, backend ``AEROPRIM_PLAN3D_BACKEND``, default ``auto``: RotorPy's equations
-batched in numpy), ``AEROPRIM_PLAN3D_BATCH`` (default 2000) flights a batch; one RotorPy flight of a 10 m route
-alone is several seconds of CPU.
+batched in numpy), ``AEROPRIM_PLAN3D_BATCH`` (default 2000) flights a batch, each batch cut into one part per worker
+process (``AEROPRIM_PLAN3D_WORKERS``, default 1); one RotorPy flight of a 10 m route alone is several seconds of CPU.
+The flights' CPU time printed includes the worker processes'.
 """
 
 from __future__ import annotations
@@ -72,6 +73,12 @@ def _minsnap_path(points: np.ndarray) -> np.ndarray:
     if len(keep) > 1 and np.linalg.norm(points[-1] - keep[-1]) <= 0.15:
         keep.pop()
     return np.array([*keep, points[-1]])
+
+
+def _cpu() -> float:
+    """CPU seconds of this process and of its finished children (the flights' worker processes)."""
+    return time.process_time() + sum(getattr(resource.getrusage(resource.RUSAGE_CHILDREN), k)
+                                     for k in ("ru_utime", "ru_stime"))
 
 
 def _new() -> dict[str, Any]:
@@ -213,7 +220,7 @@ def main_3d() -> None:
 
     wind = parse_wind(WIND_3D)
     t0 = time.perf_counter()
-    c0 = time.process_time()
+    c0 = _cpu()
     n_flown = 0
     per_batch = max(1, int(os.environ.get("AEROPRIM_PLAN3D_BATCH", "2000")) // max(1, 2 * n_flights))
     print(f"  flying {n_flights} RotorPy draws of every plan, {per_batch} worlds per batch ({backend} backend)",
@@ -243,7 +250,9 @@ def main_3d() -> None:
                     owners.append((kind, i))
         if not jobs:
             continue
-        flown = fly_positions(jobs, "crazyflie", dt=0.01, backend=backend, workers=workers)
+        # the batch cut into one part per worker process (numpy backend), each part a batch of its own
+        part = -(-len(jobs) // workers) if backend in ("auto", "numpy") else 2048
+        flown = fly_positions(jobs, "crazyflie", dt=0.01, backend=backend, workers=workers, batch_size=part)
         n_flown += len(jobs)
         own = np.array([f"{k}:{i}" for k, i in owners])
         for i in range(w0, min(n_worlds, w0 + per_batch)):
@@ -276,10 +285,11 @@ def main_3d() -> None:
                 print(f"  {world.name}: {kind} flown {v['flown_clearance_min_m']:.3f} m{extra}, "
                       f"{v['flights_touching_obstacles']} touching, success {ok}", flush=True)
         print(f"  {n_flown} flights so far in {time.perf_counter() - t0:.0f} s wall, "
-              f"{time.process_time() - c0:.0f} s CPU", flush=True)
+              f"{_cpu() - c0:.0f} s CPU (this process and its workers), load average {os.getloadavg()[0]:.1f}",
+              flush=True)
     wall = time.perf_counter() - t0
     print(f"  flights done: {n_flown} RotorPy flights in {wall:.0f} s wall ({n_flown / max(wall, 1e-9):.1f} "
-          f"flights/s), {time.process_time() - c0:.0f} s CPU", flush=True)
+          f"flights/s), {_cpu() - c0:.0f} s CPU on {workers} worker process(es)", flush=True)
     both = [a for a, b in zip(ours["ok"], base["ok"], strict=True) if b]
     print(f"\n3-D: {n_worlds} RotorPy forests, {n_flights} RotorPy flights each (Crazyflie, {WIND_3D}); load "
           f"average now {os.getloadavg()[0]:.1f}")

@@ -133,3 +133,26 @@ def test_planning_with_a_given_calibration_flies_nothing_and_repeats(library: Li
 def test_max_norm_is_the_largest_row_norm_bit_for_bit(seed: int, n: int, scale: float) -> None:
     v = np.random.default_rng(seed).normal(size=(n, 3)) * 10.0**scale
     assert max_norm(v) == float(np.max(np.linalg.norm(v, axis=1)))
+
+
+@settings(max_examples=30, deadline=None)
+@given(seed=st.integers(0, 10_000), n=st.integers(2, 60), dt=st.sampled_from([0.01, 0.005, 0.02]))
+def test_sampled_trajectory_table_is_update_at_every_time(seed: int, n: int, dt: float) -> None:
+    """RotorPy's loop times (its float sums of dt: on the grid, just off it), times between samples, before the
+    start and after the end: the table has update's numbers bit for bit."""
+    from aeroprim.planning import QuadManeuver
+
+    rng = np.random.default_rng(seed)
+    cols = [rng.normal(size=(n, 3)) for _ in range(5)]
+    m = QuadManeuver(t=dt * np.arange(n, dtype=np.float64), y=cols[0], yd=cols[1], ydd=cols[2], yddd=cols[3],
+                     ydddd=cols[4], yaw=float(rng.uniform(-3, 3)), parts=(), stretch=1.0, overlap=1.0)
+    acc, loop = 0.0, []
+    for _ in range(n + 5):
+        loop.append(acc)
+        acc = acc + dt
+    times = np.concatenate([loop, rng.uniform(-0.1, dt * (n + 2), 40), [m.duration, np.inf]])
+    traj = m.trajectory()
+    table = traj.table(times)
+    for key in ("x", "x_dot", "x_ddot", "x_dddot", "x_ddddot", "yaw", "yaw_dot", "yaw_ddot"):
+        want = np.array([traj.update(float(tk))[key] for tk in times], dtype=np.float64)
+        np.testing.assert_array_equal(table[key], want, err_msg=key)

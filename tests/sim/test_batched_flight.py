@@ -135,3 +135,34 @@ def test_positions_only_are_the_flights_positions(alone: list) -> None:
         np.testing.assert_array_equal(lean.position[i, m:], np.repeat(f.position[-1:], lean.t.size - m, axis=0))
     packed = fly_positions(jobs, backend="pool", workers=1, batch_size=1)
     assert np.max(np.abs(packed.position - lean.position)) < TOL_M
+
+
+@settings(max_examples=15, deadline=None)
+@given(seed=st.integers(0, 2**31 - 1), n=st.integers(2, 5))
+def test_minsnap_is_tabulated_as_its_update_gives_it(seed: int, n: int) -> None:
+    """RotorPy's MinSnap at RotorPy's loop times (the float sums of dt), at its keyframes, before and after it:
+    the batch's table has MinSnap.update's numbers bit for bit."""
+    from aeroprim.sim._batched_flight import _loop_times, _tabulate
+
+    rng = np.random.default_rng(seed)
+    steps = rng.choice([-1.0, 1.0], (n - 1, 3)) * rng.uniform(0.3, 1.0, (n - 1, 3))
+    traj = minsnap_trajectory(np.cumsum(np.concatenate([[[0.0, 0.0, 1.0]], steps]), axis=0), v_avg=1.0)
+    tk = np.asarray(traj.t_keyframes)
+    times = np.concatenate([_loop_times(0.01, float(tk[-1]) + 0.5), tk, [-1.0, tk[-1] + 3.0]])
+    table = _tabulate(traj, times)
+    for key in ("x", "x_dot", "x_ddot", "x_dddot", "x_ddddot", "yaw", "yaw_dot", "yaw_ddot"):
+        want = np.array([traj.update(float(t))[key] for t in times], dtype=np.float64)
+        np.testing.assert_array_equal(table[key], want, err_msg=key)
+
+
+def test_positions_flown_by_two_worker_processes_are_those_flown_here() -> None:
+    from aeroprim.sim import fly_positions
+
+    jobs = _jobs(3)
+    here = fly_positions(jobs, backend="numpy")
+    split = fly_positions(jobs, backend="numpy", workers=2, batch_size=2)
+    assert split.exit_status == here.exit_status
+    np.testing.assert_array_equal(split.steps, here.steps)
+    np.testing.assert_array_equal(split.t, here.t)
+    np.testing.assert_array_equal(split.reference, here.reference)
+    np.testing.assert_array_equal(split.position, here.position)

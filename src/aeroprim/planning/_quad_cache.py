@@ -7,9 +7,11 @@ A calibration (:func:`calibrate_tube`) is 1-4 minutes of RotorPy flights; what i
   change in how the maneuver is built from them, a hash of the commanded flat outputs themselves;
 * the vehicle: RotorPy's parameter set (every number of it) and SE3Control's gains as RotorPy builds them;
 * the uncertainty (start box, wind spec), the number of flights, the seed, the settling time;
-* the code that flies: a hash of the source of :mod:`aeroprim.planning._quad_tube`, :mod:`aeroprim.sim._flight`,
-  :mod:`aeroprim.sim._wind` and the batched flights that fly the calibration (:mod:`aeroprim.sim._batched_flight`,
-  :mod:`aeroprim.sim._batched_engine`), aeroprim's, RotorPy's and numpy's versions (numpy draws the gusts).
+* the code that flies: a hash of the source of :mod:`aeroprim.planning._quad_tube`,
+  :mod:`aeroprim.planning._quad_maneuver` (the maneuver's RotorPy trajectory and its table),
+  :mod:`aeroprim.sim._flight`, :mod:`aeroprim.sim._wind` and the batched flights that fly the calibration
+  (:mod:`aeroprim.sim._batched_flight`, :mod:`aeroprim.sim._batched_engine`), aeroprim's, RotorPy's and
+  numpy's versions (numpy draws the gusts).
 
 The flights' error and positions are stored in one ``.npz`` file (no pickle: ``allow_pickle=False``) named by
 the key's SHA-256 (16 hex digits) and holding the key itself as JSON (compared in full on reading), written
@@ -56,8 +58,8 @@ logger = logging.getLogger(__name__)
 #: Version of the cache file's layout (part of the key).
 CACHE_FORMAT = 1
 #: Modules whose source the flights depend on (hashed into the key).
-_CODE = ("aeroprim.planning._quad_tube", "aeroprim.sim._flight", "aeroprim.sim._wind", "aeroprim.sim._batched_flight",
-         "aeroprim.sim._batched_engine")
+_CODE = ("aeroprim.planning._quad_tube", "aeroprim.planning._quad_maneuver", "aeroprim.sim._flight",
+         "aeroprim.sim._wind", "aeroprim.sim._batched_flight", "aeroprim.sim._batched_engine")
 _SETTLE = 3.0
 
 

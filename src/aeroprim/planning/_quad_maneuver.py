@@ -20,7 +20,7 @@ from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
-from numpy.typing import NDArray
+from numpy.typing import ArrayLike, NDArray
 
 from aeroprim._checks import check_positive, check_range
 from aeroprim._errors import ValidationError
@@ -130,6 +130,31 @@ class SampledTrajectory:
         else:
             out = {name: (1.0 - f) * col[k] + f * col[k + 1] for name, col in zip(keys, self._cols, strict=True)}
         out.update(yaw=self.maneuver.yaw, yaw_dot=0.0, yaw_ddot=0.0)
+        return out
+
+    def table(self, times: ArrayLike) -> dict[str, FloatArray]:
+        """:meth:`update` at every time of ``times`` (N,) at once, the same numbers (the same floating-point
+        operations, elementwise): (N, 3) for ``x`` ... ``x_ddddot``, (N,) for ``yaw``, ``yaw_dot``, ``yaw_ddot``."""
+        t = np.asarray(times, dtype=np.float64).ravel()
+        moving = t < self.t_end
+        s = np.maximum(t[moving], 0.0) / self._dt
+        k = s.astype(np.intp)  # int(): s >= 0
+        f = s - k
+        exact = f < 1e-9
+        k1 = np.minimum(k + 1, self._cols[0].shape[0] - 1)  # read only where not exact (then k + 1 < N)
+        keys = ("x", "x_dot", "x_ddot", "x_dddot", "x_ddddot")
+        out: dict[str, FloatArray] = {}
+        for name, col in zip(keys, self._cols, strict=True):
+            tab = np.empty((t.size, 3))
+            tab[~moving] = self._rest[name]
+            a = col[k]
+            v = (1.0 - f)[:, None] * a + f[:, None] * col[k1]
+            v[exact] = a[exact]
+            tab[moving] = v
+            out[name] = tab
+        out["yaw"] = np.full(t.size, float(self.maneuver.yaw))
+        out["yaw_dot"] = np.zeros(t.size)
+        out["yaw_ddot"] = np.zeros(t.size)
         return out
 
 

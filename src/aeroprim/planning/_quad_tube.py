@@ -156,7 +156,7 @@ def fly_plan(maneuver: QuadManeuver, uncertainty: QuadUncertainty, n: int, *, pa
     flown = fly_positions(jobs, params, dt=maneuver.dt, backend=backend, workers=workers)
     m = flown.t.size
     t = maneuver.dt * np.arange(m, dtype=np.float64)
-    ref = np.array([traj.update(float(tk))["x"] for tk in t])
+    ref = traj.table(t)["x"]  # traj.update(tk)["x"] at every tk, at once
     return QuadFlights(t=t, position=flown.position, reference=ref, exit_status=flown.exit_status,
                        offsets=offsets, seconds=time.perf_counter() - t0)
 

@@ -182,7 +182,8 @@ def fly_positions(jobs: Sequence[FlightJob], params: QuadrotorParams | str = "cr
         Simulator step (s).
     backend : {"auto", "numpy", "torch", "pool"}
     workers : int, optional
-        Processes of the ``pool`` backend.
+        Processes: of the ``pool`` backend; of the ``numpy`` backend, each flying whole batches (default 1: in
+        this process). A flight does not depend on its batch, so the result is the same for any ``workers``.
     batch_size : int
         Most flights in one batch (bounds the memory of a batch).
 
@@ -197,17 +198,23 @@ def fly_positions(jobs: Sequence[FlightJob], params: QuadrotorParams | str = "cr
     jobs = list(jobs)
     if not jobs:
         raise ValidationError("jobs: expected at least one flight")
-    parts: list[FlownPositions] = []
-    for i in range(0, len(jobs), batch_size):
-        chunk = jobs[i:i + batch_size]
-        if backend in ("auto", "numpy"):
-            for j in chunk:
-                if not isinstance(j, FlightJob):
-                    raise ValidationError(f"jobs: expected FlightJob, got {type(j).__name__}")
-            parts.append(_fly_numpy(chunk, params, dt, positions_only=True))
-        else:
-            parts.append(_pack(fly_many(chunk, params, dt=dt, backend=backend, workers=workers), dt))
-    return _concat(parts)
+    chunks = [jobs[i:i + batch_size] for i in range(0, len(jobs), batch_size)]
+    if backend not in ("auto", "numpy"):
+        return _concat([_pack(fly_many(c, params, dt=dt, backend=backend, workers=workers), dt) for c in chunks])
+    for j in jobs:
+        if not isinstance(j, FlightJob):
+            raise ValidationError(f"jobs: expected FlightJob, got {type(j).__name__}")
+    n = 1 if workers is None else check_int(workers, "workers", minimum=1)
+    if n == 1 or len(chunks) == 1:
+        return _concat([_fly_numpy(c, params, dt, positions_only=True) for c in chunks])
+    with ProcessPoolExecutor(min(n, len(chunks))) as pool:  # each batch pickled with its trajectories
+        return _concat(list(pool.map(_fly_numpy_positions, chunks, [params] * len(chunks), [dt] * len(chunks))))
+
+
+def _fly_numpy_positions(jobs: list[FlightJob], params: QuadrotorParams | str, dt: float) -> FlownPositions:
+    """One batch of :func:`fly_positions` (numpy backend), in a worker process."""
+    out: FlownPositions = _fly_numpy(jobs, params, dt, positions_only=True)
+    return out
 
 
 def _pack(flights: list[Flight], dt: float) -> FlownPositions:
@@ -286,6 +293,57 @@ class _NoIMU:
         return {}
 
 
+def _tabulate(trajectory: Any, times: FloatArray) -> dict[str, FloatArray]:
+    """``trajectory.update(t)`` at every time of ``times`` (N,), the same numbers: (N, 3) for the position keys
+    (``x`` ... ``x_ddddot``), (N,) for ``yaw``, ``yaw_dot``, ``yaw_ddot``.
+
+    At once where it can be: a trajectory's own ``table(times)`` (e.g. aeroprim's
+    :class:`~aeroprim.planning.SampledTrajectory`), RotorPy's ``MinSnap`` by its polynomials evaluated as its
+    ``update`` evaluates them (the same segment, Horner's rule as ``np.polyval``: the same floating-point
+    operations, elementwise); any other trajectory one ``update`` a time.
+    """
+    t = np.asarray(times, dtype=np.float64)
+    own = getattr(trajectory, "table", None)
+    if callable(own):
+        return dict(own(t))
+    if type(trajectory).__name__ == "MinSnap" and type(trajectory).__module__ == "rotorpy.trajectories.minsnap" \
+            and not trajectory.null:
+        return _minsnap_table(trajectory, t)
+    out = {k: np.zeros((t.size, 3)) for k in _FLAT_KEYS} | {k: np.zeros(t.size) for k in _YAW_KEYS}
+    for k, tk in enumerate(t):
+        row = trajectory.update(float(tk))
+        for key in (*_FLAT_KEYS, *_YAW_KEYS):
+            out[key][k] = row[key]
+    return out
+
+
+def _minsnap_table(traj: Any, t: FloatArray) -> dict[str, FloatArray]:
+    """RotorPy ``MinSnap.update`` at every time of ``t``: the segment its loop picks (the first whose end
+    ``t_keyframes[i] + delta_t[i]`` is at least the clipped time, else the last), the polynomials by Horner's rule
+    in ``np.polyval``'s order (``y = y * x + c`` from the leading coefficient)."""
+    tk = np.asarray(traj.t_keyframes, dtype=np.float64)
+    m = tk.size - 1
+    tc = np.clip(t, tk[0], tk[-1])
+    ends = tk[:m] + np.asarray(traj.delta_t, dtype=np.float64)[:m]
+    hit = ends[None, :] >= tc[:, None]
+    seg = np.where(hit.any(axis=1), np.argmax(hit, axis=1), m - 1)
+    x = tc - tk[seg]
+
+    def horner(polys: FloatArray) -> FloatArray:  # (m, k, d) -> (N, k)
+        p = np.asarray(polys, dtype=np.float64)[seg]
+        y = np.zeros(p.shape[:2])
+        for c in range(p.shape[2]):
+            y = y * x[:, None] + p[:, :, c]
+        return y
+
+    out = {"x": horner(traj.x_poly), "x_dot": horner(traj.x_dot_poly), "x_ddot": horner(traj.x_ddot_poly),
+           "x_dddot": horner(traj.x_dddot_poly), "x_ddddot": horner(traj.x_ddddot_poly)}
+    out["yaw"] = horner(traj.yaw_poly)[:, 0]
+    out["yaw_dot"] = horner(traj.yaw_dot_poly)[:, 0]
+    out["yaw_ddot"] = horner(traj.yaw_ddot_poly)[:, 0]
+    return out
+
+
 def _loop_times(dt: float, t_final: float) -> FloatArray:
     """The times RotorPy's loop visits (``t += dt`` from 0 while ``t < t_final``, then one more), as it sums them."""
     n = math.ceil(t_final / dt) + 3
@@ -353,10 +411,9 @@ def _prepare(jobs: list[FlightJob], params: QuadrotorParams | str, dt: float) ->
     flat = {k: np.zeros((len(trajs), n, 3)) for k in _FLAT_KEYS} | {k: np.zeros((len(trajs), n)) for k in _YAW_KEYS}
     final = {k: np.zeros((len(trajs), 3)) for k in _FLAT_KEYS} | {k: np.zeros(len(trajs)) for k in _YAW_KEYS}
     for u, traj in enumerate(trajs):
-        for k, tk in enumerate(times):
-            out = traj.update(float(tk))
-            for key in (*_FLAT_KEYS, *_YAW_KEYS):
-                flat[key][u, k] = out[key]
+        table = _tabulate(traj, times)
+        for key in (*_FLAT_KEYS, *_YAW_KEYS):
+            flat[key][u] = table[key]
         out = traj.update(np.inf)
         for key in (*_FLAT_KEYS, *_YAW_KEYS):
             final[key][u] = out[key]
