@@ -13,10 +13,18 @@ Two kinds of reference rows say what the machine allows:
 
 - ``[control]`` rows are not aeroprim's: a pure-Python loop and a one-thread NumPy product that fits in cache.
   They use one core and nothing else, so how much they slow down under the load is this machine's own floor for
-  any single-threaded call (virtual cores that share a physical one, or its caches, slow down together).
+  any single-threaded call. They are timed first in each pass: timed right after the ``[main before]`` rows (as
+  until 2026-12-22) they shared the machine with OpenBLAS's still-spinning idle thread as well (:data:`SETTLE`)
+  and came out 1.74-1.98x slower, which is not the machine's floor: with the spinner pinned to the other core, a
+  pinned pure-Python loop takes the same CPU time per call as on a quiet machine.
 - ``on one core`` rows run the large batches with the process pinned to one core (so aeroprim's own block
-  split uses one thread). A batch that uses both cores when both are free cannot be less than about 2x slower
-  when one is taken; what it can do is lose nothing against its best on one core, and that ratio is printed.
+  split uses one thread). With another session's spinner on one core a product has that core's half share
+  besides the free core (1.5 cores at best, where the quiet product has two); how it does against its best on
+  one core is printed too.
+
+For the large batches the run also prints how often a pool thread was late (stopped by the scheduler in the
+middle of a block on the shared core) and how many blocks the calling thread took over
+(:func:`aeroprim._threads.parallel_blocks`).
 """
 
 from __future__ import annotations
@@ -29,6 +37,7 @@ from collections.abc import Callable
 import numpy as np
 from threadpoolctl import threadpool_limits
 
+import aeroprim._threads as threads
 from aeroprim._threads import n_cores
 from aeroprim.learning import Eq47Cost, PI2Settings, learn
 from aeroprim.primitives import DMP, DMPParams, rollout_batch, rollout_buffer, rollout_operator
@@ -40,6 +49,11 @@ ROUNDS = 5
 DT = 1.0 / 999
 CONTROL = "[control] "
 ONE_CORE = "on one core: "
+#: Pause after each pass, s. After a product on more than one thread, OpenBLAS's idle threads keep spinning for
+#: 2**28 TSC cycles (0.11 s at 2.45 GHz; measured here: 45-61 ms of CPU, the last 102-108 ms after the product),
+#: so a call timed right after a "[main before]" row shares the machine with one more busy thread.
+SETTLE = 0.3
+_BLOCKS: dict[str, list[threads.BlockStats]] = {}  # per-call block statistics of the large batches, this pass
 
 
 def _dmp(n_basis: int, duration: float = 1.0) -> DMP:
@@ -98,9 +112,13 @@ def _on_one_core(fn: Callable[[], object]) -> Callable[[], object]:
 
 
 def _cases() -> dict[str, Callable[[], object]]:
+    """The calls in the order each pass times them: the controls first, main's old products last (OpenBLAS's idle
+    threads spin after them, see :data:`SETTLE`)."""
     dmp = _dmp(50)
     rng = np.random.default_rng(1)
     cases: dict[str, Callable[[], object]] = {
+        f"{CONTROL}pure-Python loop": _python_loop,
+        f"{CONTROL}1-thread product 200x53 @ 53x400": _one_thread_product(),
         "rollout, 1 (positions)": lambda: rollout_batch(dmp, dt=DT, derivatives=False),
         "rollout, 1 (y, y', y'', f)": lambda: dmp.rollout(dt=DT),
     }
@@ -108,13 +126,18 @@ def _cases() -> dict[str, Callable[[], object]]:
         w = dmp.weights[None] + rng.normal(size=(n, 3, 50))
         if n >= 1000:
             buf = rollout_buffer(n, 1000, 3)
+            name = f"rollout, {n:,} (positions, out=)"
 
-            def call(w: np.ndarray = w, b: np.ndarray = buf) -> object:
-                return rollout_batch(dmp, weights=w, dt=DT, derivatives=False, out=b)
+            def call(w: np.ndarray = w, b: np.ndarray = buf, name: str = name) -> object:
+                before = threads.last_block_stats
+                out = rollout_batch(dmp, weights=w, dt=DT, derivatives=False, out=b)
+                if threads.last_block_stats is not before:  # the product was split over the cores
+                    _BLOCKS.setdefault(name, []).append(threads.last_block_stats)
+                return out
 
-            cases[f"rollout, {n:,} (positions, out=)"] = call
+            cases[name] = call
             if hasattr(os, "sched_setaffinity") and n_cores() > 1:
-                cases[f"{ONE_CORE}rollout, {n:,} (positions, out=)"] = _on_one_core(call)
+                cases[f"{ONE_CORE}{name}"] = _on_one_core(call)
         else:
             cases[f"rollout, {n:,} (positions)"] = lambda w=w: rollout_batch(dmp, weights=w, dt=DT, derivatives=False)
     cost = Eq47Cost()
@@ -124,8 +147,6 @@ def _cases() -> dict[str, Callable[[], object]]:
         cases[f"PI^2, {n_basis} bases x {k} rollouts, 20 updates"] = lambda d=d, s=s: learn(d, cost, s, rng=0)
     for n in (10, 100):
         cases[f"[main before] product of {n}, default threads"] = _default_threads_product(dmp, n)
-    cases[f"{CONTROL}pure-Python loop"] = _python_loop
-    cases[f"{CONTROL}1-thread product 200x53 @ 53x400"] = _one_thread_product()
     return cases
 
 
@@ -135,14 +156,19 @@ def main() -> None:
         fn()
     passes = {"quiet": None, "one core busy": False, "one core busy, same session": True}
     times: dict[str, dict[str, list[float]]] = {p: {k: [] for k in cases} for p in passes}
+    blocks: dict[str, dict[str, list[threads.BlockStats]]] = {p: {} for p in passes}
     for _ in range(ROUNDS):
         for label, same in passes.items():
             with contextlib.ExitStack() as stack:
                 if same is not None:
                     stack.enter_context(background_load(1, max_seconds=120.0, same_session=same))
                     time.sleep(0.2)  # let the spinner take its core
+                _BLOCKS.clear()
                 for name, fn in cases.items():
                     times[label][name].append(per_call(fn, 0.05))
+                for name, seen in _BLOCKS.items():
+                    blocks[label].setdefault(name, []).extend(seen)
+                time.sleep(SETTLE)
     print(f"{ROUNDS} rounds; 'loaded' = one extra process spinning on one of the {n_cores()} cores, in a session\n"
           "of its own (besides whatever else runs here); 'same sess.' = that spinner in this benchmark's session")
     print(f"{'call':<46s}{'quiet':>10s}{'loaded':>10s}{'ratio':>7s}{'same sess.':>11s}")
@@ -169,6 +195,11 @@ def main() -> None:
             q2, lo2 = medians[both]
             print(f"{both}: both cores free {fmt_time(q2)}, one core free {fmt_time(q1)}; "
                   f"with one busy {lo2 / q1:.2f}x its one-core time")
+    for label in passes:
+        for name, seen in blocks[label].items():
+            on = [b for b in seen if b.takeover]
+            print(f"{label}: {name}: takeover on in {len(on)} of {len(seen)} calls, a pool thread late in "
+                  f"{sum(b.late for b in seen)}, {sum(b.taken_over for b in seen)} blocks taken over")
 
 
 if __name__ == "__main__":

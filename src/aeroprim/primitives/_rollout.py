@@ -2,7 +2,8 @@
 
 from __future__ import annotations
 
-from collections.abc import Iterator
+import threading
+from collections.abc import Callable, Iterator
 from dataclasses import dataclass, replace
 from typing import Any
 
@@ -11,7 +12,7 @@ from numpy.typing import ArrayLike, DTypeLike, NDArray
 
 from aeroprim._checks import check_array, check_increasing, check_int, check_positive
 from aeroprim._errors import ShapeError, ValidationError
-from aeroprim._threads import n_cores, parallel_map, single_threaded_blas
+from aeroprim._threads import n_cores, parallel_blocks, single_threaded_blas, takeover_active
 from aeroprim.primitives._dmp import DMP
 from aeroprim.primitives._operator import operator_nbytes, rollout_operator
 from aeroprim.systems import Trajectories
@@ -25,6 +26,11 @@ _BLAS_ONE_THREAD_MNK = 65536 * 4  # OpenBLAS multiplies m n k <= this on one thr
 _PARALLEL_FLOPS = 5e7  # products smaller than this run on the calling thread alone
 _BLOCK_BYTES = 16 * 2**20  # output bytes per block of a parallel product at most (load balancing)
 _BLOCKS_PER_WORKER = 4  # blocks per thread at least, so that a thread on a busy core takes fewer of them
+_TAKEOVER_BLOCKS_PER_WORKER = 16  # with takeover (a core shared lately): small blocks, cheap to take over
+_TAKEOVER_BLOCK_BYTES = 2**20  # and at most this many output bytes each (a pool thread's own copy of its block)
+_TAKEOVER_MAX_BYTES = 32 * 2**20  # takeover for outputs up to this size (a product of a few ms, where one tick of
+# the scheduler is a large part; a larger one is bound by memory bandwidth, which the pool's copies would add to)
+_scratch = threading.local()
 
 
 @dataclass(frozen=True, eq=False, kw_only=True)
@@ -195,12 +201,25 @@ class _Rows:
         return cols
 
 
+def _own_buffer(shape: tuple[int, int], dtype: np.dtype[Any]) -> NDArray[Any]:
+    """This thread's reusable scratch memory, as an array of ``shape`` (grown when too small)."""
+    size = shape[0] * shape[1]
+    buf = getattr(_scratch, "buf", None)
+    if buf is None or buf.dtype != dtype or buf.size < size:
+        buf = np.empty(size, dtype=dtype)
+        _scratch.buf = buf
+    return buf[:size].reshape(shape)
+
+
 def _product(stacked: NDArray[Any], rows: _Rows, flat: NDArray[Any]) -> None:
     """``flat = stacked @ rows``, in blocks of rollouts over the cores when the product is large.
 
     A block fills its own rows of parameters, then multiplies them by the (small, cache-resident) operator
     into its own columns of every output row; blocks are taken one at a time, so a core that another process
-    holds slows the blocks it happens to run, not the whole product.
+    holds slows the blocks it happens to run, not the whole product. When a core has lately been shared with
+    another process (:func:`aeroprim._threads.takeover_active`), the blocks are smaller and a pool thread
+    computes each into memory of its own, so that the calling thread can take over a block whose thread the
+    scheduler has stopped (:func:`aeroprim._threads.parallel_blocks`).
     """
     n_roll, d = rows.n_roll, rows.n_dims
     flops = 2.0 * stacked.shape[0] * stacked.shape[1] * n_roll * d
@@ -212,15 +231,29 @@ def _product(stacked: NDArray[Any], rows: _Rows, flat: NDArray[Any]) -> None:
             with single_threaded_blas():
                 np.matmul(stacked, rows.columns(0, n_roll), out=flat)
         return
-    n_blocks = max(_BLOCKS_PER_WORKER * workers, -(-flat.nbytes // _BLOCK_BYTES))
+    takeover = flat.nbytes <= _TAKEOVER_MAX_BYTES and takeover_active()
+    if takeover:
+        n_blocks = max(_TAKEOVER_BLOCKS_PER_WORKER * workers, -(-flat.nbytes // _TAKEOVER_BLOCK_BYTES))
+    else:
+        n_blocks = max(_BLOCKS_PER_WORKER * workers, -(-flat.nbytes // _BLOCK_BYTES))
     step = max(-(-64 // d), -(-n_roll // n_blocks))
 
-    def block(i: int) -> None:
+    def direct(i: int) -> None:
         j = min(i + step, n_roll)
         np.matmul(stacked, rows.columns(i, j), out=flat[:, i * d:j * d])
 
+    def private(i: int) -> Callable[[], None]:
+        j = min(i + step, n_roll)
+        mine = _own_buffer((flat.shape[0], (j - i) * d), flat.dtype)
+        np.matmul(stacked, rows.columns(i, j), out=mine)
+
+        def copy() -> None:
+            flat[:, i * d:j * d] = mine
+
+        return copy
+
     with single_threaded_blas():
-        parallel_map(block, range(0, n_roll, step), workers=workers)
+        parallel_blocks(direct, private, range(0, n_roll, step), workers=workers, takeover=takeover)
 
 
 def rollout_batch(
