@@ -11,9 +11,11 @@ both flown by RotorPy's Multirotor (Crazyflie parameters) under its SE3Control:
   (the combined primitive built and rolled out with jerk and snap, :class:`~aeroprim.sim.PrimitiveTrajectory`);
 - the adapter's cost per ``update(t)`` (eager table, and the lazy maneuver) against MinSnap's ``update(t)``;
 - flown maneuvers per second (one process; and two processes in a pool);
-- tracking RMSE, peak thrust and peak tilt in RotorPy for 6 held-out goals, without and with Dryden wind;
+- tracking RMSE, peak thrust and peak tilt in RotorPy for 6 held-out goals, without and with Dryden wind, both
+  measured over the same window (0 to the primitive's end, 1.25 x the duration, then RotorPy's settle test);
 - the table of 20 flights (with ``--full``, or :func:`flights_table`): the real PX4 hop (as flown by the pilot,
-  and re-targeted) and synthesized maneuvers, each without and with wind, every number measured in RotorPy.
+  and re-targeted) and synthesized maneuvers, each without and with wind, every number measured in RotorPy,
+  each beside RotorPy's MinSnap on the same waypoints and duration, in the same wind (a markdown table).
 
 The issue's goals: within 10 % of MinSnap's tracking error, at >= 100x less time to produce a new maneuver.
 """
@@ -68,8 +70,10 @@ def _flown(flight: object) -> tuple[float, float, float, str]:
 
 
 def _fly_minsnap(goal: np.ndarray, wind: str | None, seed: int) -> tuple[float, float, float, str]:
-    return _flown(fly(_minsnap(goal), "crazyflie", wind=parse_wind(wind), dt=DT, maneuver_end=DURATION,
-                      t_final=DURATION + 3.0, rng=seed))
+    """MinSnap flown and measured over the same window as a primitive (0 to its end, 1.25 x the duration)."""
+    end = 1.25 * DURATION  # PrimitiveTrajectory's t_end
+    return _flown(fly(_minsnap(goal), "crazyflie", wind=parse_wind(wind), dt=DT, maneuver_end=end,
+                      t_final=end + 3.0, rng=seed))
 
 
 def _fly_dmp(dmp: object, wind: str | None, seed: int, goal: np.ndarray | None = None) -> object:
@@ -170,12 +174,41 @@ def main() -> None:
         print("(the table of 20 RotorPy flights runs with --full, or flights_table() directly)")
 
 
-def flights_table() -> None:
-    """The 20 flights: PX4 hop and synthesized maneuvers, without and with wind, measured in RotorPy."""
+def _minsnap_through(points: np.ndarray, yaws: np.ndarray, duration: float) -> object:
+    """RotorPy's MinSnap through ``points`` (m, 3) with headings ``yaws`` (m,), lasting ``duration`` (its time
+    allocation: segment lengths over v_avg, so v_avg = the polyline's length / duration)."""
+    keep = [0] + [i for i in range(1, len(points)) if np.linalg.norm(points[i] - points[i - 1]) > 0.1]
+    pts, yw = points[keep], yaws[keep]
+    length = float(np.sum(np.linalg.norm(np.diff(pts, axis=0), axis=1)))
+    return minsnap_trajectory(pts, yw, v_avg=length / duration)
+
+
+def _waypoints(traj: PrimitiveTrajectory, apex: bool) -> tuple[np.ndarray, np.ndarray]:
+    """MinSnap's waypoints for a commanded maneuver (x, y, z and yaw): its start, [its highest point,] its goal."""
+    y = traj.rollout.y
+    p, k = traj.pos_idx, traj.yaw_idx
+    goal = np.asarray(traj.rollout.goal, dtype=np.float64)
+    rows = [y[0]]
+    top = int(np.argmax(y[:, p[2]]))
+    if apex and 0 < top < y.shape[0] - 1:
+        rows.append(y[top])
+    rows.append(goal)
+    w = np.array(rows)
+    return w[:, p], (w[:, k] if k is not None else np.zeros(len(rows)))
+
+
+def flights_table() -> list[dict[str, object]]:
+    """The 20 flights: PX4 hop and synthesized maneuvers, without and with wind, measured in RotorPy.
+
+    Beside each, RotorPy's MinSnap on the same waypoints (the maneuver's start, highest point and end; start and
+    goal for the synthesized ones, whose library was made from MinSnap start -> corner) and the same duration,
+    flown in the same wind (same seed); both tracking errors over the same window (0 to the primitive's end,
+    1.25 x its duration, then RotorPy's settle test). Prints a markdown table and returns its rows.
+    """
     from aeroprim.io import load_px4_quadrotor
     from aeroprim.primitives import DMPParams, fit_dmp
 
-    rows: list[tuple[str, object]] = []
+    rows: list[tuple[str, object, object, float | None]] = []
     if PX4_LOG.is_file():
         demo = load_px4_quadrotor(PX4_LOG, window="18.5:27.5")
         hop = fit_dmp(demo.t, demo.y, params=DMPParams(n_basis=30), state_names=demo.state_names,
@@ -183,10 +216,9 @@ def flights_table() -> None:
         y0 = np.asarray(hop.start)
         shifts = {"PX4 hop to +1 m east, +1 m up": (1.0, 0, 1.0, 0), "PX4 hop to (-1, 1) m, yaw -1 rad":
                   (-1.0, 1.0, 0.5, -1.0), "PX4 hop to 2 m north": (0, 2.0, 0, 0)}
-        cases = [("PX4 hop as flown", None), *((k, y0 + np.array(v)) for k, v in shifts.items()),
-                 ("PX4 hop, 6 s instead of 8.9 s", "fast")]
-        for label, goal in cases:
-            rows.append((label, (hop, goal)))
+        rows.append(("PX4 hop as flown", hop, None, None))
+        rows += [(k, hop, y0 + np.array(v), None) for k, v in shifts.items()]
+        rows.append(("PX4 hop, 6 s instead of 8.9 s", hop, None, 6.0))
     else:
         print(f"(PX4 log not found at {PX4_LOG}: its rows are left out)")
     fits = minsnap_primitives(START, CORNERS, v_avg=1.0, n_basis=30, duration=DURATION)
@@ -196,20 +228,33 @@ def flights_table() -> None:
         for g in ([1.5, 0.0, 1.25, 0.0], [1.2, 0.8, 1.8, 0.3], [1.8, -0.6, 0.7, -0.3], [1.1, -0.2, 1.9, 0.2],
                   [1.6, 0.5, 0.9, 0.0]):
             res = synthesize(lib, np.array(g), system="quadrotor", rollout=False)
-            rows.append((f"synthesized to ({g[0]:g}, {g[1]:g}, {g[2]:g}) m, yaw {g[3]:g}", (res.dmp, None)))
-    print("\n20 flights in RotorPy (Crazyflie, SE3Control, 100 Hz; wind = " + WIND + ", seed 0):")
-    print(f"  {'maneuver':<40} {'wind':<7} {'exit':<9} {'RMSE cm':>8} {'max cm':>7} {'tilt deg':>8} "
-          f"{'thrust N':>8} {'sat s':>5}")
-    for label, (dmp, goal) in rows:
+            rows.append((f"synthesized to ({g[0]:g}, {g[1]:g}, {g[2]:g}) m, yaw {g[3]:g}", res.dmp, None, None))
+    print("\n20 flights in RotorPy (Crazyflie, SE3Control, 100 Hz; wind " + WIND + ", seed 0); MinSnap on the "
+          "same waypoints and duration, same wind and seed; RMSE and max over the same window:")
+    print("| maneuver | wind | exit | RMSE cm | max cm | tilt deg | thrust N | sat s | MinSnap RMSE cm | "
+          "MinSnap max cm | RMSE ratio | MinSnap exit |")
+    print("|---|---|---|---|---|---|---|---|---|---|---|---|")
+    out: list[dict[str, object]] = []
+    for label, dmp, goal, duration in rows:
+        traj = PrimitiveTrajectory(dmp, DT, goal=goal, duration=duration)  # type: ignore[arg-type]
+        pts, yaws = _waypoints(traj, apex=label.startswith("PX4"))  # the hop goes up and comes down
+        ms = _minsnap_through(pts, yaws, float(duration if duration is not None else dmp.duration))  # type: ignore[attr-defined]
         for wind in (None, WIND):
-            if isinstance(goal, str):
-                traj = PrimitiveTrajectory(dmp, DT, duration=6.0)  # type: ignore[arg-type]
-            else:
-                traj = PrimitiveTrajectory(dmp, DT, goal=goal)  # type: ignore[arg-type]
             m = fly(traj, "crazyflie", wind=parse_wind(wind), dt=DT, rng=0).metrics()
-            print(f"  {label:<40} {'dryden' if wind else 'none':<7} {m['exit_status']:<9} "
-                  f"{100 * m['rmse']:8.2f} {100 * m['max_error']:7.2f} {math.degrees(m['max_tilt']):8.2f} "
-                  f"{m['peak_thrust']:8.3f} {m['saturation_time']:5.2f}", flush=True)
+            b = fly(ms, "crazyflie", wind=parse_wind(wind), dt=DT, maneuver_end=traj.t_end, t_final=traj.t_end + 3.0,
+                    rng=0).metrics()
+            row = {"maneuver": label, "wind": "dryden" if wind else "none", "aeroprim": m, "minsnap": b,
+                   "waypoints": pts.tolist(), "ratio": m["rmse"] / b["rmse"]}
+            out.append(row)
+            print(f"| {label} | {row['wind']} | {m['exit_status']} | {100 * m['rmse']:.2f} | "
+                  f"{100 * m['max_error']:.2f} | {math.degrees(m['max_tilt']):.2f} | {m['peak_thrust']:.3f} | "
+                  f"{m['saturation_time']:.2f} | {100 * b['rmse']:.2f} | {100 * b['max_error']:.2f} | "
+                  f"{row['ratio']:.3f} | {b['exit_status']} |", flush=True)
+    worst = max(out, key=lambda r: float(r["ratio"]))  # type: ignore[arg-type]
+    within = sum(float(r["ratio"]) <= 1.10 for r in out)  # type: ignore[arg-type]
+    print(f"within 10 % of MinSnap's RMSE: {within} of {len(out)} flights; worst ratio {worst['ratio']:.3f} "
+          f"({worst['maneuver']}, {worst['wind']})")
+    return out
 
 
 if __name__ == "__main__":

@@ -68,6 +68,11 @@ def test_synthesis_rows_are_the_flights_as_rotorpy_flew_them(run: ReproduceResul
     assert np.linalg.norm(r.calm_flight.position[-1] - r.goal[:3]) < 0.05
     assert r.feasibility.feasible and math.isclose(float(np.sum(r.alpha)), 1.0)
     assert outcome.numbers["rmse"] == r.flight.rmse and outcome.numbers["minsnap_rmse"] == r.minsnap_flight.rmse
+    # against MinSnap on the same goal and duration, tracking errors over the same window (the goal:
+    # within 10 % of MinSnap's; measured 1.001x without wind, 1.000x in the gusts)
+    for ours, theirs in ((r.flight, r.minsnap_flight), (r.calm_flight, r.minsnap_calm_flight)):
+        assert theirs.maneuver_end == ours.maneuver_end and theirs.t[0] == ours.t[0] == 0.0
+        assert ours.rmse <= 1.10 * theirs.rmse
 
 
 @pytest.mark.skipif(not HAVE_LOG, reason="the PX4 sample log is in ../shared/data/px4/ (not in the repo)")

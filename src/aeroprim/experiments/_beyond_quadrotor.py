@@ -153,7 +153,8 @@ class QuadrotorSynthesisResult:
     flight : Flight
         The synthesized maneuver as RotorPy flew it, in :attr:`wind`.
     minsnap_flight : Flight
-        RotorPy's MinSnap to the same goal in the same duration, flown in the same wind (same seed).
+        RotorPy's MinSnap to the same goal in the same duration, flown in the same wind (same seed); its
+        metrics cover the same window as :attr:`flight`'s (0 to the primitive's end, 1.25 x the duration).
     calm_flight, minsnap_calm_flight : Flight
         The same two, flown without wind.
     wind : str
@@ -250,7 +251,9 @@ def quadrotor_synthesized(
     flights = {}
     for name, spec in (("wind", parse_wind(wind)), ("calm", parse_wind(None))):
         flights[name] = fly(traj, "crazyflie", wind=spec, dt=dt, rng=seed)
-        flights["minsnap_" + name] = fly(ms, "crazyflie", wind=spec, dt=dt, maneuver_end=SYNTHESIS_DURATION,
+        # measured over the same window as the primitive (0 to its t_end, 1.25 x the duration), and RotorPy's
+        # settle test after it for both: MinSnap's 3 s alone would compare errors over different spans
+        flights["minsnap_" + name] = fly(ms, "crazyflie", wind=spec, dt=dt, maneuver_end=float(traj.t_end),
                                          t_final=float(traj.t_end) + 3.0, rng=seed)
     return QuadrotorSynthesisResult(
         library_goals=corners, library_paths=paths, names=res.names, alpha=res.alpha, goal=g, dmp=res.dmp,
