@@ -140,6 +140,35 @@ def test_quadrotor_from_a_px4_log_to_a_synthesized_flight(px4_dir: Path, tmp_pat
     assert not mid["extrapolated"] and np.linalg.norm(np.array(mid["final"][:3]) - [0.5, 0.3, 1.2]) < 0.01
     flown = _json(env, "simulate", "quadrotor", "q-mid", "--library", lib)
     assert flown["exit_status"] == "complete" and flown["rmse"] < 0.03 and flown["final_error"] < 0.01
+    # what it printed is what flies: the library's synthesis to the same goal, flown in RotorPy here, reads the same
+    from aeroprim.library import open_library, synthesize
+    from aeroprim.sim import PrimitiveTrajectory, fly
+
+    with open_library(lib) as library:
+        again = fly(synthesize(library, np.array([0.5, 0.3, 1.2, 0.1]), system="quadrotor", rollout=False)
+                    .maneuver(0.01), "crazyflie", rng=0).metrics()
+    assert flown["trajectory"] == "lazy"
+    assert flown["exit_status"] == again["exit_status"]
+    for key in ("rmse", "max_error", "final_error", "max_tilt", "peak_thrust", "saturation_time"):
+        assert flown[key] == pytest.approx(again[key], rel=1e-9, abs=1e-12), key
+    # learn it, certify what flies (the SE(3) loop along the learned revision), fly it again
+    learned = _json(env, "learn", "q-mid", "--library", lib)
+    assert learned["stored"] and learned["chosen_cost"] < learned["initial_cost"]  # 6979.6 -> 5515.7
+    assert learned["feasibility"]["feasible"] is True
+    cert = _json(env, "certify", "q-mid", "--library", lib, "--system", "quadrotor")
+    assert cert["subject"] == "closed_loop" and cert["contracting"] and cert["rate"] > 0  # 1/s
+    assert cert["covered_region"]["maneuver_end_s"] == pytest.approx(3.75)
+    after = _json(env, "simulate", "quadrotor", "q-mid", "--library", lib)
+    assert after["trajectory"] == "primitive"  # learned: no longer the parts' sum, the stored revision flies
+    with open_library(lib) as library:
+        stored = library.get("q-mid")
+        assert stored.revision == 2
+        direct = fly(PrimitiveTrajectory(stored.dmp, 0.01), "crazyflie", rng=0).metrics()
+    assert after["exit_status"] == direct["exit_status"]
+    for key in ("rmse", "max_error", "final_error", "max_tilt", "peak_thrust", "saturation_time"):
+        assert after[key] == pytest.approx(direct[key], rel=1e-9, abs=1e-12), key
+    assert after["exit_status"] == "complete" and after["rmse"] <= flown["rmse"]  # 1.196 -> 0.981 cm
+    _human(env, "certify", "q-mid", "--library", lib, "--system", "quadrotor")
 
 
 @pytest.mark.slow
