@@ -15,8 +15,10 @@ Two kinds of reference rows say what the machine allows:
   They use one core and nothing else, so how much they slow down under the load is this machine's own floor for
   any single-threaded call. They are timed first in each pass: timed right after the ``[main before]`` rows (as
   until 2026-12-22) they shared the machine with OpenBLAS's still-spinning idle thread as well (:data:`SETTLE`)
-  and came out 1.74-1.98x slower, which is not the machine's floor: with the spinner pinned to the other core, a
-  pinned pure-Python loop takes the same CPU time per call as on a quiet machine.
+  and came out 1.74-1.98x slower, which is not the machine's floor: with a spinner pinned to the other core, a
+  pinned pure-Python loop of 2e6 steps took 70.8-73.1 ms of CPU (wall 71-81 ms) against 72.0-75.2 ms (wall
+  72-75 ms) without it (2026-12-22, load about 1: no frequency or shared-physical-core effect between the two
+  vCPUs).
 - ``on one core`` rows run the large batches with the process pinned to one core (so aeroprim's own block
   split uses one thread). With another session's spinner on one core a product has that core's half share
   besides the free core (1.5 cores at best, where the quiet product has two); how it does against its best on
