@@ -170,6 +170,11 @@ def max_norm(v: FloatArray) -> float:
 STRETCHES = (1.0, 1.25, 1.5, 2.0, 2.5, 3.0, 4.0, 5.0, 6.0, 8.0, 10.0)
 
 
+def piece_shift(source: QuadPieceSource, overlap: float, stretch: float) -> int:
+    """Samples from one piece's start to the next's: ``overlap`` of a piece's duration at ``stretch``."""
+    return round(overlap * stretch * source.duration / source.dt)
+
+
 def build_quad_maneuver(
     source: QuadPieceSource,
     waypoints: FloatArray,
@@ -225,22 +230,22 @@ def build_quad_maneuver(
     def superpose(stretch: float, orders: slice) -> tuple[FloatArray, int, int]:
         tab = source.by_order(stretch)[orders]  # (orders, n_prim, M * 3)
         m = tab.shape[2] // 3
-        shift = round(overlap * stretch * source.duration / dt)
-        out = np.zeros((tab.shape[0], shift * (n_pieces - 1) + m, 3))
-        piece = np.matmul(alpha, tab).reshape(tab.shape[0], n_pieces, m, 3)  # (orders, P, M, 3)
-        # overlap-add in blocks of ``shift`` samples: block j of every piece at once (ceil(M / shift) adds)
+        shift = piece_shift(source, overlap, stretch)
+        w = 3 * shift
+        n_total = shift * (n_pieces - 1) + m
+        # overlap-add in blocks of ``shift`` samples: piece k's block j lands on block k + j of the sum, so block
+        # j of every piece at once is one product of the weights with block j of the rollouts (q products; no
+        # table of whole pieces, no padded copy)
         q = -(-m // shift)
-        blocks = np.zeros((tab.shape[0], n_pieces + q - 1, shift, 3))
-        padded = np.zeros((tab.shape[0], n_pieces, q * shift, 3))
-        padded[:, :, :m] = piece
-        padded = padded.reshape(tab.shape[0], n_pieces, q, shift, 3)
+        blocks = np.zeros((tab.shape[0], n_pieces + q - 1, w))
         for j in range(q):
-            blocks[:, j : j + n_pieces] += padded[:, :, j]
-        out[:] = blocks.reshape(tab.shape[0], -1, 3)[:, : out.shape[1]]
+            part = tab[:, :, j * w : (j + 1) * w]  # the last block may be shorter
+            blocks[:, j : j + n_pieces, : part.shape[2]] += np.matmul(alpha, part)
+        out = blocks.reshape(tab.shape[0], -1, 3)[:, :n_total]
         if orders.start == 0:  # settled: a piece's displacement stays after it ends
-            steps = np.zeros((out.shape[1] + 1, 3))
-            np.add.at(steps, np.arange(n_pieces) * shift + m, piece[0, :, -1])
-            out[0] += np.cumsum(steps, axis=0)[: out.shape[1]]
+            steps = np.zeros((n_total + 1, 3))
+            np.add.at(steps, np.arange(n_pieces) * shift + m, np.matmul(alpha, tab[0, :, -3:]))  # pieces' ends
+            out[0] += np.cumsum(steps, axis=0)[:n_total]
         return out, shift, m
 
     # The sum at stretch s is the sum at 1 slowed down s times (up to rounding of the shift): speed ~ 1/s,
