@@ -24,7 +24,9 @@ Two kinds of reference rows say what the machine allows:
   besides the free core (1.5 cores at best, where the quiet product has two); how it does against its best on
   one core is printed too.
 
-For the large batches the run also prints how often a pool thread was late (stopped by the scheduler in the
+The ``[forced]`` rows time the product of 1,000 with takeover forced off (every block written directly, as before
+takeover existed) and forced on, beside the default that turns it on by itself. For the large batches the run
+also prints how often a pool thread was late (stopped by the scheduler in the
 middle of a block on the shared core) and how many blocks the calling thread took over
 (:func:`aeroprim._threads.parallel_blocks`).
 """
@@ -51,6 +53,7 @@ ROUNDS = 5
 DT = 1.0 / 999
 CONTROL = "[control] "
 ONE_CORE = "on one core: "
+FORCED = "[forced] "
 #: Pause after each pass, s. After a product on more than one thread, OpenBLAS's idle threads keep spinning for
 #: 2**28 TSC cycles (0.11 s at 2.45 GHz; measured here: 45-61 ms of CPU, the last 102-108 ms after the product),
 #: so a call timed right after a "[main before]" row shares the machine with one more busy thread.
@@ -113,6 +116,19 @@ def _on_one_core(fn: Callable[[], object]) -> Callable[[], object]:
     return run
 
 
+def _forced(fn: Callable[[], object], on: bool) -> Callable[[], object]:
+    """``fn`` with takeover (:func:`aeroprim._threads.parallel_blocks`) forced on or off."""
+
+    def run() -> object:
+        threads.force_takeover = on
+        try:
+            return fn()
+        finally:
+            threads.force_takeover = None
+
+    return run
+
+
 def _cases() -> dict[str, Callable[[], object]]:
     """The calls in the order each pass times them: the controls first, main's old products last (OpenBLAS's idle
     threads spin after them, see :data:`SETTLE`)."""
@@ -130,16 +146,23 @@ def _cases() -> dict[str, Callable[[], object]]:
             buf = rollout_buffer(n, 1000, 3)
             name = f"rollout, {n:,} (positions, out=)"
 
-            def call(w: np.ndarray = w, b: np.ndarray = buf, name: str = name) -> object:
-                before = threads.last_block_stats
-                out = rollout_batch(dmp, weights=w, dt=DT, derivatives=False, out=b)
-                if threads.last_block_stats is not before:  # the product was split over the cores
-                    _BLOCKS.setdefault(name, []).append(threads.last_block_stats)
-                return out
+            def batch(label: str, w: np.ndarray = w, b: np.ndarray = buf) -> Callable[[], object]:
+                def call() -> object:
+                    before = threads.last_block_stats
+                    out = rollout_batch(dmp, weights=w, dt=DT, derivatives=False, out=b)
+                    if threads.last_block_stats is not before:  # the product was split over the cores
+                        _BLOCKS.setdefault(label, []).append(threads.last_block_stats)
+                    return out
 
-            cases[name] = call
+                return call
+
+            cases[name] = batch(name)
+            if n == 1000:  # the product with takeover forced off (main's way) and on, to see what it does
+                for on in (False, True):
+                    label = f"{FORCED}{name}, takeover {'on' if on else 'off'}"
+                    cases[label] = _forced(batch(label), on)
             if hasattr(os, "sched_setaffinity") and n_cores() > 1:
-                cases[f"{ONE_CORE}{name}"] = _on_one_core(call)
+                cases[f"{ONE_CORE}{name}"] = _on_one_core(batch(f"{ONE_CORE}{name}"))
         else:
             cases[f"rollout, {n:,} (positions)"] = lambda w=w: rollout_batch(dmp, weights=w, dt=DT, derivatives=False)
     cost = Eq47Cost()
@@ -182,7 +205,7 @@ def main() -> None:
         ratio = lo / q
         if name.startswith(CONTROL):
             floor = max(floor, ratio)
-        elif not name.startswith("[main"):
+        elif not name.startswith(("[main", FORCED)):
             worst = max(worst, (name, ratio), key=lambda x: x[1])
         print(f"{name:<46s}{fmt_time(q):>10s}{fmt_time(lo):>10s}{ratio:>6.2f}x{ss / q:>10.2f}x")
         record("quiet", name, q)

@@ -217,9 +217,15 @@ def _note_late(now: float) -> None:
     _last_late = now
 
 
+#: None: takeover as :func:`takeover_active` decides; True or False: always on or off (for A/B benchmarks).
+force_takeover: bool | None = None
+
+
 def takeover_active() -> bool:
     """Whether a parallel product now would let the calling thread take late blocks over (a pool thread was late
-    less than :data:`_TAKEOVER_MEMORY` seconds ago)."""
+    less than :data:`_TAKEOVER_MEMORY` seconds ago, or :data:`force_takeover`)."""
+    if force_takeover is not None:
+        return force_takeover
     return time.monotonic() - _last_late < _TAKEOVER_MEMORY
 
 
