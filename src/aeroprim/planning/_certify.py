@@ -16,7 +16,8 @@ terminal ball around the goal of radius ``max_k ||c_k - goal|| + 2 ||r(t_h)||`` 
 The certified clearance is the least over the horizon's samples of
 ``min(sd(c_k), d_envelope(c_k)) - ||r_k|| - s dt / 2`` (``s`` the largest speed of any flight in the tube: the
 distance is 1-Lipschitz, so this bounds every point of the tube between samples too), and of the terminal
-ball's ``min(sd(goal), d_envelope(goal)) - r_T``.
+ball's ``min(sd(goal), d_envelope(goal)) - r_T``. The distances are evaluated on every 16th sample and on the
+samples where the least can be (:func:`aeroprim.planning._clearance.least_clearance`): the same least.
 """
 
 from __future__ import annotations
@@ -27,6 +28,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from aeroprim.analysis import ReachableTube
+from aeroprim.planning._clearance import least_clearance
 from aeroprim.planning._flights import Flights, fly
 from aeroprim.planning._iol_tube import error_radius, grid_error_radius
 from aeroprim.planning._maneuver import Maneuver
@@ -169,10 +171,12 @@ def assess(world: World, maneuver: Maneuver, x0: FloatArray, goal: FloatArray, s
     center = nominal.x[0, :, :2]
     radius = np.hypot(pos_r[:, 0], pos_r[:, 1])
     speed = float(np.max(np.abs(v))) + float(np.max(spread)) + np.sqrt(2.0) * unc.wind
-    clear, idx = _clear(world, center[:k_h])
+    # the obstacles' distances only where the tube can come closest (exact: planning._clearance)
+    clear, _, _ = least_clearance(world, center[:k_h], offset=radius[:k_h])
     tube_clear = clear - radius[:k_h] - speed * settings.dt / 2
     k = int(np.argmin(tube_clear))
-    best, where, when, obstacle = float(tube_clear[k]), center[k], float(t[k]), int(idx[k])
+    best, where, when = float(tube_clear[k]), center[k], float(t[k])
+    obstacle = int(_clear(world, center[k : k + 1])[1][0])
     r_term = 0.0
     terminal = False
     reason = horizon_reason(nominal, k_h, float(spread[k_h]), system, settings) if k_h < t.size else ""

@@ -27,6 +27,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from aeroprim._checks import check_array, check_choice, check_int, check_positive, check_rng
 from aeroprim._errors import NotCertifiedError
+from aeroprim.planning._clearance import least_clearance
 from aeroprim.planning._motion import grid_motions, motion_validator
 from aeroprim.planning._world import Box, Cylinder, World
 
@@ -146,6 +147,82 @@ def _buffer(shape: tuple[int, ...]) -> NDArray[np.bool_]:
     return buf[:n].reshape(shape)
 
 
+#: Nodes along each axis of the largest window :func:`_mark_small` marks at once per obstacle.
+_SMALL = 48
+
+
+def _windows(lo: FloatArray, hi: FloatArray, axes: list[FloatArray], r: float, h: float,
+             ) -> tuple[list[NDArray[np.intp]], list[NDArray[np.bool_]]]:
+    """Per obstacle of bounding boxes ``lo``, ``hi`` (K, 2): the node indices of its window widened by ``r`` along
+    each axis, padded to one length (K, W_i), and which of them lie in the grid (the rest are not marked)."""
+    idx, inside = [], []
+    for i, ax in enumerate(axes):
+        a = np.floor((lo[:, i] - r - ax[0]) / h).astype(np.intp)
+        b = np.ceil((hi[:, i] + r - ax[0]) / h).astype(np.intp) + 1
+        a = np.maximum(a, 0)
+        b = np.minimum(b, ax.size)
+        w = int((b - a).max()) if a.size else 0
+        k = a[:, None] + np.arange(max(w, 0))
+        inside.append(k < b[:, None])
+        idx.append(np.minimum(k, ax.size - 1))
+    return idx, inside
+
+
+def _mark_small(free: NDArray[np.bool_], axes: list[FloatArray], world: World, r: float, r2: float,
+                h: float) -> tuple[Box | Cylinder, ...]:
+    """Mark on the 2-D grid ``free`` the nodes closer than ``r`` to the world's obstacles whose widened window
+    has at most :data:`_SMALL` nodes along each axis, all of them at once with the same floating-point
+    operations as :func:`_clear` (the windows padded to one size; a padded node outside an obstacle's own window
+    is not marked); returns the other obstacles, for the loop over single obstacles.
+
+    The boxes' centres and half-widths are the world's own (``0.5 (low + high)``, ``0.5 (high - low)``, as
+    :func:`_clear` computes them); the windows are found from ``centre -+ half-width``, which may differ from the
+    corners by a rounding: a window keeps a node of margin on each side, so no node it leaves out is marked."""
+    rest: list[Box | Cylinder] = []
+    flat = free.reshape(-1)
+    ny = axes[1].size
+    for kind in (Box, Cylinder):
+        if kind is Box:
+            if not world.boxes:
+                continue
+            obs: tuple[Box | Cylinder, ...] = world.boxes
+            c, hw = world._box_c, world._box_h
+            lo, hi = c - hw, c + hw
+        else:
+            if not world.cylinders:
+                continue
+            obs = world.cylinders
+            cyl = world._cyl
+            lo, hi = cyl[:, 0:2] - cyl[:, 2:3], cyl[:, 0:2] + cyl[:, 2:3]
+        span = (hi - lo + 2 * r) / h + 4
+        small = (span[:, 0] <= _SMALL) & (span[:, 1] <= _SMALL)
+        if not small.all():
+            rest.extend(o for o, ok in zip(obs, small.tolist(), strict=True) if not ok)
+            if not small.any():
+                continue
+            lo, hi = lo[small], hi[small]
+        (i0, i1), (in0, in1) = _windows(lo, hi, axes, r, h)
+        x, y = axes[0][i0], axes[1][i1]  # (K, W0), (K, W1): the nodes' coordinates, as in the grid's axes
+        if kind is Box:
+            cs, hs = (c, hw) if small.all() else (c[small], hw[small])
+            q0 = np.abs(x - cs[:, 0:1]) - hs[:, 0:1]
+            q1 = np.abs(y - cs[:, 1:2]) - hs[:, 1:2]
+            if r <= 0.0:
+                blocked = (q0 < 0.0)[:, :, None] & (q1 < 0.0)[:, None, :]
+            else:
+                blocked = (np.square(np.maximum(q0, 0.0))[:, :, None] + np.square(np.maximum(q1, 0.0))[:, None, :]
+                           < r2)
+        else:
+            cc = cyl if small.all() else cyl[small]
+            dr = (np.hypot(x[:, :, None] - cc[:, 0, None, None], y[:, None, :] - cc[:, 1, None, None])
+                  - cc[:, 2, None, None])
+            blocked = dr < 0.0 if r <= 0.0 else ~(dr >= r)
+        blocked &= in0[:, :, None] & in1[:, None, :]
+        nodes = i0[:, :, None] * ny + i1[:, None, :]
+        flat[nodes[blocked]] = False
+    return tuple(rest)
+
+
 def free_bits(world: World, inflate: float) -> FreeBits:
     """Whether each node of the grid (:func:`grid_axes`) is at least ``inflate`` from every obstacle, packed
     (:class:`FreeBits`), cached per world and inflation.
@@ -166,6 +243,8 @@ def free_bits(world: World, inflate: float) -> FreeBits:
     r = float(inflate)
     r2 = _at_least(r) if r > 0 else 0.0
     obstacles: tuple[Box | Cylinder, ...] = (*world.boxes, *world.cylinders)
+    if world.dims == 2:  # the small obstacles at once (a forest's trees), the others one by one below
+        obstacles = _mark_small(free, axes, world, r, r2, h)
     for ob in obstacles:
         if isinstance(ob, Box):
             lo, hi = ob.low, ob.high
@@ -414,7 +493,9 @@ def global_route(
     if simplify != "ompl":
         pts = shortcut(pts, grid, world.low, h, res)
     seconds = time.perf_counter() - t0
-    clearance = float(np.min(world.signed_distance(densify(pts, res / 4))))
+    dense = densify(pts, res / 4)
+    least, k, _ = least_clearance(world, dense, envelope=False)  # exact, the distances where it can be least
+    clearance = float(least[k])
     if clearance < r - h * np.sqrt(dims) / 2 - res / 2 - 1e-9:
         raise NotCertifiedError(f"route: OMPL's route dips to {clearance:.3g} m from the obstacles, below {r:.3g} m "
                                 "less the grid and motion resolution")

@@ -1,0 +1,39 @@
+"""The least clearance evaluated only where it can be least: with a per-point offset (a tube's radius) and without
+the envelope, the same minimum, index and obstacle as evaluating every point (the 2-D tube check and the route's
+final check are built on it)."""
+
+from __future__ import annotations
+
+import numpy as np
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from aeroprim.planning import Box, Cylinder, World
+from aeroprim.planning._clearance import least_clearance
+
+
+def _world(rng: np.random.Generator) -> World:
+    boxes = tuple(Box(lo, lo + rng.uniform(0.2, 1.0, 2)) for lo in rng.uniform(0, 5, (6, 2)))
+    cyls = tuple(Cylinder(c, float(rng.uniform(0.1, 0.5))) for c in rng.uniform(0, 6, (3, 2)))
+    return World([0, 0], [6, 6], boxes, cyls)
+
+
+@settings(max_examples=60, deadline=None)
+@given(seed=st.integers(0, 10_000), n=st.integers(1, 600), step=st.sampled_from([0.005, 0.045, 0.3]),
+       stride=st.integers(1, 20), envelope=st.booleans(), offsets=st.sampled_from(["none", "smooth", "rough"]))
+def test_least_clearance_with_an_offset_equals_every_sample(seed: int, n: int, step: float, stride: int,
+                                                            envelope: bool, offsets: str) -> None:
+    rng = np.random.default_rng(seed)
+    world = _world(rng)
+    pts = np.clip(rng.uniform(0, 6, 2) + np.cumsum(rng.normal(0, step, (n, 2)), axis=0), 0.01, 5.99)
+    off = {"none": None, "smooth": 0.1 + 0.05 * np.cos(np.arange(n) / 30.0),
+           "rough": rng.uniform(0.0, 0.5, n)}[offsets]
+    clear, k, obstacle = least_clearance(world, pts, stride=stride, offset=off, envelope=envelope)
+    sd, idx = world.nearest_obstacle(pts)
+    env = world.bounds_distance(pts) if envelope else np.full(n, np.inf)
+    full = np.minimum(sd, env)
+    value = full if off is None else full - off
+    assert k == int(np.argmin(value)) and clear[k] == full[k]
+    assert obstacle == (-1 if env[k] < sd[k] else idx[k])
+    done = np.isfinite(clear)
+    np.testing.assert_array_equal(clear[done], full[done])
