@@ -6,9 +6,10 @@ from __future__ import annotations
 import numpy as np
 from hypothesis import given, settings
 from hypothesis import strategies as st
+from scipy import ndimage
 
 from aeroprim.planning import World, global_route, random_forest
-from aeroprim.planning._motion import _BLOCK, GridMotions, _checker
+from aeroprim.planning._motion import GridMotions, _checker, node_radius
 from aeroprim.planning._route import densify, free_bits
 
 
@@ -31,13 +32,30 @@ def test_every_point_within_a_stride_has_a_free_nearest_node(seed: int, u: float
     free = free_bits(world, 0.4).unpack()
     p = world.low + 0.6 + np.array([u, v]) * (world.high - world.low - 1.2)
     i, j = (int((p[k] - grid.low[k]) / grid.h + 0.5) for k in (0, 1))
-    level = grid.levels[(i // _BLOCK) * grid.nby + j // _BLOCK]
-    stride = grid.strides[level]
+    code = grid.codes[i * grid.ny + j]
+    assert bool(code) == bool(free[i, j])
+    stride = grid.strides[code]
     if stride <= 0.0:
         return
-    assert free[i, j]  # a block at distance >= 1 is entirely free
     q = p + frac * stride * np.array([np.cos(angle), np.sin(angle)])
     assert _free_node(grid, free, q)
+
+
+@settings(max_examples=40, deadline=None)
+@given(seed=st.integers(0, 30), n=st.integers(3, 70), m=st.integers(3, 70), density=st.floats(0.0, 0.3))
+def test_a_nodes_radius_holds_only_free_nodes(seed: int, n: int, m: int, density: float) -> None:
+    """Every node within chessboard distance D of a node of code 1 + D is free, and D is the exact distance less
+    one near the blocked nodes (up to the finest scale's cap), never more than it anywhere."""
+    rng = np.random.default_rng(seed)
+    free = rng.random((n, m)) >= density
+    codes = node_radius(free)
+    assert np.array_equal(codes > 0, free)
+    padded = np.zeros((n + 2, m + 2), dtype=bool)
+    padded[1:-1, 1:-1] = free
+    exact = ndimage.distance_transform_cdt(padded, metric="chessboard")[1:-1, 1:-1]  # to a blocked or outside node
+    d = codes.astype(int) - 1
+    assert np.all(d[free] <= exact[free] - 1)  # within D: free (the exact distance is the nearest blocked node)
+    assert np.all(d[free] >= np.minimum(exact[free], 3) - 1)  # the nodes' own distance up to the finest cap
 
 
 @settings(max_examples=60, deadline=None)

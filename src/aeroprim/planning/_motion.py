@@ -2,16 +2,23 @@
 
 OMPL's discrete motion validator calls the Python validity callback at states at most ``resolution`` apart
 along a motion (about 60 for a 3 m motion at 5 cm); the route's simplification makes thousands of them.
-:class:`GridMotions` groups the free grid (:func:`aeroprim.planning._route.free_bits`) into blocks of ``B x B``
-nodes and computes, for each block, its chessboard distance ``k`` (in blocks, capped) to the nearest block
-that is not entirely free (outside the grid counts as not free). From a point ``p`` whose nearest node lies
-in a block of distance ``k``, every point within ``((k - 1) B - 2) h`` of ``p`` has its nearest node in an
-entirely free block (a nearest node moves by at most ``|q - p| / h + 1`` nodes per axis; one more node of
-slack for rounding), so the check strides that far: each landing point is checked like a state (its nearest
-node free) and strides again; where the stride would be shorter than ``resolution`` it steps by
-``resolution``. A motion it accepts therefore has every point checked or certified with a free nearest node,
-at least what the discrete validator's samples ``resolution`` apart show, and the route keeps the inflation
-up to the grid and motion resolution as before (:func:`aeroprim.planning.global_route` re-checks it densely).
+:class:`GridMotions` gives each node of the free grid (:func:`aeroprim.planning._route.free_bits`) a certified
+radius ``D`` (in nodes): every node within chessboard distance ``D`` of it is free. It is the larger of
+
+over blocks of ``B x B`` nodes (``B`` = 1 and 4, :data:`_SCALES`: the nodes themselves near the obstacles,
+blocks far from them, where an erosion of the coarser grid costs less) of the node's block's chessboard distance
+``k`` (in blocks, capped) to the nearest block that is not entirely free (outside the grid counts as not free),
+``D = (k - 1) B``: the nodes within ``(k - 1) B`` of any node of the block lie in entirely free blocks.
+
+Nearest nodes are ``floor((p - low) / h + 0.5)`` per axis, and two points ``s`` apart have nearest nodes at most
+``ceil(s / h)`` apart per axis, so from a point ``p`` whose nearest node has radius ``D`` every point within
+``(D - 1e-6) h`` of ``p`` has a free nearest node (the ``1e-6`` of a node absorbs the rounding of the
+coordinates). The check strides that far: each landing point is checked like a state (its nearest node free)
+and strides again; where the stride would be shorter than ``resolution`` it steps by ``resolution``. A motion
+it accepts therefore has every point checked or certified with a free nearest node, at least what the discrete
+validator's samples ``resolution`` apart show, and the route keeps the inflation up to the grid and motion
+resolution as before (:func:`aeroprim.planning.global_route` re-checks it densely). One byte a node holds
+both the node's freedom and its stride (:attr:`GridMotions.codes`), so a step of the check is one look-up.
 """
 
 from __future__ import annotations
@@ -22,20 +29,76 @@ from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
+from numpy.typing import NDArray
 
 from aeroprim.planning._world import World
 
-__all__ = ["GridMotions", "grid_motions", "motion_validator"]
+__all__ = ["GridMotions", "grid_motions", "motion_validator", "node_radius"]
 
-#: Nodes per block side, and the largest distance (in blocks) kept.
-_BLOCK = 4
-_LEVELS = 12
 _CACHE: weakref.WeakKeyDictionary[World, dict[float, GridMotions]] = weakref.WeakKeyDictionary()
+
+
+def _erode(cur: NDArray[np.bool_]) -> NDArray[np.bool_]:
+    """``cur`` eroded by the 3 x 3 square (separably), outside the array counting as False."""
+    e = cur.copy()
+    e[1:] &= cur[:-1]
+    e[:-1] &= cur[1:]
+    e[0] = e[-1] = False
+    f = e.copy()
+    f[:, 1:] &= e[:, :-1]
+    f[:, :-1] &= e[:, 1:]
+    f[:, 0] = f[:, -1] = False
+    return f
+
+
+def _block_radius(free: NDArray[np.bool_], size: int, levels: int) -> NDArray[np.uint8]:
+    """Per node, ``(k - 1) size`` for its ``size x size`` block's chessboard distance ``k`` (blocks, at most
+    ``levels``) to the nearest block not entirely free (0 for ``k <= 1``): every node within that chessboard
+    distance of any node of the block lies in an entirely free block."""
+    nx, ny = free.shape
+    if size == 1:
+        blocks = free
+    else:
+        bx, by = -(-nx // size), -(-ny // size)
+        pad = np.zeros((bx * size, by * size), dtype=bool)
+        pad[:nx, :ny] = free
+        rows = pad[0::size].copy()  # a block is entirely free: the AND of its nodes (strided, not a 4-D reduce)
+        for k in range(1, size):
+            rows &= pad[k::size]
+        blocks = rows[:, 0::size].copy()
+        for k in range(1, size):
+            blocks &= rows[:, k::size]
+    level = np.zeros(blocks.shape, dtype=np.uint8)
+    for _ in range(levels - 1):  # k - 1: the erosions a block survives (outside the grid is not free)
+        blocks = _erode(blocks)
+        if not blocks.any():
+            break
+        level += blocks.view(np.uint8)
+    if size == 1:
+        return level
+    level *= size
+    return np.repeat(np.repeat(level, size, axis=0), size, axis=1)[:nx, :ny]
+
+
+#: ``(block size, levels)`` of the radii combined by :func:`node_radius` (the finest near obstacles).
+_SCALES = ((1, 3), (4, 12))
+
+
+def node_radius(free: NDArray[np.bool_]) -> NDArray[np.uint8]:
+    """Per node of the 2-D grid ``free`` (bool), ``1 + D`` with ``D`` a radius (nodes) such that every node within
+    chessboard distance ``D`` is free; 0 where the node itself is not free. See the module docstring."""
+    radius = _block_radius(free, *_SCALES[0])
+    for size, levels in _SCALES[1:]:
+        np.maximum(radius, _block_radius(free, size, levels), out=radius)
+    radius += free.view(np.uint8)
+    radius[~free] = 0
+    return radius
 
 
 @dataclass(frozen=True, eq=False)
 class GridMotions:
-    """What the motion check reads: the free grid's bits and its blocks' distances.
+    """What the motion check reads: per node of the free grid, whether it is free and how far from it the check
+    may stride.
 
     Attributes
     ----------
@@ -45,23 +108,16 @@ class GridMotions:
         The grid's first node (m).
     ny : int
         Nodes along y.
-    bits : bytes
-        :class:`aeroprim.planning._route.FreeBits`' bits.
-    nby : int
-        Blocks along y.
-    levels : bytes
-        Per block (C order), its chessboard distance in blocks to the nearest block not entirely free, at most
-        :data:`_LEVELS` (0: the block is not entirely free).
+    codes : bytes
+        Per node (C order): 0 when the node is not free, else ``1 + D`` (:func:`node_radius`).
     strides : tuple of float
-        The certified stride (m) for each level.
+        The certified stride (m) for each code: ``(D - 1e-6) h``, 0 for ``D = 0`` (and for code 0).
     """
 
     h: float
     low: tuple[float, float]
     ny: int
-    bits: bytes
-    nby: int
-    levels: bytes
+    codes: bytes
     strides: tuple[float, ...]
 
     @classmethod
@@ -70,34 +126,11 @@ class GridMotions:
         from aeroprim.planning._route import free_bits
 
         grid = free_bits(world, inflate)
-        nx, ny = grid.shape
-        free = grid.unpack()
-        bx, by = -(-nx // _BLOCK), -(-ny // _BLOCK)
-        pad = np.zeros((bx * _BLOCK, by * _BLOCK), dtype=bool)
-        pad[:nx, :ny] = free
-        rows = pad[0::_BLOCK].copy()  # a block is entirely free: the AND of its nodes (strided, not a 4-D reduce)
-        for k in range(1, _BLOCK):
-            rows &= pad[k::_BLOCK]
-        cur = rows[:, 0::_BLOCK].copy()
-        for k in range(1, _BLOCK):
-            cur &= rows[:, k::_BLOCK]
-        level = cur.astype(np.uint8)
-        for _ in range(_LEVELS - 1):  # erode by the 3 x 3 square (separably; outside the grid is not free)
-            e = cur.copy()
-            e[1:] &= cur[:-1]
-            e[:-1] &= cur[1:]
-            e[0] = e[-1] = False
-            f = e.copy()
-            f[:, 1:] &= e[:, :-1]
-            f[:, :-1] &= e[:, 1:]
-            f[:, 0] = f[:, -1] = False
-            if not f.any():
-                break
-            level += f
-            cur = f
-        strides = tuple(max(0.0, ((k - 1) * _BLOCK - 2) * grid.h) for k in range(_LEVELS + 1))
-        return cls(h=grid.h, low=(float(world.low[0]), float(world.low[1])), ny=ny, bits=grid.bits, nby=by,
-                   levels=level.tobytes(), strides=strides)
+        codes = node_radius(grid.unpack())
+        top = max(size * (levels - 1) for size, levels in _SCALES)
+        strides = (0.0, 0.0, *(((d - 1e-6) * grid.h) for d in range(1, top + 1)))
+        return cls(h=grid.h, low=(float(world.low[0]), float(world.low[1])), ny=grid.shape[1],
+                   codes=codes.tobytes(), strides=strides)
 
 
 def grid_motions(world: World, inflate: float) -> GridMotions:
@@ -145,17 +178,14 @@ def motion_validator(grid: GridMotions, resolution: float) -> Any:
 
 def _checker(grid: GridMotions, resolution: float) -> Any:
     """``check(x0, y0, x1, y1) -> bool`` for the motion ``(x0, y0) -> (x1, y1)`` on ``grid``."""
-    bits, levels, strides = grid.bits, grid.levels, grid.strides
+    codes, strides = grid.codes, grid.strides
     lx, ly = grid.low
     inv = 1.0 / grid.h
-    ny, nby = grid.ny, grid.nby
+    ny = grid.ny
     res = float(resolution)
-    blk = _BLOCK
 
     def check(x0: float, y0: float, x1: float, y1: float) -> bool:
-        i, j = int((x1 - lx) * inv + 0.5), int((y1 - ly) * inv + 0.5)
-        n = i * ny + j
-        if not bits[n >> 3] >> (~n & 7) & 1:
+        if not codes[int((x1 - lx) * inv + 0.5) * ny + int((y1 - ly) * inv + 0.5)]:
             return False
         dx, dy = x1 - x0, y1 - y0
         length = math.sqrt(dx * dx + dy * dy)
@@ -164,12 +194,10 @@ def _checker(grid: GridMotions, resolution: float) -> Any:
         ux, uy = dx / length, dy / length
         t = 0.0
         while True:
-            x, y = x0 + ux * t, y0 + uy * t
-            i, j = int((x - lx) * inv + 0.5), int((y - ly) * inv + 0.5)
-            n = i * ny + j
-            if not bits[n >> 3] >> (~n & 7) & 1:
+            c = codes[int((x0 + ux * t - lx) * inv + 0.5) * ny + int((y0 + uy * t - ly) * inv + 0.5)]
+            if not c:
                 return False
-            step = strides[levels[(i // blk) * nby + j // blk]]
+            step = strides[c]
             t += step if step > res else res
             if t >= length:
                 return True
