@@ -13,7 +13,11 @@ Route segments are cut into equal pieces ``(1 - handover)`` times the library's 
 target stays within the reach after a hand-over (lengths obey ``L' <= handover L + spacing``); a target
 outside the hull of the library's goals is reached by a goal change of the nearest combination
 (``extrapolated``). Each piece is slowed down (exact temporal scaling) until its reference
-keeps a speed and acceleration limit; a slowed piece's duration is on the grid of :func:`slower_duration`.
+keeps a speed and acceleration limit on the samples the maneuver flies of it (from its start to its hand-over,
+both included; the last piece: all of them), never on a tail that is not flown; a slowed piece's duration is on
+the grid of :func:`slower_duration`. A piece that hands over is rolled out on its first samples only (on the
+benchmark forests a piece of about 200 samples hands over after about 13), on all of them only when its
+hand-over is not among them.
 
 The pieces are synthesized from the library held as arrays (:mod:`aeroprim.planning._piece_kernel`: no
 library read and no DMP object per piece, the rollout operator of each duration kept), so a warm
@@ -230,10 +234,10 @@ class PieceSource:
         before = len(ops._rows)
         lo = max(1, round(float(self._kernel.durations.min()) / dt))
         for m in range(lo, max(1, round(float(self._kernel.durations.max()) / dt)) + 1):
-            ops.rows(m * dt)
+            ops.samples(m * dt)
         tau = lo * dt
         while tau <= longest:
-            ops.rows(tau)
+            ops.samples(tau)
             tau = slower_duration(tau * 1.0001, dt)
         return len(ops._rows) - before
 
@@ -307,6 +311,11 @@ def slower_duration(tau: float, dt: float) -> float:
     return dt * math.ceil(_DURATION_STEP**k / dt - 1e-9)
 
 
+#: A piece that hands over is rolled out on its first ``_HEAD + n // _HEAD_PART`` samples of ``n`` first (on the
+#: benchmark forests it hands over after about 6 % of its samples); all of them only when the hand-over is not there.
+_HEAD, _HEAD_PART = 12, 10
+
+
 def targets(waypoints: FloatArray, longest: float) -> FloatArray:
     """The route's vertices with every segment longer than ``longest`` cut into equal pieces, shape (M, 2)."""
     out = [waypoints[:1]]
@@ -344,7 +353,8 @@ def build_maneuver(
         Weight offsets per piece (see the module docstring).
     speed_limit, accel_limit : float
         Each piece is slowed down by the DMP's exact temporal scaling (a longer duration) until its reference
-        keeps below these (m/s, m/s^2); never sped up.
+        keeps below these (m/s, m/s^2) on the samples the maneuver flies of it (its start to its hand-over);
+        never sped up.
 
     Returns
     -------
@@ -386,39 +396,52 @@ def build_maneuver(
             params, ops = spec.params, source.operators(spec.params, dt)
         assert ops is not None
         v0, v1 = c * vx + s_ * vy, -s_ * vx + c * vy
-        cols = spec.cols.copy()
-        nb = cols.shape[0] - 3
+        nb = spec.cols.shape[0] - 3
+        cols = np.empty((nb + 3, 3))  # [x, y, 2 (x la + y lb)]: the third column gives 2 y . target per sample
+        cols[:, :2] = spec.cols
         if off is not None:
-            cols[:nb] += (off[:2] * spec.scale[:2, None]).T
+            cols[:nb, :2] += (off[:2] * spec.scale[:2, None]).T
+        cols[:, 2] = cols[:, 0] * (2.0 * la) + cols[:, 1] * (2.0 * lb)
         tau = spec.duration
         rows_of = ops._rows
+        last = k == n_pieces - 1
+        # hand-over where |y - target|^2 = |y|^2 - 2 y . target + |target|^2 <= (handover L)^2
+        near = hand2 * length * length - (la * la + lb * lb)
         for attempt in range(8):  # temporal scaling: speeds go like 1/tau, accelerations like 1/tau^2
-            cols[nb + 1, 0], cols[nb + 1, 1] = tau * v0, tau * v1
+            tv0, tv1 = tau * v0, tau * v1
+            cols[nb + 1, 0], cols[nb + 1, 1], cols[nb + 1, 2] = tv0, tv1, tv0 * (2.0 * la) + tv1 * (2.0 * lb)
             rows = rows_of.get(round(tau * 1e9))
-            out = (ops.rows(tau) if rows is None else rows) @ cols  # y, yd, ydd stacked (OperatorCache.product)
-            n = out.shape[0] // 3
-            sq = out[n:] * out[n:]
-            sq = sq[:, 0] + sq[:, 1]  # |yd|^2 then |ydd|^2 (ufuncs: einsum's Python wrapper costs more)
-            speed2, accel2 = sq.reshape(2, n).max(axis=1).tolist()
+            if rows is None:
+                rows = ops.samples(tau)
+            n = rows.shape[0] // 3
+            m = n if last else min(n, _HEAD + n // _HEAD_PART)  # a piece that hands over: its first samples
+            while True:
+                out = rows[: 3 * m] @ cols  # y, yd, ydd of sample 0, of sample 1, ... (OperatorCache.samples)
+                sq = out * out
+                sq = sq[:, 0] + sq[:, 1]  # |y|^2, |yd|^2, |ydd|^2 of sample 0, of sample 1, ...
+                if last:  # flown to its end
+                    stop = n - 1
+                    break
+                hit = sq[0::3] - out[0::3, 2] <= near
+                i = int(hit.argmax())
+                if hit[i] or m == n:  # (not there: the samples after the first ones too)
+                    stop = max(i if hit[i] else n - 1, 1)
+                    break
+                m = n
+            _, speed2, accel2 = sq[: 3 * stop + 3].reshape(stop + 1, 3).max(axis=0).tolist()
             factor = max(math.sqrt(speed2) / speed_limit, math.sqrt(math.sqrt(accel2) / accel_limit))
             if factor <= 1.0 or attempt == 7:  # (the part's duration is the one rolled out)
                 break
             tau = slower_duration(tau * min(factor, 4.0) * 1.02, dt)
-        if k == n_pieces - 1:
-            stop = n - 1
-        else:
-            e = out[:n] - (la, lb)
-            e *= e
-            near = e[:, 0] + e[:, 1] <= hand2 * length * length
-            i = int(near.argmax())
-            stop = max(i if near[i] else n - 1, 1)
         first = 0 if not locals_ else 1  # the first piece brings its initial sample, the others continue
-        locals_.append((out[first : stop + 1], out[n + first : n + stop + 1], out[2 * n + first : 2 * n + stop + 1]))
+        end = 3 * stop + 3
+        locals_.append((out[3 * first : end : 3, :2], out[3 * first + 1 : end : 3, :2],
+                        out[3 * first + 2 : end : 3, :2]))
         frames.append((c, s_, px, py))
         pending.append((spec, off, tau, angle, length, t_now, t_now + stop * dt))
         t_now += stop * dt
-        ex, ey = out[stop].tolist()
-        evx, evy = out[n + stop].tolist()
+        ex, ey = out[3 * stop, :2].tolist()
+        evx, evy = out[3 * stop + 1, :2].tolist()
         px, py = px + c * ex - s_ * ey, py + s_ * ex + c * ey
         vx, vy = c * evx - s_ * evy, s_ * evx + c * evy
     origins = np.array(frames)[:, 2:4] if frames else np.zeros((0, 2))

@@ -133,16 +133,26 @@ class OperatorCache:
     dt: float
     _rows: dict[int, FloatArray] = field(default_factory=dict, repr=False)
 
-    def rows(self, tau: float) -> FloatArray:
-        """``(3 n, n_basis + 3)`` rows for the grid ``dt * arange(n)``, ``n = round(tau / dt) + 1``."""
-        n = round(tau / self.dt) + 1
+    def samples(self, tau: float) -> FloatArray:
+        """``(3 n, n_basis + 3)`` rows sample by sample for the grid ``dt * arange(n)``, ``n = round(tau / dt) + 1``:
+        row ``3 k`` gives ``y``, ``3 k + 1`` ``yd`` and ``3 k + 2`` ``ydd`` at sample ``k`` (so the first ``m``
+        samples are the first ``3 m`` rows). Kept per duration (``_rows``, keyed by ``round(tau * 1e9)``)."""
         key = round(tau * 1e9)
         hit = self._rows.get(key)
         if hit is None:
+            n = round(tau / self.dt) + 1
             op = rollout_operator(float(tau), self.params, dt=self.dt, n_steps=n)
-            hit = np.ascontiguousarray(op.stacked[: 3 * n])
+            stacked = op.stacked[: 3 * n]
+            hit = np.ascontiguousarray(stacked.reshape(3, n, -1).transpose(1, 0, 2).reshape(3 * n, -1))
             self._rows[key] = hit
         return hit
+
+    def rows(self, tau: float) -> FloatArray:
+        """``(3 n, n_basis + 3)`` rows stacked: the ``y`` rows of the grid ``dt * arange(n)``, then ``yd``, then ``ydd``
+        (:meth:`samples` reordered; a new array)."""
+        sm = self.samples(tau)
+        n = sm.shape[0] // 3
+        return np.ascontiguousarray(sm.reshape(n, 3, -1).transpose(1, 0, 2).reshape(3 * n, -1))
 
     def rollout(self, spec: PieceSpec, tau: float, velocity: tuple[float, float] | FloatArray,
                 offset: FloatArray | None = None) -> tuple[FloatArray, FloatArray, FloatArray]:
@@ -165,13 +175,14 @@ class OperatorCache:
     def product(self, spec: PieceSpec, tau: float, velocity: tuple[float, float] | FloatArray,
                 offset: FloatArray | None = None) -> FloatArray:
         """:meth:`rollout`'s ``y``, ``yd``, ``ydd`` stacked, shape (3 n, 2)."""
-        rows = self.rows(tau)
+        rows = self.samples(tau)
         cols = spec.cols.copy()
         b = cols.shape[0] - 3
         if offset is not None:
             cols[:b] += (offset[:2] * spec.scale[:2, None]).T
         cols[b + 1, 0], cols[b + 1, 1] = tau * float(velocity[0]), tau * float(velocity[1])
-        return np.asarray(rows @ cols)
+        n = rows.shape[0] // 3
+        return np.ascontiguousarray((rows @ cols).reshape(n, 3, 2).transpose(1, 0, 2).reshape(3 * n, 2))
 
 
 @dataclass(frozen=True, eq=False)
