@@ -35,6 +35,7 @@ from __future__ import annotations
 
 import contextlib
 import os
+import threading
 import time
 from collections.abc import Callable
 
@@ -116,6 +117,24 @@ def _on_one_core(fn: Callable[[], object]) -> Callable[[], object]:
     return run
 
 
+def _last_cpu(pid: int, tid: int) -> int:
+    """The CPU a thread last ran on (field 39 of /proc/PID/task/TID/stat), -1 if it is gone."""
+    try:
+        with open(f"/proc/{pid}/task/{tid}/stat") as f:
+            return int(f.read().rsplit(")", 1)[1].split()[36])
+    except (OSError, IndexError, ValueError):
+        return -1
+
+
+def _placement(spinner: int) -> tuple[bool, bool]:
+    """Whether the spinner's CPU is the calling thread's, and a pool thread's (where each last ran)."""
+    cpu = _last_cpu(spinner, spinner)
+    me = _last_cpu(os.getpid(), threading.get_native_id())
+    pool = {_last_cpu(os.getpid(), t.native_id) for t in threading.enumerate()
+            if t.name.startswith("aeroprim-blas") and t.native_id is not None}
+    return cpu == me, cpu in pool
+
+
 def _forced(fn: Callable[[], object], on: bool) -> Callable[[], object]:
     """``fn`` with takeover (:func:`aeroprim._threads.parallel_blocks`) forced on or off."""
 
@@ -182,15 +201,19 @@ def main() -> None:
     passes = {"quiet": None, "one core busy": False, "one core busy, same session": True}
     times: dict[str, dict[str, list[float]]] = {p: {k: [] for k in cases} for p in passes}
     blocks: dict[str, dict[str, list[threads.BlockStats]]] = {p: {} for p in passes}
+    places: dict[str, dict[str, list[tuple[bool, bool]]]] = {p: {} for p in passes}
     for _ in range(ROUNDS):
         for label, same in passes.items():
             with contextlib.ExitStack() as stack:
+                spinners: list[int] = []
                 if same is not None:
-                    stack.enter_context(background_load(1, max_seconds=120.0, same_session=same))
+                    spinners = stack.enter_context(background_load(1, max_seconds=120.0, same_session=same))
                     time.sleep(0.2)  # let the spinner take its core
                 _BLOCKS.clear()
                 for name, fn in cases.items():
                     times[label][name].append(per_call(fn, 0.05))
+                    if spinners and name in _BLOCKS:
+                        places[label].setdefault(name, []).append(_placement(spinners[0]))
                 for name, seen in _BLOCKS.items():
                     blocks[label].setdefault(name, []).extend(seen)
                 time.sleep(SETTLE)
@@ -223,8 +246,11 @@ def main() -> None:
     for label in passes:
         for name, seen in blocks[label].items():
             on = [b for b in seen if b.takeover]
+            where = places[label].get(name, [])
+            shared = (f"; right after the timing the spinner was on the caller's CPU in {sum(c for c, _ in where)} "
+                      f"and on the pool thread's in {sum(p for _, p in where)} of {len(where)} rounds") if where else ""
             print(f"{label}: {name}: takeover on in {len(on)} of {len(seen)} calls, a pool thread late in "
-                  f"{sum(b.late for b in seen)}, {sum(b.taken_over for b in seen)} blocks taken over")
+                  f"{sum(b.late for b in seen)}, {sum(b.taken_over for b in seen)} blocks taken over{shared}")
 
 
 if __name__ == "__main__":
