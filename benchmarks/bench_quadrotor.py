@@ -206,7 +206,7 @@ def flights_table() -> list[dict[str, object]]:
     1.25 x its duration, then RotorPy's settle test). Prints a markdown table and returns its rows.
     """
     from aeroprim.io import load_px4_quadrotor
-    from aeroprim.primitives import DMPParams, fit_dmp
+    from aeroprim.primitives import DMPParams, fit_dmp, retarget_smoothly
 
     rows: list[tuple[str, object, object, float | None]] = []
     if PX4_LOG.is_file():
@@ -236,7 +236,9 @@ def flights_table() -> list[dict[str, object]]:
     print("|---|---|---|---|---|---|---|---|---|---|---|---|")
     out: list[dict[str, object]] = []
     for label, dmp, goal, duration in rows:
-        traj = PrimitiveTrajectory(dmp, DT, goal=goal, duration=duration)  # type: ignore[arg-type]
+        if goal is not None:  # re-targeted as `simulate quadrotor --goal` does: no step in the start's acceleration
+            dmp = retarget_smoothly(dmp, goal)  # type: ignore[arg-type]
+        traj = PrimitiveTrajectory(dmp, DT, duration=duration)  # type: ignore[arg-type]
         pts, yaws = _waypoints(traj, apex=label.startswith("PX4"))  # the hop goes up and comes down
         ms = _minsnap_through(pts, yaws, float(duration if duration is not None else dmp.duration))  # type: ignore[attr-defined]
         for wind in (None, WIND):

@@ -369,6 +369,7 @@ SURFACE: dict[str, tuple[str, ...]] = {
         "optimize_alpha",
         "phase",
         "primitive_feasibility",
+        "retarget_smoothly",
         "rollout_batch",
         "rollout_buffer",
         "rollout_feasibility",

@@ -72,3 +72,31 @@ def test_a_non_quadrotor_primitive_is_refused(tmp_path: Path):
     _run(["imitate", str(demo), "--system", "uav2d", "--name", "u", "--library", str(lib)])
     res = runner.invoke(app, ["simulate", "quadrotor", "u", "--library", str(lib)])
     assert res.exit_code == 2 and "uav2d" in res.output
+
+
+def test_a_retargeted_hop_starts_without_an_acceleration_step(hop_library: Path):
+    """The hop's x and z do not scale (out and back): --goal moves them with the phase by default, and what is
+    reported is the flight of that primitive; the DMP's own goal change (--goal-change dmp) starts with a jump."""
+    from aeroprim.library import open_library
+    from aeroprim.primitives import retarget_smoothly
+    from aeroprim.sim import PrimitiveTrajectory, fly
+
+    args = ["simulate", "quadrotor", "hop", "--library", str(hop_library), "--goal", "0,2.02,0.05", "--json"]
+    smooth = json.loads(_run(args).stdout)
+    step = json.loads(_run([*args, "--goal-change", "dmp"]).stdout)
+    assert smooth["goal_change"] == "smooth" and step["goal_change"] == "dmp"
+    np.testing.assert_allclose(smooth["goal"], [0.0, 2.02, 0.05], atol=1e-12)
+    np.testing.assert_allclose(step["goal"], [0.0, 2.02, 0.05], atol=1e-12)
+    # measured: max error 3.2 against 9.1 cm, max tilt 5.3 against 16.5 deg, RMSE 1.17 against 2.13 cm
+    assert smooth["max_error"] < 0.5 * step["max_error"] and smooth["max_tilt"] < 0.5 * step["max_tilt"]
+    assert smooth["rmse"] < step["rmse"] and smooth["exit_status"] == "complete"
+    with open_library(hop_library) as lib:
+        dmp = lib.get("hop").dmp
+    goal = np.array(dmp.goal, dtype=float)
+    goal[:3] = [0.0, 2.02, 0.05]
+    direct = fly(PrimitiveTrajectory(retarget_smoothly(dmp, goal), 0.01), "crazyflie", rng=0).metrics()
+    for key in ("rmse", "max_error", "final_error", "max_tilt", "peak_thrust", "saturation_time"):
+        assert smooth[key] == pytest.approx(direct[key], rel=1e-9, abs=1e-12), key
+    from aeroprim.cli._schemas import check_json
+
+    assert check_json("simulate quadrotor", smooth) == []

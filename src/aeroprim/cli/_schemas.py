@@ -114,7 +114,7 @@ SCHEMAS: dict[str, dict[str, str]] = {
         "flight_time": "number", "maneuver_end": "number", "rmse": "number", "max_error": "number",
         "final_error": "number", "max_tilt?": "number", "max_tilt_deg?": "number", "peak_thrust": "number",
         "peak_thrust_to_weight": "number", "saturation_time": "number", "goal": "number[]", "trajectory": "string",
-        "predicted": "object", "plot": "string|null", "out": "string|null",
+        "goal_change": "string", "predicted": "object", "plot": "string|null", "out": "string|null",
     },
     "library list": {"library": "string", "primitives": "object[]|array", "sequences": "object[]|array"},
     "library show": {

@@ -3,9 +3,11 @@
 Registered on the ``simulate`` group by :mod:`aeroprim.cli._simulate`. What it prints is measured on the
 flight RotorPy simulated (its Multirotor with aerodynamics and motor lag): tracking RMSE and largest error
 over the maneuver, largest tilt, peak thrust, the time the rotors were saturated, and RotorPy's exit status;
-beside it the feasibility predicted from the primitive's flat outputs. A maneuver stored by ``synthesize --name``
-is flown as synthesis made it, the lazy sum of its parts' exact flat tables (``"trajectory": "lazy"``; the same
-flat outputs as the stored primitive's, to rounding).
+beside it the feasibility predicted from the primitive's flat outputs. ``--goal`` re-targets the primitive
+without a step in the start's acceleration (:func:`aeroprim.primitives.retarget_smoothly`; ``--goal-change dmp``
+keeps the DMP's own goal change, which jumps where the motion does not scale). A maneuver stored by
+``synthesize --name`` is flown as synthesis made it, the lazy sum of its parts' exact flat tables
+(``"trajectory": "lazy"``; the same flat outputs as the stored primitive's, to rounding).
 """
 
 from __future__ import annotations
@@ -23,6 +25,7 @@ from aeroprim.cli._output import emit_json, parse_vector, print_mapping
 __all__ = ["quadrotor"]
 
 PARAM_NAMES = ("crazyflie", "px4-sih")  # aeroprim.systems.QUADROTOR_PARAMS (without importing numpy)
+GOAL_CHANGES = ("smooth", "dmp")  # --goal-change: aeroprim.primitives.retarget_smoothly, or DMP.with_(goal=...)
 
 
 def quadrotor(
@@ -32,6 +35,9 @@ def quadrotor(
                                     "dryden:VX,VY,VZ,SX,SY,SZ[,ALTITUDE] (m/s, m; world ENU)."),
     seed: int = typer.Option(0, "--seed", help="Seed of the Dryden gusts."),
     goal: str | None = typer.Option(None, "--goal", help="Retarget: x,y,z[,yaw] (m, rad)."),
+    goal_change: str = typer.Option("smooth", "--goal-change", help="With --goal: smooth (the start's "
+                                    "acceleration kept where the motion does not scale) or dmp (the DMP's own "
+                                    "goal change: a step in acceleration there)."),
     duration: float | None = typer.Option(None, "--duration", help="Temporal scaling: a new duration, s."),
     dt: float = typer.Option(0.01, "--dt", help="Simulator step, s."),
     library: Path | None = typer.Option(None, "--library", help="Library path (else $AEROPRIM_LIBRARY)."),
@@ -48,10 +54,12 @@ def quadrotor(
     from aeroprim._checks import check_choice, check_positive
     from aeroprim.cli._names import library_path, resolve_primitive
     from aeroprim.cli._paths import check_output, write_text_atomic
+    from aeroprim.primitives import retarget_smoothly
     from aeroprim.sim import PrimitiveTrajectory, fly, maneuver_feasibility, parse_wind, position_yaw_indices
     from aeroprim.systems import quadrotor_params
 
     check_choice(params, "--params", PARAM_NAMES)
+    check_choice(goal_change, "--goal-change", GOAL_CHANGES)
     check_positive(dt, "--dt")
     spec = parse_wind(wind)
     lib = library_path(library)
@@ -74,8 +82,13 @@ def quadrotor(
                 raise ValidationError("--goal: the primitive has no yaw dimension; give x,y,z")
             new_goal[yaw_idx] = g[3]
     vehicle = quadrotor_params(params)
-    predicted = maneuver_feasibility(dmp, vehicle, dt=dt, goal=new_goal, duration=duration)
     lazy = None if rec is None or duration is not None else _synthesized(rec, lib, dt, new_goal)
+    change = "none" if new_goal is None else "dmp" if lazy is not None else goal_change
+    if change == "smooth" and dmp.params.formulation != "ijspeert2013":
+        change = "dmp"  # the paper's formulation has no step-free goal change (retarget_smoothly says why)
+    if change == "smooth" and new_goal is not None:
+        dmp, new_goal = retarget_smoothly(dmp, new_goal), None  # the flown primitive: goal and weights changed
+    predicted = maneuver_feasibility(dmp, vehicle, dt=dt, goal=new_goal, duration=duration)
     traj: Any = PrimitiveTrajectory(dmp, dt, goal=new_goal, duration=duration) if lazy is None else lazy
     flight = fly(traj, vehicle, wind=spec, dt=dt, rng=seed)
     m = flight.metrics()
@@ -88,7 +101,8 @@ def quadrotor(
         "peak_thrust": m["peak_thrust"], "peak_thrust_to_weight": m["peak_thrust"] / vehicle.weight,
         "saturation_time": m["saturation_time"],
         "goal": np.asarray(traj.goal)[pos_idx] if lazy is not None else traj.goal,
-        "trajectory": "lazy" if lazy is not None else "primitive", "predicted": predicted.summary(),
+        "trajectory": "lazy" if lazy is not None else "primitive", "goal_change": change,
+        "predicted": predicted.summary(),
         "plot": str(plot) if plot is not None else None, "out": str(out) if out is not None else None,
     }
     cols = flight.time_series()

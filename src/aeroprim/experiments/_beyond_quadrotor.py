@@ -29,7 +29,7 @@ from numpy.typing import ArrayLike, NDArray
 from aeroprim._errors import ValidationError
 from aeroprim.io import Demonstration, load_px4_quadrotor, minsnap_trajectory
 from aeroprim.library import open_library, synthesize
-from aeroprim.primitives import DMP, DMPParams, FitResult, FlatRollout, fit_dmp
+from aeroprim.primitives import DMP, DMPParams, FitResult, FlatRollout, fit_dmp, retarget_smoothly
 from aeroprim.sim import (
     HULL_DIMS,
     Flight,
@@ -112,7 +112,8 @@ class QuadrotorHopResult:
     goal : ndarray, shape (4,)
         The re-targeted goal (the demo's start + :data:`PX4_HOP_SHIFT`).
     commanded : FlatRollout
-        What was commanded: the re-targeted primitive's exact flat outputs on the flight's grid.
+        What was commanded: the re-targeted primitive's exact flat outputs on the flight's grid (re-targeted by
+        :func:`~aeroprim.primitives.retarget_smoothly`: no step in the start's acceleration).
     feasibility : Feasibility
         Of the commanded flat outputs against the Crazyflie's limits.
     flight : Flight
@@ -208,8 +209,9 @@ def quadrotor_px4_hop(
     fit = fit_dmp(demo.t, demo.y, params=DMPParams(n_basis=n_basis), state_names=demo.state_names,
                   units=demo.units)
     goal = np.asarray(fit.dmp.start, dtype=np.float64) + np.asarray(shift, dtype=np.float64)
-    traj = PrimitiveTrajectory(fit.dmp, dt, goal=goal)
-    feas = maneuver_feasibility(fit.dmp, "crazyflie", dt=dt, goal=goal)
+    flown = retarget_smoothly(fit.dmp, goal)  # no step in the start's acceleration (the hop's x, z do not scale)
+    traj = PrimitiveTrajectory(flown, dt)
+    feas = maneuver_feasibility(flown, "crazyflie", dt=dt)
     flight = fly(traj, "crazyflie", wind=parse_wind(wind), dt=dt, rng=seed)
     return QuadrotorHopResult(log=Path(log), window=window, demo=demo, fit=fit, goal=goal, commanded=traj.rollout,
                               feasibility=feas, flight=flight, wind=wind)

@@ -12,7 +12,7 @@ from aeroprim.primitives._higher import FlatRollout, forcing_derivatives, rollou
 from aeroprim.primitives._operator import RolloutOperator, clear_operator_cache, rollout_operator, system_matrix
 from aeroprim.primitives._params import FORMULATIONS, DMPParams, Formulation
 from aeroprim.primitives._reference_integrator import integrate_reference
-from aeroprim.primitives._retarget import aim_at
+from aeroprim.primitives._retarget import aim_at, retarget_smoothly
 from aeroprim.primitives._rollout import Rollout, iter_rollouts, rollout_batch, rollout_buffer
 from aeroprim.primitives._rollout_feasibility import primitive_feasibility, rollout_feasibility
 from aeroprim.primitives._serial import SerialResult, serial_combine
@@ -51,6 +51,7 @@ __all__ = [
     "optimize_alpha",
     "phase",
     "primitive_feasibility",
+    "retarget_smoothly",
     "rollout_batch",
     "rollout_buffer",
     "rollout_feasibility",
