@@ -29,7 +29,6 @@ is what the sampling refinement (:mod:`aeroprim.planning._refine`) perturbs.
 
 from __future__ import annotations
 
-import itertools
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass, field
@@ -156,8 +155,8 @@ class PieceSource:
 
     With the library held as arrays, the pieces of every local target on the ``resolution`` grid within 1.1 x
     the library's reach ahead and half of it to the side are computed at once, the first time a step ``dt`` is
-    asked for (:class:`aeroprim.planning._piece_table.PieceTable`, about 10 MB for the benchmark's library);
-    targets beyond it are synthesized one by one, with the same arithmetic.
+    asked for (:class:`aeroprim.planning._piece_table.PieceTable`, about 17 MB for the benchmark's library with
+    the pieces' rollout columns); targets beyond it are synthesized one by one, with the same arithmetic.
     """
 
     library: Any
@@ -318,11 +317,13 @@ _HEAD, _HEAD_PART = 12, 10
 
 def targets(waypoints: FloatArray, longest: float) -> FloatArray:
     """The route's vertices with every segment longer than ``longest`` cut into equal pieces, shape (M, 2)."""
-    out = [waypoints[:1]]
-    for a, b in itertools.pairwise(waypoints):
-        n = max(1, math.ceil(float(np.linalg.norm(b - a)) / longest - 1e-9))
-        out.append(a + (b - a) * (np.arange(1, n + 1) / n)[:, None])
-    return np.concatenate(out)
+    a = waypoints[:-1]
+    d = waypoints[1:] - a
+    lengths = np.sqrt(np.sum(d * d, axis=1))
+    n = np.maximum(1, np.ceil(lengths / longest - 1e-9)).astype(np.intp)  # pieces per segment
+    seg = np.repeat(np.arange(n.size), n)
+    j = np.arange(seg.size) - np.repeat(np.cumsum(n) - n, n) + 1  # 1 .. n of each segment
+    return np.concatenate([waypoints[:1], a[seg] + d[seg] * (j / n[seg])[:, None]])
 
 
 def build_maneuver(
@@ -369,7 +370,7 @@ def build_maneuver(
     pl = pts.tolist()
     px, py = pl[0][0], pl[0][1]
     vx, vy = (float(v) for v in np.asarray(start_velocity, dtype=np.float64)[:2])
-    locals_: list[tuple[FloatArray, FloatArray, FloatArray]] = []
+    locals_: list[FloatArray] = []  # per piece its flown samples' rows (y, yd, ydd of each sample in turn)
     frames: list[tuple[float, float, float, float]] = []  # (cos, sin, x, y) of each piece's frame
     t_now = 0.0
     n_pieces = pts.shape[0] - 1
@@ -396,12 +397,13 @@ def build_maneuver(
             params, ops = spec.params, source.operators(spec.params, dt)
         assert ops is not None
         v0, v1 = c * vx + s_ * vy, -s_ * vx + c * vy
-        nb = spec.cols.shape[0] - 3
-        cols = np.empty((nb + 3, 3))  # [x, y, 2 (x la + y lb)]: the third column gives 2 y . target per sample
-        cols[:, :2] = spec.cols
+        base = spec.cols
+        nb = base.shape[0] - 3
         if off is not None:
-            cols[:nb, :2] += (off[:2] * spec.scale[:2, None]).T
-        cols[:, 2] = cols[:, 0] * (2.0 * la) + cols[:, 1] * (2.0 * lb)
+            base = base.copy()
+            base[:nb] += (off[:2] * spec.scale[:2, None]).T
+        # [x, y, 2 (x la + y lb)]: the third column gives 2 y . target per sample
+        cols = base.dot(np.array([[1.0, 0.0, 2.0 * la], [0.0, 1.0, 2.0 * lb]]))
         tau = spec.duration
         rows_of = ops._rows
         last = k == n_pieces - 1
@@ -416,7 +418,7 @@ def build_maneuver(
             n = rows.shape[0] // 3
             m = n if last else min(n, _HEAD + n // _HEAD_PART)  # a piece that hands over: its first samples
             while True:
-                out = rows[: 3 * m] @ cols  # y, yd, ydd of sample 0, of sample 1, ... (OperatorCache.samples)
+                out = rows[: 3 * m].dot(cols)  # y, yd, ydd of sample 0, of sample 1, ... (OperatorCache.samples)
                 sq = out * out
                 sq = sq[:, 0] + sq[:, 1]  # |y|^2, |yd|^2, |ydd|^2 of sample 0, of sample 1, ...
                 if last:  # flown to its end
@@ -428,15 +430,14 @@ def build_maneuver(
                     stop = max(i if hit[i] else n - 1, 1)
                     break
                 m = n
-            _, speed2, accel2 = sq[: 3 * stop + 3].reshape(stop + 1, 3).max(axis=0).tolist()
+            end = 3 * stop + 3  # (a few dozen samples: Python's max over lists costs less than a reduction)
+            speed2, accel2 = max(sq[1:end:3].tolist()), max(sq[2:end:3].tolist())
             factor = max(math.sqrt(speed2) / speed_limit, math.sqrt(math.sqrt(accel2) / accel_limit))
             if factor <= 1.0 or attempt == 7:  # (the part's duration is the one rolled out)
                 break
             tau = slower_duration(tau * min(factor, 4.0) * 1.02, dt)
         first = 0 if not locals_ else 1  # the first piece brings its initial sample, the others continue
-        end = 3 * stop + 3
-        locals_.append((out[3 * first : end : 3, :2], out[3 * first + 1 : end : 3, :2],
-                        out[3 * first + 2 : end : 3, :2]))
+        locals_.append(out[3 * first : end])
         frames.append((c, s_, px, py))
         pending.append((spec, off, tau, angle, length, t_now, t_now + stop * dt))
         t_now += stop * dt
@@ -450,15 +451,14 @@ def build_maneuver(
              for j, (sp, off, tau, angle, length, t0, t1) in enumerate(pending)]
     if not locals_:
         raise ValidationError("waypoints: expected a route with a positive length")
-    counts = np.array([a[0].shape[0] for a in locals_])
+    counts = np.array([a.shape[0] // 3 for a in locals_])
     fr = np.repeat(np.array(frames), counts, axis=0)  # (N, 4)
     cos, sin = fr[:, 0:1], fr[:, 1:2]
-
-    def world(a: FloatArray) -> FloatArray:  # rotate the stacked local samples (N, 2) into the plane
-        return np.concatenate([cos * a[:, :1] - sin * a[:, 1:], sin * a[:, :1] + cos * a[:, 1:]], axis=1)
-
-    y = world(np.concatenate([a[0] for a in locals_])) + fr[:, 2:4]
-    yd = world(np.concatenate([a[1] for a in locals_]))
-    ydd = world(np.concatenate([a[2] for a in locals_]))
+    local = np.concatenate(locals_).reshape(-1, 3, 3)  # (N, [y, yd, ydd], [x, y, -])
+    lx, ly = local[:, :, 0], local[:, :, 1]
+    wx, wy = cos * lx - sin * ly, sin * lx + cos * ly  # (N, 3): rotated into the plane
+    y = np.stack([wx[:, 0], wy[:, 0]], axis=1) + fr[:, 2:4]
+    yd = np.stack([wx[:, 1], wy[:, 1]], axis=1)
+    ydd = np.stack([wx[:, 2], wy[:, 2]], axis=1)
     t = dt * np.arange(y.shape[0], dtype=np.float64)
     return Maneuver(t=t, y=y, yd=yd, ydd=ydd, parts=tuple(parts), limits=(float(speed_limit), float(accel_limit)))

@@ -56,6 +56,10 @@ class PieceArrays:
         Spatial scale of the rollout from the origin to ``goal``.
     tau : ndarray, shape (K,)
         Duration (s), a multiple of the step.
+    amplitude, demo_range : ndarray, shape (K, n_dims)
+        The combination's spatial-scaling reference (:class:`PieceSpec`'s).
+    cols : ndarray, shape (K, n_basis + 3, 2)
+        The rollout's columns ``[s w, -g, 0, g]`` of ``x`` and ``y`` (:attr:`PieceSpec.cols`).
     """
 
     rows: IntArray
@@ -66,6 +70,9 @@ class PieceArrays:
     goal: FloatArray
     scale: FloatArray
     tau: FloatArray
+    amplitude: FloatArray
+    demo_range: FloatArray
+    cols: FloatArray
 
 
 def piece_arrays(kernel: LibraryPieces, ahead: ArrayLike, side: ArrayLike, dt: float) -> PieceArrays:
@@ -130,34 +137,31 @@ def piece_arrays(kernel: LibraryPieces, ahead: ArrayLike, side: ArrayLike, dt: f
         scale = np.where(usable, goal / np.where(usable, amp, 1.0), 1.0)
     else:
         scale = np.ones((k_n, dims))
+    b = kernel.weights.shape[2]
+    cols = np.empty((k_n, b + 3, 2))
+    np.multiply(comb[:, :nw].reshape(k_n, dims, b)[:, :2].transpose(0, 2, 1), scale[:, None, :2], out=cols[:, :b])
+    cols[:, b] = -goal[:, :2]  # rolled out from the origin
+    cols[:, b + 1] = 0.0  # tau v0, set per rollout
+    cols[:, b + 2] = goal[:, :2]
     return PieceArrays(rows=verts, alpha=alpha, count=kept.sum(axis=1).astype(np.intp), extrapolated=out,
-                       comb=comb, goal=goal, scale=scale, tau=tau)
+                       comb=comb, goal=goal, scale=scale, tau=tau, amplitude=amp, demo_range=rng, cols=cols)
 
 
 def spec_from(kernel: LibraryPieces, arrays: PieceArrays, i: int) -> PieceSpec:
-    """The :class:`PieceSpec` of target ``i`` of ``arrays``."""
+    """The :class:`PieceSpec` of target ``i`` of ``arrays``, its arrays views of ``arrays``' rows (a table's rows
+    are read-only)."""
     from aeroprim.planning._piece_kernel import PieceSpec
 
     nw, dims, b = kernel._nw, kernel.goals.shape[1], kernel.weights.shape[2]
     comb = arrays.comb[i]
     n = int(arrays.count[i])
-    rows = arrays.rows[i, :n].tolist()
-    weights = comb[:nw].reshape(dims, b)
-    goal = arrays.goal[i].copy()
-    start = comb[nw + dims : nw + 2 * dims].copy()
-    amp = comb[nw : nw + dims] - start
-    rng = np.maximum(comb[nw + 2 * dims : nw + 3 * dims], np.abs(amp))
-    scale = arrays.scale[i].copy()
-    cols = np.empty((b + 3, 2))
-    np.multiply(weights[:2].T, scale[:2], out=cols[:b])
-    cols[b] = -goal[:2]  # rolled out from the origin
-    cols[b + 1] = 0.0  # tau v0, set per rollout
-    cols[b + 2] = goal[:2]
-    out = PieceSpec(weights=weights.copy(), start=start, goal=goal, amplitude=amp, demo_range=rng,
-                    duration=float(arrays.tau[i]), params=kernel.params, names=tuple(kernel.names[r] for r in rows),
-                    alpha=arrays.alpha[i, :n].copy(), extrapolated=bool(arrays.extrapolated[i]),
-                    state_names=kernel.state_names, units=kernel.units, cols=cols)
-    object.__setattr__(out, "scale", scale)  # the cached property, computed with the rest
+    names = kernel.names
+    out = PieceSpec(weights=comb[:nw].reshape(dims, b), start=comb[nw + dims : nw + 2 * dims], goal=arrays.goal[i],
+                    amplitude=arrays.amplitude[i], demo_range=arrays.demo_range[i], duration=float(arrays.tau[i]),
+                    params=kernel.params, names=tuple([names[r] for r in arrays.rows[i, :n].tolist()]),
+                    alpha=arrays.alpha[i, :n], extrapolated=bool(arrays.extrapolated[i]),
+                    state_names=kernel.state_names, units=kernel.units, cols=arrays.cols[i])
+    object.__setattr__(out, "scale", arrays.scale[i])  # the cached property, computed with the rest
     return out
 
 
@@ -194,7 +198,7 @@ class PieceTable:
         ii, jj = np.meshgrid(i, j, indexing="ij")
         arrays = piece_arrays(kernel, ii.ravel() * resolution, jj.ravel() * resolution, dt)
         for a in (arrays.rows, arrays.alpha, arrays.count, arrays.extrapolated, arrays.comb, arrays.goal,
-                  arrays.scale, arrays.tau):
+                  arrays.scale, arrays.tau, arrays.amplitude, arrays.demo_range, arrays.cols):
             a.setflags(write=False)
         return cls(kernel=kernel, resolution=resolution, dt=dt, n_ahead=n_a, n_side=n_s, arrays=arrays)
 
@@ -213,4 +217,5 @@ class PieceTable:
     def nbytes(self) -> int:
         """Bytes held."""
         a = self.arrays
-        return int(sum(v.nbytes for v in (a.rows, a.alpha, a.count, a.extrapolated, a.comb, a.goal, a.scale, a.tau)))
+        return int(sum(v.nbytes for v in (a.rows, a.alpha, a.count, a.extrapolated, a.comb, a.goal, a.scale, a.tau,
+                                          a.amplitude, a.demo_range, a.cols)))
