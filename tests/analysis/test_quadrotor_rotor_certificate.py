@@ -99,6 +99,43 @@ def test_the_enclosure_contains_the_field_and_its_jacobian(loop: _SE3ClosedLoop,
         assert np.all(enc.jacobian.lo[0] - tol <= jac) and np.all(jac <= enc.jacobian.hi[0] + tol)
 
 
+@settings(max_examples=15, deadline=None)
+@given(st.integers(0, 10_000), st.floats(0.1, 3.0))
+def test_the_command_rate_bound_holds_and_is_tight_at_a_point(loop: _SE3ClosedLoop, seed: int, t: float) -> None:
+    """``command_rates`` over a (nearly) point box at a state near the reference bounds the rate of RotorPy's
+    speed command along the loop's own field and the reference's derivatives, ``d/dt C(x(t), t)`` by central
+    differences in time, and is within
+    0.1% of it there: the rates and gradients it composes are the field's."""
+    from aeroprim.analysis._hold_bound import command_rates
+    from aeroprim.analysis._quadrotor_bound import IntervalBoxes
+
+    rng = np.random.default_rng(seed)
+    r = {k: np.asarray(v, dtype=np.float64) for k, v in loop.ref.update(t).items()}
+    e = np.concatenate([0.002 * rng.normal(size=6), 0.002 * rng.normal(size=3) + [0.0, 0.0, np.tan(r["yaw"] / 4)],
+                        0.05 * rng.normal(size=3), 1.0 + 5.0 / _ROTORS.unit * rng.normal(size=4)])
+    x = np.concatenate([e[:3] + r["x"], e[3:6] + r["x_dot"], e[6:]])
+
+    def at(dt: float) -> dict[str, np.ndarray]:  # the reference moved by its own derivatives (exact to O(dt^2))
+        keys = (("x", "x_dot"), ("x_dot", "x_ddot"), ("x_ddot", "x_dddot"), ("yaw", "yaw_dot"), ("yaw_dot", "yaw_ddot"))
+        return {k: r[k] + dt * r[d] for k, d in keys}
+
+    step = 1e-5
+    f = loop.field(x, r)
+    fd = (loop.commanded_speeds(x + step * f, at(step)) - loop.commanded_speeds(x - step * f, at(-step)))
+    fd = fd / (2.0 * step)
+
+    def pt(v: np.ndarray) -> Interval:
+        a = np.asarray(v, dtype=np.float64)[None]
+        return Interval(a, a)
+
+    boxes = IntervalBoxes(centre=pt(e), mid=e[None], a_ref=pt(r["x_ddot"]), v_ref=pt(r["x_dot"]),
+                          yaw=pt(r["yaw"]), yaw_dot=pt(r["yaw_dot"]))
+    gains = SE3Gains.of(_P, _rotorpy_gains(_P), _ROTORS)
+    bound = command_rates(gains, boxes, np.full(16, 1e-9), pt(r["x_dddot"]), pt(r["yaw_ddot"]))[0]
+    assert np.all(np.abs(fd) <= bound * (1 + 1e-4) + 1e-3)
+    assert np.all(bound <= np.abs(fd) * 1.001 + 0.01)
+
+
 @pytest.fixture(scope="module")
 def unseen() -> object:
     """A maneuver not used while the certificate was developed (the slow one above was)."""
@@ -170,7 +207,8 @@ def test_what_the_certificate_says_of_a_100_hz_flight_is_true(cert: object, unse
 
     region = cert.region()  # type: ignore[attr-defined]
     assert region["rotorpy_flight_covered"] is False and region["hold_drift"] > 10 * cert.rho  # type: ignore[attr-defined]
-    assert "a RotorPy flight is not covered (the continuous-time loop is)" in cert.certificate.notes  # type: ignore[attr-defined]
+    assert region["flight_dt_s"] == 0.01 and region["flight_initial_radius"] is None  # measured hold_drift 309
+    assert "a RotorPy flight at 0.01 s is not covered (the continuous-time loop is)" in cert.certificate.notes  # type: ignore[attr-defined]
     t, nominal, half = cert.t, cert.x, cert.half_widths  # type: ignore[attr-defined]
     flown = fly(PrimitiveTrajectory(unseen, 0.01), "crazyflie", dt=0.01)  # type: ignore[arg-type]
     k = np.searchsorted(flown.t, t - 1e-9)
@@ -188,3 +226,31 @@ def test_what_the_certificate_says_of_a_100_hz_flight_is_true(cert: object, unse
         assert np.max(np.abs(d) / half) < 0.5
         gap = cert.metric_distance(d - base)  # type: ignore[attr-defined]
         assert np.all(gap <= gap[0] * np.exp(-rate * t) * (1 + 1e-6) + 1e-12)
+
+
+@pytest.fixture(scope="module")
+def covered(cert: object, unseen: object) -> object:
+    """The same certificate asked about the longest control period it reports as covered."""
+    period = cert.region()["longest_covered_flight_dt_s"]  # type: ignore[attr-defined]  # measured 4e-05 s
+    assert period is not None and 1e-6 <= period < 0.01
+    return certify_quadrotor(unseen, flight_dt=period)
+
+
+def test_a_flight_at_the_longest_covered_control_period_stays_in_the_ball(covered: object, unseen: object) -> None:
+    """At the control period the certificate says it covers, ``rotorpy_flight_covered`` is true, and RotorPy's
+    Multirotor under SE3Control sampled at that period, from a corner of the covered initial box, stays inside
+    the certified metric ball all along the certified span, within the distance the certificate bounds (its start
+    plus ``hold_drift``); at RotorPy's 100 Hz the same start leaves the ball (the test above)."""
+    region = covered.region()  # type: ignore[attr-defined]
+    period = region["flight_dt_s"]
+    assert region["rotorpy_flight_covered"] is True and region["longest_covered_flight_dt_s"] == period
+    hold, rho = region["hold_drift"], covered.rho  # type: ignore[attr-defined]
+    assert 0 < hold < rho and region["flight_initial_radius"] == pytest.approx(rho - hold)
+    assert f"a RotorPy flight starting within {rho - hold:.3g} of the nominal is covered" in covered.certificate.notes  # type: ignore[attr-defined]
+    # a corner of the box of initial states whose metric distance is the covered radius
+    corner = np.random.default_rng(7).choice([-1.0, 1.0], size=16) * covered.half_widths  # type: ignore[attr-defined]
+    d0 = corner * (region["flight_initial_radius"] / float(covered.metric_distance(corner))) * (1 - 1e-6)  # type: ignore[attr-defined]
+    d = _fly(covered, unseen, period, d0)
+    dist = covered.metric_distance(d)  # type: ignore[attr-defined]
+    assert np.all(dist <= dist[0] + hold) and np.max(dist) < rho
+    assert np.max(np.abs(d) / covered.half_widths) < 1.0  # type: ignore[attr-defined]

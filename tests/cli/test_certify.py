@@ -128,6 +128,9 @@ def test_quadrotor_closed_loop_of_a_library_primitive(tmp_path: Path) -> None:
     squeezed = re.sub(r"[^A-Za-z0-9]", "", human.output)  # the model text once (its row), not again in the notes
     assert squeezed.count(re.sub(r"[^A-Za-z0-9]", "", QUADROTOR_ROTORPY_MODEL)) == 1
     assert "certified time span" in human.output and region["t_span_s"][1] <= region["maneuver_end_s"]
+    assert region["flight_dt_s"] == 0.01 and region["rotorpy_flight_covered"] is False  # fly's 100 Hz: not covered
+    longest = region["longest_covered_flight_dt_s"]
+    assert longest is not None and 0 < longest < 0.01 and "rotorpy flight" in human.output
 
 
 def test_the_human_notes_drop_what_the_table_shows() -> None:
@@ -144,6 +147,21 @@ def test_the_human_notes_drop_what_the_table_shows() -> None:
 def test_tube_needs_the_quadrotor(tmp_path: Path) -> None:
     res = runner.invoke(app, ["certify", "uav2d", "--tube", "0.005,0.015,0.3,0.3", "--json"])
     assert res.exit_code != 0 and "--tube" in res.output and "quadrotor" in res.output
+    res = runner.invoke(app, ["certify", "uav2d", "--flight-dt", "0.001", "--json"])
+    assert res.exit_code != 0 and "--flight-dt" in res.output and "quadrotor" in res.output
+
+
+def test_the_rotorpy_flight_row_says_what_is_covered() -> None:
+    from aeroprim.cli._certify import _flight_text
+
+    covered = {"flight_dt_s": 4e-5, "rotorpy_flight_covered": True, "flight_initial_radius": 0.312,
+               "hold_drift": 1.2, "longest_covered_flight_dt_s": 4e-5}
+    assert _flight_text(covered) == ("covered at a 4e-05 s control period (from within 0.312 of the nominal in the "
+                                     "metric); covered up to 4e-05 s (2.5e+04 Hz, --flight-dt)")
+    uncovered = {"flight_dt_s": 0.01, "rotorpy_flight_covered": False, "flight_initial_radius": None,
+                 "hold_drift": 309.0, "longest_covered_flight_dt_s": None}
+    assert _flight_text(uncovered) == "not covered at a 0.01 s control period"
+    assert _flight_text({"flight_dt_s": 0.01, "hold_drift": None, "longest_covered_flight_dt_s": None}) is None
 
 
 def _curve(duration: float):

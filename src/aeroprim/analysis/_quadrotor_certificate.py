@@ -17,9 +17,12 @@ RotorPy's ``Multirotor`` (what :func:`aeroprim.sim.fly` flies), SE3Control's rot
 ``sqrt(A^-1 (u1, u2) / k_eta)``, each rotor's speed ``W_i`` follows its command with the motor time constant
 ``tau_m`` (Crazyflie: 72 ms), and the body feels the thrust ``k_eta W^2``, the yaw moment ``k_m W^2`` of the actual
 speeds and the rotor drag RotorPy's ``aero=True`` adds (:mod:`aeroprim.analysis._rotor_model`): 12 + 4 states.
-The certificate is about this loop in continuous time. RotorPy samples SE3Control every 0.01 s and holds the
-command in between: that hold is bounded as a disturbance (:mod:`aeroprim.analysis._hold_bound`) and a flight is
-covered (``region()["rotorpy_flight_covered"]``) only when the bound, integrated at the rate, keeps it inside.
+The certificate is about this loop in continuous time. RotorPy samples SE3Control every ``flight_dt`` (``fly``:
+0.01 s) and holds the command in between: that hold is bounded as a disturbance (:mod:`aeroprim.analysis._hold_bound`:
+a sawtooth times the command's rate over the tube) and a flight is covered (``region()["rotorpy_flight_covered"]``)
+only when the bound, integrated with each interval's certified rate, keeps it inside; the longest control period
+covered is reported (``longest_covered_flight_dt_s``). At 100 Hz none is, and none can be: such a flight from the
+nominal's start leaves the certified ball (tests/analysis/test_quadrotor_rotor_certificate.py).
 
 **Region.** The tube is ``x*(t) + D``: the computed nominal ``x*`` (RK4 every ``dt / 8``, its cubic Hermite
 interpolant between steps: :mod:`aeroprim.analysis._nominal_enclosure`) and the deviation
@@ -209,6 +212,9 @@ class QuadrotorCertificate:
         RotorPy's control period the hold is bounded for, s.
     speed_unit : float
         rad/s per unit of the rotor-speed states (the hover speed): they are ``W / speed_unit``.
+    longest_flight_dt : float
+        The longest control period (a round number) at which a RotorPy flight from the initial region is covered
+        (``certify_quadrotor(..., flight_dt=longest_flight_dt).flight_covered``); 0 when none is.
     """
 
     certificate: ContractionCertificate
@@ -229,6 +235,7 @@ class QuadrotorCertificate:
     hold_drift: float = float("inf")
     flight_dt: float = 0.01
     speed_unit: float = 1.0
+    longest_flight_dt: float = 0.0
 
     @property
     def half_widths(self) -> FloatArray:
@@ -263,6 +270,10 @@ class QuadrotorCertificate:
                 "model": self.model,
                 "rotorpy_flight_covered": bool(self.flight_covered),
                 "hold_drift": float(self.hold_drift) if np.isfinite(self.hold_drift) else None,
+                "flight_dt_s": float(self.flight_dt),
+                "flight_initial_radius": float(self.rho - self.hold_drift) if self.flight_covered else None,
+                "longest_covered_flight_dt_s": (float(self.longest_flight_dt) if self.longest_flight_dt > 0
+                                                else None),
                 "t_span_s": list(self.certificate.t_span or (0.0, 0.0)),
                 "maneuver_end_s": float(self.maneuver_end) if np.isfinite(self.maneuver_end) else None}
 
@@ -273,51 +284,93 @@ class QuadrotorCertificate:
         return lambda d: np.sqrt(np.einsum("...i,ij,...j->...", d, m, d))
 
 
-def _drift(defect: FloatArray, rate: float, h: float) -> float:
-    """``max_t int_0^t exp(-rate (t - s)) |d(s)|_M ds`` from the defect's bound on each step (N,): how far the
+def _drift(defect: FloatArray, rate: float | FloatArray, h: float, extra: FloatArray | None = None) -> float:
+    """``max_t int_0^t exp(-int_s^t rate) |d(s)|_M ds`` from the defect's bound on each step (N,): how far the
     true nominal (and the bound on any trajectory's distance, on top of its decaying start) can move from the
-    computed one. ``inf`` when not contracting."""
-    if rate <= 0:
+    computed one. ``rate``: the certified rate, one for all steps or one per step (the interval's own bound: the
+    comparison lemma with a time-varying rate, the metric being constant); ``extra``: a further disturbance,
+    already integrated over each step (N,). Within a step the distance stays below its start plus the step's
+    integral. ``inf`` when not contracting."""
+    lam = np.broadcast_to(np.asarray(rate, dtype=np.float64), defect.shape)
+    if not np.all(lam > 0):
         return float("inf")
-    decay = min(1.0, float(np.exp(-rate * h)) * (1.0 + 1e-15))
+    decay = np.minimum(1.0, np.exp(-lam * h) * (1.0 + 1e-15))
+    push = defect * h * (1.0 + 1e-12) + (0.0 if extra is None else extra)
     value, worst = 0.0, 0.0
-    for d in (defect * h * (1.0 + 1e-12)).tolist():
-        value = value * decay + d
-        worst = max(worst, value)
-    return worst * (1.0 + 1e-12)
+    for d, w in zip(decay.tolist(), push.tolist(), strict=True):
+        worst = max(worst, value + w)
+        value = value * d + w
+    return max(worst, value) * (1.0 + 1e-12)
+
+
+@dataclass(frozen=True, eq=False)
+class _Hold:
+    """The sample-and-hold's bound per step of the certificate: the metric norm of its disturbance per unit of
+    the sawtooth's integral, with the defect and the rate, for any control period."""
+
+    coef: FloatArray  # (N,): || |Theta_W| sup|dC/dt| / (tau unit) || over the step's interval and the one before
+    defect: FloatArray  # (N,): the interpolant's defect in M
+    lam: FloatArray  # (N,): the certified rate over each step's interval
+    h: float  # the step, s
+    peak: float  # the largest sup|dC/dt|, rad/s^2
+
+    def total(self, period: float) -> float:
+        """How far a flight sampled every ``period`` (at most the interval) can get from the computed nominal,
+        in M: the defect's drift and the hold's, integrated at the rate."""
+        from aeroprim.analysis._hold_bound import sawtooth_integrals
+
+        saw = sawtooth_integrals(self.coef.size, self.h, period)
+        return _drift(self.defect, self.lam, self.h, self.coef * saw * (1.0 + 1e-9))
+
+    def longest(self, rho: float, longest: float) -> float:
+        """The longest control period, a round number (1, 1.2, 1.5, 2, 2.5, 3, 4, 5, 6 or 8 x 10^k s, at most
+        ``longest``), whose flights stay within ``rho`` of the computed nominal; 0 when none above 1 ns does."""
+        if not self.total(1e-9) < rho:
+            return 0.0
+        lo, hi = 1e-9, float(longest)
+        if self.total(hi) < rho:
+            return hi
+        while hi / lo > 1.001:  # on a log scale: the total grows about linearly with the period
+            mid = float(np.sqrt(lo * hi))
+            lo, hi = (mid, hi) if self.total(mid) < rho else (lo, mid)
+        for exp in (np.floor(np.log10(lo)), np.floor(np.log10(lo)) - 1):
+            for mant in (8.0, 6.0, 5.0, 4.0, 3.0, 2.5, 2.0, 1.5, 1.2, 1.0):  # checked, not assumed monotone
+                period = float(mant * 10.0 ** exp)
+                if period <= lo and self.total(period) < rho:
+                    return period
+        return lo
 
 
 def _hold(se3: Any, boxes: Any, enc: Any, ref: Any, half: FloatArray, theta: FloatArray, per_step: FloatArray,
-          rate: float, h: float, per: int, flight_dt: float, rotors: RotorModel) -> tuple[float, str]:
-    """How far a RotorPy flight sampled every ``flight_dt`` can get from the computed nominal (metric distance,
-    the interpolant's defect and the sample-and-hold's disturbance integrated at the rate), and what was done."""
+          bounds: FloatArray, h: float, per: int, rotors: RotorModel) -> tuple[_Hold | None, str]:
+    """The sample-and-hold's disturbance over every step (``bounds``: the measure's bound per interval), or None
+    and why it is not bounded; and what was done."""
     from aeroprim.analysis._hold_bound import command_rates
     from aeroprim.analysis._quadrotor_bound import _union
 
-    ratio = h / flight_dt
-    if abs(ratio - round(ratio)) > 1e-9 or round(ratio) < 1:
-        return float("inf"), (f"RotorPy's sample-and-hold every {flight_dt:g} s is not bounded (the certificate's "
-                              f"{h:g} s intervals are not a whole number of its periods): a flight is not covered")
     speeds = boxes.widened(half)[:, 12:]  # W / unit
     if (float(speeds.lo.min()) * rotors.unit < rotors.speed_min
             or float(speeds.hi.max()) * rotors.unit > rotors.speed_max):
-        return float("inf"), ("the tube's rotor speeds reach RotorPy's limits, where it clips the rotor states: a "
-                              "flight is not covered")
+        return None, ("the tube's rotor speeds reach RotorPy's limits, where it clips the rotor states: a flight "
+                      "is not covered")
+    if not np.all(bounds < 0):
+        return None, "the loop is not contracting over the tube: a RotorPy flight is not covered"
     k = boxes.mid.shape[0]
     jerk = _union(enc.hull(3)[:, ref.pos_idx], per)
     yaw_dd = (_union(enc.hull(2)[:, ref.yaw_idx], per) if ref.yaw_idx is not None
               else Interval(np.zeros(k), np.zeros(k)))
     g = command_rates(se3, boxes, half, jerk, yaw_dd)  # (K, n_rotors), rad/s^2
-    delta = np.zeros((k, half.size))
-    delta[:, 12:] = flight_dt * g / (rotors.tau * rotors.unit)  # in the states W / unit
-    hold = np.linalg.norm(np.abs(theta) @ delta.T, axis=0) * (1.0 + 1e-9)  # (K,): max |delta|_M
-    total = _drift(per_step + np.repeat(hold, per)[: per_step.size], rate, h / per)
-    text = (f"RotorPy's sample-and-hold of the speed command every {flight_dt:g} s, bounded as a disturbance on the "
-            f"rotor rows (|delta| <= dt_c sup|dC/dt| / tau_m, up to "
-            f"{float(np.max(delta[:, 12:])) * rotors.unit:.3g} rad/s^2, "
-            f"{float(np.max(hold)):.3g} in M; sup|dC/dt| {float(np.max(g)):.3g} rad/s^2 over the tube) and "
-            f"integrated at the rate with the defect, keeps a flight within {total:.3g} of the computed nominal")
-    return total, text
+    # a command held from the interval before (periods up to an interval): |c_k - C(t)| <= (t - t_k) max(g, g_prev)
+    g_eff = np.maximum(g, np.concatenate([g[:1], g[:-1]]))
+    coef = np.linalg.norm(np.abs(theta[:, 12:]) @ (g_eff / (rotors.tau * rotors.unit)).T, axis=0) * (1.0 + 1e-9)
+    n = per_step.size
+    hold = _Hold(coef=np.repeat(coef, per)[:n], defect=per_step, lam=np.repeat(-bounds, per)[:n], h=h / per,
+                 peak=float(np.max(g)))
+    text = (f"RotorPy's sample-and-hold of the speed command bounded as a disturbance on the rotor rows "
+            f"(|delta| <= (t - t_k) sup|dC/dt| / tau_m, a sawtooth integrated over each {h / per:g} s step; "
+            f"sup|dC/dt| over each interval's tube up to {hold.peak:.3g} rad/s^2, the smaller of a direct and a "
+            f"mean-value enclosure), integrated with the defect at each interval's certified rate")
+    return hold, text
 
 
 def _search_metric(samples: FloatArray, half: FloatArray, kappa: float,
@@ -496,9 +549,10 @@ def certify_quadrotor(
         :data:`QUADROTOR_ROTORPY_MODEL`; 12 + n_rotors states); ``"rigid"``: the rigid body given the wrench as
         commanded (:data:`QUADROTOR_CERTIFIED_MODEL`; 12 states).
     flight_dt : float
-        RotorPy's control period (:func:`aeroprim.sim.fly`'s ``dt``), s: its sample-and-hold is bounded as a
-        disturbance (:mod:`aeroprim.analysis._hold_bound`) to decide whether a flight is covered; ``dt`` must be
-        a whole multiple of it.
+        RotorPy's control period (:func:`aeroprim.sim.fly`'s ``dt``), s, at most ``dt``: its sample-and-hold is
+        bounded as a disturbance (:mod:`aeroprim.analysis._hold_bound`) to decide whether a flight is covered
+        (:attr:`QuadrotorCertificate.flight_covered`); the longest period covered is reported either way
+        (:attr:`QuadrotorCertificate.longest_flight_dt`).
 
     Returns
     -------
@@ -514,6 +568,7 @@ def certify_quadrotor(
     if not isinstance(p, QuadrotorParams):
         raise ValidationError(f"params: expected QuadrotorParams or a name, got {type(params).__name__}")
     h = check_positive(dt, "dt")
+    flight_dt = check_positive(flight_dt, "flight_dt")
     if model not in ("rotorpy", "rigid"):
         raise ValidationError(f"model: expected 'rotorpy' or 'rigid', got {model!r}")
     rotors = RotorModel.of(p.rotorpy) if model == "rotorpy" else None
@@ -589,18 +644,31 @@ def certify_quadrotor(
     rho = rho * (1.0 - 1e-9)  # the ball's extent, rounded: a little inside the box
     per_step = np.linalg.norm(np.abs(theta) @ defect.T, axis=0) * (1.0 + 1e-9)  # max |d|_M over each step
     peak = float(np.max(per_step))
-    drift = _drift(per_step, rate, h / per)
+    lam = np.repeat(-bound.bound, per)[: per_step.size]  # each interval's own certified rate
+    drift = _drift(per_step, lam, h / per) if rate > 0 else float("inf")
     covered = max(rho - drift, 0.0)
     initial = covered / worst_corner if worst_corner > 0 else 0.0  # the box scaled by this is inside the ball
-    flight_drift, hold_text = float("inf"), "the model has no rotors: a RotorPy flight is not covered"
+    flight_drift, longest = float("inf"), 0.0
+    hold_text = "the model has no rotors: a RotorPy flight is not covered"
     if rotors is not None:
-        flight_drift, hold_text = _hold(se3, boxes, enc, ref, half, theta, per_step, rate, h, per, flight_dt,
-                                        rotors)
+        hold, hold_text = _hold(se3, boxes, enc, ref, half, theta, per_step, bound.bound, h, per, rotors)
+        if hold is not None and flight_dt > h:
+            hold_text += (f"; a control period of {flight_dt:g} s is longer than the certificate's {h:g} s "
+                          f"intervals, over which the hold is bounded: a flight is not covered")
+        elif hold is not None:
+            flight_drift = hold.total(flight_dt)
+            longest = hold.longest(rho, h) if not saturated else 0.0
+            hold_text += (f", keeps a flight sampled every {flight_dt:g} s within {flight_drift:.3g} of the "
+                          f"computed nominal")
     flight_covered = bool(rate > 0 and not saturated and flight_drift < rho)
     if rotors is not None and np.isfinite(flight_drift):
         hold_text += (f": a RotorPy flight starting within {rho - flight_drift:.3g} of the nominal is covered"
-                      if flight_covered else f", not below the tube's radius {rho:.3g}: a RotorPy flight is not "
-                      f"covered (the continuous-time loop is)")
+                      if flight_covered else f", not below the tube's radius {rho:.3g}: a RotorPy flight at "
+                      f"{flight_dt:g} s is not covered (the continuous-time loop is)")
+        hold_text += (f"; flights are covered up to a control period of {longest:.3g} s ({1.0 / longest:.4g} Hz)"
+                      if longest > 0 else "; no control period above 1 ns is covered")
+        hold_text += (" (the exact solution of RotorPy's model under the hold; the error of RotorPy's own RK45 "
+                      "step and its quaternion renormalization are not bounded)")
     why = []
     uncovered = (f"the true nominal is not bounded inside the tube: the interpolant's defect (up to {peak:.3g} "
                  f"in M) at the rate {rate:.3g} 1/s drives it {drift:.3g} away, not below the tube's radius {rho:.3g}"
@@ -656,4 +724,5 @@ def certify_quadrotor(
                                 max_rotor_thrust=t_high, min_rotor_thrust=t_low,
                                 rotor_thrust_range=(lo, hi), gains=gains, why_not="; ".join(why), drift=drift,
                                 maneuver_end=float(ref.t_end), model=what, flight_covered=flight_covered,
-                                hold_drift=flight_drift, flight_dt=float(flight_dt), speed_unit=unit)
+                                hold_drift=flight_drift, flight_dt=float(flight_dt), speed_unit=unit,
+                                longest_flight_dt=longest)

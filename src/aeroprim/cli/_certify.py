@@ -48,19 +48,23 @@ def _parse_span(text: str | None) -> Any:
 
 
 def _flight_certificate(dmp: Any, system: str, controller: str | None, dt: float | None, kappa: float | None,
-                        metric: str, tube: str | None = None, span: str | None = None) -> Any:
+                        metric: str, tube: str | None = None, span: str | None = None,
+                        flight_dt: float | None = None) -> Any:
     from aeroprim.analysis import certify_flight
 
-    if tube is None:
+    if tube is None and flight_dt is None:
         return certify_flight(dmp, system, controller, dt=dt, kappa=kappa, metric=metric, span=_parse_span(span))
     import math
 
     from aeroprim.analysis import DeviationBox, certify_quadrotor
     from aeroprim.cli._output import parse_vector
 
-    p, v, a_deg, w = (float(x) for x in parse_vector(tube, "--tube", size=4))
-    box = DeviationBox(position=p, velocity=v, attitude=math.radians(a_deg), rate=w)
-    return certify_quadrotor(dmp, dt=0.02 if dt is None else dt, kappa=100.0 if kappa is None else kappa, box=box)
+    box = None
+    if tube is not None:
+        p, v, a_deg, w = (float(x) for x in parse_vector(tube, "--tube", size=4))
+        box = DeviationBox(position=p, velocity=v, attitude=math.radians(a_deg), rate=w)
+    return certify_quadrotor(dmp, dt=0.02 if dt is None else dt, kappa=100.0 if kappa is None else kappa, box=box,
+                             flight_dt=0.01 if flight_dt is None else flight_dt)
 
 
 #: Units of the certificate's rates (contraction rates are in 1/s, as are their margins and bounds).
@@ -81,7 +85,18 @@ def _region_rows(region: dict[str, Any] | None) -> dict[str, Any]:
         return {}
     return {"tube": _region_text(region["tube"]), "covers_all_axes": _region_text(region["initial_all_axes"]),
             "covers_one_axis": _region_text(region["initial_one_axis"]), "certified_model": region.get("model"),
-            "certified_time_span": _span_text(region)}
+            "certified_time_span": _span_text(region), "rotorpy_flight": _flight_text(region)}
+
+
+def _flight_text(region: dict[str, Any]) -> str | None:
+    """Whether a RotorPy flight at the asked control period is covered, and the longest period that is."""
+    period, longest = region.get("flight_dt_s"), region.get("longest_covered_flight_dt_s")
+    if period is None or (region.get("hold_drift") is None and longest is None):
+        return None
+    text = (f"covered at a {period:g} s control period (from within {region['flight_initial_radius']:.3g} of the "
+            f"nominal in the metric)" if region.get("rotorpy_flight_covered") else
+            f"not covered at a {period:g} s control period")
+    return text + (f"; covered up to {longest:g} s ({1.0 / longest:.3g} Hz, --flight-dt)" if longest else "")
 
 
 def _span_text(region: dict[str, Any]) -> str | None:
@@ -185,6 +200,10 @@ def register(app: typer.Typer) -> None:
         tube: str | None = typer.Option(
             None, "--tube", help="With --system quadrotor: the tube's half-widths P,V,A,W (position m, velocity m/s, "
             "attitude deg, rate rad/s; default 0.005,0.015,0.344,0.3)."),
+        flight_dt: float | None = typer.Option(
+            None, "--flight-dt", help="With --system quadrotor: RotorPy's control period the flight is certified "
+            "for, s (its sample-and-hold; default 0.01 as 'simulate quadrotor --dt'); the longest covered is "
+            "reported either way."),
         as_json: bool = typer.Option(False, "--json", help="Print one JSON object."),
     ) -> None:
         """Certify contraction: rate, metric, method, region and margins, or why there is none."""
@@ -211,6 +230,8 @@ def register(app: typer.Typer) -> None:
                                   "its own span; the DMP alone is certified for all time)")
         if tube is not None and system != "quadrotor":
             raise ValidationError("--tube: expected --system quadrotor (the tube is the quadrotor certificate's)")
+        if flight_dt is not None and system != "quadrotor":
+            raise ValidationError("--flight-dt: expected --system quadrotor (RotorPy's control period)")
         dmp_metric = "jordan" if metric == "auto" else metric
         why_not = ""
         region: dict[str, Any] | None = None
@@ -221,7 +242,7 @@ def register(app: typer.Typer) -> None:
             nonlocal why_not, region
             if system is None:
                 return certify_dmp(dmp, metric=dmp_metric, scale=scale)
-            flown = _flight_certificate(dmp, system, controller, dt, kappa, metric, tube, span)
+            flown = _flight_certificate(dmp, system, controller, dt, kappa, metric, tube, span, flight_dt)
             why_not = flown.why_not
             region = flown.region() if hasattr(flown, "region") else None  # the quadrotor's tube
             if region is None and flown.certificate.t_span is not None:
