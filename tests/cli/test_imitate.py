@@ -67,3 +67,17 @@ def test_rollout_of_a_library_primitive_by_name(tmp_path: Path) -> None:
     assert res.exit_code == 2 and "NotFoundError" in res.stderr
     res = runner.invoke(app, ["rollout", str(tmp_path / "typo.npz"), "--library", lib])
     assert res.exit_code == 2 and "FileNotFoundError" in res.stderr
+
+
+def test_an_imitation_kept_nowhere_says_how_to_keep_it(tmp_path: Path) -> None:
+    write_csv(tmp_path / "demo.csv")
+    env = {"AEROPRIM_LIBRARY": str(tmp_path / "lib.sqlite")}
+    res = runner.invoke(app, ["imitate", str(tmp_path / "demo.csv")], env=env)
+    assert res.exit_code == 0, res.output
+    assert "not stored" in res.stderr and "--name NAME" in res.stderr and "not stored" not in res.stdout
+    assert not (tmp_path / "lib.sqlite").exists()  # and indeed nothing was stored
+    kept = runner.invoke(app, ["imitate", str(tmp_path / "demo.csv"), "--name", "d"], env=env)
+    assert kept.exit_code == 0, kept.output
+    assert "not stored" not in kept.stderr and (tmp_path / "lib.sqlite").exists()
+    quiet = runner.invoke(app, ["imitate", str(tmp_path / "demo.csv"), "--json"], env=env)
+    assert quiet.exit_code == 0 and "not stored" not in quiet.stderr  # --json: one object on stdout, no notes

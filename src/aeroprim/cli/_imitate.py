@@ -187,6 +187,9 @@ def imitate(
         f"{'s' if lim['rounds'] != 1 else ''}, {lim['status']})")
     print_mapping(f"imitation of {label}", {**shown, "feasibility": feasibility["summary"]},
                   state_units=fit.dmp.units)
+    if name is None and out is None:  # nothing kept: say how, before the user asks simulate for it
+        typer.echo("aeroprim: note: the primitive was not stored; give --name NAME to keep it in the library "
+                   "(or --out FILE.npz)", err=True)
     if demo.report:
         _print_repairs(demo.report)
 
