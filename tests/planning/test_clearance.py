@@ -1,6 +1,6 @@
 """The least clearance evaluated only where it can be least: with a per-point offset (a tube's radius) and without
 the envelope, the same minimum, index and obstacle as evaluating every point (the 2-D tube check and the route's
-final check are built on it)."""
+final check are built on it); a corner cut kept as the evaluation of every sample decides."""
 
 from __future__ import annotations
 
@@ -10,6 +10,8 @@ from hypothesis import strategies as st
 
 from aeroprim.planning import Box, Cylinder, World
 from aeroprim.planning._clearance import least_clearance
+from aeroprim.planning._route import densify
+from aeroprim.planning._smooth import _clear as cut_keeps
 
 
 def _world(rng: np.random.Generator) -> World:
@@ -37,3 +39,15 @@ def test_least_clearance_with_an_offset_equals_every_sample(seed: int, n: int, s
     assert obstacle == (-1 if env[k] < sd[k] else idx[k])
     done = np.isfinite(clear)
     np.testing.assert_array_equal(clear[done], full[done])
+
+
+@settings(max_examples=80, deadline=None)
+@given(seed=st.integers(0, 10_000), a=st.tuples(st.floats(-0.5, 6.5), st.floats(-0.5, 6.5)),
+       b=st.tuples(st.floats(-0.5, 6.5), st.floats(-0.5, 6.5)), inflate=st.floats(0.0, 0.6))
+def test_a_corner_cut_is_kept_as_every_sample_decides(seed: int, a: tuple[float, float], b: tuple[float, float],
+                                                      inflate: float) -> None:
+    world = _world(np.random.default_rng(seed))
+    pa, pb = np.array(a), np.array(b)
+    pts = densify(np.stack([pa, pb]), 0.02)
+    every = bool(np.min(np.minimum(world.signed_distance(pts), world.bounds_distance(pts))) >= inflate)
+    assert cut_keeps(world, pa, pb, inflate, 0.02) == every

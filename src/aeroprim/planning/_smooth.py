@@ -16,7 +16,6 @@ import numpy as np
 from numpy.typing import NDArray
 
 from aeroprim._checks import check_int, check_positive
-from aeroprim.planning._route import densify
 from aeroprim.planning._world import World
 
 __all__ = ["round_corners", "turn_angles"]
@@ -32,8 +31,22 @@ def turn_angles(waypoints: FloatArray) -> FloatArray:
 
 
 def _clear(world: World, a: FloatArray, b: FloatArray, inflate: float, spacing: float) -> bool:
-    pts = densify(np.stack([a, b]), spacing)
-    return bool(np.min(np.minimum(world.signed_distance(pts), world.bounds_distance(pts))) >= inflate)
+    """Whether every sample of ``a -> b`` (those of :func:`aeroprim.planning._route.densify`, at most ``spacing``
+    apart) keeps ``inflate`` from the
+    obstacles and the envelope's faces. Each coordinate of the samples is monotone along the segment, so the
+    distance to the faces is least at the first or the last sample: only those two are measured for it."""
+    d = b - a
+    m = max(1, int(np.ceil(np.linalg.norm(d) / spacing)))
+    pts = np.empty((m + 1, a.size))
+    pts[0] = a
+    pts[1:] = a + d * (np.arange(1, m + 1) / m)[:, None]  # densify's samples
+    if float(np.min(world.bounds_distance(pts[[0, -1]]))) < inflate:
+        return False
+    if not world.n_obstacles:
+        return True
+    # the least over the samples and the obstacles of their distances: signed_distance's least, without the
+    # nearest obstacle's index it finds per sample
+    return bool(float(world._per_obstacle(pts).min()) >= inflate)
 
 
 def round_corners(world: World, waypoints: FloatArray, inflate: float, *, max_turn: float = math.radians(60.0),
