@@ -42,6 +42,7 @@ from aeroprim.sim import (
     parse_wind,
     store_quadrotor_primitives,
 )
+from benchmarks._record import record
 from benchmarks._timing import fmt_time, full, interleaved, ratio_of_medians
 
 START = np.array([0.0, 0.0, 1.0, 0.0])
@@ -121,6 +122,10 @@ def new_maneuver_times(lib: object, synthesizer: QuadrotorSynthesizer, rng: np.r
     print(f"  RotorPy MinSnap QP solve                                        {fmt_time(med['minsnap'])}")
     print(f"  aeroprim QuadrotorSynthesizer.maneuver (in memory, lazy)        {fmt_time(med['memory'])}")
     print(f"  aeroprim synthesize + res.dmp + eager PrimitiveTrajectory       {fmt_time(med['eager'])}")
+    labels = {"library": "library path", "minsnap": "RotorPy MinSnap QP", "memory": "in memory", "eager": "eager"}
+    for k, label in labels.items():
+        record("new maneuver", label, med[k], note="" if k == "minsnap" else
+               f"MinSnap / this {ratio_of_medians(s['minsnap'], s[k]):.1f}x")
     print(f"  ratio MinSnap / library path: {ratio_of_medians(s['minsnap'], s['library']):.1f}x (goal 100x); "
           f"MinSnap / in-memory: {ratio_of_medians(s['minsnap'], s['memory']):.1f}x; "
           f"MinSnap / eager: {ratio_of_medians(s['minsnap'], s['eager']):.1f}x")
@@ -143,6 +148,8 @@ def main() -> None:
         u = interleaved({"adapter": lambda: traj.update(next(it["adapter"])),
                          "lazy": lambda: lz.update(next(it["lazy"])),
                          "minsnap": lambda: ms.update(next(it["minsnap"]))}, rounds=7, min_time=0.1)
+        for k, label in (("adapter", "adapter"), ("lazy", "lazy maneuver"), ("minsnap", "MinSnap")):
+            record("update(t)", label, statistics.median(u[k]))
         print(f"cost per update(t): adapter {fmt_time(statistics.median(u['adapter']))}, lazy maneuver "
               f"{fmt_time(statistics.median(u['lazy']))}, MinSnap {fmt_time(statistics.median(u['minsnap']))} "
               f"(MinSnap / adapter {ratio_of_medians(u['minsnap'], u['adapter']):.2f}x, MinSnap / lazy "
@@ -158,6 +165,8 @@ def main() -> None:
         list(ex.map(_fly_dmp, dmps[2:6], [None] * 4, [0] * 4))
     pooled = (time.perf_counter() - t0) / 4
     span = float(flights[0].t[-1])
+    record("flights", "one process", 1 / serial, unit="flights/s", note=f"{span:.1f} s of flight at 100 Hz")
+    record("flights", "two processes", 1 / pooled, unit="flights/s")
     print(f"flown maneuvers per second ({span:.1f} s of flight each at 100 Hz): one process "
           f"{1 / serial:.3f}/s ({serial:.2f} s each), two processes {1 / pooled:.3f}/s")
     for wind in (None, WIND):
@@ -165,6 +174,9 @@ def main() -> None:
         b = [_fly_minsnap(g, wind, k) for k, g in enumerate(held_out)]
         print(f"same 6 goals and duration {DURATION:g} s, {wind or 'no wind'} (Crazyflie, SE3Control):")
         _row("tracking RMSE [m]", [x[0] for x in a], [x[0] for x in b])
+        ma, mb = statistics.median(x[0] for x in a), statistics.median(x[0] for x in b)
+        where = "no wind" if wind is None else "Dryden wind"
+        record("tracking", f"RMSE, {where}", ma, unit="m", note=f"MinSnap {mb:.4g} m, ratio {ma / mb:.3f}")
         _row("peak thrust [N]", [x[1] for x in a], [x[1] for x in b])
         _row("peak tilt [deg]", [math.degrees(x[2]) for x in a], [math.degrees(x[2]) for x in b])
         print(f"  exit: aeroprim {[x[3] for x in a]}, MinSnap {[x[3] for x in b]}")
