@@ -335,7 +335,7 @@ class _Hold:
             lo, hi = (mid, hi) if self.total(mid) < rho else (lo, mid)
         for exp in (np.floor(np.log10(lo)), np.floor(np.log10(lo)) - 1):
             for mant in (8.0, 6.0, 5.0, 4.0, 3.0, 2.5, 2.0, 1.5, 1.2, 1.0):  # checked, not assumed monotone
-                period = float(mant * 10.0 ** exp)
+                period = float(f"{mant:g}e{int(exp)}")  # the decimal number itself
                 if period <= lo and self.total(period) < rho:
                     return period
         return lo
