@@ -28,6 +28,7 @@ from numpy.typing import ArrayLike, NDArray
 from aeroprim._checks import check_array, check_choice, check_int, check_positive, check_rng
 from aeroprim._errors import NotCertifiedError
 from aeroprim.planning._clearance import least_clearance
+from aeroprim.planning._grid3d import mark_boxes_3d
 from aeroprim.planning._motion import grid_motions, motion_validator
 from aeroprim.planning._world import Box, Cylinder, World
 
@@ -245,6 +246,8 @@ def free_bits(world: World, inflate: float) -> FreeBits:
     obstacles: tuple[Box | Cylinder, ...] = (*world.boxes, *world.cylinders)
     if world.dims == 2:  # the small obstacles at once (a forest's trees), the others one by one below
         obstacles = _mark_small(free, axes, world, r, r2, h)
+    elif world.dims == 3:  # the small boxes slab by slab, all at once (planning/_grid3d.py)
+        obstacles = mark_boxes_3d(free, axes, world, r, r2, h)
     for ob in obstacles:
         if isinstance(ob, Box):
             lo, hi = ob.low, ob.high

@@ -1,0 +1,67 @@
+"""The 3-D free grid's boxes marked slab by slab (planning/_grid3d.py) give the grid the box-by-box loop gives,
+node for node: RotorPy forests, random boxes of every size (small and large, inside and across the envelope),
+cylinders, several inflations."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from aeroprim.planning import Box, Cylinder, World, rotorpy_forest
+from aeroprim.planning._grid3d import mark_boxes_3d
+from aeroprim.planning._route import _at_least, _clear, grid_axes
+
+
+def _loop(world: World, r: float, obstacles: tuple | None = None, free: np.ndarray | None = None) -> np.ndarray:
+    """free_bits' marking, one obstacle at a time (the reference)."""
+    h, axes = grid_axes(world)
+    if free is None:
+        free = np.ones(tuple(a.size for a in axes), dtype=bool)
+    r2 = _at_least(r) if r > 0 else 0.0
+    for ob in (obstacles if obstacles is not None else (*world.boxes, *world.cylinders)):
+        if isinstance(ob, Box):
+            lo, hi = ob.low, ob.high
+        else:
+            lo = np.concatenate([ob.center - ob.radius, [ob.z_low]])
+            hi = np.concatenate([ob.center + ob.radius, [ob.z_high]])
+        idx = []
+        for i, ax in enumerate(axes):
+            a = max(0, int(np.floor((lo[i] - r - ax[0]) / h)))
+            b = min(ax.size, int(np.ceil((hi[i] + r - ax[0]) / h)) + 1)
+            idx.append(slice(a, b))
+        if any(sl.start >= sl.stop for sl in idx):
+            continue
+        free[tuple(idx)] &= _clear(ob, [ax[sl] for ax, sl in zip(axes, idx, strict=True)], r, r2)
+    return free
+
+
+def _slabs(world: World, r: float) -> tuple[np.ndarray, tuple]:
+    h, axes = grid_axes(world)
+    free = np.ones(tuple(a.size for a in axes), dtype=bool)
+    rest = mark_boxes_3d(free, axes, world, r, _at_least(r) if r > 0 else 0.0, h)
+    return _loop(world, r, rest, free), rest
+
+
+@pytest.mark.parametrize("seed,trees", [(3000, 10), (3011, 25), (3042, 40)])
+@pytest.mark.parametrize("r", [0.05, 0.376, 0.5])
+def test_a_rotorpy_forest_is_marked_as_box_by_box(seed: int, trees: int, r: float) -> None:
+    world = rotorpy_forest(seed, trees, keep_clear=[[1.0, 1.0, 1.0], [9.0, 9.0, 1.0]], clear_radius=1.0)
+    got, rest = _slabs(world, r)
+    assert rest == ()  # every tree marked slab by slab
+    np.testing.assert_array_equal(got, _loop(world, r))
+
+
+@settings(max_examples=40, deadline=None)
+@given(seed=st.integers(0, 10_000), n=st.integers(1, 12), r=st.sampled_from([0.0, 0.03, 0.2, 0.41]),
+       cyl=st.booleans())
+def test_random_boxes_are_marked_as_box_by_box(seed: int, n: int, r: float, cyl: bool) -> None:
+    rng = np.random.default_rng(seed)
+    lo = rng.uniform(-1.0, 5.0, (n, 3))
+    size = rng.choice([0.05, 0.4, 1.0, 4.0], (n, 3)) * rng.uniform(0.5, 1.5, (n, 3))
+    boxes = tuple(Box(a, a + s) for a, s in zip(lo, size, strict=True))
+    cyls = (Cylinder(rng.uniform(0, 5, 2), 0.3, z_low=0.0, z_high=2.0),) if cyl else ()
+    world = World([0, 0, 0], [5, 4, 3], boxes, cyls)
+    got, _ = _slabs(world, r)
+    np.testing.assert_array_equal(got, _loop(world, r))
