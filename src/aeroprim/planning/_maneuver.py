@@ -298,6 +298,7 @@ def _spec_bytes(spec: PieceSpec) -> int:
 
 #: Relative step of the durations a slowed piece may take (see :func:`slower_duration`).
 _DURATION_STEP = 1.02
+_LOG_STEP = math.log(_DURATION_STEP)
 
 
 def slower_duration(tau: float, dt: float) -> float:
@@ -306,7 +307,7 @@ def slower_duration(tau: float, dt: float) -> float:
     A slowed piece takes one of these, so that the pieces of every maneuver share a few hundred rollout
     operators between 1 and 100 s (steps of ``dt`` below 5 s, of 2 % above) instead of one per ``dt``.
     """
-    k = math.ceil(math.log(tau) / math.log(_DURATION_STEP) - 1e-9)
+    k = math.ceil(math.log(tau) / _LOG_STEP - 1e-9)
     return dt * math.ceil(_DURATION_STEP**k / dt - 1e-9)
 
 
@@ -378,6 +379,7 @@ def build_maneuver(
     params: Any = None
     ops: OperatorCache | None = None
     pending: list[tuple[PieceSpec, FloatArray | None, float, float, float, float, float]] = []
+    mix = np.array([[1.0, 0.0, 0.0], [0.0, 1.0, 0.0]])  # the columns' map, its last column set per piece
     for k in range(n_pieces):
         tx, ty = pl[k + 1]
         dx, dy = tx - px, ty - py
@@ -403,7 +405,8 @@ def build_maneuver(
             base = base.copy()
             base[:nb] += (off[:2] * spec.scale[:2, None]).T
         # [x, y, 2 (x la + y lb)]: the third column gives 2 y . target per sample
-        cols = base.dot(np.array([[1.0, 0.0, 2.0 * la], [0.0, 1.0, 2.0 * lb]]))
+        mix[0, 2], mix[1, 2] = 2.0 * la, 2.0 * lb
+        cols = base.dot(mix)
         tau = spec.duration
         rows_of = ops._rows
         last = k == n_pieces - 1
@@ -441,18 +444,17 @@ def build_maneuver(
         frames.append((c, s_, px, py))
         pending.append((spec, off, tau, angle, length, t_now, t_now + stop * dt))
         t_now += stop * dt
-        ex, ey = out[3 * stop, :2].tolist()
-        evx, evy = out[3 * stop + 1, :2].tolist()
+        (ex, ey, _), (evx, evy, _) = out[3 * stop : 3 * stop + 2].tolist()
         px, py = px + c * ex - s_ * ey, py + s_ * ex + c * ey
         vx, vy = c * evx - s_ * evy, s_ * evx + c * evy
-    origins = np.array(frames)[:, 2:4] if frames else np.zeros((0, 2))
-    parts = [ManeuverPart(names=sp.names, alpha=sp.alpha, spec=sp, offset=off, duration=tau, origin=origins[j],
-                          angle=angle, length=length, extrapolated=sp.extrapolated, t_start=t0, t_end=t1)
-             for j, (sp, off, tau, angle, length, t0, t1) in enumerate(pending)]
     if not locals_:
         raise ValidationError("waypoints: expected a route with a positive length")
+    fa = np.array(frames)  # (pieces, 4)
+    origins = fa[:, 2:4]
+    parts = [ManeuverPart(sp.names, sp.alpha, sp, off, tau, origins[j], angle, length, sp.extrapolated, t0, t1)
+             for j, (sp, off, tau, angle, length, t0, t1) in enumerate(pending)]
     counts = np.array([a.shape[0] // 3 for a in locals_])
-    fr = np.repeat(np.array(frames), counts, axis=0)  # (N, 4)
+    fr = np.repeat(fa, counts, axis=0)  # (N, 4)
     cos, sin = fr[:, 0:1], fr[:, 1:2]
     local = np.concatenate(locals_).reshape(-1, 3, 3)  # (N, [y, yd, ydd], [x, y, -])
     lx, ly = local[:, :, 0], local[:, :, 1]
