@@ -100,3 +100,24 @@ def test_a_retargeted_hop_starts_without_an_acceleration_step(hop_library: Path)
     from aeroprim.cli._schemas import check_json
 
     assert check_json("simulate quadrotor", smooth) == []
+
+
+def test_the_end_jump_is_reported_apart_from_the_tracking_error(px4_dir: Path, tmp_path: Path):
+    """The whole 31 s log imitated: the primitive is at its goal at its duration (1 mm) but its forcing drifts
+    after it, 26 cm by t_end = 1.25 x the duration; the jump to the goal at rest is the command's, reported as
+    end_jump, and the tracking error is of the maneuver (RotorPy's clock passed t_end by 8e-13 at the last sample,
+    which then read the goal: 26.4 cm of "max error")."""
+    from aeroprim.library import open_library
+    from aeroprim.sim import PrimitiveTrajectory
+
+    lib = tmp_path / "lib.sqlite"
+    _run(["imitate", str(px4_dir / "sample_px4_events.ulg"), "--system", "quadrotor", "--name", "whole",
+          "--library", str(lib), "--json"])
+    out = json.loads(_run(["simulate", "quadrotor", "whole", "--library", str(lib), "--json"]).stdout)
+    with open_library(lib) as library:
+        dmp = library.get("whole").dmp
+    traj = PrimitiveTrajectory(dmp, 0.01)
+    assert out["end_jump"] == pytest.approx(np.linalg.norm(traj.rollout.y[-1, :3] - dmp.goal[:3]), rel=1e-12)
+    assert out["end_jump"] > 0.1  # measured 0.264 m
+    assert out["max_error"] < 0.05 and out["rmse"] < 0.01  # measured 7.7 mm and 2.7 mm
+    assert out["exit_status"] == "complete" and out["final_error"] < 0.02

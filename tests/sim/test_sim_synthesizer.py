@@ -106,3 +106,16 @@ def test_the_lazy_maneuver_flies_in_rotorpy(synth: QuadrotorSynthesizer) -> None
     goal = np.array([1.4, 0.3, 1.6, 0.2])
     flight = fly(synth.maneuver(goal), "crazyflie", dt=synth.dt)
     assert flight.ok and flight.rmse < 0.05 and np.linalg.norm(flight.position[-1] - goal[:3]) < 0.05
+
+
+def test_the_end_of_the_lazy_maneuver_allows_for_the_clocks_rounding(synth: QuadrotorSynthesizer) -> None:
+    """A clock that sums its steps can read t_end plus rounding at its last sample of the maneuver: that is the
+    table's last row; a step later, the goal at rest."""
+    goal = np.array([1.4, 0.3, 1.6, 0.2])
+    m = synth.maneuver(goal)
+    last = m.update(m.t_end)
+    np.testing.assert_array_equal(m.update(m.t_end + 8e-13)["x"], last["x"])
+    assert np.linalg.norm(last["x_dot"]) > 0.0  # still moving a little: the DMP settles only asymptotically
+    after = m.update(m.t_end + synth.dt)
+    np.testing.assert_array_equal(after["x"], goal[:3])
+    assert after["x_dot"].tolist() == [0.0, 0.0, 0.0]

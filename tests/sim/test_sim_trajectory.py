@@ -75,3 +75,20 @@ def test_feasibility_flags_a_climb_beyond_the_crazyflies_thrust():
     # the PX4 vehicle (thrust-to-weight 2.04) cannot do it either; 1.5 s is within its limits
     assert not maneuver_feasibility(fast, "px4-sih").feasible
     assert maneuver_feasibility(quad_dmp((0.0, 0.0, 1.0), 0.0, duration=1.5), "px4-sih").feasible
+
+
+@pytest.mark.parametrize("duration", [4.0, 31.104, 7.77])
+def test_the_flights_last_sample_of_the_maneuver_is_the_tables_last_row(duration: float):
+    """RotorPy's clock sums its steps: at the last sample of a 31.104 s primitive's 38.88 s it reads 8e-13 past
+    t_end; that sample is the maneuver's last row (it was the goal at rest: a primitive that drifts after its
+    duration then showed its end jump as a tracking error), and the next one is the goal at rest."""
+    dmp = quad_dmp(duration=duration)
+    traj = PrimitiveTrajectory(dmp, 0.01)
+    n = traj.rollout.t.size
+    clock = 0.0
+    for _ in range(n - 1):
+        clock += 0.01
+    assert abs(clock - traj.rollout.t[-1]) < 1e-9  # t_end itself when it is on the grid (4 and 31.104 s)
+    np.testing.assert_array_equal(traj.update(clock)["x"], traj.rollout.y[-1, :3])
+    np.testing.assert_array_equal(traj.update(clock + 0.01)["x"], dmp.goal[:3])
+    assert traj.update(clock + 0.01)["x_dot"].tolist() == [0.0, 0.0, 0.0]

@@ -98,6 +98,7 @@ def quadrotor(
         "ok": m["ok"], "flight_time": m["duration"], "maneuver_end": m["maneuver_end"], "rmse": m["rmse"],
         "max_error": m["max_error"], "final_error": m["final_error"],
         tilt_key: math.degrees(m["max_tilt"]) if deg else m["max_tilt"],
+        "end_jump": _end_jump(traj),
         "peak_thrust": m["peak_thrust"], "peak_thrust_to_weight": m["peak_thrust"] / vehicle.weight,
         "saturation_time": m["saturation_time"],
         "goal": np.asarray(traj.goal)[pos_idx] if lazy is not None else traj.goal,
@@ -120,10 +121,20 @@ def quadrotor(
         emit_json({**result, "wind": spec.to_dict(), "predicted": predicted.to_dict()})
         return
     units = {"flight_time": "s", "maneuver_end": "s", "rmse": "m", "max_error": "m", "final_error": "m",
+             "end_jump": "m",
              tilt_key: "deg" if deg else "rad", "peak_thrust": "N", "saturation_time": "s", "goal": "m"}
     print_mapping(f"{params} in RotorPy: {source}", result, units=units)
     if not flight.ok:
         typer.echo(f"aeroprim: warning: RotorPy ended the flight: {m['exit_status']}", err=True)
+
+
+def _end_jump(traj: Any) -> float:
+    """How far the maneuver's last commanded point is from its goal, m: after ``t_end`` the trajectory is the goal
+    at rest, so the vehicle is sent this far at once (a primitive whose forcing drifts after its duration)."""
+    import numpy as np
+
+    last, rest = traj.update(float(traj.t_end))["x"], traj.update(math.inf)["x"]
+    return float(np.linalg.norm(np.asarray(last, dtype=np.float64) - np.asarray(rest, dtype=np.float64)))
 
 
 def _synthesized(rec: Any, lib: Path, dt: float, goal: Any) -> Any:

@@ -234,7 +234,7 @@ class LazyManeuver:
         t = float(t)
         if t != t:
             raise ValidationError("t: expected a time, got nan")
-        if not t <= self.t_end:
+        if not t <= self.t_end + 1e-9 * max(1.0, self.t_end):  # the clock's rounding at the end: still the table
             g, z = self.goal, np.zeros(3)
             return {"x": np.array(g[self._pos], dtype=np.float64), "x_dot": z, "x_ddot": z.copy(),
                     "x_dddot": z.copy(), "x_ddddot": z.copy(), "yaw": self._yaw_at(g), "yaw_dot": 0.0,

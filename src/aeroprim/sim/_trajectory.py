@@ -105,7 +105,9 @@ class PrimitiveTrajectory:
     def update(self, t: float) -> dict[str, Any]:
         """Flat outputs at time ``t`` (s from the start): RotorPy's dict of arrays (3,) and floats."""
         t = float(t)
-        if not t <= self.t_end:  # includes inf and nan-free beyond-the-end times
+        # beyond the end (inf included); the simulator's clock sums its steps, so its last sample of the
+        # maneuver may pass t_end by rounding: that sample is still the table's last row, not the goal at rest
+        if not t <= self.t_end + 1e-9 * max(1.0, self.t_end):
             if t != t:
                 raise ValidationError("t: expected a time, got nan")
             return {k: (v.copy() if isinstance(v, np.ndarray) else v) for k, v in self._rest.items()}
