@@ -177,24 +177,30 @@ def motion_validator(grid: GridMotions, resolution: float) -> Any:
 
 
 def _checker(grid: GridMotions, resolution: float) -> Any:
-    """``check(x0, y0, x1, y1) -> bool`` for the motion ``(x0, y0) -> (x1, y1)`` on ``grid``."""
-    codes, strides = grid.codes, grid.strides
+    """``check(x0, y0, x1, y1) -> bool`` for the motion ``(x0, y0) -> (x1, y1)`` on ``grid``.
+
+    The walk is in grid units (``(p - low) / h``): a landing point's nearest node is its coordinates plus a half,
+    truncated (they are positive inside the grid), as for a state; the strides are the codes' in nodes."""
+    codes = grid.codes
     lx, ly = grid.low
     inv = 1.0 / grid.h
+    strides = tuple(st * inv for st in grid.strides)  # nodes
     ny = grid.ny
-    res = float(resolution)
+    res = float(resolution) * inv
 
     def check(x0: float, y0: float, x1: float, y1: float) -> bool:
-        if not codes[int((x1 - lx) * inv + 0.5) * ny + int((y1 - ly) * inv + 0.5)]:
+        gx1, gy1 = (x1 - lx) * inv, (y1 - ly) * inv
+        if not codes[int(gx1 + 0.5) * ny + int(gy1 + 0.5)]:
             return False
-        dx, dy = x1 - x0, y1 - y0
+        gx, gy = (x0 - lx) * inv + 0.5, (y0 - ly) * inv + 0.5
+        dx, dy = gx1 + 0.5 - gx, gy1 + 0.5 - gy
         length = math.sqrt(dx * dx + dy * dy)
         if length <= 0.0:
             return True
         ux, uy = dx / length, dy / length
         t = 0.0
         while True:
-            c = codes[int((x0 + ux * t - lx) * inv + 0.5) * ny + int((y0 + uy * t - ly) * inv + 0.5)]
+            c = codes[int(gx + ux * t) * ny + int(gy + uy * t)]
             if not c:
                 return False
             step = strides[c]
