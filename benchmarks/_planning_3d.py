@@ -84,7 +84,7 @@ def _cpu() -> float:
 def _new() -> dict[str, Any]:
     return {"n": 0, "ok": [], "cert": 0, "times": [], "cpu": [], "replan": [], "replan_cpu": [], "seen": [],
             "seen_cpu": [], "clear": [], "path": [], "violated": 0, "flights": 0, "outside": 0, "touching": 0,
-            "error_max": 0.0}
+            "error_max": 0.0, "stages": []}
 
 
 def _row(name: str, r: dict[str, Any]) -> str:
@@ -179,6 +179,7 @@ def main_3d() -> None:
                 c_plan += ours["seen_cpu"][-1]
             if plan is not None:
                 ours["cert"] += 1
+                ours["stages"].append(plan.cpu_seconds)
                 moved = goal + np.random.default_rng(i).uniform(-0.3, 0.3, 3)
                 t0, c0 = time.perf_counter(), time.process_time()
                 try:
@@ -300,6 +301,12 @@ def main_3d() -> None:
     for name, r in (("aeroprim", ours), ("RRT*+MS", base)):
         print(f"{name} planning CPU time (this process's, not the wall clock): median "
               f"{np.median(r['cpu']) * 1e3:.1f} ms, p99 {np.quantile(r['cpu'], 0.99) * 1e3:.1f} ms")
+    if ours["stages"]:
+        by = {k: float(np.median([st.get(k, 0.0) for st in ours["stages"]])) for k in ours["stages"][0]}
+        print("aeroprim planning CPU time by stage, new worlds' certified plans (medians): "
+              + ", ".join(f"{k} {v * 1e3:.2f} ms" for k, v in by.items() if k != "calibration"))
+        for k, v in by.items():
+            record("planning 3-D", f"aeroprim planning CPU time median, stage {k}", v)
     if ours["seen"]:
         print(f"aeroprim planning a new start and goal in a world it has seen ({len(ours['seen'])} worlds): CPU "
               f"median {np.median(ours['seen_cpu']) * 1e3:.1f} ms, p99 {np.quantile(ours['seen_cpu'], 0.99) * 1e3:.1f}"

@@ -126,6 +126,11 @@ def test_planning_with_a_given_calibration_flies_nothing_and_repeats(library: Li
     assert float(np.min(sd)) - 0.13 >= a.clearance - 1e-12  # the certified clearance is what every sample keeps
     moved = planner.plan(world, start, goal + rng.uniform(-0.3, 0.3, 3), rng=3)  # replanning: same warm planner
     assert moved.seconds["calibration"] < 0.01
+    for p in (a, moved):  # the stages timed on both clocks; the stages add up to at most the total
+        assert set(p.cpu_seconds) == set(p.seconds) == {"calibration", "route", "maneuver", "tube", "total"}
+        for clock in (p.seconds, p.cpu_seconds):
+            assert min(clock.values()) >= 0.0
+            assert sum(v for k, v in clock.items() if k != "total") <= clock["total"] + 1e-9
 
 
 @settings(max_examples=60, deadline=None)

@@ -134,9 +134,13 @@ class QuadrotorPlan:
     route : Route
     start, goal : ndarray, shape (3,)
     seconds : dict of str to float
-        Planning time by stage: ``calibration`` (0 once warm), ``route``, ``maneuver``, ``tube``, ``total``.
+        Planning time by stage (wall clock): ``calibration`` (0 once warm), ``route``, ``maneuver``, ``tube``,
+        ``total``.
     calibration : TubeCalibration
     settings : QuadPlanSettings
+    cpu_seconds : dict of str to float
+        The same stages in this process's CPU time (on a busy machine the wall clock also counts the time other
+        processes held the core).
     """
 
     maneuver: QuadManeuver
@@ -151,6 +155,7 @@ class QuadrotorPlan:
     seconds: dict[str, float]
     calibration: TubeCalibration
     settings: QuadPlanSettings
+    cpu_seconds: dict[str, float] = field(default_factory=dict)
 
     def inside(self, flights: Any) -> NDArray[np.bool_]:
         """Per flight (:class:`QuadFlights` of this plan), whether it stayed in the tube at every sample."""
@@ -183,6 +188,28 @@ def tube_clearance(world: World, maneuver: QuadManeuver, radius: float) -> tuple
     clear, k, obstacle = least_clearance(world, maneuver.y)
     speed = 2.0 * max_norm(maneuver.yd)
     return float(clear[k]) - radius - speed * maneuver.dt / 2, k, obstacle  # between samples too (1-Lipschitz)
+
+
+class _Stages:
+    """Wall-clock and CPU seconds of consecutive stages: :meth:`lap` adds the time since the last lap to a stage."""
+
+    def __init__(self) -> None:
+        self.wall: dict[str, float] = {}
+        self.cpu: dict[str, float] = {}
+        self._w0 = self._w = time.perf_counter()
+        self._c0 = self._c = time.process_time()
+
+    def lap(self, stage: str) -> None:
+        w, c = time.perf_counter(), time.process_time()
+        self.wall[stage] = self.wall.get(stage, 0.0) + (w - self._w)
+        self.cpu[stage] = self.cpu.get(stage, 0.0) + (c - self._c)
+        self._w, self._c = w, c
+
+    def done(self) -> tuple[dict[str, float], dict[str, float]]:
+        """``(wall, cpu)`` by stage, with ``total`` since the start."""
+        self.wall["total"] = time.perf_counter() - self._w0
+        self.cpu["total"] = time.process_time() - self._c0
+        return self.wall, self.cpu
 
 
 class QuadrotorPlanner:
@@ -274,21 +301,16 @@ class QuadrotorPlanner:
         p0 = check_array(start, "start", shape=(3,))
         p1 = check_array(goal, "goal", shape=(3,))
         gen = check_rng(rng)
-        seconds: dict[str, float] = {}
-        t_all = time.perf_counter()
-        t0 = time.perf_counter()
+        clock = _Stages()
         cal = self.calibration(s)
         r = cal.radius
-        seconds["calibration"] = time.perf_counter() - t0
-        t0 = time.perf_counter()
+        clock.lap("calibration")
         slacks = (s.route_slack, _GRID_SLACK) if s.route_slack > _GRID_SLACK else (_GRID_SLACK,)
         route = plan_route(world, p0, p1, radius=r, margin=s.margin, slacks=slacks, planner=s.planner,
                            iterations=s.iterations, time_limit=s.time_limit, rng=gen, simplify=s.simplify)
-        seconds["route"] = time.perf_counter() - t0
-        t0 = time.perf_counter()
+        clock.lap("route")
         overlaps = (s.overlap, 1.0) if s.overlap < 1.0 else (1.0,)
         best: tuple[float, int, int, QuadManeuver] | None = None
-        t_tube = 0.0
         for ov in overlaps:
             try:
                 m = build_quad_maneuver(self.source, route.waypoints, overlap=ov, speed_limit=s.speed_limit,
@@ -296,17 +318,15 @@ class QuadrotorPlanner:
             except ValidationError as exc:
                 raise NoPlanError(f"no certified plan: {exc} (tube radius {r:.2f} m)", clearance=math.nan,
                                   where=p0, tube_radius=r, margin=s.margin, stage="maneuver") from None
-            t1 = time.perf_counter()
+            clock.lap("maneuver")
             c, k, obstacle = tube_clearance(world, m, r)
-            t_tube += time.perf_counter() - t1
+            clock.lap("tube")
             if best is None or c > best[0]:
                 best = (c, k, obstacle, m)
             if c >= s.margin:
                 break
         assert best is not None
-        seconds["maneuver"] = time.perf_counter() - t0 - t_tube
-        seconds["tube"] = t_tube
-        seconds["total"] = time.perf_counter() - t_all
+        seconds, cpu_seconds = clock.done()
         c, k, obstacle, m = best
         where_p = m.y[k].copy()
         if c < s.margin:
@@ -320,4 +340,4 @@ class QuadrotorPlanner:
                     seconds["total"])
         return QuadrotorPlan(maneuver=m, clearance=c, margin=s.margin, tube_radius=r, where=where_p,
                              when=float(m.t[k]), route=route, start=p0, goal=p1, seconds=seconds, calibration=cal,
-                             settings=s)
+                             settings=s, cpu_seconds=cpu_seconds)
