@@ -172,11 +172,12 @@ def assess(world: World, maneuver: Maneuver, x0: FloatArray, goal: FloatArray, s
     radius = np.hypot(pos_r[:, 0], pos_r[:, 1])
     speed = float(np.max(np.abs(v))) + float(np.max(spread)) + np.sqrt(2.0) * unc.wind
     # the obstacles' distances only where the tube can come closest (exact: planning._clearance)
-    clear, _, _ = least_clearance(world, center[:k_h], offset=radius[:k_h])
+    clear, k_least, nearest = least_clearance(world, center[:k_h], offset=radius[:k_h])
     tube_clear = clear - radius[:k_h] - speed * settings.dt / 2
     k = int(np.argmin(tube_clear))
     best, where, when = float(tube_clear[k]), center[k], float(t[k])
-    obstacle = int(_clear(world, center[k : k + 1])[1][0])
+    # the nearest obstacle there (least_clearance's own unless a rounding tie moved the least to another sample)
+    obstacle = nearest if k == k_least else int(_clear(world, center[k : k + 1])[1][0])
     r_term = 0.0
     terminal = False
     reason = horizon_reason(nominal, k_h, float(spread[k_h]), system, settings) if k_h < t.size else ""
