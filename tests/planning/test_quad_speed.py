@@ -161,3 +161,28 @@ def test_sampled_trajectory_table_is_update_at_every_time(seed: int, n: int, dt:
     for key in ("x", "x_dot", "x_ddot", "x_dddot", "x_ddddot", "yaw", "yaw_dot", "yaw_ddot"):
         want = np.array([traj.update(float(tk))[key] for tk in times], dtype=np.float64)
         np.testing.assert_array_equal(table[key], want, err_msg=key)
+
+
+@settings(max_examples=40, deadline=None)
+@given(seed=st.integers(0, 10_000), k=st.integers(2, 9), scale=st.sampled_from([0.3, 1.0, 3.0]))
+def test_pieces_cut_the_route_as_segment_by_segment(library: Library, seed: int, k: int, scale: float) -> None:
+    """The route's segments cut all at once: the pieces' origins and displacements are the segment-by-segment
+    cut's, bit for bit (a repeated waypoint gives no piece)."""
+    src = QuadPieceSource(library)
+    _, lo, hi = src.frame()
+    rng = np.random.default_rng(seed)
+    wp = np.cumsum(rng.uniform(-scale, scale, (k, 3)), axis=0)
+    wp[rng.integers(1, k)] = wp[rng.integers(0, k)] if k > 2 else wp[1]
+    if np.all(np.linalg.norm(np.diff(wp, axis=0), axis=1) <= 1e-9):
+        return
+    pts = [wp[:1]]
+    for a, b in itertools.pairwise(wp):
+        d = b - a
+        n = max(1, math.ceil(float(np.max(np.where(d >= 0, d / hi, d / lo))) - 1e-9))
+        pts.append(a + d * (np.arange(1, n + 1) / n)[:, None])
+    verts = np.concatenate(pts)
+    deltas = np.diff(verts, axis=0)
+    keep = np.linalg.norm(deltas, axis=1) > 1e-9
+    m = build_quad_maneuver(src, wp, overlap=0.6, speed_limit=5.0, accel_limit=10.0)
+    np.testing.assert_array_equal(np.array([p.delta for p in m.parts]), deltas[keep])
+    np.testing.assert_array_equal(np.array([p.origin for p in m.parts]), verts[:-1][keep])

@@ -14,7 +14,6 @@ at the library's.
 
 from __future__ import annotations
 
-import itertools
 import math
 from dataclasses import dataclass
 from typing import Any
@@ -212,12 +211,13 @@ def build_quad_maneuver(
     check_positive(accel_limit, "accel_limit")
     start4, lo, hi = source.frame()
     wp = np.asarray(waypoints, dtype=np.float64)
-    pts = [wp[:1]]
-    for a, b in itertools.pairwise(wp):
-        d = b - a
-        n = max(1, math.ceil(float(np.max(np.where(d >= 0, d / hi, d / lo))) - 1e-9))
-        pts.append(a + d * (np.arange(1, n + 1) / n)[:, None])
-    verts = np.concatenate(pts)
+    # each segment cut into the fewest equal pieces inside the box, all segments at once (segment s: its start
+    # plus d_s k / n_s for k = 1..n_s, the same operations as segment by segment)
+    seg_d = np.diff(wp, axis=0)
+    n_cut = np.maximum(1, np.ceil(np.max(np.where(seg_d >= 0, seg_d / hi, seg_d / lo), axis=1) - 1e-9)).astype(np.intp)
+    seg = np.repeat(np.arange(seg_d.shape[0]), n_cut)
+    k_cut = np.arange(seg.size) - np.repeat(np.cumsum(n_cut) - n_cut, n_cut) + 1
+    verts = np.concatenate([wp[:1], wp[:-1][seg] + seg_d[seg] * (k_cut / n_cut[seg])[:, None]])
     deltas = np.diff(verts, axis=0)
     keep = np.linalg.norm(deltas, axis=1) > 1e-9
     deltas, origins = deltas[keep], verts[:-1][keep]
