@@ -186,3 +186,24 @@ def test_pieces_cut_the_route_as_segment_by_segment(library: Library, seed: int,
     m = build_quad_maneuver(src, wp, overlap=0.6, speed_limit=5.0, accel_limit=10.0)
     np.testing.assert_array_equal(np.array([p.delta for p in m.parts]), deltas[keep])
     np.testing.assert_array_equal(np.array([p.origin for p in m.parts]), verts[:-1][keep])
+
+
+def test_the_maneuvers_last_sample_is_its_last_row_whatever_the_clocks_rounding() -> None:
+    """A clock that sums its steps reads a little past t_end at the last sample (8e-13 s at 38.88 s): that is still
+    the maneuver's last row (its derivatives too), and a step later the end at rest."""
+    from aeroprim.planning import QuadManeuver
+
+    n, dt = 3889, 0.01
+    rng = np.random.default_rng(5)
+    cols = [rng.normal(size=(n, 3)) for _ in range(5)]
+    m = QuadManeuver(t=dt * np.arange(n, dtype=np.float64), y=cols[0], yd=cols[1], ydd=cols[2], yddd=cols[3],
+                     ydddd=cols[4], yaw=0.3, parts=(), stretch=1.0, overlap=1.0)
+    traj = m.trajectory()
+    for t in (m.duration, m.duration + 8e-13):
+        out = traj.update(t)
+        for key, col in zip(("x", "x_dot", "x_ddot", "x_dddot", "x_ddddot"), cols, strict=True):
+            np.testing.assert_array_equal(out[key], col[-1])
+        np.testing.assert_array_equal(traj.table([t])["x_dot"][0], cols[1][-1])
+    after = traj.update(m.duration + dt)
+    np.testing.assert_array_equal(after["x"], cols[0][-1])
+    assert not after["x_dot"].any()

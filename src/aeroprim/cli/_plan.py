@@ -90,13 +90,13 @@ def _quadrotor(world: Path, s: Any, g: Any, margin: float, wind: str | None, lib
                 store_planning_pieces(lib)
     with open_library(lib_file, readonly=True) as lib:
         planner = QuadrotorPlanner(lib, settings, cache=True, recalibrate=recalibrate)
-        cal = planner.calibration()
+        result = planner.plan(w, s, g, rng=seed)  # its calibration stage reads the cache or flies the calibration
+        cal = result.calibration
         if cal.origin == "cache":
             log.info("the quadrotor's tube from the calibration cache %s", cal.cache_file)
         else:
             log.info("the quadrotor's tube measured in %d RotorPy flights (%.0f s), cached in %s", calibration,
                      cal.flights.seconds, cal.cache_file)
-        result = planner.plan(w, s, g, rng=seed)
     payload: dict[str, Any] = {"system": "quadrotor", "world": str(world), **result.summary()}
     flown = None
     if n_flights:

@@ -104,12 +104,15 @@ class SampledTrajectory:
     """A :class:`QuadManeuver` as RotorPy's trajectory (duck-typed ``update(t) -> dict`` of flat outputs).
 
     At a grid time ``update`` is a look-up; between grid times the values are interpolated linearly; after the
-    end (and at ``t = inf``) it is the last position at rest. ``t_end`` is the maneuver's end.
+    end (and at ``t = inf``) it is the last position at rest. ``t_end`` is the maneuver's end: up to ``t_end``
+    plus ``1e-9`` of it (a clock that sums its steps reads a little past ``t_end`` at the last sample) it is the
+    table's last row.
     """
 
     def __init__(self, maneuver: QuadManeuver) -> None:
         self.maneuver = maneuver
         self.t_end = maneuver.duration
+        self._last = self.t_end + 1e-9 * max(1.0, self.t_end)  # the clock's rounding at the end: still the table
         self._dt = maneuver.dt
         self._cols = (maneuver.y, maneuver.yd, maneuver.ydd, maneuver.yddd, maneuver.ydddd)
         self._rest = {"x": maneuver.y[-1].copy(), "x_dot": np.zeros(3), "x_ddot": np.zeros(3),
@@ -118,13 +121,15 @@ class SampledTrajectory:
 
     def update(self, t: float) -> dict[str, Any]:
         """Flat outputs at ``t`` (s): ``x``, ``x_dot``, ..., ``x_ddddot`` (3,), ``yaw``, ``yaw_dot``, ``yaw_ddot``."""
-        if not t < self.t_end:
+        if not t <= self._last:
             return {k: (v.copy() if isinstance(v, np.ndarray) else v) for k, v in self._rest.items()}
         s = max(float(t), 0.0) / self._dt
         k = int(s)
         f = s - k
         keys = ("x", "x_dot", "x_ddot", "x_dddot", "x_ddddot")
-        if f < 1e-9:
+        n = self._cols[0].shape[0]
+        if f < 1e-9 or k >= n - 1:
+            k = min(k, n - 1)
             out = {name: col[k].copy() for name, col in zip(keys, self._cols, strict=True)}
         else:
             out = {name: (1.0 - f) * col[k] + f * col[k + 1] for name, col in zip(keys, self._cols, strict=True)}
@@ -135,12 +140,14 @@ class SampledTrajectory:
         """:meth:`update` at every time of ``times`` (N,) at once, the same numbers (the same floating-point
         operations, elementwise): (N, 3) for ``x`` ... ``x_ddddot``, (N,) for ``yaw``, ``yaw_dot``, ``yaw_ddot``."""
         t = np.asarray(times, dtype=np.float64).ravel()
-        moving = t < self.t_end
+        moving = t <= self._last
         s = np.maximum(t[moving], 0.0) / self._dt
         k = s.astype(np.intp)  # int(): s >= 0
         f = s - k
-        exact = f < 1e-9
-        k1 = np.minimum(k + 1, self._cols[0].shape[0] - 1)  # read only where not exact (then k + 1 < N)
+        n = self._cols[0].shape[0]
+        exact = (f < 1e-9) | (k >= n - 1)
+        k = np.minimum(k, n - 1)
+        k1 = np.minimum(k + 1, n - 1)  # read only where not exact (then k + 1 < N)
         keys = ("x", "x_dot", "x_ddot", "x_dddot", "x_ddddot")
         out: dict[str, FloatArray] = {}
         for name, col in zip(keys, self._cols, strict=True):
