@@ -170,6 +170,7 @@ def _fly(cert: object, dmp: object, dt: float, d0: np.ndarray) -> np.ndarray:
 
     t, nominal, unit = cert.t, cert.x, cert.speed_unit  # type: ignore[attr-defined]
     every = round((t[1] - t[0]) / dt)
+    assert abs(every * dt - (t[1] - t[0])) < 1e-12  # the flight is compared with the nominal at its own samples
     ref = PrimitiveTrajectory(dmp, dt)  # type: ignore[arg-type]
     s = nominal[0, 6:9] + d0[6:9]
     n2 = float(s @ s)
@@ -191,7 +192,7 @@ def _fly(cert: object, dmp: object, dt: float, d0: np.ndarray) -> np.ndarray:
 def test_the_certified_nominal_is_what_rotorpy_flies(cert: object, unseen: object) -> None:
     """The motor lag is in the model now: RotorPy's Multirotor under SE3Control every 1 ms, from the nominal's
     start, stays within 5% of every tube half-width of the certified nominal and well inside the certified metric
-    ball (measured 0.022 and 0.18 of 1.51); what is left is the 1 ms sample-and-hold."""
+    ball (measured 0.043 and 0.11 of 2.19); what is left is the 1 ms sample-and-hold."""
     d = _fly(cert, unseen, 0.001, np.zeros(16))
     assert np.max(np.abs(d) / cert.half_widths) < 0.05  # type: ignore[attr-defined]
     assert np.max(cert.metric_distance(d)) < 0.25 * cert.rho  # type: ignore[attr-defined]
@@ -200,14 +201,13 @@ def test_the_certified_nominal_is_what_rotorpy_flies(cert: object, unseen: objec
 def test_what_the_certificate_says_of_a_100_hz_flight_is_true(cert: object, unseen: object) -> None:
     """``aeroprim.sim.fly`` samples SE3Control at 100 Hz. The certificate bounds that sample-and-hold as a
     disturbance and finds the bound far above the tube's radius, so it claims no RotorPy flight; and indeed
-    a flight from the nominal's very start, inside the box, leaves the certified metric ball (measured 1.87 of
-    1.51 near the maneuver's peak), while flights from corners of the initial box still approach it faster
-    than the certified rate."""
+    a flight from the nominal's very start, inside the box, leaves the certified metric ball (measured 2.62 of
+    2.19), while flights from corners of the initial box still approach it faster than the certified rate."""
     from aeroprim.sim import fly
 
     region = cert.region()  # type: ignore[attr-defined]
     assert region["rotorpy_flight_covered"] is False and region["hold_drift"] > 10 * cert.rho  # type: ignore[attr-defined]
-    assert region["flight_dt_s"] == 0.01 and region["flight_initial_radius"] is None  # measured hold_drift 309
+    assert region["flight_dt_s"] == 0.01 and region["flight_initial_radius"] is None  # measured hold_drift 283
     assert "a RotorPy flight at 0.01 s is not covered (the continuous-time loop is)" in cert.certificate.notes  # type: ignore[attr-defined]
     t, nominal, half = cert.t, cert.x, cert.half_widths  # type: ignore[attr-defined]
     flown = fly(PrimitiveTrajectory(unseen, 0.01), "crazyflie", dt=0.01)  # type: ignore[arg-type]
@@ -215,7 +215,7 @@ def test_what_the_certificate_says_of_a_100_hz_flight_is_true(cert: object, unse
     x = np.concatenate([flown.position[k], flown.velocity[k], quaternion_to_mrp(flown.quaternion[k]),
                         flown.body_rates[k], flown.rotor_speeds[k] / cert.speed_unit], axis=1)  # type: ignore[attr-defined]
     dev = x - nominal
-    assert np.allclose(flown.t[k], t) and np.max(np.abs(dev) / half) < 0.5  # in the box (measured 0.26)
+    assert np.allclose(flown.t[k], t) and np.max(np.abs(dev) / half) < 0.5  # in the box (measured 0.46)
     assert np.max(cert.metric_distance(dev)) > cert.rho  # type: ignore[attr-defined]  # but out of the ball
     base = _fly(cert, unseen, 0.01, np.zeros(16))
     np.testing.assert_allclose(base, dev, atol=1e-6)  # fly is this flight
@@ -230,10 +230,12 @@ def test_what_the_certificate_says_of_a_100_hz_flight_is_true(cert: object, unse
 
 @pytest.fixture(scope="module")
 def covered(cert: object, unseen: object) -> object:
-    """The same certificate asked about the longest control period it reports as covered."""
-    period = cert.region()["longest_covered_flight_dt_s"]  # type: ignore[attr-defined]  # measured 4e-05 s
-    assert period is not None and 1e-6 <= period < 0.01
-    return certify_quadrotor(unseen, flight_dt=period)
+    """The same certificate asked about (nearly) the longest control period it reports as covered: the longest
+    that divides its 0.02 s samples, where the flight is compared with the nominal."""
+    longest = cert.region()["longest_covered_flight_dt_s"]  # type: ignore[attr-defined]  # measured 6e-05 s
+    assert longest is not None and 1e-6 <= longest < 0.01
+    step = float(cert.t[1] - cert.t[0])  # type: ignore[attr-defined]
+    return certify_quadrotor(unseen, flight_dt=step / np.ceil(step / longest - 1e-9))
 
 
 def test_a_flight_at_the_longest_covered_control_period_stays_in_the_ball(covered: object, unseen: object) -> None:
@@ -243,7 +245,8 @@ def test_a_flight_at_the_longest_covered_control_period_stays_in_the_ball(covere
     plus ``hold_drift``); at RotorPy's 100 Hz the same start leaves the ball (the test above)."""
     region = covered.region()  # type: ignore[attr-defined]
     period = region["flight_dt_s"]
-    assert region["rotorpy_flight_covered"] is True and region["longest_covered_flight_dt_s"] == period
+    assert region["rotorpy_flight_covered"] is True and 0.9 * period <= region["longest_covered_flight_dt_s"]
+    assert period <= region["longest_covered_flight_dt_s"]
     hold, rho = region["hold_drift"], covered.rho  # type: ignore[attr-defined]
     assert 0 < hold < rho and region["flight_initial_radius"] == pytest.approx(rho - hold)
     assert f"a RotorPy flight starting within {rho - hold:.3g} of the nominal is covered" in covered.certificate.notes  # type: ignore[attr-defined]

@@ -110,7 +110,7 @@ class DeviationBox:
 
     The default is a tube the rigid-body SE3 loop of the Crazyflie is certified over along a 3 s minimum-snap
     maneuver (the bound's remainder grows like the square of the tube's size); with RotorPy's rotors the
-    default tube is :data:`ROTORPY_TUBE`, 0.3 times as wide.
+    default tube is :data:`ROTORPY_TUBE`, 0.2-0.3 times as wide.
 
     Attributes
     ----------
@@ -163,9 +163,11 @@ class DeviationBox:
 
 
 #: The default tube with RotorPy's rotors (``model="rotorpy"``): the Crazyflie's loop with its 72 ms motor lag is
-#: certified over it along 3 s minimum-snap maneuvers (0.3 x the rigid model's tube; the default's box is not:
-#: the remainder, 7 1/s, outweighs the corners' -1 1/s).
-ROTORPY_TUBE = DeviationBox(position=0.0015, velocity=0.0045, attitude=0.0018, rate=0.09, rotor_speed=6.0)
+#: certified over it along 3 s minimum-snap maneuvers (0.3 x the rigid model's tube, 0.2 x its rates; the default's
+#: box is not: the remainder, 7 1/s, outweighs the corners' -1 1/s). The rates' and rotor speeds' half-widths are
+#: what RotorPy's sample-and-hold is bounded over: +-0.06 rad/s and +-3 rad/s cover flights at control periods up
+#: to 6e-05 s on both test maneuvers (+-0.09 and +-6: 3e-05 and 4e-05 s) and a larger initial box (measured).
+ROTORPY_TUBE = DeviationBox(position=0.0015, velocity=0.0045, attitude=0.0018, rate=0.06, rotor_speed=3.0)
 
 
 @dataclass(frozen=True, eq=False)
