@@ -318,7 +318,7 @@ class _Hold:
 
     def total(self, period: float) -> float:
         """How far a flight sampled every ``period`` (at most the interval) can get from the computed nominal,
-        in M: the defect's drift and the hold's, integrated at the rate."""
+        in M: the defect's drift and the hold's, integrated at each interval's rate."""
         from aeroprim.analysis._hold_bound import sawtooth_integrals
 
         saw = sawtooth_integrals(self.coef.size, self.h, period)
@@ -692,7 +692,7 @@ def certify_quadrotor(
              f"+-({b.position:g} m, {b.velocity:g} m/s, {b.attitude:g} rad, {b.rate:g} rad/s{speed}); the true nominal "
              f"stays within {drift:.3g} of it (the RK4 nominal's cubic Hermite interpolant every {h / per:g} s, "
              f"its defect bounded by Taylor's theorem with interval derivatives, up to {peak:.3g} in M, and "
-             f"integrated at the rate: dV <= -rate V + |d|_M); "
+             f"integrated at each interval's certified rate: dV <= -rate_k V + |d|_M); "
              f"initial deviations within {covered:.4g}, so within +-({f * b.position:.3g} m, "
              f"{f * b.velocity:.3g} m/s, {f * b.attitude:.3g} rad, {f * b.rate:.3g} rad/s{speed0}), are covered; "
              f"{search}; the Jacobian enclosed by interval arithmetic over {n} intervals x the whole tube "
