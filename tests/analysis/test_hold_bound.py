@@ -19,13 +19,14 @@ def test_the_sawtooth_integrals_bound_the_held_time(period: float, n: int, h: fl
     k = np.floor(t_end / period)
     whole = k * period * period / 2 + (t_end - k * period) ** 2 / 2
     assert saw.shape == (n,) and np.all(saw >= 0)
-    assert np.sum(saw) >= whole * (1 - 1e-9) and np.sum(saw) <= whole * (1 + 1e-6) + 2e-6 * n * h * period
+    late = (t_end / period + 1) * 2.3e-16 * t_end  # how late RotorPy's summed clock may sample
+    assert np.sum(saw) >= whole * (1 - 1e-9) and np.sum(saw) <= whole * (1 + 1e-6) + n * h * (2e-6 * period + late)
     for j in np.unique(np.linspace(0, n - 1, 5).astype(int)):
         m = 4000
         ts = j * h + (np.arange(m) + 0.5) * (h / m)
         ref = float(np.sum(ts - np.floor(ts / period) * period) * (h / m))
         err = (h / m) * period * (h / period + 2)  # a midpoint sum is off by (h / m) P per jump of the sawtooth
-        assert saw[j] >= ref - err and saw[j] <= ref + err + 2e-6 * h * period
+        assert saw[j] >= ref - err and saw[j] <= ref + err + h * (2e-6 * period + late)
 
 
 def test_a_period_dividing_the_step_holds_half_of_it_on_average() -> None:

@@ -134,11 +134,13 @@ def sawtooth_integrals(n_steps: int, h: float, period: float) -> FloatArray:
     how long the held command has been held, integrated (s^2), shape (n_steps,).
 
     With ``F(t) = floor(t / P) P^2 / 2 + (t mod P)^2 / 2`` the integral from 0, each step's is
-    ``F(t_(j+1)) - F(t_j)`` (``h P / 2`` when ``P`` divides ``h``); widened by 1e-6 of ``h P`` for the rounding of
-    the flight's own sample times (RotorPy adds ``dt`` to its clock every step).
+    ``F(t_(j+1)) - F(t_j)`` (``h P / 2`` when ``P`` divides ``h``); widened for the rounding of the flight's own
+    sample times: RotorPy adds ``dt`` to its clock every step, so a sample may be late by up to
+    ``e = (t_end / P) eps t_end``, which adds at most ``P e`` per sample, ``h e`` per step (and 1e-6 of ``h P``).
     """
     t = np.arange(n_steps + 1, dtype=np.float64) * h
     k = np.floor(t / period)
     r = np.clip(t - k * period, 0.0, period)
     big = k * (0.5 * period * period) + 0.5 * r * r
-    return np.asarray(np.maximum(np.diff(big), 0.0) * (1.0 + 1e-9) + 1e-6 * h * period)
+    late = (t[-1] / period + 1.0) * float(np.finfo(np.float64).eps) * t[-1]
+    return np.asarray(np.maximum(np.diff(big), 0.0) * (1.0 + 1e-9) + h * (1e-6 * period + late))
