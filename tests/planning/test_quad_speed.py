@@ -207,3 +207,45 @@ def test_the_maneuvers_last_sample_is_its_last_row_whatever_the_clocks_rounding(
     after = traj.update(m.duration + dt)
     np.testing.assert_array_equal(after["x"], cols[0][-1])
     assert not after["x_dot"].any()
+
+
+def test_warm_runs_on_one_blas_thread_and_restores_the_callers(library: Library,
+                                                               monkeypatch: pytest.MonkeyPatch) -> None:
+    """warm()'s longest rollouts ran on every OpenBLAS thread, whose idle thread then spun for ~0.1 s on the other
+    core during the first plan; inside warm() every BLAS library is at one thread, and the caller's count (here
+    2) is back afterwards, and in plan() too."""
+    from threadpoolctl import threadpool_limits  # type: ignore[import-untyped]
+
+    import aeroprim.planning._quad_planner as qp
+    from aeroprim._threads import blas_thread_counts
+
+    seen: list[dict[str, int]] = []
+    in_plan: list[dict[str, int]] = []
+    build, by_order = qp.build_quad_maneuver, QuadPieceSource.by_order
+
+    def spy_build(*args: object, **kwargs: object) -> object:
+        in_plan.append(blas_thread_counts())
+        return build(*args, **kwargs)  # type: ignore[arg-type]
+
+    def spy_by_order(self: QuadPieceSource, stretch: float) -> object:
+        seen.append(blas_thread_counts())
+        return by_order(self, stretch)
+
+    monkeypatch.setattr(qp, "build_quad_maneuver", spy_build)
+    monkeypatch.setattr(QuadPieceSource, "by_order", spy_by_order)
+    s = QuadPlanSettings(uncertainty=QuadUncertainty(wind="none"))
+    planner = QuadrotorPlanner(library, s)
+    planner._calibrations[(s.uncertainty, s.params, s.overlap, s.speed_limit, s.accel_limit,
+                           s.calibration_flights, s.safety)] = TubeCalibration(
+        radius=0.13, max_error=0.104, safety=1.25, flights=None, maneuver=None, uncertainty=s.uncertainty)
+    start, goal = np.array([1.0, 1.0, 1.2]), np.array([9.0, 9.0, 1.5])
+    world = rotorpy_forest(3007, 30, keep_clear=[start, goal], clear_radius=1.0)
+    with threadpool_limits(limits=2, user_api="blas"):
+        before = blas_thread_counts()
+        assert 2 in before.values()  # numpy's OpenBLAS at least (another library may allow one thread only)
+        planner.warm()
+        in_warm = list(seen)
+        assert blas_thread_counts() == before
+        planner.plan(world, start, goal, rng=3)
+    assert len(in_warm) >= len(STRETCHES) and all(set(c.values()) == {1} for c in in_warm)
+    assert in_plan and all(c == before for c in in_plan)  # plan() leaves the caller's setting alone

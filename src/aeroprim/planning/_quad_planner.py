@@ -27,6 +27,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from aeroprim._checks import check_array, check_choice, check_int, check_positive, check_range, check_rng
 from aeroprim._errors import ValidationError
+from aeroprim._threads import single_threaded_blas
 from aeroprim.planning._clearance import least_clearance
 from aeroprim.planning._no_plan import NoPlanError
 from aeroprim.planning._quad_cache import cached_calibration
@@ -242,13 +243,19 @@ class QuadrotorPlanner:
 
     def warm(self) -> QuadrotorPlanner:
         """Make every later plan pay for planning only: OMPL imported, the tube's calibration and the pieces'
-        rollouts at every temporal scaling of the ladder (:data:`STRETCHES`). Returns ``self``."""
+        rollouts at every temporal scaling of the ladder (:data:`STRETCHES`). Returns ``self``.
+
+        Runs on one BLAS thread (:func:`aeroprim._threads.single_threaded_blas`; the caller's setting comes
+        back): the longest rollouts' products (stretch 10) ran on OpenBLAS's two threads, and its idle thread
+        then spun for about 0.11 s, so the first plan after ``warm()`` was charged about 7 ms more CPU (and,
+        with a busy core, wall time) than the others."""
         import ompl.base
         import ompl.geometric  # noqa: F401  (imported here, not in the first plan's route)
 
-        self.calibration()
-        for stretch in STRETCHES:
-            self.source.by_order(stretch)
+        with single_threaded_blas():
+            self.calibration()
+            for stretch in STRETCHES:
+                self.source.by_order(stretch)
         return self
 
     def calibration(self, settings: QuadPlanSettings | None = None) -> TubeCalibration:
@@ -294,6 +301,14 @@ class QuadrotorPlanner:
         ------
         NoPlanError
             When no route keeps ``tube radius + margin`` or no maneuver's tube keeps ``margin``.
+
+        Notes
+        -----
+        Not scoped to one BLAS thread as :meth:`warm` is: its products (the pieces' weights, a few dozen rows,
+        times blocks of a few hundred columns) are far below the size OpenBLAS splits over threads (no other
+        thread ran during 59 of 60 benchmark plans; the one that did followed ``warm()`` before it was
+        scoped), and entering the scope costs up to 0.5 ms whenever a module was imported since the last
+        time (threadpoolctl looks the libraries up again).
         """
         s = self.settings if margin is None else replace(self.settings, margin=margin)
         if not isinstance(world, World) or world.dims != 3:
