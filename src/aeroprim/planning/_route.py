@@ -30,6 +30,7 @@ from aeroprim._errors import NotCertifiedError
 from aeroprim.planning._clearance import least_clearance
 from aeroprim.planning._grid3d import mark_boxes_3d
 from aeroprim.planning._motion import grid_motions, motion_validator
+from aeroprim.planning._quad_motion import quad_motion_validator, shortcut_3d
 from aeroprim.planning._world import Box, Cylinder, World
 
 __all__ = ["ROUTE_PLANNERS", "Route", "global_route"]
@@ -44,7 +45,7 @@ _MAX_NODES = 2_000_000
 _GRIDS: weakref.WeakKeyDictionary[World, tuple[float, FloatArray]] = weakref.WeakKeyDictionary()
 _BITS: weakref.WeakKeyDictionary[World, dict[float, FreeBits]] = weakref.WeakKeyDictionary()
 _scratch = threading.local()  # a thread's bool buffer the free grid is marked in (its pages stay mapped)
-_GRID_MOTIONS = [True]  # 2-D: planning._motion's validator (False: OMPL's discrete one, one callback a state)
+_GRID_MOTIONS = [True]  # planning._motion's (2-D) and _quad_motion's (3-D) validators (False: OMPL's discrete one)
 
 
 def grid_axes(world: World) -> tuple[float, list[FloatArray]]:
@@ -468,9 +469,12 @@ def global_route(
 
     ss.setStateValidityChecker(valid)
     si = ss.getSpaceInformation()
-    si.setStateValidityCheckingResolution(min(1.0, res / space.getMaximumExtent()))
+    fraction = min(1.0, res / space.getMaximumExtent())
+    si.setStateValidityCheckingResolution(fraction)
     if dims == 2 and _GRID_MOTIONS[0]:  # motions checked in strides the free grid certifies (_motion.py)
         si.setMotionValidator(motion_validator(grid_motions(world, r), res))
+    elif dims == 3 and _GRID_MOTIONS[0]:  # OMPL's own states, one Python call a motion (_quad_motion.py)
+        si.setMotionValidator(quad_motion_validator(grid, world.low, space.getMaximumExtent() * fraction))
     s0, s1 = si.allocState(), si.allocState()
     for i in range(dims):
         s0[i], s1[i] = float(p0[i]), float(p1[i])
@@ -493,8 +497,8 @@ def global_route(
         ss.simplifySolution()
     path = ss.getSolutionPath()
     pts = np.array([[s[i] for i in range(dims)] for s in path.getStates()], dtype=np.float64)
-    if simplify != "ompl":
-        pts = shortcut(pts, grid, world.low, h, res)
+    if simplify != "ompl":  # 3-D: the same vertices, looked up in Python (_quad_motion.py)
+        pts = (shortcut_3d if dims == 3 and _GRID_MOTIONS[0] else shortcut)(pts, grid, world.low, h, res)
     seconds = time.perf_counter() - t0
     dense = densify(pts, res / 4)
     least, k, _ = least_clearance(world, dense, envelope=False)  # exact, the distances where it can be least

@@ -1,0 +1,155 @@
+"""OMPL's 3-D motion check on the packed free grid in one Python call a motion: the states OMPL's own check looks at.
+
+OMPL's ``DiscreteMotionValidator`` checks a motion ``s1 -> s2`` at ``s2`` and at the states
+``s1 + (s2 - s1) j / nd`` for ``j = 1 .. nd - 1``, ``nd = ceil(|s2 - s1| / L)`` with ``L`` the space's longest
+valid segment (``maximum extent x resolution fraction``), each through the Python validity callback: about 700
+callbacks a route in a RotorPy forest, each paying OMPL's call into Python (about 1.1 us) for a look-up of one
+bit (:class:`aeroprim.planning._route.FreeBits`). :func:`quad_motion_validator` makes one Python call a motion
+and looks the same states up in a loop (``s2`` first, then every 8th state, then the rest: a motion into a tree
+usually fails early), with the same floating-point operations as OMPL (``from + (to - from) t``, the distance as
+``sqrt`` of the summed squares, ``(double) j / nd``) and the nearest node as the callback finds it. It accepts
+exactly the motions OMPL's check accepts, so OMPL's random choices and the route are the same (tested on
+RotorPy forests).
+"""
+
+from __future__ import annotations
+
+import math
+from typing import TYPE_CHECKING, Any
+
+if TYPE_CHECKING:
+    from aeroprim.planning._route import FreeBits
+
+__all__ = ["quad_motion_validator"]
+
+_CLASS: list[Any] = []
+_PAIRS: dict[int, Any] = {}  # np.triu_indices(k, 2) by k
+
+
+def _checker(grid: FreeBits, low: tuple[float, float, float], segment: float) -> Any:
+    """``check(x0, y0, z0, x1, y1, z1) -> bool``: whether the motion's states all have a free nearest node."""
+    free = grid.bits
+    lx, ly, lz = low
+    inv = 1.0 / grid.h
+    _, ny, nz = grid.shape
+
+    def check(x0: float, y0: float, z0: float, x1: float, y1: float, z1: float) -> bool:
+        n = (int((x1 - lx) * inv + 0.5) * ny + int((y1 - ly) * inv + 0.5)) * nz + int((z1 - lz) * inv + 0.5)
+        if not free[n >> 3] >> (~n & 7) & 1:
+            return False
+        ex, ey, ez = x0 - x1, y0 - y1, z0 - z1  # OMPL's distance: s1 - s2, squares summed in order
+        nd = math.ceil(math.sqrt(ex * ex + ey * ey + ez * ez) / segment)
+        if nd < 2:
+            return True
+        dx, dy, dz = x1 - x0, y1 - y0, z1 - z0  # OMPL's interpolate: from + (to - from) * t
+        for j in range(4, nd, 8):
+            t = j / nd
+            n = ((int((x0 + dx * t - lx) * inv + 0.5) * ny + int((y0 + dy * t - ly) * inv + 0.5)) * nz
+                 + int((z0 + dz * t - lz) * inv + 0.5))
+            if not free[n >> 3] >> (~n & 7) & 1:
+                return False
+        for j in range(1, nd):
+            if j & 7 == 4:
+                continue
+            t = j / nd
+            n = ((int((x0 + dx * t - lx) * inv + 0.5) * ny + int((y0 + dy * t - ly) * inv + 0.5)) * nz
+                 + int((z0 + dz * t - lz) * inv + 0.5))
+            if not free[n >> 3] >> (~n & 7) & 1:
+                return False
+        return True
+
+    return check
+
+
+def quad_motion_validator(grid: FreeBits, low: Any, segment: float) -> Any:
+    """An ``ompl.base.MotionValidator`` checking 3-D motions on ``grid`` (see the module docstring).
+
+    Parameters
+    ----------
+    grid : FreeBits
+        The inflated free grid (3-D) whose first node is ``low``.
+    low : array_like, shape (3,)
+        The world's lower corner (m).
+    segment : float
+        The state space's longest valid segment (m): ``getMaximumExtent() * fraction`` as OMPL's ``setup``
+        computes it from the validity-checking resolution ``fraction``.
+
+    Made over a space information of its own, not the route's (the validator keeps the one it is made with
+    alive and the route's keeps the validator: made over the route's, neither would ever be freed).
+    """
+    if not _CLASS:
+        from ompl import base as ob
+
+        space = ob.RealVectorStateSpace(3)
+        bounds = ob.RealVectorBounds(3)
+        bounds.setLow(0.0)
+        bounds.setHigh(1.0)
+        space.setBounds(bounds)
+        owner = ob.SpaceInformation(space)
+
+        class _QuadMotionValidator(ob.MotionValidator):
+            def __init__(self, check: Any) -> None:
+                super().__init__(owner)
+                self._check = check
+
+            def checkMotion(self, s1: Any, s2: Any, *rest: Any) -> bool:  # OMPL names it
+                if rest:  # the variant reporting the last valid state: not used by RRT-Connect or the simplifier
+                    raise NotImplementedError("checkMotion with lastValid")
+                return bool(self._check(s1[0], s1[1], s1[2], s2[0], s2[1], s2[2]))
+
+        _CLASS.append((_QuadMotionValidator, owner, space))
+    lo = (float(low[0]), float(low[1]), float(low[2]))
+    return _CLASS[0][0](_checker(grid, lo, float(segment)))
+
+
+def shortcut_3d(points: Any, grid: FreeBits, low: Any, h: float, resolution: float) -> Any:
+    """:func:`aeroprim.planning._route.shortcut` with every pair of vertices checked in one pass: the same vertices.
+
+    The vectorized shortcut checks, from each kept vertex, all later ones (a few numpy calls per kept vertex);
+    here the segments between every pair ``i < j - 1`` of the polyline's vertices are sampled at once (the
+    same points ``p_i + d s / m``, ``d = p_j - p_i``, ``m = max(1, ceil(|d| / resolution))``, ``s = 1 .. m``, and
+    the same nearest nodes, ``floor((p - low) / h + 0.5)`` clipped to the grid), and the greedy walk (from each
+    kept vertex to the farthest later one whose segment is free, else the next) reads the table. OMPL's
+    polylines in a RotorPy forest have about 8 vertices (28 pairs).
+
+    Parameters
+    ----------
+    points : ndarray, shape (K, dims)
+    grid : FreeBits
+    low : ndarray, shape (dims,)
+    h, resolution : float
+
+    Returns
+    -------
+    ndarray, shape (K', dims)
+    """
+    import numpy as np
+
+    pts = np.asarray(points, dtype=np.float64)
+    k = pts.shape[0]
+    pairs = _PAIRS.get(k)
+    if pairs is None:
+        pairs = _PAIRS[k] = np.triu_indices(k, 2)  # pairs i < j - 1 (the polyline's own edges are kept)
+    a, b = pairs
+    ok = np.zeros((k, k), dtype=bool)
+    if a.size:
+        d = pts[b] - pts[a]
+        m = np.maximum(1, np.ceil(np.linalg.norm(d, axis=1) / resolution).astype(np.intp))
+        first = np.zeros(a.size, dtype=np.intp)
+        np.cumsum(m[:-1], out=first[1:])
+        frac = (np.arange(int(first[-1] + m[-1])) - np.repeat(first - 1, m)) / np.repeat(m, m)  # s / m
+        flat = None
+        for axis, size in enumerate(grid.shape):  # axis by axis: the same products and sums, 1-D arrays
+            x = np.repeat(pts[a, axis], m) + np.repeat(d[:, axis], m) * frac
+            node = np.floor((x - low[axis]) / h + 0.5).astype(np.intp)
+            np.clip(node, 0, size - 1, out=node)
+            flat = node if flat is None else flat * size + node
+        assert flat is not None
+        ok[a, b] = np.logical_and.reduceat(grid.free_at(flat), first)
+    keep = [0]
+    i = 0
+    while i < k - 1:
+        later = np.flatnonzero(ok[i])
+        i = int(later[-1]) if later.size else i + 1
+        keep.append(i)
+    return pts[keep]
