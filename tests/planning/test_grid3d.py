@@ -65,3 +65,23 @@ def test_random_boxes_are_marked_as_box_by_box(seed: int, n: int, r: float, cyl:
     world = World([0, 0, 0], [5, 4, 3], boxes, cyls)
     got, _ = _slabs(world, r)
     np.testing.assert_array_equal(got, _loop(world, r))
+
+
+@settings(max_examples=40, deadline=None)
+@given(seed=st.integers(0, 10_000), n=st.integers(1, 30), groups=st.integers(1, 3),
+       r=st.sampled_from([0.03, 0.2, 0.376]))
+def test_overlapping_boxes_of_a_few_heights_are_marked_as_box_by_box(seed: int, n: int, groups: int,
+                                                                       r: float) -> None:
+    """Boxes sharing a z extent (one group: their columns' least xy taken over overlapping windows) and a few
+    groups of other heights and bases, overlapping one another."""
+    rng = np.random.default_rng(seed)
+    z = [(0.0, 3.0), (0.4, 1.7), (1.1, 2.9)][:groups]
+    boxes = []
+    for _ in range(n):
+        z0, z1 = z[int(rng.integers(len(z)))]
+        a = np.append(rng.uniform(0.0, 3.0, 2), z0)
+        boxes.append(Box(a, np.append(a[:2] + rng.uniform(0.2, 0.9, 2), z1)))
+    world = World([0, 0, 0], [10, 4, 3.5], tuple(boxes))  # h = 0.05 m: every window small
+    got, rest = _slabs(world, r)
+    assert rest == ()
+    np.testing.assert_array_equal(got, _loop(world, r))

@@ -1,19 +1,21 @@
-"""The 3-D free grid's boxes marked slab by slab, all boxes at once: the same nodes as one box at a time.
+"""The 3-D free grid's boxes marked column by column, all boxes at once: the same nodes as one box at a time.
 
 :func:`aeroprim.planning._route.free_bits` marks each obstacle's window (its bounding box widened by the
 inflation ``r``) with the exact test of :func:`aeroprim.planning._route._clear`: a node is clear of a box when
 ``(sq_x + sq_y) + sq_z >= r2``, each ``sq`` the square of the node's distance outside the box along one axis.
-In a 10 x 10 x 4 m RotorPy forest that is 40 windows of about 24 x 24 x 65 nodes, and the per-box Python and
-numpy call overhead is most of the 2.3 ms a new world's grid takes.
+In a 10 x 10 x 4 m RotorPy forest that is 40 windows of about 22 x 22 x 55 nodes, and the per-box Python and
+numpy call overhead made a new world's grid take 2.3 ms.
 
-Along ``z`` the test only adds ``sq_z``, which is ``0.0`` on every slab inside the box's height (``x + 0.0`` is
-``x`` exactly for ``x >= 0``) and grows outside it. So the nodes a set of boxes blocks on one slab (one ``z``)
-are a 2-D pattern fixed by the boxes whose window holds that slab and their ``sq_z`` there; slabs with the same
-boxes and values (a forest's trees over their whole height, all but a few cap slabs) share one pattern.
-:func:`mark_boxes_3d` computes each distinct pattern once, for all its boxes at once (their ``x``-``y``
-windows padded to one size, a padded node outside a box's own window never marked), and clears it on every slab
-it holds: the same floating-point operations on the same nodes as the box-by-box loop, so the same grid
-(tested node for node).
+Boxes with the same ``z`` window and the same ``z`` extent (a forest's trees: one group) have the same ``sq_z``
+on every slab. Rounded addition is monotone, so a node of column ``(i, j)`` at slab ``k`` is blocked by some box
+of the group (``~(xy_b + sq_z[k] >= r2)`` for a box ``b`` whose ``x``-``y`` window holds the column) exactly when
+it is blocked for ``m``, the least ``xy_b`` over those boxes; and for one ``m`` the blocked slabs are those whose
+``sq_z`` is among the first ``c`` of the group's distinct ``sq_z`` values (ascending), ``c`` the number of values
+``v`` with ``~(m + v >= r2)``. A column is then one of a few profiles (a forest: 9, ``c = 0`` all free), and
+:func:`mark_boxes_3d` finds each column's ``c`` from the boxes' ``x``-``y`` windows (padded to one size, a
+padded node never used) and writes the grid's columns from the profiles in one ``take``; further groups are
+and-ed into the columns they hold. The same floating-point operations on the same nodes as the box-by-box loop,
+so the same grid (tested node for node).
 """
 
 from __future__ import annotations
@@ -28,8 +30,8 @@ __all__ = ["mark_boxes_3d"]
 FloatArray = NDArray[np.float64]
 #: Largest ``x`` or ``y`` window (nodes) of a box marked here; larger ones are left to the loop.
 _SMALL = 48
-#: Most distinct slab patterns computed here; beyond, every box is left to the loop.
-_MAX_PATTERNS = 64
+#: Most groups of boxes (one z window and one ``sq_z`` each) marked here; beyond, every box is left to the loop.
+_MAX_GROUPS = 64
 
 
 def _window(lo: FloatArray, hi: FloatArray, ax: FloatArray, r: float, h: float) -> tuple[NDArray[np.intp],
@@ -44,12 +46,13 @@ def mark_boxes_3d(free: NDArray[np.bool_], axes: list[FloatArray], world: World,
                   h: float) -> tuple[Box | Cylinder, ...]:
     """Clear in the 3-D grid ``free`` (nx, ny, nz) the nodes closer than ``r`` to the world's small boxes;
     returns the obstacles left to the box-by-box loop (the cylinders, the boxes whose ``x`` or ``y`` window is
-    longer than :data:`_SMALL` nodes, and every box for ``r <= 0`` or more than :data:`_MAX_PATTERNS` patterns).
+    longer than :data:`_SMALL` nodes, and every box for ``r <= 0`` or more than :data:`_MAX_GROUPS` groups).
 
     Parameters
     ----------
     free : ndarray of bool, shape (nx, ny, nz)
-        The grid over ``axes``, marked in place (``False``: blocked).
+        The grid over ``axes``, C-contiguous and all True on entry (``free_bits``' filled buffer: the largest
+        group writes every column), marked in place (``False``: blocked).
     axes : list of 3 ndarray
         The nodes' coordinates along each axis (:func:`aeroprim.planning._route.grid_axes`).
     world : World
@@ -78,44 +81,51 @@ def mark_boxes_3d(free: NDArray[np.bool_], axes: list[FloatArray], world: World,
     if keep.size == 0:
         return (*(world.boxes[k] for k in np.flatnonzero(big)), *rest)
     (a0, _), (a1, _), (a2, b2) = ((a[keep], b[keep]) for a, b in win)
+    ck, hk = c[keep], hw[keep]
+    groups: dict[tuple[int, int, float, float], list[int]] = {}  # boxes of one z window and one sq_z there
+    for n, key in enumerate(zip(a2.tolist(), b2.tolist(), ck[:, 2].tolist(), hk[:, 2].tolist(), strict=True)):
+        groups.setdefault(key, []).append(n)
+    if len(groups) > _MAX_GROUPS:
+        return (*world.boxes, *world.cylinders)
+    if not free.flags.c_contiguous:
+        raise ValueError("free: expected a C-contiguous grid (it is marked through a reshaped view)")
     n0, n1 = span[0][keep], span[1][keep]
     w0, w1 = int(n0.max()), int(n1.max())
-    i0 = a0[:, None] + np.arange(w0)  # (K, W0), padded past each box's window
-    i1 = a1[:, None] + np.arange(w1)
-    in0 = np.arange(w0) < n0[:, None]
-    in1 = np.arange(w1) < n1[:, None]
-    i0 = np.minimum(i0, axes[0].size - 1)
-    i1 = np.minimum(i1, axes[1].size - 1)
-    ck, hk = c[keep], hw[keep]
+    i0 = np.minimum(a0[:, None] + np.arange(w0), axes[0].size - 1)  # (K, W0), padded past each box's window
+    i1 = np.minimum(a1[:, None] + np.arange(w1), axes[1].size - 1)
     sq0 = np.square(np.maximum(np.abs(axes[0][i0] - ck[:, 0:1]) - hk[:, 0:1], 0.0))  # (K, W0)
     sq1 = np.square(np.maximum(np.abs(axes[1][i1] - ck[:, 1:2]) - hk[:, 1:2], 0.0))
     xy = sq0[:, :, None] + sq1[:, None, :]  # (K, W0, W1): the first two axes summed, as _clear sums them
-    inside = in0[:, :, None] & in1[:, None, :]
+    inside = (np.arange(w0) < n0[:, None])[:, :, None] & (np.arange(w1) < n1[:, None])[:, None, :]
     nodes = i0[:, :, None] * axes[1].size + i1[:, None, :]
-    # per slab z: the boxes whose window holds it and their sq_z there; runs of equal slabs share a pattern
-    nz = axes[2].size
-    z0, z1 = int(a2.min()), int(b2.max())
-    zs = axes[2][z0:z1]
-    sqz = np.square(np.maximum(np.abs(zs[None, :] - ck[:, 2:3]) - hk[:, 2:3], 0.0))  # (K, Z)
-    held = (np.arange(z0, z1)[None, :] >= a2[:, None]) & (np.arange(z0, z1)[None, :] < b2[:, None])
-    same = np.all(held[:, 1:] == held[:, :-1], axis=0) & np.all(~held[:, 1:] | (sqz[:, 1:] == sqz[:, :-1]), axis=0)
-    starts = np.concatenate([[0], np.flatnonzero(~same) + 1])
-    if starts.size > _MAX_PATTERNS:
-        return (*world.boxes, *world.cylinders)
-    stops = np.append(starts[1:], z1 - z0)
-    if not free.flags.c_contiguous:
-        raise ValueError("free: expected a C-contiguous grid (it is marked through a reshaped view)")
-    flat = np.empty(axes[0].size * axes[1].size, dtype=bool)
-    columns = free.reshape(flat.size, nz)  # a view: node (i, j, k) is columns[i * ny + j, k]
-    for start, stop in zip(starts.tolist(), stops.tolist(), strict=True):
-        boxes = np.flatnonzero(held[:, start])
-        if boxes.size == 0:
-            continue
-        vals = sqz[boxes, start]
-        every = boxes.size == keep.size  # a forest's trees over their common height: no copies
-        xb, ib, nb = (xy, inside, nodes) if every else (xy[boxes], inside[boxes], nodes[boxes])
-        blocked = ~((xb + vals[:, None, None]) >= r2) & ib
-        flat.fill(False)
-        flat[nb[blocked]] = True
-        columns[np.flatnonzero(flat), z0 + start : z0 + stop] = False  # free &= clear, on the blocked columns
+    columns = free.reshape(-1, axes[2].size)  # a view: node (i, j, k) is columns[i * ny + j, k]
+    least = np.empty(columns.shape[0], dtype=np.float64)
+    first = True
+    for (za, zb, cz, hz), members in sorted(groups.items(), key=lambda g: -len(g[1])):  # the largest first
+        if len(members) == keep.size:  # a forest's trees: one group, no copies
+            at, val = nodes[inside], xy[inside]
+        else:
+            sel = np.array(members)
+            ins = inside[sel]
+            at, val = nodes[sel][ins], xy[sel][ins]
+        least.fill(np.inf)
+        np.minimum.at(least, at, val)  # per column, the least xy of the group's boxes whose window holds it
+        sqz = np.square(np.maximum(np.abs(axes[2][za:zb] - cz) - hz, 0.0))  # (Z,): each box's own sq_z
+        levels = np.unique(sqz)  # ascending
+        m = least[at]  # the columns the windows hold (a column held twice: the same value twice)
+        count = np.zeros(m.size, dtype=np.intp)
+        total = np.empty_like(m)
+        for v in levels.tolist():  # ~(m + v >= r2) holds for a prefix of the levels: count it
+            np.add(m, v, out=total)
+            count += ~(total >= r2)
+        profile = np.ones((levels.size + 1, columns.shape[1]), dtype=bool)  # by count: the column's free slabs
+        profile[1:, za:zb] = ~(sqz[None, :] <= levels[:, None])
+        if first:  # the grid is all True: each column written whole, from its profile (count 0: all True)
+            code = np.zeros(columns.shape[0], dtype=np.intp)
+            code[at] = count
+            np.take(profile, code, axis=0, out=columns, mode="clip")
+            first = False
+        else:
+            hit = count > 0
+            columns[at[hit]] &= profile[count[hit]]
     return (*(world.boxes[k] for k in np.flatnonzero(big)), *rest)
