@@ -1,6 +1,7 @@
 """The least clearance evaluated only where it can be least: with a per-point offset (a tube's radius) and without
 the envelope, the same minimum, index and obstacle as evaluating every point (the 2-D tube check and the route's
-final check are built on it); a corner cut kept as the evaluation of every sample decides."""
+final check are built on it); a corner cut kept as the exact least over the segment decides (2-D) or as the
+evaluation of every sample does (3-D)."""
 
 from __future__ import annotations
 
@@ -9,7 +10,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from aeroprim.planning import Box, Cylinder, World
-from aeroprim.planning._clearance import least_clearance
+from aeroprim.planning._clearance import least_clearance, segment_clearance
 from aeroprim.planning._route import densify
 from aeroprim.planning._smooth import _clear as cut_keeps
 
@@ -44,10 +45,19 @@ def test_least_clearance_with_an_offset_equals_every_sample(seed: int, n: int, s
 @settings(max_examples=80, deadline=None)
 @given(seed=st.integers(0, 10_000), a=st.tuples(st.floats(-0.5, 6.5), st.floats(-0.5, 6.5)),
        b=st.tuples(st.floats(-0.5, 6.5), st.floats(-0.5, 6.5)), inflate=st.floats(0.0, 0.6))
-def test_a_corner_cut_is_kept_as_every_sample_decides(seed: int, a: tuple[float, float], b: tuple[float, float],
-                                                      inflate: float) -> None:
+def test_a_corner_cut_is_kept_as_the_exact_least_decides(seed: int, a: tuple[float, float], b: tuple[float, float],
+                                                          inflate: float) -> None:
+    """2-D: kept when every point of the cut keeps the inflation (the exact least over the segment), so never
+    when a sample of it does not; 3-D: as every sample decides."""
     world = _world(np.random.default_rng(seed))
     pa, pb = np.array(a), np.array(b)
     pts = densify(np.stack([pa, pb]), 0.02)
-    every = bool(np.min(np.minimum(world.signed_distance(pts), world.bounds_distance(pts))) >= inflate)
-    assert cut_keeps(world, pa, pb, inflate, 0.02) == every
+    sampled = float(np.min(np.minimum(world.signed_distance(pts), world.bounds_distance(pts))))
+    kept = cut_keeps(world, pa, pb, inflate, 0.02)
+    assert kept == (segment_clearance(world, pa[None], pb[None]) >= inflate)
+    assert sampled >= inflate - 1e-12 or not kept  # (densify's samples are rounded points of the segment)
+    world3 = World([0, 0, 0], [6, 6, 3], tuple(Box([*bx.low, 0.0], [*bx.high, 2.0]) for bx in world.boxes))
+    pa3, pb3 = np.array([*a, 1.0]), np.array([*b, 1.5])
+    pts3 = densify(np.stack([pa3, pb3]), 0.02)
+    every3 = bool(np.min(np.minimum(world3.signed_distance(pts3), world3.bounds_distance(pts3))) >= inflate)
+    assert cut_keeps(world3, pa3, pb3, inflate, 0.02) == every3

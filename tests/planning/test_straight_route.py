@@ -1,5 +1,6 @@
-"""The straight route's check (a coarse look first, then the exact least clearance) decides and reports what
-evaluating every sample of the segment gives."""
+"""The straight route's check decides and reports, in 3-D, what evaluating every sample of the segment gives (a
+coarse look first, then the exact least clearance of the samples), in 2-D the exact least over the whole segment
+(planning/_clearance.py segment_clearance)."""
 
 from __future__ import annotations
 
@@ -8,6 +9,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from aeroprim.planning import Box, Cylinder, World
+from aeroprim.planning._clearance import segment_clearance
 from aeroprim.planning._route import densify
 from aeroprim.planning._route_plan import straight_route
 
@@ -26,6 +28,14 @@ def test_straight_route_is_the_check_of_every_sample(seed: int, dims: int, n_obs
     pts = densify(np.stack([a, b]), 0.02)
     every = float(np.min(np.minimum(world.signed_distance(pts), world.bounds_distance(pts))))
     route = straight_route(world, a, b, inflate)
+    if dims == 2:
+        exact = segment_clearance(world, a[None], b[None])
+        assert exact <= every + 1e-12
+        assert (route is None) == (exact < inflate)
+        if route is not None:
+            assert route.clearance == exact
+            np.testing.assert_array_equal(route.waypoints, np.stack([a, b]))
+        return
     if every < inflate:
         assert route is None
     else:

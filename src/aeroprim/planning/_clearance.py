@@ -4,17 +4,28 @@ The clearance ``min(signed distance, envelope distance)`` is 1-Lipschitz, so a p
 nearby evaluated point's less the distance between them: :func:`least_clearance` evaluates every
 ``stride``-th point, then only the points whose bound does not exceed the least value found. The quadrotor's
 tube check (:func:`aeroprim.planning._quad_planner.tube_clearance`) and the straight route's check
-(:func:`aeroprim.planning._route_plan.straight_route`) use it.
+(:func:`aeroprim.planning._route_plan.straight_route`, 3-D) use it.
+
+In 2-D, :func:`segment_clearance` finds the least clearance over every point of a polyline's segments exactly
+(discs by the nearest point, boxes by their vertices or, where a segment enters one, by the kinks of the signed
+distance inside), and :func:`segment_keeps` decides whether a segment keeps a clearance from the few boxes near
+it: the straight route, the corner cuts and OMPL's route's final check are decided on every point, not on
+samples.
 """
 
 from __future__ import annotations
 
+import math
+import weakref
+from typing import Any
+
 import numpy as np
 from numpy.typing import NDArray
 
+from aeroprim._errors import ShapeError
 from aeroprim.planning._world import World
 
-__all__ = ["least_clearance"]
+__all__ = ["least_clearance", "segment_clearance", "segment_keeps"]
 
 FloatArray = NDArray[np.float64]
 
@@ -84,3 +95,172 @@ def least_clearance(world: World, points: FloatArray, stride: int = 16, *, offse
     clear = np.minimum(sd, env)  # +inf where not evaluated
     k = int(np.argmin(clear if offset is None else clear - offset))
     return clear, k, int(-1 if env[k] < sd[k] else idx[k])
+
+
+def _box_segment(ax: float, ay: float, dx: float, dy: float, cx: float, cy: float, hx: float, hy: float) -> float:
+    """The least signed distance to the box (centre ``c``, half-widths ``h``) over the segment ``a -> a + d``.
+
+    Apart from the box: the least distance between two disjoint convex polygons is from a vertex of one to the
+    other, so it is the least of the ends' distances to the box and the corners' distances to the segment.
+    Meeting it: inside, the signed distance ``max(|x - cx| - hx, |y - cy| - hy)`` is convex and piecewise linear
+    along the segment, so its least is at an end or a kink (``x = cx``, ``y = cy``, or the two terms equal)."""
+
+    def sd(x: float, y: float) -> float:  # World.signed_distance's operations
+        q0, q1 = abs(x - cx) - hx, abs(y - cy) - hy
+        o0, o1 = max(q0, 0.0), max(q1, 0.0)
+        return math.sqrt(o0 * o0 + o1 * o1) + min(max(q0, q1), 0.0)
+
+    bx, by = ax + dx, ay + dy
+    least = min(sd(ax, ay), sd(bx, by))
+    lo_x, hi_x, lo_y, hi_y = cx - hx, cx + hx, cy - hy, cy + hy
+    t0, t1 = 0.0, 1.0  # the part of the segment in the closed box (slabs)
+    for p, d, lo, hi in ((ax, dx, lo_x, hi_x), (ay, dy, lo_y, hi_y)):
+        if d == 0.0:
+            if p < lo or p > hi:
+                t0, t1 = 1.0, 0.0
+        else:
+            u, v = (lo - p) / d, (hi - p) / d
+            t0, t1 = max(t0, min(u, v)), min(t1, max(u, v))
+    if t0 > t1:  # apart: the corners' distances to the segment
+        dd = dx * dx + dy * dy
+        for qx, qy in ((lo_x, lo_y), (lo_x, hi_y), (hi_x, lo_y), (hi_x, hi_y)):
+            t = 0.0 if dd <= 0.0 else min(max(((qx - ax) * dx + (qy - ay) * dy) / dd, 0.0), 1.0)
+            ex, ey = ax + t * dx - qx, ay + t * dy - qy
+            least = min(least, math.sqrt(ex * ex + ey * ey))
+        return least
+    kinks = []
+    if dx != 0.0:
+        kinks.append((cx - ax) / dx)
+    if dy != 0.0:
+        kinks.append((cy - ay) / dy)
+    for sx in (1.0, -1.0):  # sx (x - cx) - hx = sy (y - cy) - hy
+        for sy in (1.0, -1.0):
+            den = sx * dx - sy * dy
+            if den != 0.0:
+                kinks.append((sy * (ay - cy) - hy - sx * (ax - cx) + hx) / den)
+    for t in kinks:
+        if 0.0 < t < 1.0:
+            least = min(least, sd(ax + t * dx, ay + t * dy))
+    return least
+
+
+def _to_discs(ax: Any, ay: Any, dx: Any, dy: Any, cx: FloatArray, cy: FloatArray, r: FloatArray) -> FloatArray:
+    """Signed distance of the discs (centres ``cx, cy``, radii ``r``, (K,)) to the segments ``a -> a + d``
+    (floats, or (S, 1) columns): ``|c - p*| - r`` with ``p*`` the segment's point nearest the centre, (K,) or
+    (S, K)."""
+    dd = dx * dx + dy * dy
+    inv = np.divide(1.0, dd, out=np.zeros_like(dd), where=dd > 0.0) if isinstance(dd, np.ndarray) else (
+        1.0 / dd if dd > 0.0 else 0.0)  # a point: t = 0
+    t = np.minimum(np.maximum(((cx - ax) * dx + (cy - ay) * dy) * inv, 0.0), 1.0)
+    ex, ey = ax + t * dx - cx, ay + t * dy - cy
+    return np.asarray(np.sqrt(ex * ex + ey * ey) - r)
+
+
+_BOXES: weakref.WeakKeyDictionary[World, tuple[FloatArray, FloatArray, list[list[float]], list[list[float]]]] = (
+    weakref.WeakKeyDictionary())
+
+
+def _boxes(world: World) -> tuple[FloatArray, FloatArray, list[list[float]], list[list[float]]]:
+    """``(low, high, centres, half_widths)`` of the world's boxes: the corners as (2, B) arrays (each axis
+    contiguous), the centres and half-widths (World's own) as lists of ``[x, y]``; cached per world."""
+    hit = _BOXES.get(world)
+    if hit is None:
+        c, h = world._box_c, world._box_h
+        hit = _BOXES[world] = (np.ascontiguousarray((c - h).T), np.ascontiguousarray((c + h).T), c.tolist(), h.tolist())
+    return hit
+
+
+def segment_clearance(world: World, a: FloatArray, b: FloatArray, *, envelope: bool = True) -> float:
+    """The least clearance ``min(signed distance, envelope distance)`` over every point of the segments
+    ``a_k -> b_k`` (2-D), exactly (not sampled).
+
+    * A disc: ``|c - p*| - R``, ``p*`` the segment's point nearest the centre (vectorized over all).
+    * A box: where its circumscribed disc's distance (a lower bound of the box's: the box lies in the disc) is
+      below the least found so far, in the order of those bounds, exactly (:func:`_box_segment`).
+    * The envelope's faces: each coordinate is linear along a segment, so the least is at an end.
+
+    Parameters
+    ----------
+    world : World
+        2-D.
+    a, b : ndarray, shape (S, 2)
+        The segments' ends.
+    envelope : bool
+        Include the distance to the envelope's faces (default).
+
+    Returns
+    -------
+    float
+        ``+inf`` with nothing to be near (no obstacle, ``envelope=False``).
+    """
+    if world.dims != 2:
+        raise ShapeError(f"world: expected a 2-D world, got {world.dims}-D")
+    a = np.asarray(a, dtype=np.float64).reshape(-1, 2)
+    b = np.asarray(b, dtype=np.float64).reshape(-1, 2)
+    least = math.inf
+    if envelope:
+        least = float(min(np.min(a - world.low), np.min(world.high - a), np.min(b - world.low),
+                          np.min(world.high - b)))
+    if not world.n_obstacles:
+        return least
+    ax, ay = a[:, 0:1], a[:, 1:2]  # (S, 1) against the obstacles (K,)
+    dx, dy = b[:, 0:1] - ax, b[:, 1:2] - ay
+    if world.cylinders:
+        cyl = world._cyl
+        least = min(least, float(np.min(_to_discs(ax, ay, dx, dy, cyl[:, 0], cyl[:, 1], cyl[:, 2]))))
+    if world.boxes:
+        c, h = world._box_c, world._box_h
+        bound = _to_discs(ax, ay, dx, dy, c[:, 0], c[:, 1], np.hypot(h[:, 0], h[:, 1]))  # (S, B): at most the box's
+        s_idx, k_idx = np.nonzero(bound < least)
+        if s_idx.size:
+            low = bound[s_idx, k_idx]
+            order = np.argsort(low, kind="stable")
+            al, dl, cl, hl = a.tolist(), (b - a).tolist(), c.tolist(), h.tolist()
+            for s, k, lb in zip(s_idx[order].tolist(), k_idx[order].tolist(), low[order].tolist(), strict=True):
+                if lb >= least:  # sorted: no later box can be nearer
+                    break
+                (px, py), (qx, qy), (cx, cy), (hx, hy) = al[s], dl[s], cl[k], hl[k]
+                least = min(least, _box_segment(px, py, qx, qy, cx, cy, hx, hy))
+    return least
+
+
+def segment_keeps(world: World, a: FloatArray, b: FloatArray, inflate: float) -> bool:
+    """Whether every point of the segment ``a -> b`` (2-D) keeps ``inflate`` from the obstacles and the
+    envelope's faces: :func:`segment_clearance` ``>= inflate``, decided from the boxes whose bounding box widened
+    by ``inflate`` (and ``1e-9`` m for rounding) meets the segment's (the others are at least ``inflate`` away),
+    those with their centres nearest the segment first, stopping at the first one closer."""
+    if world.dims != 2:
+        raise ShapeError(f"world: expected a 2-D world, got {world.dims}-D")
+    ax, ay = float(a[0]), float(a[1])
+    bx, by = float(b[0]), float(b[1])
+    (lx, ly), (hx_, hy_) = world.low.tolist(), world.high.tolist()
+    if min(ax - lx, ay - ly, hx_ - ax, hy_ - ay, bx - lx, by - ly, hx_ - bx, hy_ - by) < inflate:
+        return False
+    if world.cylinders:
+        cyl = world._cyl
+        if float(np.min(_to_discs(ax, ay, bx - ax, by - ay, cyl[:, 0], cyl[:, 1], cyl[:, 2]))) < inflate:
+            return False
+    if not world.boxes:
+        return True
+    lo, hi, cl, hl = _boxes(world)
+    w = inflate + _SLACK  # (the corners are the centres -+ the half-widths: a rounding from World's)
+    x0, x1 = min(ax, bx) - w, max(ax, bx) + w
+    y0, y1 = min(ay, by) - w, max(ay, by) + w
+    near = np.flatnonzero((lo[0] <= x1) & (hi[0] >= x0) & (lo[1] <= y1) & (hi[1] >= y0)).tolist()
+    if not near:
+        return True
+    dx, dy = bx - ax, by - ay
+    if len(near) > 4:  # the centres nearest the segment first (a violation is found sooner; any order decides)
+        dd = dx * dx + dy * dy
+        key = []
+        for k in near:
+            cx, cy = cl[k]
+            t = 0.0 if dd <= 0.0 else min(max(((cx - ax) * dx + (cy - ay) * dy) / dd, 0.0), 1.0)
+            ex, ey = ax + t * dx - cx, ay + t * dy - cy
+            key.append(ex * ex + ey * ey)
+        near = [k for _, k in sorted(zip(key, near, strict=True))]
+    for k in near:
+        (cx, cy), (hx, hy) = cl[k], hl[k]
+        if _box_segment(ax, ay, dx, dy, cx, cy, hx, hy) < inflate:
+            return False
+    return True

@@ -6,7 +6,8 @@ of spacing ``h``: a state is valid when the value at its nearest grid node is at
 callback costs a look-up of one bit, :class:`FreeBits`, not a distance query; the grid is marked in a
 per-thread scratch buffer and kept packed, so a new world does not pay page faults for a fresh 1.7 MB array
 and its copy). The distance being 1-Lipschitz, the route then keeps
-``inflate`` up to ``h sqrt(dims) / 2 + resolution / 2`` (re-checked densely at the end). The route is a
+``inflate`` up to ``h sqrt(dims) / 2 + resolution / 2`` (re-checked at the end: in 2-D exactly along the
+polyline's segments, :func:`aeroprim.planning._clearance.segment_clearance`; in 3-D densely). The route is a
 guide: what a plan certifies is its tube's clearance, measured exactly. The planner stops
 after ``iterations`` of its loop (deterministic: OMPL's generator is seeded
 from ``rng``, OMPL's ``RNG.setSeed``) or after ``time_limit`` s, whichever comes first; the path is then
@@ -27,7 +28,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from aeroprim._checks import check_array, check_choice, check_int, check_positive, check_rng
 from aeroprim._errors import NotCertifiedError
-from aeroprim.planning._clearance import least_clearance
+from aeroprim.planning._clearance import least_clearance, segment_clearance
 from aeroprim.planning._grid3d import mark_boxes_3d
 from aeroprim.planning._motion import grid_motions, motion_validator
 from aeroprim.planning._quad_motion import quad_motion_validator, shortcut_3d
@@ -299,7 +300,8 @@ class Route:
     inflate : float
         The clearance (m) the route keeps, up to the grid and motion resolution (see the module docstring).
     clearance : float
-        The route's minimum signed distance, densely sampled (m).
+        The route's minimum signed distance (m): in 2-D the exact least along its segments, in 3-D densely
+        sampled.
     planner : str
     iterations : int
         Planner loop iterations used.
@@ -500,9 +502,12 @@ def global_route(
     if simplify != "ompl":  # 3-D: the same vertices, looked up in Python (_quad_motion.py)
         pts = (shortcut_3d if dims == 3 and _GRID_MOTIONS[0] else shortcut)(pts, grid, world.low, h, res)
     seconds = time.perf_counter() - t0
-    dense = densify(pts, res / 4)
-    least, k, _ = least_clearance(world, dense, envelope=False)  # exact, the distances where it can be least
-    clearance = float(least[k])
+    if dims == 2:  # exact along the segments (not sampled)
+        clearance = segment_clearance(world, pts[:-1], pts[1:], envelope=False)
+    else:
+        dense = densify(pts, res / 4)
+        least, k, _ = least_clearance(world, dense, envelope=False)  # exact, the distances where it can be least
+        clearance = float(least[k])
     if clearance < r - h * np.sqrt(dims) / 2 - res / 2 - 1e-9:
         raise NotCertifiedError(f"route: OMPL's route dips to {clearance:.3g} m from the obstacles, below {r:.3g} m "
                                 "less the grid and motion resolution")

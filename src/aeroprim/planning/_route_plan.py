@@ -3,7 +3,8 @@
 Both planners (2-D and quadrotor) know their tube radius ``r`` before they route, so the route keeps
 ``r + margin + slack`` from every obstacle and the envelope's faces. The slacks are tried in order (room for
 the maneuver's deviation from the polyline first, then less). For each, the straight segment from start to
-goal is the route when, sampled every ``resolution``, it keeps the inflation (OMPL is not called); else
+goal is the route when it keeps the inflation (OMPL is not called): in 2-D every point of it, exactly
+(:func:`aeroprim.planning._clearance.segment_keeps`), in 3-D its samples every ``resolution``; else
 OMPL's route (:func:`global_route`). When no slack gives a route, the plan is refused with the tightest
 passage any route must go through (:func:`tightest_passage`; in 3-D :func:`bounded_tightest_passage`, on at
 most 200,000 grid nodes): ``no certified plan: tightest passage 0.31 m at (4.2, 5.0), tube radius 0.36 m (...)``.
@@ -19,7 +20,7 @@ from numpy.typing import NDArray
 
 from aeroprim._errors import NotCertifiedError
 from aeroprim.planning._bottleneck import tightest_passage
-from aeroprim.planning._clearance import least_clearance
+from aeroprim.planning._clearance import least_clearance, segment_clearance, segment_keeps
 from aeroprim.planning._no_plan import NoPlanError
 from aeroprim.planning._quad_passage import bounded_tightest_passage
 from aeroprim.planning._route import Route, densify, global_route
@@ -33,11 +34,19 @@ FloatArray = NDArray[np.float64]
 
 def straight_route(world: World, a: FloatArray, b: FloatArray, inflate: float,
                    resolution: float = 0.02) -> Route | None:
-    """The segment ``a -> b`` as a :class:`Route` when every sample (at most ``resolution`` apart) keeps
-    ``inflate`` from the obstacles and the envelope's faces, else None.
+    """The segment ``a -> b`` as a :class:`Route` when it keeps ``inflate`` from the obstacles and the envelope's
+    faces, else None.
 
-    Every 8th sample is looked at first: one below ``inflate`` refuses the segment at once (in a forest most
-    segments are); else the least clearance of all samples is found exactly (:func:`least_clearance`)."""
+    2-D: every point of it, exactly (:func:`segment_keeps`; its clearance :func:`segment_clearance`). 3-D: every
+    sample (at most ``resolution`` apart); every 8th sample is looked at first: one below ``inflate`` refuses the
+    segment at once (in a forest most segments are); else the least clearance of all samples is found exactly
+    (:func:`least_clearance`)."""
+    if world.dims == 2:
+        if not segment_keeps(world, a, b, inflate):
+            return None
+        c = segment_clearance(world, a[None], b[None])
+        return Route(waypoints=np.stack([a, b]), length=float(np.linalg.norm(b - a)), inflate=inflate, clearance=c,
+                     planner="straight", iterations=0, seconds=0.0)
     pts = densify(np.stack([a, b]), resolution)
     few = pts[::8]
     if float(np.min(np.minimum(world.signed_distance(few), world.bounds_distance(few)))) < inflate:

@@ -4,8 +4,9 @@ OMPL's simplified route is a shortest polyline; its corners can turn by more tha
 backwards takes in one piece (the 2-D UAV: a target behind its direction of flight is refused). A corner
 ``v`` between the unit directions ``u_in`` and ``u_out`` that turns by more than ``max_turn`` is cut: it is
 replaced by ``v - d u_in`` and ``v + d u_out`` (``d`` a fraction of the shorter adjacent segment), which splits
-the turn into two of half the angle, when the new segment keeps the inflation (densely checked against the
-exact signed distance and the envelope). Passes repeat until no corner is sharper or none can be cut.
+the turn into two of half the angle, when the new segment keeps the inflation (in 2-D every point of it,
+exactly: :func:`aeroprim.planning._clearance.segment_keeps`; in 3-D densely checked against the exact signed
+distance and the envelope). Passes repeat until no corner is sharper or none can be cut.
 """
 
 from __future__ import annotations
@@ -16,6 +17,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from aeroprim._checks import check_int, check_positive
+from aeroprim.planning._clearance import segment_keeps
 from aeroprim.planning._world import World
 
 __all__ = ["round_corners", "turn_angles"]
@@ -31,10 +33,13 @@ def turn_angles(waypoints: FloatArray) -> FloatArray:
 
 
 def _clear(world: World, a: FloatArray, b: FloatArray, inflate: float, spacing: float) -> bool:
-    """Whether every sample of ``a -> b`` (those of :func:`aeroprim.planning._route.densify`, at most ``spacing``
-    apart) keeps ``inflate`` from the
-    obstacles and the envelope's faces. Each coordinate of the samples is monotone along the segment, so the
-    distance to the faces is least at the first or the last sample: only those two are measured for it."""
+    """Whether ``a -> b`` keeps ``inflate`` from the obstacles and the envelope's faces: in 2-D every point of it
+    (:func:`aeroprim.planning._clearance.segment_keeps`, exact), in 3-D every sample (those of
+    :func:`aeroprim.planning._route.densify`, at most ``spacing`` apart). Each coordinate of the samples is
+    monotone along the segment, so the distance to the faces is least at the first or the last sample: only
+    those two are measured for it."""
+    if world.dims == 2:
+        return segment_keeps(world, a, b, inflate)
     d = b - a
     m = max(1, int(np.ceil(np.linalg.norm(d) / spacing)))
     pts = np.empty((m + 1, a.size))
