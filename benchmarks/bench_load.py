@@ -20,15 +20,18 @@ Two kinds of reference rows say what the machine allows:
   72-75 ms) without it (2026-12-22, load about 1: no frequency or shared-physical-core effect between the two
   vCPUs).
 - ``on one core`` rows run the large batches with the process pinned to one core (so aeroprim's own block
-  split uses one thread). With another session's spinner on one core a product has that core's half share
-  besides the free core (1.5 cores at best, where the quiet product has two); how it does against its best on
-  one core is printed too.
+  split uses one thread): the one-core time T1 against the quiet two-core time T2. With one core busy, this
+  process's fair share is 4/3 of a core: Linux's autogroup scheduler shares the CPU between sessions first, and
+  aeroprim's two threads, kept on disjoint CPUs (:func:`aeroprim._threads.parallel_blocks`), split their
+  session's weight between the two CPUs, so the thread beside another session's spinner gets a third of that
+  core (weights 1/2 against 1); a spinner in this process's own session is a third thread of equal weight, which
+  leaves aeroprim's two threads 2/3 of a core each. Either way the large batches' loaded time is bound below by
+  T1 / (4/3), a ratio of 0.75 T1 / T2 to the quiet time, printed and recorded beside each loaded row. As two
+  threads at most double the speed (T1 / T2 <= 2), the bound is at most 1.5x; what a measured ratio has above it
+  is lost to the shared core's time slices (a block held by the thread there waits for its next slice).
 
-The ``[forced]`` rows time the product of 1,000 with takeover forced off (every block written directly, as before
-takeover existed) and forced on, beside the default that turns it on by itself. For the large batches the run
-also prints how often a pool thread was late (stopped by the scheduler in the
-middle of a block on the shared core) and how many blocks the calling thread took over
-(:func:`aeroprim._threads.parallel_blocks`).
+For the large batches the run also prints what :func:`aeroprim._threads.parallel_blocks` did: how many calls ran
+their threads on disjoint CPUs, the share of blocks the pool thread took, and where the spinner was.
 """
 
 from __future__ import annotations
@@ -54,11 +57,12 @@ ROUNDS = 5
 DT = 1.0 / 999
 CONTROL = "[control] "
 ONE_CORE = "on one core: "
-FORCED = "[forced] "
 #: Pause after each pass, s. After a product on more than one thread, OpenBLAS's idle threads keep spinning for
 #: 2**28 TSC cycles (0.11 s at 2.45 GHz; measured here: 45-61 ms of CPU, the last 102-108 ms after the product),
 #: so a call timed right after a "[main before]" row shares the machine with one more busy thread.
 SETTLE = 0.3
+#: With one core busy, the cores' worth this process gets at most, against 2 quiet (see the module docstring).
+FAIR_SHARE = 4.0 / 3.0
 _BLOCKS: dict[str, list[threads.BlockStats]] = {}  # per-call block statistics of the large batches, this pass
 
 
@@ -135,19 +139,6 @@ def _placement(spinner: int) -> tuple[bool, bool]:
     return cpu == me, cpu in pool
 
 
-def _forced(fn: Callable[[], object], on: bool) -> Callable[[], object]:
-    """``fn`` with takeover (:func:`aeroprim._threads.parallel_blocks`) forced on or off."""
-
-    def run() -> object:
-        threads.force_takeover = on
-        try:
-            return fn()
-        finally:
-            threads.force_takeover = None
-
-    return run
-
-
 def _cases() -> dict[str, Callable[[], object]]:
     """The calls in the order each pass times them: the controls first, main's old products last (OpenBLAS's idle
     threads spin after them, see :data:`SETTLE`)."""
@@ -176,10 +167,6 @@ def _cases() -> dict[str, Callable[[], object]]:
                 return call
 
             cases[name] = batch(name)
-            if n == 1000:  # the product with takeover forced off (main's way) and on, to see what it does
-                for on in (False, True):
-                    label = f"{FORCED}{name}, takeover {'on' if on else 'off'}"
-                    cases[label] = _forced(batch(label), on)
             if hasattr(os, "sched_setaffinity") and n_cores() > 1:
                 cases[f"{ONE_CORE}{name}"] = _on_one_core(batch(f"{ONE_CORE}{name}"))
         else:
@@ -221,36 +208,40 @@ def main() -> None:
           "of its own (besides whatever else runs here); 'same sess.' = that spinner in this benchmark's session")
     print(f"{'call':<46s}{'quiet':>10s}{'loaded':>10s}{'ratio':>7s}{'same sess.':>11s}")
     worst, floor = ("", 0.0), 0.0
-    medians = {}
+    medians = {name: tuple(summary(times[p][name])[0] for p in passes) for name in cases}
     for name in cases:
-        q, lo, ss = (summary(times[p][name])[0] for p in passes)
-        medians[name] = (q, lo)
+        q, lo, ss = medians[name]
         ratio = lo / q
         if name.startswith(CONTROL):
             floor = max(floor, ratio)
-        elif not name.startswith(("[main", FORCED)):
+        elif not name.startswith("[main"):
             worst = max(worst, (name, ratio), key=lambda x: x[1])
         print(f"{name:<46s}{fmt_time(q):>10s}{fmt_time(lo):>10s}{ratio:>6.2f}x{ss / q:>10.2f}x")
+        bound = ""
+        if f"{ONE_CORE}{name}" in medians:
+            t1 = medians[f"{ONE_CORE}{name}"][0]
+            bound = f"; bound {t1 / q / FAIR_SHARE:.2f}x (one-core time {t1 / q:.2f}x quiet, over 4/3 of a core)"
         record("quiet", name, q)
-        record("one core busy", name, lo, note=f"{ratio:.2f}x quiet")
-        record("one core busy, same session", name, ss, note=f"{ss / q:.2f}x quiet")
+        record("one core busy", name, lo, note=f"{ratio:.2f}x quiet{bound}")
+        record("one core busy, same session", name, ss, note=f"{ss / q:.2f}x quiet{bound}")
     print(f"worst aeroprim ratio loaded/quiet: {worst[1]:.2f}x, {worst[0]} (target <= 1.5x) -> "
           f"{'met' if worst[1] <= 1.5 else 'MISSED'}")
     print(f"this machine's floor: a single-threaded call that is not aeroprim's runs {floor:.2f}x slower")
-    for name, (q1, _) in medians.items():
+    for name, (t1, _, _) in medians.items():
         if name.startswith(ONE_CORE):
             both = name[len(ONE_CORE):]
-            q2, lo2 = medians[both]
-            print(f"{both}: both cores free {fmt_time(q2)}, one core free {fmt_time(q1)}; "
-                  f"with one busy {lo2 / q1:.2f}x its one-core time")
+            q2, lo2, ss2 = medians[both]
+            print(f"{both}: quiet T2 {fmt_time(q2)}, on one core T1 {fmt_time(t1)} (T1/T2 {t1 / q2:.2f}); with one "
+                  f"core busy at most 4/3 of a core, bound 0.75 T1/T2 = {t1 / q2 / FAIR_SHARE:.2f}x, measured "
+                  f"{lo2 / q2:.2f}x ({lo2 / t1:.2f} T1), same session {ss2 / q2:.2f}x ({ss2 / t1:.2f} T1)")
     for label in passes:
         for name, seen in blocks[label].items():
-            on = [b for b in seen if b.takeover]
             where = places[label].get(name, [])
             shared = (f"; right after the timing the spinner was on the caller's CPU in {sum(c for c, _ in where)} "
-                      f"and on the pool thread's in {sum(p for _, p in where)} of {len(where)} rounds") if where else ""
-            print(f"{label}: {name}: takeover on in {len(on)} of {len(seen)} calls, a pool thread late in "
-                  f"{sum(b.late for b in seen)}, {sum(b.taken_over for b in seen)} blocks taken over{shared}")
+                      f"and on a pool thread's in {sum(p for _, p in where)} of {len(where)} rounds") if where else ""
+            print(f"{label}: {name}: {len(seen)} calls, {sum(b.apart for b in seen)} with the threads on disjoint "
+                  f"CPUs, pool blocks {sum(b.by_pool for b in seen)} of {sum(b.by_pool + b.by_caller for b in seen)}"
+                  f"{shared}")
 
 
 if __name__ == "__main__":

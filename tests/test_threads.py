@@ -2,14 +2,18 @@
 
 from __future__ import annotations
 
+import itertools
+import os
 import threading
-import time
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 from threadpoolctl import threadpool_limits
 
-from aeroprim._threads import blas_thread_counts, parallel_map, single_threaded_blas
+import aeroprim._threads as threads
+from aeroprim._threads import blas_thread_counts, current_cpu, parallel_map, single_threaded_blas
 from aeroprim.learning import PI2Settings, learn
 from aeroprim.primitives import DMP, DMPParams, rollout_batch
 
@@ -109,17 +113,13 @@ def test_parallel_map_runs_blocks_on_the_calling_thread_too() -> None:
 
 
 def test_aeroprim_threads_caps_the_block_split_and_the_result_is_the_same(monkeypatch: pytest.MonkeyPatch) -> None:
-    import os
-
-    import aeroprim._threads as threads
-
     w = np.random.default_rng(3).normal(size=(3000, 2, 10))
     calls: list[int] = []
     real = threads.parallel_blocks
 
-    def spy(direct, private, items, *, workers, takeover):  # type: ignore[no-untyped-def]
+    def spy(fn, items, *, workers):  # type: ignore[no-untyped-def]
         calls.append(workers)
-        return real(direct, private, items, workers=workers, takeover=takeover)
+        return real(fn, items, workers=workers)
 
     monkeypatch.setattr("aeroprim.primitives._rollout.parallel_blocks", spy)
     monkeypatch.setattr("aeroprim._threads.n_cores", lambda: 2)  # as on a 2-core machine, whatever this one is
@@ -147,135 +147,107 @@ def test_a_bad_aeroprim_threads_is_refused_by_name(monkeypatch: pytest.MonkeyPat
         n_cores()
 
 
-def _blocks(n: int) -> tuple[np.ndarray, object, object]:
-    """An output of n blocks and the two ways parallel_blocks writes block i: value i, straight or via a copy."""
-    out = np.full(n, -1.0)
-
-    def direct(i: int) -> None:
-        assert out[i] == -1.0, f"block {i} written twice"
-        out[i] = i
-
-    def private(i: int):  # type: ignore[no-untyped-def]
-        def copy() -> None:
-            assert out[i] == -1.0, f"block {i} written twice"
-            out[i] = i
-
-        return copy
-
-    return out, direct, private
+def _two_cpus() -> set[int]:
+    mask = os.sched_getaffinity(0) if hasattr(os, "sched_getaffinity") else set()
+    if len(mask) < 2 or current_cpu() is None:
+        pytest.skip("needs two CPUs and sched_getcpu")
+    return mask
 
 
-@pytest.mark.parametrize("takeover", [False, True])
-def test_parallel_blocks_writes_every_block_once(takeover: bool) -> None:
-    from aeroprim._threads import parallel_blocks
+def test_parallel_blocks_runs_the_caller_and_the_pool_on_disjoint_cpus_and_restores_their_masks() -> None:
+    """During the call the calling thread may run only on its CPU and the pool thread only on the others; every
+    item is done once, by one of them, and both threads' CPU masks are as before afterwards."""
+    mask = _two_cpus()
+    seen: dict[int, list[tuple[int, frozenset[int], int | None]]] = {}
+    lock = threading.Lock()
+    both = threading.Barrier(2, timeout=30)
 
-    out, direct, private = _blocks(200)
-    stats = parallel_blocks(direct, private, range(200), workers=2, takeover=takeover)  # type: ignore[arg-type]
-    assert np.array_equal(out, np.arange(200.0))
-    assert stats.takeover is takeover
-    assert stats.by_caller + stats.by_pool == 200
-    assert stats.taken_over <= stats.by_caller
+    def block(i: int) -> None:
+        if i < 2:  # the first two items wait for each other: each thread holds one
+            both.wait()
+        with lock:
+            seen.setdefault(i, []).append((threading.get_ident(), frozenset(os.sched_getaffinity(0)), current_cpu()))
 
-
-def test_a_stopped_pool_thread_is_taken_over_and_its_late_result_dropped() -> None:
-    """A pool thread that the scheduler stops mid-block (here: until released) does not hold the call up, and
-    when it resumes it writes nothing into the output; the block is the caller's."""
-    from aeroprim._threads import parallel_blocks
-
-    out, direct, _ = _blocks(20)
-    started, release, resumed, copied = threading.Event(), threading.Event(), threading.Event(), []
-
-    def caller_block(i: int) -> None:
-        assert started.wait(30)  # the pool thread holds a block before the caller writes any
-        direct(i)
-
-    def stalled(i: int):  # type: ignore[no-untyped-def]
-        started.set()
-        release.wait(30)  # every pool block stalls until the call has returned
-
-        def copy() -> None:
-            copied.append(i)
-            out[i] = np.nan
-
-        resumed.set()
-        return copy
-
-    stats = parallel_blocks(caller_block, stalled, range(20), workers=2, takeover=True)  # type: ignore[arg-type]
-    assert np.array_equal(out, np.arange(20.0))  # complete before any pool block finished
-    assert stats.late and stats.taken_over == 1 and stats.by_pool == 0 and stats.by_caller == 20
-    release.set()
-    assert resumed.wait(30)
-    time.sleep(0.05)  # the pool thread tries to claim its block, loses and goes
-    assert copied == [] and np.array_equal(out, np.arange(20.0))
+    stats = threads.parallel_blocks(block, range(40), workers=2)
+    assert sorted(seen) == list(range(40)) and all(len(v) == 1 for v in seen.values())
+    assert stats.apart and stats.by_caller + stats.by_pool == 40 and stats.by_caller >= 1 and stats.by_pool >= 1
+    me = threading.get_ident()
+    caller = {m for v in seen.values() for t, m, _ in v if t == me}
+    pool = {m for v in seen.values() for t, m, _ in v if t != me}
+    assert len(caller) == 1 and len(next(iter(caller))) == 1  # pinned to one CPU
+    (cpu,) = next(iter(caller))
+    assert pool == {frozenset(mask - {cpu})}
+    assert all(c == cpu for v in seen.values() for t, _, c in v if t == me)
+    assert all(c != cpu for v in seen.values() for t, _, c in v if t != me)
+    assert os.sched_getaffinity(0) == mask
+    assert threads._get_pool().submit(os.sched_getaffinity, 0).result() == mask
 
 
-@pytest.mark.parametrize("caller_had_its_core", [True, False])
-def test_a_late_pool_thread_turns_takeover_on_for_a_while(monkeypatch: pytest.MonkeyPatch,
-                                                          caller_had_its_core: bool) -> None:
-    """Takeover comes on after a late pool thread only when the calling thread ran freely meanwhile (here the
-    caller's share of CPU is waived or made unreachable, so the test does not depend on this machine's load)."""
-    import aeroprim._threads as threads
+def test_parallel_blocks_runs_unpinned_where_the_mask_cannot_be_set(monkeypatch: pytest.MonkeyPatch) -> None:
+    mask = _two_cpus()
 
-    monkeypatch.setattr(threads, "_last_late", -float("inf"))
-    monkeypatch.setattr(threads, "_FREE_SHARE", 0.0 if caller_had_its_core else 1.01)
-    assert not threads.takeover_active()
-    out, direct, _ = _blocks(4)
-    started = threading.Event()
+    def refuse(pid: int, cpus: object) -> None:
+        raise OSError("not permitted")
 
-    def slow_direct(i: int) -> None:
-        if threading.current_thread() is threading.main_thread():
-            assert started.wait(30)  # the pool thread holds a block before the caller writes any
-        else:
-            started.set()
-            time.sleep(0.05)  # a pool thread 50 ms late: far beyond the caller's patience
-        direct(i)
-
-    stats = threads.parallel_blocks(slow_direct, lambda i: lambda: None, range(4), workers=2, takeover=None)
-    assert not stats.takeover and stats.late  # without takeover the caller had to wait for it
-    assert np.array_equal(out, np.arange(4.0))
-    assert threads.takeover_active() is caller_had_its_core
-    monkeypatch.setattr(threads, "_TAKEOVER_MEMORY", 0.0)
-    assert not threads.takeover_active()
+    monkeypatch.setattr(os, "sched_setaffinity", refuse)
+    done: list[int] = []
+    stats = threads.parallel_blocks(done.append, range(30), workers=2)
+    assert sorted(done) == list(range(30)) and not stats.apart
+    assert os.sched_getaffinity(0) == mask
 
 
-def test_parallel_blocks_reraises_a_blocks_error() -> None:
-    from aeroprim._threads import parallel_blocks
+def test_parallel_blocks_reraises_a_blocks_error_and_restores_the_mask() -> None:
+    mask = os.sched_getaffinity(0)
 
     def boom(i: int) -> None:
         if i == 7:
             raise ValueError("block 7")
 
-    def boom_private(i: int):  # type: ignore[no-untyped-def]
-        boom(i)
-        return lambda: None
-
-    for takeover in (False, True):
-        with pytest.raises(ValueError, match="block 7"):
-            parallel_blocks(boom, boom_private, range(20), workers=2, takeover=takeover)
+    with pytest.raises(ValueError, match="block 7"):
+        threads.parallel_blocks(boom, range(20), workers=2)
+    assert os.sched_getaffinity(0) == mask
+    assert threads._get_pool().submit(os.sched_getaffinity, 0).result() == mask
 
 
-@pytest.mark.parametrize("takeover", [False, True])
-@pytest.mark.parametrize(("n_roll", "derivatives"), [(1501, False), (499, True)])
-def test_a_rollout_is_the_same_with_and_without_takeover(monkeypatch: pytest.MonkeyPatch, takeover: bool,
-                                                         n_roll: int, derivatives: bool) -> None:
-    """Whatever the block split and whoever writes a block (directly, or copied from a pool thread's memory), the
-    rollouts are those of one product, and the caller's BLAS setting is unchanged."""
-    import aeroprim._threads as threads
+@settings(max_examples=200)
+@given(n_rows=st.integers(1, 20_000), workers=st.integers(2, 8))
+def test_row_blocks_cover_the_rows_in_order_large_first(n_rows: int, workers: int) -> None:
+    from aeroprim.primitives._rollout import _MIN_ROWS, _row_blocks
 
+    blocks = _row_blocks(n_rows, workers)
+    assert blocks[0][0] == 0 and blocks[-1][1] == n_rows
+    assert all(a[1] == b[0] for a, b in itertools.pairwise(blocks))
+    sizes = [b - a for a, b in blocks]
+    assert all(s >= _MIN_ROWS for s in sizes[:-1])
+    assert sizes[-1] >= min(n_rows, _MIN_ROWS // 2)
+    assert sizes[:-1] == sorted(sizes[:-1], reverse=True)  # guided: never a larger block after a smaller one
+
+
+@pytest.mark.parametrize("dtype", [np.float64, np.float32])
+@pytest.mark.parametrize(("n_roll", "derivatives", "dt"), [(1501, False, 0.001), (499, True, 0.001),
+                                                            (20000, False, 0.02)])
+def test_a_rollout_is_the_same_on_one_thread_and_split_over_two(monkeypatch: pytest.MonkeyPatch, dtype: type,
+                                                                n_roll: int, derivatives: bool, dt: float) -> None:
+    """Split by rows (many time steps) or by columns (few), over two threads on disjoint CPUs, the rollouts are
+    those of one product on the caller (float32: within its stated rounding), and the caller's BLAS setting and
+    CPU mask are unchanged."""
     w = np.random.default_rng(4).normal(size=(n_roll, 2, 10))
     monkeypatch.setattr(threads, "n_cores", lambda: 1)
     monkeypatch.setattr("aeroprim.primitives._rollout.n_cores", lambda: 1)
-    one = rollout_batch(_dmp(), weights=w, dt=0.001, derivatives=derivatives)  # one product on the caller
+    one = rollout_batch(_dmp(), weights=w, dt=dt, derivatives=derivatives, dtype=dtype)
     monkeypatch.setattr(threads, "n_cores", lambda: 2)
     monkeypatch.setattr("aeroprim.primitives._rollout.n_cores", lambda: 2)
-    monkeypatch.setattr("aeroprim.primitives._rollout.takeover_active", lambda: takeover)
+    mask = os.sched_getaffinity(0)
     with threadpool_limits(limits=2, user_api="blas"):
         before = blas_thread_counts()
-        split = rollout_batch(_dmp(), weights=w, dt=0.001, derivatives=derivatives)
+        threads.last_block_stats = threads.BlockStats()
+        split = rollout_batch(_dmp(), weights=w, dt=dt, derivatives=derivatives, dtype=dtype)
         assert blas_thread_counts() == before
-    assert threads.last_block_stats.takeover is takeover
-    assert threads.last_block_stats.by_caller + threads.last_block_stats.by_pool >= (16 if takeover else 8)
+    assert os.sched_getaffinity(0) == mask
+    assert threads.last_block_stats.by_caller + threads.last_block_stats.by_pool >= 2  # it was split
+    tol = 1e-12 if dtype == np.float64 else 15 * 2.0**-24  # (n_basis + 5) 2**-24, relative to the trajectory scale
     for a, b in ((split.y, one.y), (split.yd, one.yd), (split.ydd, one.ydd)):
         assert (a is None) == (b is None)
         if a is not None:
-            np.testing.assert_allclose(a, b, rtol=1e-12, atol=1e-12 * np.abs(b).max())
+            assert a.dtype == dtype
+            np.testing.assert_allclose(a, b, rtol=tol, atol=tol * np.abs(b).max())

@@ -4,16 +4,13 @@ OpenBLAS splits every product over all its threads and spins waiting for them. O
 whose core another process holds stalls the whole product: small and skinny products (a rollout of 10
 trajectories, a PI^2 update) then take milliseconds instead of microseconds. Inside aeroprim's numerical calls
 the BLAS libraries therefore run single-threaded (:func:`single_threaded_blas`, through threadpoolctl); large
-batches are split by aeroprim itself into blocks of rollouts that a small thread pool takes one at a time
-(:func:`parallel_map`), so a busy core only slows the block it happens to hold.
+batches are split by aeroprim itself into blocks that a small thread pool takes one at a time
+(:func:`parallel_blocks`), so a busy core only slows the block it happens to hold.
 
-On a core that another process also wants, Linux shares the core in slices of a scheduler tick (4 ms here,
-CONFIG_HZ=250): a pool thread can be stopped in the middle of a block and resume only a tick later, and a
-product of a few milliseconds then waits for that one block. :func:`parallel_blocks` therefore lets the
-calling thread take such a block over: once a recent product has seen a pool thread that late, pool threads
-compute their blocks into memory of their own and copy them into the output only if the calling thread has not
-claimed the block meanwhile; the calling thread writes its blocks, and the ones it takes over, directly. A
-block is written into the output exactly once, by one thread, before the call returns.
+When another process keeps one core busy, Linux's autogroup scheduler (which shares the CPU between sessions
+first) tends to place both of aeroprim's threads on the other core, where they are time-sliced and do less than
+one thread alone would; :func:`parallel_blocks` therefore keeps the calling thread and its pool threads on
+disjoint CPUs for the length of a product.
 
 The BLAS thread count is a process-wide setting of the library, so the scope is shared by every thread of the
 process while any aeroprim call is running: the first call to enter records the caller's setting and sets one
@@ -26,7 +23,6 @@ import functools
 import os
 import sys
 import threading
-import time
 from collections.abc import Callable, Iterable, Iterator
 from concurrent.futures import ThreadPoolExecutor
 from contextlib import contextmanager
@@ -34,8 +30,8 @@ from dataclasses import dataclass
 from typing import Any, ParamSpec, TypeVar
 
 __all__ = [
-    "THREADS_ENV_VAR", "BlockStats", "blas_thread_counts", "n_cores", "parallel_blocks", "parallel_map",
-    "single_threaded", "single_threaded_blas", "takeover_active",
+    "THREADS_ENV_VAR", "BlockStats", "blas_thread_counts", "current_cpu", "n_cores", "parallel_blocks",
+    "parallel_map", "single_threaded", "single_threaded_blas",
 ]
 
 P = ParamSpec("P")
@@ -125,243 +121,161 @@ def single_threaded(fn: Callable[P, R]) -> Callable[P, R]:
 
 
 def parallel_map(fn: Callable[[T], object], items: Iterable[T], *, workers: int) -> None:
-    """Call ``fn`` on every item, with up to ``workers`` threads taking the next item as each one finishes.
+    """Call ``fn`` on every item, with up to ``workers`` threads taking the next item as each one finishes
+    (:func:`parallel_blocks` without its statistics)."""
+    parallel_blocks(fn, items, workers=workers)
 
-    Meant for blocks of one large product that release the GIL (NumPy's ``matmul`` into ``out=``); each block
-    runs on one BLAS thread when called inside :func:`single_threaded_blas`. The calling thread is one of the
-    workers (it takes blocks too, so only ``workers - 1`` pool threads are woken, and it is already running when
-    the last block ends). With ``workers <= 1`` (or one item) everything runs inline. The first exception is
-    re-raised after the running blocks have finished.
+
+@dataclass(frozen=True)
+class BlockStats:
+    """What one :func:`parallel_blocks` call did (for tests and benchmarks; nothing depends on it).
+
+    Attributes
+    ----------
+    by_caller, by_pool : int
+        Items done by the calling thread and by pool threads.
+    apart : bool
+        Whether the calling thread and the pool threads ran on disjoint CPUs (:func:`parallel_blocks`).
     """
+
+    by_caller: int = 0
+    by_pool: int = 0
+    apart: bool = False
+
+
+last_block_stats = BlockStats()
+
+
+def _load_sched_getcpu() -> Callable[[], int] | None:
+    try:
+        import ctypes
+
+        fn = ctypes.CDLL(None, use_errno=True).sched_getcpu
+        fn.restype = ctypes.c_int
+        fn.argtypes = []
+        return fn if fn() >= 0 else None
+    except (OSError, AttributeError):  # pragma: no cover - no glibc/musl
+        return None
+
+
+_sched_getcpu = _load_sched_getcpu()
+
+
+def current_cpu() -> int | None:
+    """The CPU the calling thread runs on at this moment (the C library's ``sched_getcpu``), None where unknown."""
+    if _sched_getcpu is None:  # pragma: no cover - no glibc/musl
+        return None
+    cpu = int(_sched_getcpu())
+    return cpu if cpu >= 0 else None
+
+
+@contextmanager
+def _pinned(cpus: set[int] | None) -> Iterator[bool]:
+    """The calling thread restricted to ``cpus`` while the block runs, its own CPU mask restored afterwards.
+
+    Yields whether it is pinned (False for ``None``, or where the mask cannot be set)."""
+    if cpus is None:
+        yield False
+        return
+    try:
+        before = os.sched_getaffinity(0)
+        os.sched_setaffinity(0, cpus)
+    except (AttributeError, OSError, ValueError):  # pragma: no cover - not Linux, or CPUs gone
+        yield False
+        return
+    try:
+        yield True
+    finally:
+        os.sched_setaffinity(0, before)
+
+
+def parallel_blocks(fn: Callable[[T], object], items: Iterable[T], *, workers: int) -> BlockStats:
+    """Call ``fn`` on every item once, with up to ``workers`` threads taking the next item as each one finishes;
+    the calling thread and the pool threads run on disjoint CPUs meanwhile.
+
+    Meant for blocks of one large product that release the GIL (NumPy's ``matmul`` into ``out=``), each on one
+    BLAS thread (inside :func:`single_threaded_blas`). The calling thread is one of the workers (only
+    ``workers - 1`` pool threads are woken, and it is already running when the last block ends).
+
+    For the call, the calling thread is restricted to the CPU it is on and the pool threads to the other CPUs of
+    its mask (each thread's own mask comes back afterwards). Without that, when another process keeps one core
+    busy, Linux often puts both of this process's threads on the free core: its autogroup scheduler shares the
+    CPU between sessions first, and one core each for "the other program" and "this one" looks balanced to it.
+    Time-sliced there they do less than one thread alone. Kept apart, one thread has the free core and the other
+    a share of the busy one, and blocks go to whichever thread is free (measured 2026-12-22 on 2 cores, 10,000
+    rollouts: 168-180 ms apart against 211-225 ms left to the scheduler, 114 ms quiet; with the spinner in the
+    caller's own session 151-154 ms against 180-196 ms). On a quiet machine the threads run on different cores
+    anyway (114 ms either way).
+
+    With ``workers <= 1`` (or one item) everything runs inline. The first exception is re-raised after the running
+    blocks have finished.
+
+    Parameters
+    ----------
+    fn : callable
+        ``fn(item)`` computes one block.
+    items : iterable
+    workers : int
+        Threads at most, the calling thread included (also at most :func:`n_cores` and the number of items).
+
+    Returns
+    -------
+    BlockStats
+    """
+    global last_block_stats
     todo = list(items)
     workers = min(workers, n_cores(), len(todo))
     if workers <= 1:
         for item in todo:
             fn(item)
-        return
+        last_block_stats = BlockStats(by_caller=len(todo))
+        return last_block_stats
+    try:
+        mask = os.sched_getaffinity(0)
+    except AttributeError:  # pragma: no cover - not Linux
+        mask = set()
+    cpu = current_cpu()
+    apart = cpu is not None and cpu in mask and len(mask) > 1
     pool = _get_pool()
     queue = iter(todo)
-    take = threading.Lock()
+    lock = threading.Lock()
     failed = threading.Event()
+    counts = [0, 0]  # items done by the calling thread, by pool threads
+    pinned = [0]  # threads that are pinned
 
-    def worker() -> None:
-        while not failed.is_set():
-            with take:
-                item = next(queue, _END)
-            if item is _END:
-                return
-            try:
-                fn(item)  # type: ignore[arg-type]
-            except BaseException:
-                failed.set()
-                raise
+    def work(who: int, cpus: set[int] | None) -> None:
+        with _pinned(cpus if apart else None) as ok:
+            with lock:
+                pinned[0] += ok
+            while not failed.is_set():
+                with lock:
+                    item = next(queue, _END)
+                if item is _END:
+                    return
+                try:
+                    fn(item)  # type: ignore[arg-type]
+                except BaseException:
+                    failed.set()
+                    raise
+                with lock:
+                    counts[who] += 1
 
-    futures = [pool.submit(worker) for _ in range(workers - 1)]
+    others = mask - {cpu} if apart else None
+    futures = [pool.submit(work, 1, others) for _ in range(workers - 1)]
     mine: BaseException | None = None
     try:
-        worker()
+        work(0, {cpu} if apart and cpu is not None else None)
     except BaseException as exc:  # the pool's blocks still finish before anything is raised
         mine = exc
     errors = [mine] + [f.exception() for f in futures]
     for err in errors:
         if err is not None:
             raise err
+    last_block_stats = BlockStats(by_caller=counts[0], by_pool=counts[1], apart=pinned[0] == workers)
+    return last_block_stats
 
 
 _END = object()
-
-
-#: A product whose pool thread was this late (s) is taken as a sign that a core is shared with another process.
-_LATE_FLOOR = 0.0005
-#: For this long (s) after such a sign, parallel products let the calling thread take late blocks over.
-_TAKEOVER_MEMORY = 1.0
-#: The calling thread waits this many of its own mean block times for a late pool block before taking it over.
-_PATIENCE = 1.5
-#: A late pool thread turns takeover on only when the calling thread itself ran at least this share of the wall
-#: time of its blocks (its core was free: there is a free core to take the work over on; on a machine where every
-#: core is contended, takeover's copies and duplicated blocks would only cost CPU time).
-_FREE_SHARE = 0.8
-
-
-@dataclass
-class BlockStats:
-    """What one :func:`parallel_blocks` call did (for tests and benchmarks; nothing depends on it).
-
-    Attributes
-    ----------
-    takeover : bool
-        Whether the call ran with takeover (pool threads computing into memory of their own).
-    by_caller, by_pool, taken_over : int
-        Blocks written by the calling thread (its own and taken-over ones), by pool threads, and of those
-        the calling thread took over from a late pool thread.
-    late : bool
-        Whether a pool thread was late (the calling thread waited for it longer than its patience).
-    caller_share : float
-        CPU time over wall time of the calling thread's blocks (1 when its core was its own).
-    """
-
-    takeover: bool = False
-    by_caller: int = 0
-    by_pool: int = 0
-    taken_over: int = 0
-    late: bool = False
-    caller_share: float = 1.0
-
-
-_last_late = -float("inf")  # time.monotonic() of the last late pool thread seen
-last_block_stats = BlockStats()
-
-
-def _note_late(now: float) -> None:
-    global _last_late
-    _last_late = now
-
-
-#: None: takeover as :func:`takeover_active` decides; True or False: always on or off (for A/B benchmarks).
-force_takeover: bool | None = None
-
-
-def takeover_active() -> bool:
-    """Whether a parallel product now would let the calling thread take late blocks over (a pool thread was late
-    less than :data:`_TAKEOVER_MEMORY` seconds ago, or :data:`force_takeover`)."""
-    if force_takeover is not None:
-        return force_takeover
-    return time.monotonic() - _last_late < _TAKEOVER_MEMORY
-
-
-def parallel_blocks(direct: Callable[[T], None], private: Callable[[T], Callable[[], None]], items: Iterable[T],
-                    *, workers: int, takeover: bool | None = None) -> BlockStats:
-    """Write every item's block once, over up to ``workers`` threads; a late pool thread's block is taken over.
-
-    Parameters
-    ----------
-    direct : callable
-        ``direct(item)`` computes the item's block straight into the output.
-    private : callable
-        ``private(item)`` computes the same block into memory of the calling thread's own (nothing the caller
-        can see is written) and returns a function that copies it into the output. It must give the same values
-        as ``direct``.
-    items : iterable
-    workers : int
-        Threads at most, the calling thread included (also at most :func:`n_cores` and the number of items).
-    takeover : bool, optional
-        Force takeover on or off; by default it is on for :data:`_TAKEOVER_MEMORY` seconds after a call whose pool
-        thread was late while the calling thread had its core (:data:`_FREE_SHARE`), so a quiet machine writes
-        every block directly, at no extra cost.
-
-    Returns
-    -------
-    BlockStats
-
-    Notes
-    -----
-    Without takeover this is :func:`parallel_map` of ``direct``. With it, pool threads run ``private`` and then
-    claim the block; the calling thread runs ``direct`` on the blocks it takes from the queue and, once the queue is
-    empty, waits for each block still in a pool thread's hands for :data:`_PATIENCE` times its own mean block time,
-    then claims it and computes it itself. A block is claimed once: the loser's result is dropped, and a pool
-    thread that loses has written nothing the caller can see. A pool thread that was stopped mid-block may still
-    finish computing into its own memory after this returns; a pool thread that is copying its claimed block is
-    always waited for.
-    """
-    global last_block_stats
-    todo = list(items)
-    workers = min(workers, n_cores(), len(todo))
-    stats = BlockStats()
-    if workers <= 1:
-        for item in todo:
-            direct(item)
-        stats.by_caller = len(todo)
-        last_block_stats = stats
-        return stats
-    if takeover is None:
-        takeover = takeover_active()
-    stats.takeover = takeover
-    pool = _get_pool()
-    n = len(todo)
-    owner = [0] * n  # 0 not claimed, 1 claimed by the calling thread, 2 by a pool thread
-    written = [threading.Event() for _ in range(n)]
-    lock = threading.Lock()
-    nxt = 0
-    failed = threading.Event()
-    counts = [0, 0]  # blocks written by pool threads, taken over
-
-    def take(by_pool: bool) -> int:
-        nonlocal nxt
-        with lock:
-            if nxt >= n or failed.is_set():
-                return -1
-            k, nxt = nxt, nxt + 1
-            if not by_pool:
-                owner[k] = 1
-            return k
-
-    def claim(k: int, who: int) -> bool:
-        with lock:
-            if owner[k]:
-                return False
-            owner[k] = who
-            return True
-
-    def pool_worker() -> None:
-        while (k := take(True)) >= 0:
-            try:
-                if takeover:
-                    if owner[k]:  # the calling thread has claimed it already
-                        continue
-                    copy = private(todo[k])
-                    if not claim(k, 2):
-                        continue
-                    copy()
-                else:
-                    owner[k] = 2
-                    direct(todo[k])
-                with lock:
-                    counts[0] += 1
-                written[k].set()
-            except BaseException:
-                failed.set()
-                written[k].set()
-                raise
-
-    futures = [pool.submit(pool_worker) for _ in range(workers - 1)]
-    mine: BaseException | None = None
-    spent, spent_cpu, done_here = 0.0, 0.0, 0
-    try:
-        while (k := take(False)) >= 0:
-            t0, c0 = time.perf_counter(), time.thread_time()
-            direct(todo[k])
-            spent += time.perf_counter() - t0
-            spent_cpu += time.thread_time() - c0
-            done_here += 1
-            written[k].set()
-        patience = _PATIENCE * spent / done_here if done_here else _LATE_FLOOR
-        for k in range(n):
-            if written[k].is_set() or failed.is_set():
-                continue
-            if written[k].wait(max(patience, _LATE_FLOOR)):
-                continue
-            stats.late = True
-            if takeover and claim(k, 1):
-                direct(todo[k])
-                counts[1] += 1
-                written[k].set()
-            else:
-                written[k].wait()
-    except BaseException as exc:  # the pool's blocks still finish before anything is raised
-        mine = exc
-        failed.set()
-    if not takeover or mine is not None or failed.is_set():
-        errors = [mine] + [f.exception() for f in futures]
-        for err in errors:
-            if err is not None:
-                raise err
-    stats.caller_share = spent_cpu / spent if spent > 0 else 1.0
-    if stats.late and stats.caller_share >= _FREE_SHARE:  # the caller had its core, the pool thread did not
-        _note_late(time.monotonic())
-    stats.by_pool, stats.taken_over = counts[0], counts[1]
-    stats.by_caller = n - counts[0]
-    last_block_stats = stats
-    return stats
 
 
 def _get_pool() -> ThreadPoolExecutor:
