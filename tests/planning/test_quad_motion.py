@@ -102,3 +102,26 @@ def test_rotorpy_forest_routes_are_the_same_as_with_a_callback_a_state(seed: int
         routes.append(r.waypoints)
     np.testing.assert_array_equal(routes[0], routes[1])
     assert routes[0].shape[0] >= 3  # a forest route with turns, not the straight segment
+
+
+@pytest.mark.parametrize("vector", [True, False])
+def test_every_state_of_a_long_motion_is_looked_up(vector: bool, monkeypatch: pytest.MonkeyPatch) -> None:
+    """A grid free but for the nearest node of one of a motion's states refuses the motion, for each state in turn
+    (the coarse pass's, the rest's, in numpy or in the Python loop), and accepts it when that node is free."""
+    from aeroprim.planning import _quad_motion
+
+    monkeypatch.setattr(_quad_motion, "_VECTOR", 32 if vector else 10**9)
+    h, shape, segment = 0.05, (40, 41, 42), 0.05
+    s1, s2 = np.array([0.11, 0.13, 0.17]), np.array([1.83, 1.91, 1.77])
+    nd = int(np.ceil(np.sqrt(np.sum((s1 - s2) ** 2)) / segment))
+    assert nd >= 32
+    states = [s2] + [s1 + (s2 - s1) * (j / nd) for j in range(1, nd)]
+    low = (0.0, 0.0, 0.0)
+    free = np.ones(shape, dtype=bool)
+    empty = FreeBits(h=h, shape=shape, bits=np.packbits(free.reshape(-1)).tobytes())
+    assert _checker(empty, low, segment)(*s1, *s2)
+    for s in states:
+        blocked = free.copy()
+        blocked[tuple(int(v * (1.0 / h) + 0.5) for v in s)] = False
+        grid = FreeBits(h=h, shape=shape, bits=np.packbits(blocked.reshape(-1)).tobytes())
+        assert not _checker(grid, low, segment)(*s1, *s2)

@@ -5,17 +5,22 @@ OMPL's ``DiscreteMotionValidator`` checks a motion ``s1 -> s2`` at ``s2`` and at
 valid segment (``maximum extent x resolution fraction``), each through the Python validity callback: about 700
 callbacks a route in a RotorPy forest, each paying OMPL's call into Python (about 1.1 us) for a look-up of one
 bit (:class:`aeroprim.planning._route.FreeBits`). :func:`quad_motion_validator` makes one Python call a motion
-and looks the same states up in a loop (``s2`` first, then every 8th state, then the rest: a motion into a tree
-usually fails early), with the same floating-point operations as OMPL (``from + (to - from) t``, the distance as
-``sqrt`` of the summed squares, ``(double) j / nd``) and the nearest node as the callback finds it. It accepts
-exactly the motions OMPL's check accepts, so OMPL's random choices and the route are the same (tested on
-RotorPy forests).
+and looks the same states up (``s2`` first, then every 8th state, then the rest: a motion into a tree usually
+fails early; in 37 RotorPy forests a route's ~50 motions were 35 refused after 106 look-ups in all and 15
+accepted with 553 states), the rest of a motion of :data:`_VECTOR` states or more in one numpy pass, with the
+same floating-point operations as OMPL (``from + (to - from) t``, the distance as ``sqrt`` of the summed
+squares, ``(double) j / nd``) and the nearest node as the callback finds it (``(x - low) / h``'s product with
+``1 / h``, plus a half, truncated). It accepts exactly the motions OMPL's check accepts, so OMPL's random choices
+and the route are the same (tested against OMPL's ``validSegmentCount`` and ``interpolate``, and on RotorPy
+forests).
 """
 
 from __future__ import annotations
 
 import math
 from typing import TYPE_CHECKING, Any
+
+import numpy as np
 
 if TYPE_CHECKING:
     from aeroprim.planning._route import FreeBits
@@ -24,14 +29,34 @@ __all__ = ["quad_motion_validator"]
 
 _CLASS: list[Any] = []
 _PAIRS: dict[int, Any] = {}  # np.triu_indices(k, 2) by k
+_REST: dict[int, Any] = {}  # by nd (_rest)
+_MASK = np.array([128, 64, 32, 16, 8, 4, 2, 1], dtype=np.uint8)  # node n's bit in its byte: _MASK[n & 7]
+#: Motions of at least this many states have the states after the coarse pass looked up at once (numpy: about
+#: 30 us, the Python loop about 1.2 us a state on the 2-core machine).
+_VECTOR = 32
+
+
+def _rest(nd: int) -> Any:
+    """``j / nd`` (M, 1) for the states ``j = 1 .. nd - 1`` not on the coarse pass (``j % 8 != 4``), as OMPL
+    computes ``(double) j / nd``; cached by ``nd``, read only."""
+    hit = _REST.get(nd)
+    if hit is None:
+        j = np.arange(1, nd)
+        j = j[(j & 7) != 4]
+        hit = _REST[nd] = j[:, None] / nd
+        hit.flags.writeable = False
+    return hit
 
 
 def _checker(grid: FreeBits, low: tuple[float, float, float], segment: float) -> Any:
     """``check(x0, y0, z0, x1, y1, z1) -> bool``: whether the motion's states all have a free nearest node."""
     free = grid.bits
+    packed = np.frombuffer(free, dtype=np.uint8)
     lx, ly, lz = low
+    low3 = np.array(low)
     inv = 1.0 / grid.h
     _, ny, nz = grid.shape
+    mult = np.array([ny * nz, nz, 1], dtype=np.intp)
 
     def check(x0: float, y0: float, z0: float, x1: float, y1: float, z1: float) -> bool:
         n = (int((x1 - lx) * inv + 0.5) * ny + int((y1 - ly) * inv + 0.5)) * nz + int((z1 - lz) * inv + 0.5)
@@ -48,6 +73,14 @@ def _checker(grid: FreeBits, low: tuple[float, float, float], segment: float) ->
                  + int((z0 + dz * t - lz) * inv + 0.5))
             if not free[n >> 3] >> (~n & 7) & 1:
                 return False
+        if nd >= _VECTOR:  # the rest at once: the same products, sums and truncations, elementwise
+            p = _rest(nd) * (dx, dy, dz)  # (M, 3)
+            p += (x0, y0, z0)
+            p -= low3
+            p *= inv
+            p += 0.5
+            n = p.astype(np.intp) @ mult
+            return bool((packed[n >> 3] & _MASK[n & 7]).all())
         for j in range(1, nd):
             if j & 7 == 4:
                 continue
@@ -123,8 +156,6 @@ def shortcut_3d(points: Any, grid: FreeBits, low: Any, h: float, resolution: flo
     -------
     ndarray, shape (K', dims)
     """
-    import numpy as np
-
     pts = np.asarray(points, dtype=np.float64)
     k = pts.shape[0]
     pairs = _PAIRS.get(k)
