@@ -15,7 +15,9 @@ outside the hull of the library's goals is reached by a goal change of the neare
 (``extrapolated``). Each piece is slowed down (exact temporal scaling) until its reference
 keeps a speed and acceleration limit on the samples the maneuver flies of it (from its start to its hand-over,
 both included; the last piece: all of them), never on a tail that is not flown; a slowed piece's duration is on
-the grid of :func:`slower_duration`. A piece that hands over is rolled out on its first samples only (on the
+the grid of :func:`slower_duration`. The first slowdown is decided from the piece's first samples where they
+decide it (:mod:`aeroprim.planning._first_slowdown`: the same duration as rolling it out at the library's
+duration first, without that rollout; on the benchmark forests 2,697 of 2,698 pieces). A piece that hands over is rolled out on its first samples only (on the
 benchmark forests a piece of about 200 samples hands over after about 13), on all of them only when its
 hand-over is not among them.
 
@@ -42,6 +44,7 @@ from aeroprim._checks import check_positive, check_range
 from aeroprim._errors import ValidationError
 from aeroprim._lru import ByteLRU
 from aeroprim.library import OutsideHullError, synthesize
+from aeroprim.planning._first_slowdown import StartTerms, first_factor, start_terms
 from aeroprim.planning._piece_kernel import LibraryPieces, OperatorCache, PieceSpec
 from aeroprim.planning._piece_table import PieceTable
 from aeroprim.primitives import DMP
@@ -170,6 +173,7 @@ class PieceSource:
     _kernel: LibraryPieces | None = field(default=None, repr=False)
     _table: Any = field(default=None, repr=False)
     _ops: dict[tuple[int, Any], OperatorCache] = field(default_factory=dict, repr=False)
+    _starts: dict[int, StartTerms] = field(default_factory=dict, repr=False)
     syntheses: int = 0
 
     def refresh(self) -> None:
@@ -179,6 +183,7 @@ class PieceSource:
             self._table = table
             self._cache = ByteLRU(max_bytes=64 << 20, max_items=self.cache_items, size=_spec_bytes)
             self._tables.clear()
+            self._starts.clear()
             self._reach = None
             self._kernel = LibraryPieces.from_library(self.library, self.system) if self.fast else None
 
@@ -222,13 +227,16 @@ class PieceSource:
         return ops
 
     def warm(self, dt: float, longest: float = 100.0) -> int:
-        """Build the table of pieces for the step ``dt`` and the rollout operators of every duration a piece may
+        """Build the table of pieces for the step ``dt`` (with its targets' first-slowdown terms,
+        :mod:`aeroprim.planning._first_slowdown`) and the rollout operators of every duration a piece may
         take up to ``longest`` (s) on it: the library's own (rounded to ``dt``) and the slowed ones
         (:func:`slower_duration`). Returns how many operators were built."""
         self.refresh()
         if self._kernel is None:
             return 0
-        self.table(dt)
+        table = self.table(dt)
+        assert table is not None
+        self._start_terms(table, dt)
         ops = self.operators(self._kernel.params, dt)
         before = len(ops._rows)
         lo = max(1, round(float(self._kernel.durations.min()) / dt))
@@ -262,6 +270,31 @@ class PieceSource:
             reach = self.reach()[1]
             table = self._tables[key] = PieceTable.build(self._kernel, self.resolution, dt, 1.1 * reach, 0.5 * reach)
         return table
+
+    def first_factor(self, ahead: float, side: float, dt: float, velocity: tuple[float, float], speed_limit: float,
+                     accel_limit: float) -> float | None:
+        """The first slowdown's factor of the piece :meth:`spec` gives for ``(ahead, side)`` from the start
+        ``velocity`` (its frame's), when its first samples decide it
+        (:func:`aeroprim.planning._first_slowdown.first_factor`; the terms of the table's targets computed the
+        first time); None off the table or when they do not."""
+        table = self.table(dt)
+        if table is None:
+            return None
+        row = table.row(round(ahead / self.resolution), round(side / self.resolution))
+        if row < 0:
+            return None
+        terms = self._starts.get(round(dt * 1e9)) or self._start_terms(table, dt)
+        return first_factor(terms, row, velocity[0], velocity[1], speed_limit, accel_limit)
+
+    def _start_terms(self, table: PieceTable, dt: float) -> StartTerms:
+        """The table's :class:`StartTerms` on the step ``dt``, computed once (about 0.2 s for the benchmark's
+        library: 25,000 targets)."""
+        key = round(dt * 1e9)
+        terms = self._starts.get(key)
+        if terms is None:
+            assert self._kernel is not None
+            terms = self._starts[key] = start_terms(table, self.operators(self._kernel.params, dt))
+        return terms
 
     def _build(self, key: tuple[int, int, int], ahead: float, dt: float) -> PieceSpec:
         if key[0] <= 0:
@@ -310,6 +343,10 @@ def slower_duration(tau: float, dt: float) -> float:
     k = math.ceil(math.log(tau) / _LOG_STEP - 1e-9)
     return dt * math.ceil(_DURATION_STEP**k / dt - 1e-9)
 
+
+#: Decide a piece's first slowdown from its first samples where they decide it (:mod:`._first_slowdown`; False:
+#: always roll it out at the library's duration first, as tests compare).
+_FIRST_FROM_START = [True]
 
 #: A piece that hands over is rolled out on its first ``_HEAD + n // _HEAD_PART`` samples of ``n`` first (on the
 #: benchmark forests it hands over after about 6 % of its samples); all of them only when the hand-over is not there.
@@ -408,11 +445,19 @@ def build_maneuver(
         mix[0, 2], mix[1, 2] = 2.0 * la, 2.0 * lb
         cols = base.dot(mix)
         tau = spec.duration
+        begin = 0
+        if off is None and _FIRST_FROM_START[0]:  # the first slowdown from the first samples: no rollout at tau0
+            f0 = source.first_factor(la, lb, dt, (v0, v1), speed_limit, accel_limit)
+            if f0 is not None:
+                x = tau * min(f0, 4.0) * 1.02
+                tau1 = slower_duration(x, dt)
+                if slower_duration(x * (1.0 - 1e-9), dt) == tau1 == slower_duration(x * (1.0 + 1e-9), dt):
+                    tau, begin = tau1, 1
         rows_of = ops._rows
         last = k == n_pieces - 1
         # hand-over where |y - target|^2 = |y|^2 - 2 y . target + |target|^2 <= (handover L)^2
         near = hand2 * length * length - (la * la + lb * lb)
-        for attempt in range(8):  # temporal scaling: speeds go like 1/tau, accelerations like 1/tau^2
+        for attempt in range(begin, 8):  # temporal scaling: speeds go like 1/tau, accelerations like 1/tau^2
             tv0, tv1 = tau * v0, tau * v1
             cols[nb + 1, 0], cols[nb + 1, 1], cols[nb + 1, 2] = tv0, tv1, tv0 * (2.0 * la) + tv1 * (2.0 * lb)
             rows = rows_of.get(round(tau * 1e9))
