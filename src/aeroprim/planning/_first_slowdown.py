@@ -33,7 +33,7 @@ if TYPE_CHECKING:
     from aeroprim.planning._piece_kernel import OperatorCache
     from aeroprim.planning._piece_table import PieceTable
 
-__all__ = ["StartTerms", "first_factor", "start_terms"]
+__all__ = ["StartTerms", "first_duration", "first_factor", "start_terms"]
 
 FloatArray = NDArray[np.float64]
 
@@ -49,19 +49,15 @@ class StartTerms:
 
     Attributes
     ----------
-    g : list of tuple of float
-        ``(g0x, g0y, g1x, g1y, a_rest, v_rest)``: the first two samples' accelerations without the start
-        velocity, the largest ``|g_i|`` of the later accelerations (``i >= 2``) and of all velocities.
-    h : dict of int to tuple of float
-        Per duration (``round(tau0 1e9)``), ``(h0, h1, b_rest, w_rest)``: the start velocity's terms of the first two
-        accelerations, the largest ``|h_i|`` of the later accelerations and of all velocities.
-    tau : list of float
-        The target's ``tau0`` (s).
+    rows : list of tuple of float
+        Per target ``(tau0, g0x, g0y, g1x, g1y, a_rest, v_rest, h0, h1, b_rest, w_rest)``: its duration (s), the
+        first two samples' accelerations without the start velocity, the largest ``|g_i|`` of the later
+        accelerations (``i >= 2``) and of all velocities; the start velocity's terms of the first two
+        accelerations, the largest ``|h_i|`` of the later accelerations and of all velocities (those of its
+        duration).
     """
 
-    g: list[tuple[float, float, float, float, float, float]]
-    h: dict[int, tuple[float, float, float, float]]
-    tau: list[float]
+    rows: list[tuple[float, ...]]
 
 
 def start_terms(table: PieceTable, ops: OperatorCache) -> StartTerms:
@@ -70,35 +66,37 @@ def start_terms(table: PieceTable, ops: OperatorCache) -> StartTerms:
     cols = table.arrays.cols  # (K, n_basis + 3, 2), the start velocity's row zero
     taus = table.arrays.tau
     k_n, nb = cols.shape[0], cols.shape[1] - 3
-    g = np.zeros((k_n, 6))
-    h: dict[int, tuple[float, float, float, float]] = {}
+    out = np.zeros((k_n, 11))
+    out[:, 0] = taus
     for tau in np.unique(taus).tolist():
         rows = ops.samples(tau)
         acc, vel = rows[2::3], rows[1::3]  # (n, n_basis + 3)
         ha, hv = acc[:, nb + 1], vel[:, nb + 1]
-        h[round(tau * 1e9)] = (float(ha[0]), float(ha[1]) if ha.size > 1 else 0.0,
-                               float(np.max(np.abs(ha[2:]))) if ha.size > 2 else 0.0, float(np.max(np.abs(hv))))
         idx = np.flatnonzero(taus == tau)
+        out[idx, 7] = ha[0]
+        if ha.size > 1:
+            out[idx, 8] = ha[1]
+        if ha.size > 2:
+            out[idx, 9] = np.max(np.abs(ha[2:]))
+        out[idx, 10] = np.max(np.abs(hv))
         for lo in range(0, idx.size, _CHUNK):
             part = idx[lo : lo + _CHUNK]
             ga = np.matmul(acc, cols[part])  # (k, n, 2)
             gv = np.matmul(vel, cols[part])
-            g[part, 0:2] = ga[:, 0]
+            out[part, 1:3] = ga[:, 0]
             if ga.shape[1] > 1:
-                g[part, 2:4] = ga[:, 1]
+                out[part, 3:5] = ga[:, 1]
             if ga.shape[1] > 2:
-                g[part, 4] = np.max(np.hypot(ga[:, 2:, 0], ga[:, 2:, 1]), axis=1)
-            g[part, 5] = np.max(np.hypot(gv[:, :, 0], gv[:, :, 1]), axis=1)
-    return StartTerms(g=[tuple(r) for r in g.tolist()], h=h, tau=taus.tolist())  # type: ignore[misc]
+                out[part, 5] = np.max(np.hypot(ga[:, 2:, 0], ga[:, 2:, 1]), axis=1)
+            out[part, 6] = np.max(np.hypot(gv[:, :, 0], gv[:, :, 1]), axis=1)
+    return StartTerms(rows=[tuple(r) for r in out.tolist()])
 
 
 def first_factor(terms: StartTerms, row: int, v0: float, v1: float, speed_limit: float,
                  accel_limit: float) -> float | None:
     """The factor of the first slowdown of target ``row``'s piece from the start velocity ``(v0, v1)`` (its
     frame's), when the first sample's acceleration decides it (see the module docstring); else None."""
-    g0x, g0y, g1x, g1y, a_rest, v_rest = terms.g[row]
-    tau = terms.tau[row]
-    h0, h1, b_rest, w_rest = terms.h[round(tau * 1e9)]
+    tau, g0x, g0y, g1x, g1y, a_rest, v_rest, h0, h1, b_rest, w_rest = terms.rows[row]
     s0, s1 = tau * v0, tau * v1
     s = math.hypot(s0, s1)
     a0 = math.hypot(g0x + s0 * h0, g0y + s1 * h0)
@@ -109,3 +107,15 @@ def first_factor(terms: StartTerms, row: int, v0: float, v1: float, speed_limit:
     if (v_rest + s * w_rest) / speed_limit >= f * (1.0 - _ROOM) or f <= 1.0 + _ROOM or abs(f - 4.0) <= 4.0 * _ROOM:
         return None
     return f
+
+
+def first_duration(tau0: float, f0: float, dt: float) -> float | None:
+    """``slower_duration(tau0 min(f0, 4) 1.02, dt)`` when it is the same over ``f0 (1 -+ 1e-9)`` (the grid's
+    exponent ``k`` the same at both ends; it alone decides the duration), else None."""
+    from aeroprim.planning._maneuver import _LOG_STEP, slower_duration
+
+    x = tau0 * min(f0, 4.0) * 1.02
+    if math.ceil(math.log(x * (1.0 - _ROOM)) / _LOG_STEP - 1e-9) != math.ceil(math.log(x * (1.0 + _ROOM)) / _LOG_STEP
+                                                                            - 1e-9):
+        return None
+    return slower_duration(x, dt)

@@ -17,9 +17,9 @@ keeps a speed and acceleration limit on the samples the maneuver flies of it (fr
 both included; the last piece: all of them), never on a tail that is not flown; a slowed piece's duration is on
 the grid of :func:`slower_duration`. The first slowdown is decided from the piece's first samples where they
 decide it (:mod:`aeroprim.planning._first_slowdown`: the same duration as rolling it out at the library's
-duration first, without that rollout; on the benchmark forests 2,697 of 2,698 pieces). A piece that hands over is rolled out on its first samples only (on the
-benchmark forests a piece of about 200 samples hands over after about 13), on all of them only when its
-hand-over is not among them.
+duration first, without that rollout; on the benchmark forests 2,697 of 2,698 pieces). A piece that hands
+over is rolled out on its first samples only (on the benchmark forests a piece of about 200 samples hands over
+after about 13), on all of them only when its hand-over is not among them.
 
 The pieces are synthesized from the library held as arrays (:mod:`aeroprim.planning._piece_kernel`: no
 library read and no DMP object per piece, the rollout operator of each duration kept), so a warm
@@ -44,7 +44,7 @@ from aeroprim._checks import check_positive, check_range
 from aeroprim._errors import ValidationError
 from aeroprim._lru import ByteLRU
 from aeroprim.library import OutsideHullError, synthesize
-from aeroprim.planning._first_slowdown import StartTerms, first_factor, start_terms
+from aeroprim.planning._first_slowdown import StartTerms, first_duration, first_factor, start_terms
 from aeroprim.planning._piece_kernel import LibraryPieces, OperatorCache, PieceSpec
 from aeroprim.planning._piece_table import PieceTable
 from aeroprim.primitives import DMP
@@ -448,11 +448,9 @@ def build_maneuver(
         begin = 0
         if off is None and _FIRST_FROM_START[0]:  # the first slowdown from the first samples: no rollout at tau0
             f0 = source.first_factor(la, lb, dt, (v0, v1), speed_limit, accel_limit)
-            if f0 is not None:
-                x = tau * min(f0, 4.0) * 1.02
-                tau1 = slower_duration(x, dt)
-                if slower_duration(x * (1.0 - 1e-9), dt) == tau1 == slower_duration(x * (1.0 + 1e-9), dt):
-                    tau, begin = tau1, 1
+            tau1 = None if f0 is None else first_duration(tau, f0, dt)
+            if tau1 is not None:
+                tau, begin = tau1, 1
         rows_of = ops._rows
         last = k == n_pieces - 1
         # hand-over where |y - target|^2 = |y|^2 - 2 y . target + |target|^2 <= (handover L)^2
