@@ -33,7 +33,7 @@ if TYPE_CHECKING:
     from aeroprim.planning._piece_kernel import OperatorCache
     from aeroprim.planning._piece_table import PieceTable
 
-__all__ = ["StartTerms", "first_duration", "first_factor", "start_terms"]
+__all__ = ["StartTerms", "first_factor", "start_terms"]
 
 FloatArray = NDArray[np.float64]
 
@@ -108,14 +108,3 @@ def first_factor(terms: StartTerms, row: int, v0: float, v1: float, speed_limit:
         return None
     return f
 
-
-def first_duration(tau0: float, f0: float, dt: float) -> float | None:
-    """``slower_duration(tau0 min(f0, 4) 1.02, dt)`` when it is the same over ``f0 (1 -+ 1e-9)`` (the grid's
-    exponent ``k`` the same at both ends; it alone decides the duration), else None."""
-    from aeroprim.planning._maneuver import _LOG_STEP, slower_duration
-
-    x = tau0 * min(f0, 4.0) * 1.02
-    if math.ceil(math.log(x * (1.0 - _ROOM)) / _LOG_STEP - 1e-9) != math.ceil(math.log(x * (1.0 + _ROOM)) / _LOG_STEP
-                                                                            - 1e-9):
-        return None
-    return slower_duration(x, dt)

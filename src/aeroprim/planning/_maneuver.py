@@ -44,7 +44,7 @@ from aeroprim._checks import check_positive, check_range
 from aeroprim._errors import ValidationError
 from aeroprim._lru import ByteLRU
 from aeroprim.library import OutsideHullError, synthesize
-from aeroprim.planning._first_slowdown import StartTerms, first_duration, first_factor, start_terms
+from aeroprim.planning._first_slowdown import StartTerms, first_factor, start_terms
 from aeroprim.planning._piece_kernel import LibraryPieces, OperatorCache, PieceSpec
 from aeroprim.planning._piece_table import PieceTable
 from aeroprim.primitives import DMP
@@ -344,6 +344,16 @@ def slower_duration(tau: float, dt: float) -> float:
     return dt * math.ceil(_DURATION_STEP**k / dt - 1e-9)
 
 
+def _first_duration(tau0: float, f0: float, dt: float) -> float | None:
+    """``slower_duration(tau0 min(f0, 4) 1.02, dt)`` when it is the same over ``f0 (1 -+ 1e-9)`` (the grid's
+    exponent ``k`` the same at both ends: it alone decides the duration), else None."""
+    x = tau0 * min(f0, 4.0) * 1.02
+    if math.ceil(math.log(x * (1.0 - 1e-9)) / _LOG_STEP - 1e-9) != math.ceil(math.log(x * (1.0 + 1e-9)) / _LOG_STEP
+                                                                           - 1e-9):
+        return None
+    return slower_duration(x, dt)
+
+
 #: Decide a piece's first slowdown from its first samples where they decide it (:mod:`._first_slowdown`; False:
 #: always roll it out at the library's duration first, as tests compare).
 _FIRST_FROM_START = [True]
@@ -448,7 +458,7 @@ def build_maneuver(
         begin = 0
         if off is None and _FIRST_FROM_START[0]:  # the first slowdown from the first samples: no rollout at tau0
             f0 = source.first_factor(la, lb, dt, (v0, v1), speed_limit, accel_limit)
-            tau1 = None if f0 is None else first_duration(tau, f0, dt)
+            tau1 = None if f0 is None else _first_duration(tau, f0, dt)
             if tau1 is not None:
                 tau, begin = tau1, 1
         rows_of = ops._rows
