@@ -234,9 +234,7 @@ class PieceSource:
         self.refresh()
         if self._kernel is None:
             return 0
-        table = self.table(dt)
-        assert table is not None
-        self._start_terms(table, dt)
+        self.start_terms(dt)
         ops = self.operators(self._kernel.params, dt)
         before = len(ops._rows)
         lo = max(1, round(float(self._kernel.durations.min()) / dt))
@@ -275,26 +273,25 @@ class PieceSource:
                      accel_limit: float) -> float | None:
         """The first slowdown's factor of the piece :meth:`spec` gives for ``(ahead, side)`` from the start
         ``velocity`` (its frame's), when its first samples decide it
-        (:func:`aeroprim.planning._first_slowdown.first_factor`; the terms of the table's targets computed the
-        first time); None off the table or when they do not."""
+        (:func:`aeroprim.planning._first_slowdown.first_factor`); None off the table or when they do not."""
+        starts = self.start_terms(dt)
+        if starts is None:
+            return None
+        row = starts[0].row(round(ahead / self.resolution), round(side / self.resolution))
+        return None if row < 0 else first_factor(starts[1], row, velocity[0], velocity[1], speed_limit, accel_limit)
+
+    def start_terms(self, dt: float) -> tuple[PieceTable, StartTerms] | None:
+        """The table of pieces on the step ``dt`` and its targets' :class:`StartTerms` (computed the first time:
+        about 0.2 s for the benchmark's library, 25,000 targets), None without a table."""
         table = self.table(dt)
         if table is None:
             return None
-        row = table.row(round(ahead / self.resolution), round(side / self.resolution))
-        if row < 0:
-            return None
-        terms = self._starts.get(round(dt * 1e9)) or self._start_terms(table, dt)
-        return first_factor(terms, row, velocity[0], velocity[1], speed_limit, accel_limit)
-
-    def _start_terms(self, table: PieceTable, dt: float) -> StartTerms:
-        """The table's :class:`StartTerms` on the step ``dt``, computed once (about 0.2 s for the benchmark's
-        library: 25,000 targets)."""
         key = round(dt * 1e9)
         terms = self._starts.get(key)
         if terms is None:
             assert self._kernel is not None
             terms = self._starts[key] = start_terms(table, self.operators(self._kernel.params, dt))
-        return terms
+        return table, terms
 
     def _build(self, key: tuple[int, int, int], ahead: float, dt: float) -> PieceSpec:
         if key[0] <= 0:
@@ -427,6 +424,8 @@ def build_maneuver(
     ops: OperatorCache | None = None
     pending: list[tuple[PieceSpec, FloatArray | None, float, float, float, float, float]] = []
     mix = np.array([[1.0, 0.0, 0.0], [0.0, 1.0, 0.0]])  # the columns' map, its last column set per piece
+    starts = source.start_terms(dt) if _FIRST_FROM_START[0] else None  # the table and its first-slowdown terms
+    res = source.resolution
     for k in range(n_pieces):
         tx, ty = pl[k + 1]
         dx, dy = tx - px, ty - py
@@ -456,8 +455,9 @@ def build_maneuver(
         cols = base.dot(mix)
         tau = spec.duration
         begin = 0
-        if off is None and _FIRST_FROM_START[0]:  # the first slowdown from the first samples: no rollout at tau0
-            f0 = source.first_factor(la, lb, dt, (v0, v1), speed_limit, accel_limit)
+        if off is None and starts is not None:  # the first slowdown from the first samples: no rollout at tau0
+            row = starts[0].row(round(la / res), round(lb / res))  # (the spec's key: PieceSource.spec)
+            f0 = first_factor(starts[1], row, v0, v1, speed_limit, accel_limit) if row >= 0 else None
             tau1 = None if f0 is None else _first_duration(tau, f0, dt)
             if tau1 is not None:
                 tau, begin = tau1, 1
