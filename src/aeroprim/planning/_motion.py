@@ -180,15 +180,17 @@ def _checker(grid: GridMotions, resolution: float) -> Any:
     """``check(x0, y0, x1, y1) -> bool`` for the motion ``(x0, y0) -> (x1, y1)`` on ``grid``.
 
     The walk is in grid units (``(p - low) / h``): a landing point's nearest node is its coordinates plus a half,
-    truncated (they are positive inside the grid), as for a state; the strides are the codes' in nodes."""
+    truncated (they are positive inside the grid), as for a state; the strides are the codes' in nodes (at least
+    ``resolution``). Answers are kept per motion (its four coordinates, in order): OMPL's simplifier asks about
+    15 % of a route's motions again (1,642 of 10,622 on 40 benchmark forests)."""
     codes = grid.codes
     lx, ly = grid.low
     inv = 1.0 / grid.h
-    strides = tuple(st * inv for st in grid.strides)  # nodes
-    ny = grid.ny
     res = float(resolution) * inv
+    steps = tuple(st * inv if st * inv > res else res for st in grid.strides)  # nodes: the stride, at least res
+    ny = grid.ny
 
-    def check(x0: float, y0: float, x1: float, y1: float) -> bool:
+    def walk(x0: float, y0: float, x1: float, y1: float) -> bool:
         gx1, gy1 = (x1 - lx) * inv, (y1 - ly) * inv
         if not codes[int(gx1 + 0.5) * ny + int(gy1 + 0.5)]:
             return False
@@ -203,9 +205,17 @@ def _checker(grid: GridMotions, resolution: float) -> Any:
             c = codes[int(gx + ux * t) * ny + int(gy + uy * t)]
             if not c:
                 return False
-            step = strides[c]
-            t += step if step > res else res
+            t += steps[c]
             if t >= length:
                 return True
+
+    seen: dict[tuple[float, float, float, float], bool] = {}
+
+    def check(x0: float, y0: float, x1: float, y1: float) -> bool:
+        key = (x0, y0, x1, y1)
+        hit = seen.get(key)
+        if hit is None:
+            hit = seen[key] = walk(x0, y0, x1, y1)
+        return hit
 
     return check
