@@ -154,6 +154,7 @@ class Planner:
         if not isinstance(self.settings, PlanSettings):
             raise ValidationError(f"settings: expected PlanSettings, got {type(self.settings).__name__}")
         self.source = PieceSource(library)
+        self._radii: tuple[PlanSettings, dict[float, float]] = (self.settings, {})
 
     def warm(self, longest: float = 100.0) -> int:
         """Build what no query changes before the first plan: the rollout operators of every piece duration up
@@ -168,11 +169,17 @@ class Planner:
         return self.source.warm(self.settings.dt, longest)
 
     def tube_radius(self, speed: float) -> float:
-        """Largest Euclidean radius (m) of the tube for a start speed (the route's inflation less the margin)."""
+        """Largest Euclidean radius (m) of the tube for a start speed (the route's inflation less the margin);
+        kept per speed (up to 256) while the settings are the same object."""
         s = self.settings
-        pos, _ = grid_error_radius(s.dt, round(60.0 / s.dt), s.gains, s.uncertainty, speed)
-        pos = pos + NOMINAL_ALLOWANCE
-        return float(np.max(np.hypot(pos[:, 0], pos[:, 1])))
+        if self._radii[0] is not s or len(self._radii[1]) > 256:  # (replanning from many speeds: a few kept)
+            self._radii = (s, {})
+        kept = self._radii[1].get(speed)
+        if kept is None:
+            pos, _ = grid_error_radius(s.dt, round(60.0 / s.dt), s.gains, s.uncertainty, speed)
+            pos = pos + NOMINAL_ALLOWANCE
+            kept = self._radii[1][speed] = float(np.max(np.hypot(pos[:, 0], pos[:, 1])))
+        return kept
 
     def plan(self, world: World, start: ArrayLike, goal: ArrayLike, *, margin: float | None = None,
              rng: np.random.Generator | int | None = 0) -> Plan:
