@@ -456,9 +456,10 @@ def global_route(
     # node n is free when bit 7 - n % 8 (= ~n & 7) of byte n >> 3 is set (FreeBits)
     if dims == 2:
         ny = shape[1]
+        lx, ly = x0[0], x0[1]
 
         def valid(state: object) -> bool:
-            n = int((state[0] - x0[0]) * inv + 0.5) * ny + int((state[1] - x0[1]) * inv + 0.5)  # type: ignore[index]
+            n = int((state[0] - lx) * inv + 0.5) * ny + int((state[1] - ly) * inv + 0.5)  # type: ignore[index]
             return free[n >> 3] >> (~n & 7) & 1 == 1
     else:
         ny, nz = shape[1], shape[2]
