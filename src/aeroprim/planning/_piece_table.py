@@ -25,8 +25,10 @@ from typing import TYPE_CHECKING
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from aeroprim.planning._piece_kernel import PieceSpec  # (at import, not per piece: an import costs microseconds)
+
 if TYPE_CHECKING:
-    from aeroprim.planning._piece_kernel import LibraryPieces, PieceSpec
+    from aeroprim.planning._piece_kernel import LibraryPieces
 
 __all__ = ["PieceArrays", "PieceTable", "piece_arrays"]
 
@@ -150,8 +152,6 @@ def piece_arrays(kernel: LibraryPieces, ahead: ArrayLike, side: ArrayLike, dt: f
 def spec_from(kernel: LibraryPieces, arrays: PieceArrays, i: int) -> PieceSpec:
     """The :class:`PieceSpec` of target ``i`` of ``arrays``, its arrays views of ``arrays``' rows (a table's rows
     are read-only)."""
-    from aeroprim.planning._piece_kernel import PieceSpec
-
     nw, dims, b = kernel._nw, kernel.goals.shape[1], kernel.weights.shape[2]
     comb = arrays.comb[i]
     n = int(arrays.count[i])
