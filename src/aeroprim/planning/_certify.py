@@ -1,23 +1,28 @@
 """The certified clearance of a maneuver: its closed loop's tube (under the stated box and wind) against a world.
 
-The nominal flight (from the nominal start, no wind) is the tube's centre. When the nominal start lies on the
-maneuver (its position and velocity are the reference's first sample, as the planner makes it), input-output
-linearization makes ``d/dt (v cos b, v sin b) = x_d''`` from the same initial state, so the nominal flight *is*
-the reference while no input saturates: :func:`nominal_on_reference` reads it from the maneuver's samples, with
-its inputs ``a = (x' x'' + y' y'') / v``, ``w = (x' y'' - y' x'') / v^2``, and no integration
-(``tests/planning`` checks it against the integrated closed loop; the integrated flights depart from it by a few
-millimetres: :data:`NOMINAL_ALLOWANCE` is added to the radius). Otherwise the nominal flight is integrated. Its
-radius is
-:func:`aeroprim.planning._iol_tube.error_radius`. The tube holds on the horizon where the nominal flight keeps
-its inputs within ``input_fraction`` of their limits and its speed, widened by the tube's speed spread, inside
-``[zeta_min, v_max)``; after it (the final approach, where the UAV slows down to its goal) every state lies in a
-terminal ball around the goal of radius ``max_k ||c_k - goal|| + 2 ||r(t_h)||`` (``t_h`` the horizon's end).
+The tube's centre is the nominal flight (from the nominal start, no wind) of the continuous closed loop, solved
+exactly on the maneuver's samples (:func:`aeroprim.planning._tube_inputs.exact_nominal`: the controller tracks
+the samples interpolated linearly, and input-output linearization makes each axis a linear system while no
+input saturates). Its radius is the exact error bound of :mod:`aeroprim.planning._iol_tube` (start box, wind
+bound) plus :data:`NOMINAL_ALLOWANCE` for the simulator's RK4 flights, which are not the continuous loop.
+
+The horizon ends at the first interval where a flight of the tube *may* saturate: the inputs ``a``, ``w`` and the
+speed of every flight the error bound admits are bounded over each interval
+(:func:`aeroprim.planning._tube_inputs.input_bounds`, the first 16 failing intervals bounded again on 8
+sub-intervals), and before the first interval where a bound reaches a limit no flight saturates, so the linear
+error system and the radius hold there (the argument: :mod:`aeroprim.planning._tube_inputs`). It also ends where
+the nominal flight leaves ``input_fraction`` of its input limits (an extra margin, not needed by the argument).
+:attr:`Assessment.horizon_reason` names the sample, the input, its bound and its limit. After the horizon (the
+final approach, where the UAV slows below ``zeta_min`` and the law is regularized, and the turn-rate bound
+``~ 1 / v`` reaches its limit) every state is *assumed* to lie in a terminal ball around the goal of radius
+``max_k ||c_k - goal|| + 2 ||r(t_h)||`` (``t_h`` the horizon's end): that part is not proven, so the tube says
+``rigorous=False``.
 
 The certified clearance is the least over the horizon's samples of
-``min(sd(c_k), d_envelope(c_k)) - ||r_k|| - s dt / 2`` (``s`` the largest speed of any flight in the tube: the
-distance is 1-Lipschitz, so this bounds every point of the tube between samples too), and of the terminal
-ball's ``min(sd(goal), d_envelope(goal)) - r_T``. The distances are evaluated on every 16th sample and on the
-samples where the least can be (:func:`aeroprim.planning._clearance.least_clearance`): the same least.
+``min(sd(c_k), d_envelope(c_k)) - ||r_k|| - s dt / 2`` (``s`` the bound on any flight's ground speed over the
+horizon: the distance is 1-Lipschitz, so this bounds every point of the tube between samples too), and of the
+terminal ball's ``min(sd(goal), d_envelope(goal)) - r_T``. The distances are evaluated on every 16th sample and
+on the samples where the least can be (:func:`aeroprim.planning._clearance.least_clearance`): the same least.
 """
 
 from __future__ import annotations
@@ -27,16 +32,35 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
+from aeroprim._errors import ValidationError
 from aeroprim.analysis import ReachableTube
+from aeroprim.control import UnicycleIOLGains
 from aeroprim.planning._clearance import least_clearance
-from aeroprim.planning._flights import Flights, fly
-from aeroprim.planning._iol_tube import error_radius, grid_error_radius
+from aeroprim.planning._flights import Flights
+from aeroprim.planning._iol_tube import (
+    error_terms,
+    grid_error_radius,
+    grid_error_terms,
+    grid_sub_interval_terms,
+    interval_error_terms,
+    position_bound,
+    sub_interval_terms,
+)
 from aeroprim.planning._maneuver import Maneuver
 from aeroprim.planning._settings import PlanSettings
+from aeroprim.planning._tube_inputs import (
+    InputBounds,
+    NominalFlight,
+    exact_nominal,
+    frame_bounds,
+    input_bounds,
+    nominal_frames,
+    refine,
+)
 from aeroprim.planning._world import World
 from aeroprim.systems import Unicycle2D
 
-__all__ = ["NOMINAL_ALLOWANCE", "Assessment", "assess", "horizon_reason", "nominal_on_reference"]
+__all__ = ["NOMINAL_ALLOWANCE", "Assessment", "assess", "horizon_reason", "nominal_flights", "nominal_on_reference"]
 
 #: Added to the tube's radius per axis (m): the integrated flights (RK4 at the maneuver's step on the sampled
 #: reference, whose acceleration jumps at every hand-over) depart from the exact nominal flight by millimetres
@@ -45,6 +69,13 @@ __all__ = ["NOMINAL_ALLOWANCE", "Assessment", "assess", "horizon_reason", "nomin
 NOMINAL_ALLOWANCE = 0.02
 
 FloatArray = NDArray[np.float64]
+
+#: How many of the first intervals where a bound reaches a limit are bounded again on 8 sub-intervals
+#: (:func:`aeroprim.planning._tube_inputs.refine`; the first that still fails ends the horizon). On the
+#: benchmark's forests they are the start's (where the box's errors change fastest) and the hand-overs' (where
+#: the reference's acceleration jumps): without it 29 of 30 plans ended at t = 0; a second round of 8 moved no
+#: horizon on 30 plans.
+_REFINED = 16
 
 
 @dataclass(frozen=True, eq=False)
@@ -72,8 +103,15 @@ class Assessment:
     terminal : bool
         The clearance is the terminal ball's (the tube's horizon ended before the maneuver did).
     horizon_reason : str
-        Why the horizon ended before the maneuver did (which input saturated or which speed bound was
-        crossed, and when); empty when it did not.
+        Why the horizon ended before the maneuver did (which input of a flight in the tube may reach its limit,
+        or the nominal's margin, and when); empty when it did not.
+    input_bounds : InputBounds or None
+        Bounds on every flight's inputs and speed over each interval.
+    proven_horizon : float
+        Up to when (s) no flight of the tube can saturate an input or leave ``[zeta_min, v_max)``: the linear
+        error system and the radius are proven up to it (the horizon ends there or earlier).
+    proven_reason : str
+        Which bound may reach which limit there (empty when none does before the maneuver's end).
     """
 
     tube: ReachableTube
@@ -86,6 +124,9 @@ class Assessment:
     nominal: Flights
     terminal: bool = False
     horizon_reason: str = ""
+    input_bounds: InputBounds | None = None
+    proven_horizon: float = float("nan")
+    proven_reason: str = ""
 
 
 def _clear(world: World, p: FloatArray) -> tuple[FloatArray, NDArray[np.intp]]:
@@ -114,33 +155,52 @@ def horizon_reason(nominal: Flights, k: int, spread: float, system: Unicycle2D, 
             f"of the vehicle's top speed {p.v_max:.3f} m/s")
 
 
-def nominal_on_reference(maneuver: Maneuver, x0: FloatArray) -> Flights | None:
-    """The nominal flight when ``x0`` (4,) starts on the maneuver (else None); see the module docstring."""
-    y, yd, ydd = maneuver.y, maneuver.yd, maneuver.ydd
+def nominal_on_reference(maneuver: Maneuver, x0: FloatArray,
+                         gains: UnicycleIOLGains | None = None) -> Flights | None:
+    """:func:`nominal_flights` when ``x0`` (4,) starts on the maneuver (its first sample's position and velocity,
+    within 1e-9), else None."""
+    yd, y = maneuver.yd, maneuver.y
     s, b, v = float(x0[3]), float(x0[2]), yd[0].tolist()
     p = y[0].tolist()
     # within 1e-9 m and m/s (np.allclose's test with rtol 0, on scalars: a NaN is never close)
     if not (abs(p[0] - float(x0[0])) <= 1e-9 and abs(p[1] - float(x0[1])) <= 1e-9
             and abs(v[0] - s * float(np.cos(b))) <= 1e-9 and abs(v[1] - s * float(np.sin(b))) <= 1e-9):
         return None
-    v = np.hypot(yd[:, 0], yd[:, 1])
-    if np.any(v <= 0.0):
-        return None
-    beta = np.unwrap(np.arctan2(yd[:, 1], yd[:, 0]))
-    beta += x0[2] - beta[0]
-    a = (yd[:, 0] * ydd[:, 0] + yd[:, 1] * ydd[:, 1]) / v
-    w = (yd[:, 0] * ydd[:, 1] - yd[:, 1] * ydd[:, 0]) / (v * v)
-    x = np.stack([y[:, 0], y[:, 1], beta, v], axis=1)[None]
-    return Flights(t=maneuver.t, x=x, u=np.stack([a, w], axis=1)[None], wind=np.zeros((1, 2)))
+    return nominal_flights(maneuver, x0, gains)
+
+
+def nominal_flights(maneuver: Maneuver, x0: FloatArray, gains: UnicycleIOLGains | None = None) -> Flights:
+    """The continuous closed loop's nominal flight from ``x0`` (4,) as :class:`Flights` (one flight).
+
+    :func:`aeroprim.planning._tube_inputs.exact_nominal`: exact while it does not saturate (an assessment's
+    horizon says until when; after it, the linear solution, which the vehicle need not fly). Its inputs are
+    ``a = V.u / |V|``, ``w = (V_1 u_2 - V_2 u_1) / |V|^2``.
+    """
+    g = gains if gains is not None else UnicycleIOLGains()
+    nom = exact_nominal(maneuver.t, maneuver.y, maneuver.yd, maneuver.ydd, x0, g)
+    return _as_flights(maneuver.t, nom, float(x0[2]))
+
+
+def _as_flights(t: FloatArray, nom: NominalFlight, heading: float) -> Flights:
+    vel, u = nom.velocity, nom.control
+    v = np.hypot(vel[:, 0], vel[:, 1])
+    beta = np.unwrap(np.arctan2(vel[:, 1], vel[:, 0]))
+    beta += heading - beta[0]
+    with np.errstate(divide="ignore", invalid="ignore"):
+        a = (vel[:, 0] * u[:, 0] + vel[:, 1] * u[:, 1]) / v
+        w = (vel[:, 0] * u[:, 1] - vel[:, 1] * u[:, 0]) / (v * v)
+    x = np.stack([nom.position[:, 0], nom.position[:, 1], beta, v], axis=1)[None]
+    return Flights(t=t, x=x, u=np.stack([a, w], axis=1)[None], wind=np.zeros((1, 2)))
 
 
 def assess(world: World, maneuver: Maneuver, x0: FloatArray, goal: FloatArray, settings: PlanSettings) -> Assessment:
-    """Fly the nominal closed loop from ``x0`` (4,), bound its tube and measure its clearance from ``world``.
+    """Bound the tube of the closed loop flying ``maneuver`` from ``x0`` (4,) and measure its clearance from ``world``.
 
     Parameters
     ----------
     world : World
     maneuver : Maneuver
+        On a uniform grid.
     x0 : ndarray, shape (4,)
         Nominal start ``(x, y, beta, v)``.
     goal : ndarray, shape (2,)
@@ -153,24 +213,39 @@ def assess(world: World, maneuver: Maneuver, x0: FloatArray, goal: FloatArray, s
     system = Unicycle2D()
     gains = settings.gains
     unc = settings.uncertainty
-    nominal = nominal_on_reference(maneuver, x0)
-    if nominal is None:
-        nominal = fly(maneuver.reference(), x0[None], np.zeros((1, 2)), gains=gains, system=system)
-    t = nominal.t
-    if t.size > 1 and float(np.max(np.abs(t - settings.dt * np.arange(t.size)))) <= 1e-9:  # on the grid
-        pos_r, vel_r = grid_error_radius(settings.dt, t.size, gains, unc, float(abs(x0[3])))
+    t = maneuver.t
+    steps = np.diff(t)
+    if t.size < 2 or float(np.ptp(steps)) > 1e-9 * float(steps[0]):
+        raise ValidationError(f"maneuver.t: expected at least 2 uniform samples, got {t.size} "
+                              f"with steps in [{float(steps.min()) if steps.size else 0.0:g}, "
+                              f"{float(steps.max()) if steps.size else 0.0:g}] s")
+    nom = exact_nominal(t, maneuver.y, maneuver.yd, maneuver.ydd, x0, gains)
+    nominal = _as_flights(t, nom, float(x0[2]))
+    speed0, heading0 = float(abs(x0[3])), float(x0[2])
+    if float(np.max(np.abs(t - settings.dt * np.arange(t.size)))) <= 1e-9:  # on the grid
+        between = grid_error_terms(settings.dt, t.size, gains)[1]
+        sub = grid_sub_interval_terms(settings.dt, t.size, gains)
+        pos_e = grid_error_radius(settings.dt, t.size, gains, unc, speed0)[0]
     else:
-        pos_r, vel_r = error_radius(t, gains, unc, float(abs(x0[3])))
-    pos_r = pos_r + NOMINAL_ALLOWANCE
-    spread = np.hypot(vel_r[:, 0], vel_r[:, 1])
-    v = nominal.x[0, :, 3]
-    bad = nominal.saturated(system, gains, settings.input_fraction)[0]
-    bad |= (v - spread < gains.zeta_min) | (v + spread >= system.params.v_max)
-    k_h = int(np.argmax(bad)) if np.any(bad) else t.size  # first sample off the horizon
-    k_h = max(k_h, 1)
-    center = nominal.x[0, :, :2]
+        terms, between, sub = error_terms(t, gains), interval_error_terms(t, gains), sub_interval_terms(t, gains)
+        pos_e = position_bound(terms, unc, speed0)
+    frames = nominal_frames(nom, gains)
+    vel_b, inp_b = frame_bounds(between[1:], frames[:-1], unc, speed0, heading0)
+    bounds = input_bounds(t, nom, frames, vel_b, inp_b, gains)
+    off = bounds.failing(system, gains)  # (N - 1,): an interval where a flight may saturate
+    ks = np.flatnonzero(off)[:_REFINED]  # the first failing intervals again on 8 sub-intervals each
+    if ks.size:
+        bounds = refine(bounds, ks, t, nom, frames, sub, unc, speed0, heading0, gains)
+        off = bounds.failing(system, gains)
+    k_tube = int(np.argmax(off)) + 1 if np.any(off) else t.size  # samples [:k_tube] proven
+    bad = nominal.saturated(system, gains, settings.input_fraction)[0]  # the nominal's own margin
+    k_nom = int(np.argmax(bad)) if np.any(bad) else t.size
+    k_h = max(min(k_tube, k_nom), 1)  # first sample off the horizon
+    pos_r = pos_e + NOMINAL_ALLOWANCE
+    center = nom.position
     radius = np.hypot(pos_r[:, 0], pos_r[:, 1])
-    speed = float(np.max(np.abs(v))) + float(np.max(spread)) + np.sqrt(2.0) * unc.wind
+    n_int = max(k_h - 1, 1)
+    speed = float(np.max(bounds.speed_high[:n_int])) + np.sqrt(2.0) * unc.wind  # any flight's, on the horizon
     # the obstacles' distances only where the tube can come closest (exact: planning._clearance)
     clear, k_least, nearest = least_clearance(world, center[:k_h], offset=radius[:k_h])
     tube_clear = clear - radius[:k_h] - speed * settings.dt / 2
@@ -180,8 +255,10 @@ def assess(world: World, maneuver: Maneuver, x0: FloatArray, goal: FloatArray, s
     obstacle = nearest if k == k_least else int(_clear(world, center[k : k + 1])[1][0])
     r_term = 0.0
     terminal = False
-    reason = horizon_reason(nominal, k_h, float(spread[k_h]), system, settings) if k_h < t.size else ""
+    reason = ""
+    proven_reason = bounds.reason(k_tube - 1, float(t[k_tube - 1]), system, gains) if k_tube < t.size else ""
     if k_h < t.size:
+        reason = proven_reason if k_tube <= k_nom else horizon_reason(nominal, k_h, 0.0, system, settings)
         r_term = float(np.max(np.linalg.norm(center[k_h - 1 :] - goal, axis=1)) + 2.0 * radius[k_h - 1])
         g_clear, g_idx = _clear(world, goal[None])
         term = float(g_clear[0]) - r_term
@@ -192,11 +269,14 @@ def assess(world: World, maneuver: Maneuver, x0: FloatArray, goal: FloatArray, s
     radius_full[k_h:] = r_term
     center_full = center.copy()
     center_full[k_h:] = goal
-    enc_lo = np.minimum(center_full[:-1], center_full[1:]) - np.maximum(radius_full[:-1], radius_full[1:])
-    enc_hi = np.maximum(center_full[:-1], center_full[1:]) + np.maximum(radius_full[:-1], radius_full[1:])
+    reach = speed * steps[:, None] / 2  # a flight between samples is within this of one of them
+    enc_lo = np.minimum(center_full[:-1], center_full[1:]) - np.maximum(radius_full[:-1], radius_full[1:]) - reach
+    enc_hi = np.maximum(center_full[:-1], center_full[1:]) + np.maximum(radius_full[:-1], radius_full[1:]) + reach
     tube = ReachableTube(t=t, center=center_full, radius=radius_full, enclosure_low=enc_lo, enclosure_high=enc_hi,
                          growth=np.zeros(t.size - 1), method="iol-error-bound", rigorous=False,
                          x0_low=x0[:2] - unc.position, x0_high=x0[:2] + unc.position,
                          disturbance=np.full(2, unc.wind))
     return Assessment(tube=tube, horizon=float(t[k_h - 1]), terminal_radius=r_term, clearance=best, where=where,
-                      when=when, obstacle=obstacle, nominal=nominal, terminal=terminal, horizon_reason=reason)
+                      when=when, obstacle=obstacle, nominal=nominal, terminal=terminal, horizon_reason=reason,
+                      input_bounds=bounds, proven_horizon=float(t[k_tube - 1]),
+                      proven_reason=proven_reason)

@@ -1,0 +1,480 @@
+"""The 2-D tube's conditions over the whole tube: the exact nominal flight and bounds on every flight's inputs.
+
+**The nominal flight, exactly.** The controller tracks the maneuver's samples interpolated linearly
+(:meth:`aeroprim.control.Reference.at`: ``y_d``, ``v_d``, ``a_d`` each linear between samples). While it does
+not saturate, input-output linearization makes each axis of the nominal flight (no wind) the linear system
+``xi' = V``, ``V' = u = a_d + k_p (y_d - xi) + k_d (v_d - V)``, driven by ``b = a_d + k_p y_d + k_d v_d``, which
+is linear on every interval: :func:`exact_nominal` solves it exactly (first-order-hold discretization, the
+recurrence run by :func:`scipy.signal.lfilter`), from any start with a positive speed.
+
+**Its inputs between samples.** On an interval ``a_d''``, ``y_d''``, ``v_d''`` vanish, so ``u = u_n`` obeys
+``u'' = -k_p u - k_d u'``: ``(u, u')(t_k + tau) = Phi(tau) (u_k, u'_k)`` with
+``u'_k = a_d' + k_p (y_d' - V_k) + k_d (v_d' - u_k)`` (the interval's slopes), and
+``V(t_k + tau) = V_k + int_0^tau u``. The entries of ``Phi`` and of its integral over ``tau in [0, h]`` are
+enclosed (64 points and the derivative bound between them), so the nominal's ``u`` and ``V`` lie in boxes
+over each interval.
+
+**Every flight's inputs.** Any flight of the tube has ``u = u_n + delta``, ``V = V_n + q`` with
+the components of ``delta``, ``q`` along the nominal's direction of flight and across it bounded over each
+interval (:func:`frame_bounds` of :func:`aeroprim.planning._iol_tube.interval_error_terms`), and commands
+``a = V.u / |V|``, ``w = (V_1 u_2 - V_2 u_1) / |V|^2``, its speed ``v = |V|``: interval arithmetic on the boxes
+bounds ``|a|``, ``w`` and ``v`` on every interval (:func:`input_bounds`; where a bound reaches a limit, again on
+8 sub-intervals: :func:`refine`). Before the first interval where a bound
+may reach a limit (``|a| < a_max``, ``w_min < w < w_max``, ``zeta_min < v < v_max``, strictly) no flight can
+saturate: if one did, there would be a first time it reached a limit, before which its error obeys the linear
+system, so its inputs there lie inside the bounds, strictly inside the limits — a contradiction. So the linear
+error system, the radius and these bounds hold up to that interval's start.
+
+What this rests on: the model of :func:`aeroprim.analysis.closed_loop_field` (the unicycle with the
+integrator ``zeta = v``, inputs clipped), continuous in time, with a constant wind in the bound and a start in
+the box; ``k_beta = 0`` (the maneuvers name no heading); rounding is not enclosed (relative 1e-15 of metres).
+The simulator's RK4 flights are not the continuous loop: :data:`aeroprim.planning._certify.NOMINAL_ALLOWANCE`
+covers their departure, measured, not bounded.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from functools import lru_cache
+
+import numpy as np
+from numpy.typing import NDArray
+
+from aeroprim.control import UnicycleIOLGains
+from aeroprim.planning._iol_tube import FINE, Uncertainty, transition
+from aeroprim.systems import Unicycle2D
+
+__all__ = ["InputBounds", "NominalFlight", "exact_nominal", "frame_bounds", "input_bounds", "isotropic",
+           "nominal_frames", "refine"]
+
+FloatArray = NDArray[np.float64]
+
+
+@dataclass(frozen=True, eq=False)
+class NominalFlight:
+    """The nominal flight of the continuous closed loop while it does not saturate.
+
+    Attributes
+    ----------
+    position, velocity, control : ndarray, shape (N, 2)
+        ``xi``, the model velocity ``V = v (cos b, sin b)`` and the linearizing input ``u`` at the samples.
+    slope : ndarray, shape (N - 1, 2)
+        ``u'`` at the start of each interval.
+    """
+
+    position: FloatArray
+    velocity: FloatArray
+    control: FloatArray
+    slope: FloatArray
+
+
+@lru_cache(maxsize=32)
+def _foh(kp: float, kd: float, h: float) -> tuple[FloatArray, FloatArray, FloatArray]:
+    """``Phi(h)``, and the first-order hold's ``G0``, ``G1`` (2,): ``s_{k+1} = Phi s_k + G0 b_k + G1 b_{k+1}``."""
+    from scipy.linalg import expm
+
+    m = np.zeros((4, 4))
+    m[:2, :2] = [[0.0, 1.0], [-kp, -kd]]
+    m[1, 2] = 1.0  # V' gets b
+    m[2, 3] = 1.0  # b' = beta, constant on the interval
+    e = expm(m * h)
+    phi, f0, f1 = e[:2, :2], e[:2, 2], e[:2, 3]
+    out = (phi, f0 - f1 / h, f1 / h)
+    for arr in out:
+        arr.setflags(write=False)
+    return out
+
+
+def exact_nominal(t: FloatArray, y: FloatArray, yd: FloatArray, ydd: FloatArray, x0: FloatArray,
+                  gains: UnicycleIOLGains) -> NominalFlight:
+    """The continuous closed loop's nominal flight (no wind) from ``x0`` (4,) on the reference's samples.
+
+    Parameters
+    ----------
+    t : ndarray, shape (N,)
+        Uniform sample times (s).
+    y, yd, ydd : ndarray, shape (N, 2)
+        The reference's samples.
+    x0 : ndarray, shape (4,)
+        ``(x, y, beta, v)``.
+    gains : UnicycleIOLGains
+
+    Returns
+    -------
+    NominalFlight
+        Exact (to rounding) while the flight does not saturate (:func:`input_bounds` says until when).
+    """
+    from scipy.signal import lfilter
+
+    n = t.size
+    h = float(t[1] - t[0]) if n > 1 else 1.0
+    iso = isotropic(gains)
+    # per-axis gains: scalars when the axes share them (cheaper broadcasts), else columns (2, 1)
+    kp: float | FloatArray = gains.kp1 if iso else np.array([[gains.kp1], [gains.kp2]])
+    kd: float | FloatArray = gains.kd1 if iso else np.array([[gains.kd1], [gains.kd2]])
+    y_, yd_, ydd_ = y.T, yd.T, ydd.T  # (2, N): the axis first, each axis's samples contiguous in the results
+    state = np.empty((2, 2, n))  # (axis, (xi, V), sample)
+    state[:, 0, 0] = x0[:2]
+    state[:, 1, 0] = float(x0[3]) * np.cos(x0[2]), float(x0[3]) * np.sin(x0[2])
+    if n > 1:
+        drive = ydd_ + kp * y_ + kd * yd_  # (2, N): V' = drive - k_p xi - k_d V
+        for ax in ([0, 1],) if iso else ([0], [1]):
+            phi, g0, g1 = _foh(*_pairs(gains)[ax[0]], h)
+            # s_{k+1} = Phi s_k + forcing_k: (axes, 2, N - 1)
+            forcing = drive[ax, None, :-1] * g0[:, None] + drive[ax, None, 1:] * g1[:, None]
+            s0 = state[ax, :, 0]
+            s1 = s0 @ phi.T + forcing[:, :, 0]
+            state[ax, :, 1] = s1
+            if n > 2:
+                tr, det = float(phi[0, 0] + phi[1, 1]), float(phi[0, 0] * phi[1, 1] - phi[0, 1] * phi[1, 0])
+                # Cayley-Hamilton: s_{k+2} - tr s_{k+1} + det s_k = forcing_{k+1} + (Phi - tr I) forcing_k
+                c = phi - tr * np.eye(2)
+                rhs = forcing[:, :, 1:].copy()
+                rhs[:, 0] += c[0, 0] * forcing[:, 0, :-1] + c[0, 1] * forcing[:, 1, :-1]
+                rhs[:, 1] += c[1, 0] * forcing[:, 0, :-1] + c[1, 1] * forcing[:, 1, :-1]
+                m = 2 * len(ax)
+                # direct form II transposed with y[-1] = s1, y[-2] = s0
+                zi = np.stack([(tr * s1 - det * s0).reshape(m), (-det * s1).reshape(m)], axis=1)
+                out, _ = lfilter([1.0], [1.0, -tr, det], rhs.reshape(m, n - 2), axis=1, zi=zi)
+                state[ax, :, 2:] = out.reshape(len(ax), 2, n - 2)
+    pos, vel = state[:, 0], state[:, 1]
+    u = ydd_ + kp * (y_ - pos) + kd * (yd_ - vel)
+    if n > 1:
+        slope = (np.diff(ydd_, axis=1) + kp * np.diff(y_, axis=1) + kd * np.diff(yd_, axis=1)) / h \
+            - kp * vel[:, :-1] - kd * u[:, :-1]
+    else:
+        slope = np.zeros((2, 0))
+    # (N, 2) views of the axis-first arrays
+    return NominalFlight(position=pos.T, velocity=vel.T, control=u.T, slope=slope.T)
+
+
+@lru_cache(maxsize=32)
+def _hulls(kp: float, kd: float, h: float) -> FloatArray:
+    """``(2, 4)``: midpoints and radii of enclosures over ``tau in [0, h]`` of ``Phi_11, Phi_12, int Phi_11,
+    int Phi_12``."""
+    m = 64
+    tau = np.linspace(0.0, h, m + 1)
+    phi = transition(kp, kd, tau)
+    a = np.array([[0.0, 1.0], [-kp, -kd]])
+    # int_0^tau Phi = A^-1 (Phi(tau) - I)  (A is invertible: k_p > 0)
+    integ = np.linalg.solve(a[None], phi - np.eye(2)[None])
+    vals = np.stack([phi[:, 0, 0], phi[:, 0, 1], integ[:, 0, 0], integ[:, 0, 1]], axis=1)
+    # between the points (within h / 2m of one): |d/dtau Phi_ij| = |(A Phi)_ij| <= ||A||_inf max|Phi|,
+    # |d/dtau int Phi| = |Phi|; max|Phi| over [0, h] <= its largest entry on the points e^{||A||_inf h / m}
+    # (Phi(tau + s) = e^{A s} Phi(tau))
+    norm = float(np.linalg.norm(a, ord=np.inf))
+    big = float(np.max(np.abs(phi))) * math.exp(norm * h / m)
+    slack = np.array([norm, norm, 1.0, 1.0]) * big * h / m / 2.0
+    lo, hi = vals.min(axis=0) - slack, vals.max(axis=0) + slack
+    out = np.stack([(lo + hi) / 2.0, (hi - lo) / 2.0])
+    out.setflags(write=False)
+    return out
+
+
+@lru_cache(maxsize=32)
+def _hull_columns(gains: UnicycleIOLGains, h: float) -> FloatArray:
+    """``(2, 4, 2, 1)``: :func:`_hulls` per axis, to broadcast over axis-first ``(2, M)`` rows (read-only)."""
+    out = np.stack([_hulls(kp, kd, h) for kp, kd in _pairs(gains)], axis=-1)[..., None]
+    out.setflags(write=False)
+    return out
+
+
+@dataclass(frozen=True, eq=False)
+class InputBounds:
+    """Bounds over each interval ``[t_k, t_{k+1}]`` on what any flight of the tube commands, shape (N - 1,).
+
+    Attributes
+    ----------
+    accel : ndarray
+        Upper bound on ``|a|`` (m/s^2).
+    turn_low, turn_high : ndarray
+        Bounds on ``w`` (rad/s).
+    speed_low, speed_high : ndarray
+        Bounds on ``v`` (m/s).
+    """
+
+    accel: FloatArray
+    turn_low: FloatArray
+    turn_high: FloatArray
+    speed_low: FloatArray
+    speed_high: FloatArray
+
+    def violations(self, system: Unicycle2D, gains: UnicycleIOLGains) -> NDArray[np.bool_]:
+        """(5, N - 1): where ``|a|``, ``w`` (above, below), ``v`` (below, above) may reach a limit (the least speed
+        is ``zeta_min``, or the vehicle's ``v_min`` if larger: below either the loop is not the linear one)."""
+        p = system.params
+        return np.stack([self.accel >= gains.a_max, self.turn_high >= p.w_max, self.turn_low <= p.w_min,
+                         self.speed_low <= max(gains.zeta_min, p.v_min), self.speed_high >= p.v_max])
+
+    def failing(self, system: Unicycle2D, gains: UnicycleIOLGains) -> NDArray[np.bool_]:
+        """(N - 1,): the intervals where any of :meth:`violations` holds."""
+        p = system.params
+        out = self.accel >= gains.a_max
+        out |= self.turn_high >= p.w_max
+        out |= self.turn_low <= p.w_min
+        out |= self.speed_low <= max(gains.zeta_min, p.v_min)
+        out |= self.speed_high >= p.v_max
+        return out
+
+    def reason(self, k: int, t: float, system: Unicycle2D, gains: UnicycleIOLGains) -> str:
+        """Why interval ``k`` (starting at ``t``) is off the horizon, in words (SI units): the sample, the input,
+        its bound and its limit."""
+        p = system.params
+        bad = (self.accel[k] >= gains.a_max, self.turn_high[k] >= p.w_max, self.turn_low[k] <= p.w_min,
+               self.speed_low[k] <= max(gains.zeta_min, p.v_min))
+        when = f"between samples {k} and {k + 1} (t = {t:.1f} s)"
+        if bad[0]:
+            return (f"the acceleration of a flight in the tube may reach {self.accel[k]:.3f} m/s^2 {when}, its "
+                    f"limit {gains.a_max:.3f} m/s^2")
+        if bad[1]:
+            return (f"the turn rate of a flight in the tube may reach {self.turn_high[k]:.3f} rad/s {when}, its "
+                    f"limit {p.w_max:.3f} rad/s")
+        if bad[2]:
+            return (f"the turn rate of a flight in the tube may reach {self.turn_low[k]:.3f} rad/s {when}, its "
+                    f"limit {p.w_min:.3f} rad/s")
+        if bad[3]:
+            return (f"the speed of a flight in the tube may drop to {self.speed_low[k]:.3f} m/s {when}, the "
+                    f"controller's least speed {max(gains.zeta_min, p.v_min):.3f} m/s")
+        return (f"the speed of a flight in the tube may reach {self.speed_high[k]:.3f} m/s {when}, the vehicle's "
+                f"top speed {p.v_max:.3f} m/s")
+
+
+def isotropic(gains: UnicycleIOLGains) -> bool:
+    """Both axes have the same gains: the error system is the same in every rotated frame."""
+    return gains.kp1 == gains.kp2 and gains.kd1 == gains.kd2
+
+
+def _pairs(gains: UnicycleIOLGains) -> tuple[tuple[float, float], tuple[float, float]]:
+    return (gains.kp1, gains.kd1), (gains.kp2, gains.kd2)
+
+
+def nominal_frames(nominal: NominalFlight, gains: UnicycleIOLGains) -> FloatArray:
+    """(N, 2): the unit ``e`` along the nominal's velocity at each sample (its frame is ``e`` and ``n``, ``e``
+    turned left by 90 deg); ``(1, 0)`` (the world's axes) where the nominal is at rest or the gains differ
+    between the axes. A view of an axis-first (2, N) array."""
+    vel = nominal.velocity.T
+    out = np.zeros(vel.shape)
+    if not isotropic(gains):
+        out[0] = 1.0
+        return out.T
+    s = np.hypot(vel[0], vel[1])
+    np.divide(vel, s, out=out, where=s > 0)
+    out[0] += s <= 0
+    return out.T
+
+
+def _to_frame(e: FloatArray, vec: FloatArray) -> FloatArray:
+    """``(e.vec, n.vec)`` (2, M) for units ``e`` and vectors ``vec``, both axis-first (2, M), ``n = (-e_2, e_1)``."""
+    out = np.empty(vec.shape)
+    np.multiply(e[0], vec[0], out=out[0])
+    out[0] += e[1] * vec[1]
+    np.multiply(e[0], vec[1], out=out[1])
+    out[1] -= e[1] * vec[0]
+    return out
+
+
+def _weights(e: FloatArray, uncertainty: Uncertainty, speed: float,
+             heading: float) -> tuple[FloatArray, FloatArray, FloatArray]:
+    """``max|m.eps_0|`` (M,), ``max|m.q_0|`` (2, M) and ``max|m.d|`` (M,) for ``m = e, n``, ``e`` axis-first
+    (2, M) (see :func:`frame_bounds`; ``|n_1| + |n_2| = |e_1| + |e_2|``)."""
+    rp, rv, rb, w = uncertainty.position, uncertainty.speed, uncertainty.heading, uncertainty.wind
+    v0 = abs(float(speed))
+    along, across = rv + v0 * (1.0 - math.cos(rb)), (v0 + rv) * math.sin(rb)
+    l1 = np.abs(e[0]) + np.abs(e[1])
+    c0, s0 = math.cos(heading), math.sin(heading)
+    cs = np.abs(e[0] * c0 + e[1] * s0), np.abs(e[0] * s0 - e[1] * c0)  # |e.e0| = |n.e0^perp|, |n.e0| = |e.e0^perp|
+    q0 = np.empty(e.shape)
+    np.multiply(cs[0], along, out=q0[0])
+    q0[0] += cs[1] * across
+    np.multiply(cs[1], along, out=q0[1])
+    q0[1] += cs[0] * across
+    return rp * l1, q0, w * l1
+
+
+def frame_bounds(terms: FloatArray, e: FloatArray, uncertainty: Uncertainty, speed: float,
+                 heading: float) -> FloatArray:
+    """Bounds on the errors' components along each sample's frame (:func:`nominal_frames`).
+
+    The error of a flight is ``eps(t) = g_1(t) eps_0 + g_2(t) q_0 + int g_1(t - s) d ds`` (and likewise ``q``,
+    ``delta = u - u_n``), with scalar ``g`` when the gains are the same on both axes (else the frames are the
+    world's axes, each with its own ``g``), so its component along a unit ``m`` is bounded by
+    ``|g_1| max|m.eps_0| + |g_2| max|m.q_0| + int|g_1| max|m.d|``: ``max|m.eps_0| = r_p (|m_1| + |m_2|)``,
+    ``max|m.d| = W (|m_1| + |m_2|)``, and with ``q_0 = v e(b) - v_0 e(b_0)``,
+    ``|e(b_0).q_0| <= r_v + v_0 (1 - cos r_b)``, ``|e(b_0)^perp.q_0| <= (v_0 + r_v) sin r_b``.
+
+    Parameters
+    ----------
+    terms : ndarray, shape (R, 3, M, 2)
+        Rows of :func:`aeroprim.planning._iol_tube.error_terms` at samples or
+        :func:`aeroprim.planning._iol_tube.interval_error_terms` over intervals (e.g. all three: position,
+        velocity, input), their three coefficients, per axis.
+    e : ndarray, shape (M, 2)
+        The frames' first units.
+    uncertainty : Uncertainty
+    speed, heading : float
+        The nominal start's speed (m/s) and heading (rad).
+
+    Returns
+    -------
+    ndarray, shape (R, M, 2)
+        Along ``e`` and ``n``, per row.
+    """
+    pe, pq, pw = _weights(e.T, uncertainty, speed, heading)
+    tt = terms.swapaxes(-1, -2)  # (R, 3, 2, M)
+    return (tt[:, 0] * pe + tt[:, 1] * pq + tt[:, 2] * pw).swapaxes(-1, -2)
+
+
+def _box_bounds(u0: FloatArray, du: FloatArray, v0: FloatArray, vel_b: FloatArray, inp_b: FloatArray,
+                hull: FloatArray) -> InputBounds:
+    """:class:`InputBounds` over intervals from the nominal's ``u``, ``u'``, ``V`` at their starts and the
+    errors' bounds over them, all axis-first (2, M) along the intervals' frames; ``hull``: :func:`_hull_columns`.
+
+    Midpoint-radius arithmetic: the nominal's ``u = Phi_11 u_0 + Phi_12 u'_0``, ``V = V_0 + int Phi_11 u_0 +
+    int Phi_12 u'_0`` with the hulls' enclosures (exact for a scalar times an interval), any flight's ``u`` and
+    ``V`` within the errors' bounds of them (midpoints ``u_m``, ``V_m``, radii ``u_r``, ``V_r``). Then ``|V|``
+    from the components' least and largest magnitudes, ``|a| = |V.u| / |V| <= |u|``, and
+    ``w = (V_1 u_2 - V_2 u_1) / |V|^2 = u_2 k - V_2 u_1 / |V|^2`` (the frame is a rotation: the world's cross
+    product): where ``V_1`` keeps its sign, ``k = V_1 / |V|^2`` lies in ``sign(V_1) [|V_1|_min / max|V|^2,
+    1 / |V_1|_min]`` and ``|V_2 u_1| / |V|^2 <= max|V_2| max|u_1| / min|V|^2``; elsewhere
+    ``|w| <= max|V| max|u| / min|V|^2``.
+    """
+    (m0, m1, n0, n1), (r0, r1, s0, s1) = hull
+    au, adu = np.abs(u0), np.abs(du)
+    um = m0 * u0 + m1 * du
+    ur = r0 * au + r1 * adu
+    ur += inp_b
+    vm = v0 + n0 * u0 + n1 * du
+    vr = s0 * au + s1 * adu
+    vr += vel_b
+    avm = np.abs(vm)
+    vmax = avm + vr
+    umax = np.abs(um)
+    umax += ur
+    vmin = avm - vr
+    np.maximum(vmin, 0.0, out=vmin)
+    sq_lo = vmin[0] * vmin[0]
+    sq_lo += vmin[1] * vmin[1]
+    sq_hi = vmax[0] * vmax[0]
+    sq_hi += vmax[1] * vmax[1]
+    accel = np.hypot(umax[0], umax[1])
+    # where V_1 keeps its sign: w = u_2 k - V_2 u_1 / |V|^2, k in sign(V_1) [k_a, k_b]; (sign(V_1) u_2) |k|
+    one = vmin[0] > 0.0
+    k_b = np.divide(1.0, vmin[0], out=np.full(sq_lo.shape, np.inf), where=one)
+    k_a = vmin[0] / sq_hi
+    side = np.divide(vmax[1] * umax[0], sq_lo, out=np.full(sq_lo.shape, np.inf), where=one)  # |V_2 u_1| / |V|^2
+    u2m = np.where(vm[0] < 0.0, -um[1], um[1])
+    hi = u2m + ur[1]
+    lo = u2m - ur[1]
+    w_hi = np.maximum(hi * k_a, hi * k_b)
+    w_lo = np.minimum(lo * k_a, lo * k_b)
+    w_hi += side
+    w_lo -= side
+    if not np.all(one):  # V_1 may vanish: |w| <= |V| |u| / |V|^2
+        rest = ~one
+        wide = np.divide(np.sqrt(sq_hi[rest]) * accel[rest], sq_lo[rest],
+                         out=np.full(int(np.count_nonzero(rest)), np.inf), where=sq_lo[rest] > 0.0)
+        w_hi[rest], w_lo[rest] = wide, -wide
+    return InputBounds(accel=accel, turn_low=w_lo, turn_high=w_hi, speed_low=np.sqrt(sq_lo),
+                       speed_high=np.sqrt(sq_hi))
+
+
+def input_bounds(t: FloatArray, nominal: NominalFlight, e: FloatArray, vel_between: FloatArray,
+                 inp_between: FloatArray, gains: UnicycleIOLGains) -> InputBounds:
+    """Bounds on every flight's ``|a|``, ``w``, ``v`` over each interval; see the module docstring.
+
+    Parameters
+    ----------
+    t : ndarray, shape (N,)
+        Uniform sample times (s).
+    nominal : NominalFlight
+    e : ndarray, shape (N, 2)
+        :func:`nominal_frames`: interval ``k`` is bounded in sample ``k``'s frame.
+    vel_between, inp_between : ndarray, shape (N - 1, 2)
+        Bounds on the components of ``q`` and ``u - u_n`` along the frame over each interval
+        (:func:`frame_bounds` of :func:`aeroprim.planning._iol_tube.interval_error_terms`).
+    gains : UnicycleIOLGains
+
+    Returns
+    -------
+    InputBounds
+    """
+    fr = e[:-1].T
+    return _box_bounds(_to_frame(fr, nominal.control[:-1].T), _to_frame(fr, nominal.slope.T),
+                       _to_frame(fr, nominal.velocity[:-1].T), vel_between.T, inp_between.T,
+                       _hull_columns(gains, float(t[1] - t[0])))
+
+
+@lru_cache(maxsize=32)
+def _sub_starts(kp: float, kd: float, h: float, parts: int) -> FloatArray:
+    """``(4, parts)``: ``Phi_11, Phi_12, Phi_21, Phi_22`` and ``(2, parts)`` ``int Phi_11, int Phi_12`` at the
+    sub-intervals' starts ``tau_j = j h / parts``, stacked (6, parts)."""
+    tau = np.arange(parts, dtype=np.float64) * (h / parts)
+    phi = transition(kp, kd, tau)
+    a = np.array([[0.0, 1.0], [-kp, -kd]])
+    integ = np.linalg.solve(a[None], phi - np.eye(2)[None])
+    out = np.stack([phi[:, 0, 0], phi[:, 0, 1], phi[:, 1, 0], phi[:, 1, 1], integ[:, 0, 0], integ[:, 0, 1]])
+    out.setflags(write=False)
+    return out
+
+
+def refine(bounds: InputBounds, ks: NDArray[np.intp], t: FloatArray, nominal: NominalFlight, e: FloatArray,
+           sub: FloatArray, uncertainty: Uncertainty, speed: float, heading: float,
+           gains: UnicycleIOLGains) -> InputBounds:
+    """``bounds`` with the intervals ``ks`` bounded again on their 8 equal sub-intervals (tighter: the hulls are
+    over shorter spans), in the same frame, intersected with the first bounds; the others unchanged.
+
+    On a sub-interval starting at ``t_k + tau_j`` the nominal starts from ``(u, u') = Phi(tau_j) (u_k, u'_k)``,
+    ``V = V_k + int_0^tau_j u``; the errors' coefficients over it are ``sub``'s.
+
+    Parameters
+    ----------
+    bounds : InputBounds
+    ks : ndarray of int, shape (K,)
+    t : ndarray, shape (N,)
+        Uniform sample times (s).
+    nominal : NominalFlight
+    e : ndarray, shape (N, 2)
+        :func:`nominal_frames`.
+    sub : ndarray, shape (3, 3, 2, 8 (N - 1))
+        :func:`aeroprim.planning._iol_tube.sub_interval_terms` (axis-first: row, coefficient, axis, sub-interval).
+    uncertainty : Uncertainty
+    speed, heading : float
+        The nominal start's speed (m/s) and heading (rad).
+    gains : UnicycleIOLGains
+
+    Returns
+    -------
+    InputBounds
+    """
+    if ks.size == 0:
+        return bounds
+    parts = FINE
+    h = float(t[1] - t[0])
+    fr = e[ks].T  # (2, K)
+    u_k = _to_frame(fr, nominal.control[ks].T)
+    du_k = _to_frame(fr, nominal.slope[ks].T)
+    v_k = _to_frame(fr, nominal.velocity[ks].T)
+    pe, pq, pw = _weights(fr, uncertainty, speed, heading)  # (K,), (2, K), (K,)
+    k_n = ks.size
+    js = (ks[:, None] * parts + np.arange(parts)).reshape(-1)  # the sub-intervals, (K S,)
+    terms = sub[1:, :, :, js].reshape(2, 3, 2, k_n, parts)  # velocity and input rows
+    # |g_1| r_p (|m_1| + |m_2|) + |g_2| max|m.q_0| + int|g_1| W (|m_1| + |m_2|), per frame component m
+    err = (terms[:, 0] * pe[:, None] + terms[:, 2] * pw[:, None]) + terms[:, 1] * pq[:, :, None]  # (2, 2, K, S)
+    u_s, du_s, v_s = (np.empty((2, k_n, parts)) for _ in range(3))
+    for ax in ([0, 1],) if isotropic(gains) else ([0], [1]):  # the axes that share their gains
+        kp, kd = _pairs(gains)[ax[0]]
+        p11, p12, p21, p22, i11, i12 = _sub_starts(kp, kd, h, parts)
+        uk, dk = u_k[ax, :, None], du_k[ax, :, None]  # (axes, K, 1)
+        u_s[ax] = p11 * uk + p12 * dk
+        du_s[ax] = p21 * uk + p22 * dk
+        v_s[ax] = v_k[ax, :, None] + i11 * uk + i12 * dk
+    flat = _box_bounds(u_s.reshape(2, -1), du_s.reshape(2, -1), v_s.reshape(2, -1), err[0].reshape(2, -1),
+                       err[1].reshape(2, -1), _hull_columns(gains, h / parts))
+    out = {name: getattr(bounds, name).copy() for name in ("accel", "turn_low", "turn_high", "speed_low",
+                                                            "speed_high")}
+    for name, red, tighter in (("accel", np.max, np.minimum), ("turn_high", np.max, np.minimum),
+                               ("speed_high", np.max, np.minimum), ("turn_low", np.min, np.maximum),
+                               ("speed_low", np.min, np.maximum)):
+        out[name][ks] = tighter(out[name][ks], red(getattr(flat, name).reshape(k_n, parts), axis=1))
+    return InputBounds(**out)

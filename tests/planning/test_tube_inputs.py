@@ -1,0 +1,163 @@
+"""The 2-D tube's input bounds: the exact nominal flight is the continuous closed loop's; for random starts in the
+box and winds in the bound, the controller's actual inputs and speed stay inside the bounds on the proven
+horizon (sound), not far inside them (tight); analytic cases; a tube that may saturate ends its horizon there
+with the sample, the input, its bound and its limit named."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from hypothesis import Phase, given, settings
+from hypothesis import strategies as st
+
+from aeroprim.control import Reference, UnicycleIOLGains
+from aeroprim.planning import PlanSettings, Uncertainty, World, fly, sample_conditions
+from aeroprim.planning._certify import assess
+from aeroprim.planning._maneuver import Maneuver
+from aeroprim.planning._tube_inputs import exact_nominal
+from aeroprim.systems import Unicycle2D
+
+DT = 0.1
+WORLD = World([-5.0, -5.0], [30.0, 10.0], (), name="open")
+
+
+def _wave(speed: float, amp: float, omega: float, duration: float = 12.0) -> Maneuver:
+    """``(v t, A sin(omega t))`` sampled every 0.1 s: its exact derivatives, a turn rate up to ``A omega^2 / v``."""
+    t = DT * np.arange(round(duration / DT) + 1)
+    y = np.stack([speed * t, amp * np.sin(omega * t)], axis=1)
+    yd = np.stack([np.full_like(t, speed), amp * omega * np.cos(omega * t)], axis=1)
+    ydd = np.stack([np.zeros_like(t), -amp * omega**2 * np.sin(omega * t)], axis=1)
+    return Maneuver(t=t, y=y, yd=yd, ydd=ydd, parts=())
+
+
+def _start(m: Maneuver) -> np.ndarray:
+    v = m.yd[0]
+    return np.array([m.y[0, 0], m.y[0, 1], math.atan2(v[1], v[0]), math.hypot(v[0], v[1])])
+
+
+def _fine_flights(m: Maneuver, x0: np.ndarray, wind: np.ndarray, gains: UnicycleIOLGains, per: int = 2):
+    """The closed loop on the maneuver's own reference function (linear between samples), reported ``per`` times
+    a sample (the same interpolant on a finer grid), 5 RK4 steps per report."""
+    tf = DT / per * np.arange(per * (m.t.size - 1) + 1)
+    ref = Reference(tf, *(np.stack([np.interp(tf, m.t, a[:, i]) for i in range(2)], axis=1)
+                          for a in (m.y, m.yd, m.ydd)), ("x", "y"))
+    return fly(ref, x0, wind, gains=gains, substeps=5)
+
+
+def test_exact_nominal_is_the_continuous_closed_loop() -> None:
+    m = _wave(0.3, 0.5, 0.5)
+    x0 = _start(m) + np.array([0.03, -0.02, 0.02, 0.01])  # off the reference: the loop converges to it
+    gains = UnicycleIOLGains()
+    nom = exact_nominal(m.t, m.y, m.yd, m.ydd, x0, gains)
+    fl = fly(m.reference(), x0[None], np.zeros((1, 2)), gains=gains, substeps=20)
+    assert not fl.saturated(Unicycle2D(), gains).any()
+    np.testing.assert_allclose(nom.position, fl.x[0, :, :2], atol=1e-9)
+    v = fl.x[0, :, 3:4] * np.stack([np.cos(fl.x[0, :, 2]), np.sin(fl.x[0, :, 2])], axis=1)
+    np.testing.assert_allclose(nom.velocity, v, atol=1e-9)
+    # the linearizing input u = M(b, v) (a, w): a = e.u, w = (V x u) / |V|^2
+    a = (nom.velocity * nom.control).sum(axis=1) / np.hypot(*nom.velocity.T)
+    np.testing.assert_allclose(a, fl.u[0, :, 0], atol=1e-8)
+    # and with gains that differ between the axes (the axes solved apart)
+    other = UnicycleIOLGains(kp1=1.0, kd1=2.0, kp2=2.0, kd2=3.0)
+    nom2 = exact_nominal(m.t, m.y, m.yd, m.ydd, x0, other)
+    fl2 = fly(m.reference(), x0[None], np.zeros((1, 2)), gains=other, substeps=20)
+    np.testing.assert_allclose(nom2.position, fl2.x[0, :, :2], atol=1e-9)
+
+
+@settings(max_examples=10, deadline=None, phases=(Phase.explicit, Phase.reuse, Phase.generate))
+@given(speed=st.floats(0.15, 0.45), amp=st.floats(0.0, 1.0), omega=st.floats(0.2, 0.7), seed=st.integers(0, 2**16))
+def test_every_flight_in_the_tube_keeps_inside_the_bounds(speed: float, amp: float, omega: float,
+                                                          seed: int) -> None:
+    s = PlanSettings(uncertainty=Uncertainty(wind=0.02), dt=DT)
+    m = _wave(speed, amp, omega)
+    x0 = _start(m)
+    got = assess(WORLD, m, x0, m.y[-1], s)
+    b = got.input_bounds
+    assert b is not None
+    k_p = round(got.proven_horizon / DT)  # intervals [:k_p] proven
+    if k_p == 0:
+        return
+    starts, winds = sample_conditions(x0, s.uncertainty, 80, np.random.default_rng(seed))  # 64 corners first
+    per = 2
+    fl = _fine_flights(m, starts, winds, s.gains, per)
+    n = per * k_p + 1  # the reports on the proven intervals
+    k = np.minimum(np.arange(n) // per, k_p - 1)  # each report's interval (an interval's end: the earlier one)
+    a, w, v = fl.u[:, :n, 0], fl.u[:, :n, 1], fl.x[:, :n, 3]
+    tol = 1e-7  # the RK4 flights' departure from the continuous loop
+    assert np.all(np.abs(a) <= b.accel[k] + tol)
+    assert np.all(w <= b.turn_high[k] + tol) and np.all(w >= b.turn_low[k] - tol)
+    assert np.all(v <= b.speed_high[k] + tol) and np.all(v >= b.speed_low[k] - tol)
+    # where proven, the flights keep inside their limits and inside the tube's radius of the nominal
+    assert not fl.saturated(Unicycle2D(), s.gains)[:, :n].any()
+    pos = fl.x[:, : n : per, :2]
+    assert np.all(np.abs(pos - got.tube.center[: k_p + 1]) <= got.tube.radius[: k_p + 1])
+
+
+def test_the_bounds_are_close_to_the_worst_flight() -> None:
+    """Measured slack on a wave at 0.3 m/s (turn rate up to 0.42 rad/s) against the flights from the box's 64 corners
+    under the wind bound's corners: the turn-rate bound 10 % above their largest turn rate (0.531 vs 0.483 rad/s),
+    the speed bounds 4 mm outside theirs, the acceleration bound (``|u|``: the limit 2 m/s^2 is far) 46 % above."""
+    s = PlanSettings(uncertainty=Uncertainty(wind=0.02), dt=DT)
+    m = _wave(0.3, 0.5, 0.5)
+    x0 = _start(m)
+    got = assess(WORLD, m, x0, m.y[-1], s)
+    b = got.input_bounds
+    assert b is not None and got.proven_horizon == pytest.approx(m.duration)  # no input near a limit
+    starts, winds = sample_conditions(x0, s.uncertainty, 64, np.random.default_rng(0))
+    fl = fly(m.reference(), starts, winds, gains=s.gains, substeps=10)
+    w_max = float(np.max(np.abs(fl.u[:, :, 1])))
+    w_bound = float(max(b.turn_high.max(), -b.turn_low.min()))
+    assert w_max <= w_bound <= 1.2 * w_max
+    assert float(fl.x[:, :, 3].min()) - 0.01 <= float(b.speed_low.min()) <= float(fl.x[:, :, 3].min())
+    assert float(fl.x[:, :, 3].max()) <= float(b.speed_high.max()) <= float(fl.x[:, :, 3].max()) + 0.01
+    a_max = float(np.max(np.abs(fl.u[:, :, 0])))
+    assert a_max <= float(b.accel.max()) <= 1.6 * a_max
+
+
+def test_without_uncertainty_the_bounds_are_the_nominal_inputs() -> None:
+    """A straight line at 0.3 m/s from on it, no box, no wind: every flight is the nominal (a = 0, w = 0, v = 0.3)."""
+    s = PlanSettings(uncertainty=Uncertainty(position=0.0, heading=0.0, speed=0.0, wind=0.0), dt=DT)
+    m = _wave(0.3, 0.0, 0.5)
+    b = assess(WORLD, m, _start(m), m.y[-1], s).input_bounds
+    assert b is not None
+    np.testing.assert_allclose(b.accel, 0.0, atol=1e-12)
+    np.testing.assert_allclose(b.turn_high, 0.0, atol=1e-12)
+    np.testing.assert_allclose(b.turn_low, 0.0, atol=1e-12)
+    np.testing.assert_allclose(b.speed_low, 0.3, atol=1e-12)
+    np.testing.assert_allclose(b.speed_high, 0.3, atol=1e-12)
+
+
+def test_a_lateral_offset_turns_at_kp_offset_over_speed() -> None:
+    """Straight at v = 0.3 m/s, a position box of +-5 cm only: a flight starting 5 cm to the side commands
+    ``u_2 = k_p 0.05`` and ``w = u_2 / v = 0.167 rad/s`` at t = 0 (the largest turn rate of any flight), the bound on
+    the first interval at most 10 % above it (measured 7 %)."""
+    s = PlanSettings(uncertainty=Uncertainty(position=0.05, heading=0.0, speed=0.0, wind=0.0), dt=DT)
+    m = _wave(0.3, 0.0, 0.5)
+    b = assess(WORLD, m, _start(m), m.y[-1], s).input_bounds
+    assert b is not None
+    exact = s.gains.kp2 * 0.05 / 0.3
+    assert exact <= b.turn_high[0] <= 1.1 * exact
+    assert -1.1 * exact <= b.turn_low[0] <= -exact
+    fl = fly(m.reference(), _start(m)[None] + np.array([[0.0, -0.05, 0.0, 0.0]]), np.zeros((1, 2)), gains=s.gains)
+    assert fl.u[0, 0, 1] == pytest.approx(exact)
+
+
+def test_a_tube_that_may_saturate_ends_its_horizon_there_naming_the_bound() -> None:
+    """A slow start (0.12 m/s) with a +-10 cm box: a corner of the box may ask for more than the turn-rate limit
+    right away; the horizon ends at t = 0 with the sample, the input, its bound and its limit named, and the
+    terminal ball around the goal (12 m away) leaves no clearance: the planner refuses such a tube."""
+    s = PlanSettings(uncertainty=Uncertainty(position=0.10, wind=0.02), dt=DT)
+    m = _wave(0.12, 0.0, 0.5, duration=100.0)
+    got = assess(WORLD, m, _start(m), m.y[-1], s)
+    assert got.proven_horizon == 0.0 and got.horizon == 0.0 and got.terminal
+    assert got.clearance < s.margin
+    limit = Unicycle2D().params.w_max
+    b = got.input_bounds
+    assert b is not None and b.turn_high[0] >= limit
+    assert got.horizon_reason == (f"the turn rate of a flight in the tube may reach {b.turn_high[0]:.3f} rad/s "
+                                  f"between samples 0 and 1 (t = 0.0 s), its limit {limit:.3f} rad/s")
+    # and a corner flight does exceed the limit: the refusal is not the bound's looseness alone
+    fl = fly(m.reference(), _start(m)[None] + np.array([[0.0, -0.1, 0.0, 0.0]]), np.zeros((1, 2)), gains=s.gains)
+    assert abs(fl.u[0, 0, 1]) > limit
