@@ -20,15 +20,16 @@ Two kinds of reference rows say what the machine allows:
   72-75 ms) without it (2026-12-22, load about 1: no frequency or shared-physical-core effect between the two
   vCPUs).
 - ``on one core`` rows run the large batches with the process pinned to one core (so aeroprim's own block
-  split uses one thread): the one-core time T1 against the quiet two-core time T2. With one core busy, this
-  process's fair share is 4/3 of a core: Linux's autogroup scheduler shares the CPU between sessions first, and
-  aeroprim's two threads, kept on disjoint CPUs (:func:`aeroprim._threads.parallel_blocks`), split their
-  session's weight between the two CPUs, so the thread beside another session's spinner gets a third of that
-  core (weights 1/2 against 1); a spinner in this process's own session is a third thread of equal weight, which
-  leaves aeroprim's two threads 2/3 of a core each. Either way the large batches' loaded time is bound below by
-  T1 / (4/3), a ratio of 0.75 T1 / T2 to the quiet time, printed and recorded beside each loaded row. As two
-  threads at most double the speed (T1 / T2 <= 2), the bound is at most 1.5x; what a measured ratio has above it
-  is lost to the shared core's time slices (a block held by the thread there waits for its next slice).
+  split uses one thread): the one-core time T1 against the quiet two-core time T2. With one core busy, the
+  large batches' two threads run on disjoint CPUs (:func:`aeroprim._threads.parallel_blocks`), one of them
+  beside the spinner. Linux's autogroup scheduler shares each CPU between sessions first: aeroprim's session
+  splits its weight between its two CPUs, so beside another session's spinner its thread gets a third of that
+  core (weight 1/2 against 1) and the process 4/3 of a core; a spinner in aeroprim's own session has the weight
+  of one of its threads, and the process gets 3/2 of a core. The loaded time is therefore bound below by
+  T1 / (4/3) (a ratio of 0.75 T1 / T2 to the quiet time) and the same-session time by T1 / (3/2) (0.67 T1 / T2),
+  printed and recorded beside each row. As two threads at most double the speed (T1 / T2 <= 2), the bound is at
+  most 1.5x; what a measured ratio has above it is lost to the shared core's time slices (a block held by the
+  thread there waits for its next slice).
 
 For the large batches the run also prints what :func:`aeroprim._threads.parallel_blocks` did: how many calls ran
 their threads on disjoint CPUs, the share of blocks the pool thread took, and where the spinner was.
@@ -61,8 +62,9 @@ ONE_CORE = "on one core: "
 #: 2**28 TSC cycles (0.11 s at 2.45 GHz; measured here: 45-61 ms of CPU, the last 102-108 ms after the product),
 #: so a call timed right after a "[main before]" row shares the machine with one more busy thread.
 SETTLE = 0.3
-#: With one core busy, the cores' worth this process gets at most, against 2 quiet (see the module docstring).
-FAIR_SHARE = 4.0 / 3.0
+#: With one core busy, the cores' worth this process gets at most, against 2 quiet (see the module docstring):
+#: with the spinner in another session, and in this one.
+FAIR_SHARE = {"one core busy": 4.0 / 3.0, "one core busy, same session": 1.5}
 _BLOCKS: dict[str, list[threads.BlockStats]] = {}  # per-call block statistics of the large batches, this pass
 
 
@@ -217,13 +219,12 @@ def main() -> None:
         elif not name.startswith("[main"):
             worst = max(worst, (name, ratio), key=lambda x: x[1])
         print(f"{name:<46s}{fmt_time(q):>10s}{fmt_time(lo):>10s}{ratio:>6.2f}x{ss / q:>10.2f}x")
-        bound = ""
-        if f"{ONE_CORE}{name}" in medians:
-            t1 = medians[f"{ONE_CORE}{name}"][0]
-            bound = f"; bound {t1 / q / FAIR_SHARE:.2f}x (one-core time {t1 / q:.2f}x quiet, over 4/3 of a core)"
         record("quiet", name, q)
-        record("one core busy", name, lo, note=f"{ratio:.2f}x quiet{bound}")
-        record("one core busy, same session", name, ss, note=f"{ss / q:.2f}x quiet{bound}")
+        t1 = medians[f"{ONE_CORE}{name}"][0] if f"{ONE_CORE}{name}" in medians else None
+        for group, value in (("one core busy", lo), ("one core busy, same session", ss)):
+            bound = "" if t1 is None else (f"; bound {t1 / q / FAIR_SHARE[group]:.2f}x (one-core time "
+                                           f"{t1 / q:.2f}x quiet, over {FAIR_SHARE[group]:.3g} cores)")
+            record(group, name, value, note=f"{value / q:.2f}x quiet{bound}")
     print(f"worst aeroprim ratio loaded/quiet: {worst[1]:.2f}x, {worst[0]} (target <= 1.5x) -> "
           f"{'met' if worst[1] <= 1.5 else 'MISSED'}")
     print(f"this machine's floor: a single-threaded call that is not aeroprim's runs {floor:.2f}x slower")
@@ -231,9 +232,10 @@ def main() -> None:
         if name.startswith(ONE_CORE):
             both = name[len(ONE_CORE):]
             q2, lo2, ss2 = medians[both]
-            print(f"{both}: quiet T2 {fmt_time(q2)}, on one core T1 {fmt_time(t1)} (T1/T2 {t1 / q2:.2f}); with one "
-                  f"core busy at most 4/3 of a core, bound 0.75 T1/T2 = {t1 / q2 / FAIR_SHARE:.2f}x, measured "
-                  f"{lo2 / q2:.2f}x ({lo2 / t1:.2f} T1), same session {ss2 / q2:.2f}x ({ss2 / t1:.2f} T1)")
+            busy, same = (t1 / q2 / share for share in FAIR_SHARE.values())
+            print(f"{both}: quiet T2 {fmt_time(q2)}, on one core T1 {fmt_time(t1)} (T1/T2 {t1 / q2:.2f}); one core "
+                  f"busy {lo2 / q2:.2f}x ({lo2 / t1:.2f} T1, bound 0.75 T1/T2 = {busy:.2f}x), same session "
+                  f"{ss2 / q2:.2f}x ({ss2 / t1:.2f} T1, bound 0.67 T1/T2 = {same:.2f}x)")
     for label in passes:
         for name, seen in blocks[label].items():
             where = places[label].get(name, [])

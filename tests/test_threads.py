@@ -251,3 +251,16 @@ def test_a_rollout_is_the_same_on_one_thread_and_split_over_two(monkeypatch: pyt
         if a is not None:
             assert a.dtype == dtype
             np.testing.assert_allclose(a, b, rtol=tol, atol=tol * np.abs(b).max())
+
+
+def test_aeroprim_pin_threads_0_leaves_every_mask_alone(monkeypatch: pytest.MonkeyPatch) -> None:
+    mask = _two_cpus()
+    monkeypatch.setenv(threads.PIN_ENV_VAR, "0")
+    seen: list[frozenset[int]] = []
+    stats = threads.parallel_blocks(lambda i: seen.append(frozenset(os.sched_getaffinity(0))), range(30), workers=2)
+    assert not stats.apart and len(seen) == 30 and set(seen) == {frozenset(mask)}
+    monkeypatch.setenv(threads.PIN_ENV_VAR, "yes")
+    from aeroprim import ValidationError
+
+    with pytest.raises(ValidationError, match=r"\$AEROPRIM_PIN_THREADS: expected 0"):
+        threads.parallel_blocks(seen.append, range(30), workers=2)

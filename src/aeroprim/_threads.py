@@ -10,7 +10,11 @@ batches are split by aeroprim itself into blocks that a small thread pool takes 
 When another process keeps one core busy, Linux's autogroup scheduler (which shares the CPU between sessions
 first) tends to place both of aeroprim's threads on the other core, where they are time-sliced and do less than
 one thread alone would; :func:`parallel_blocks` therefore keeps the calling thread and its pool threads on
-disjoint CPUs for the length of a product.
+disjoint CPUs for the length of a product. During such a product (a batch of rollouts above about 5e7 flops, as
+:func:`aeroprim.primitives.rollout_batch` splits over the cores) the calling thread's CPU mask is narrowed to the
+one CPU it is on, and restored before the call returns (also on an error). ``AEROPRIM_PIN_THREADS=0`` leaves every
+mask alone (the threads still split the product); ``AEROPRIM_THREADS=1`` runs every product on the calling thread
+alone, with no pool and no pinning.
 
 The BLAS thread count is a process-wide setting of the library, so the scope is shared by every thread of the
 process while any aeroprim call is running: the first call to enter records the caller's setting and sets one
@@ -30,8 +34,8 @@ from dataclasses import dataclass
 from typing import Any, ParamSpec, TypeVar
 
 __all__ = [
-    "THREADS_ENV_VAR", "BlockStats", "blas_thread_counts", "current_cpu", "n_cores", "parallel_blocks",
-    "parallel_map", "single_threaded", "single_threaded_blas",
+    "PIN_ENV_VAR", "THREADS_ENV_VAR", "BlockStats", "blas_thread_counts", "current_cpu", "n_cores",
+    "parallel_blocks", "parallel_map", "pin_threads", "single_threaded", "single_threaded_blas",
 ]
 
 P = ParamSpec("P")
@@ -47,6 +51,7 @@ _pool: ThreadPoolExecutor | None = None
 
 
 THREADS_ENV_VAR = "AEROPRIM_THREADS"
+PIN_ENV_VAR = "AEROPRIM_PIN_THREADS"
 
 
 def n_cores() -> int:
@@ -65,6 +70,17 @@ def n_cores() -> int:
 
         raise ValidationError(f"${THREADS_ENV_VAR}: expected a positive whole number of threads, got {text!r}")
     return min(cores, int(text))
+
+
+def pin_threads() -> bool:
+    """Whether :func:`parallel_blocks` may narrow its threads' CPU masks: unless ``$AEROPRIM_PIN_THREADS`` is
+    ``0`` (``1`` or unset: yes)."""
+    text = os.environ.get(PIN_ENV_VAR, "").strip()
+    if text not in ("", "0", "1"):
+        from aeroprim._errors import ValidationError
+
+        raise ValidationError(f"${PIN_ENV_VAR}: expected 0 (leave CPU masks alone) or 1, got {text!r}")
+    return text != "0"
 
 
 def _blas_libraries() -> list[Any]:
@@ -154,7 +170,7 @@ def _load_sched_getcpu() -> Callable[[], int] | None:
         fn.restype = ctypes.c_int
         fn.argtypes = []
         return fn if fn() >= 0 else None
-    except (OSError, AttributeError):  # pragma: no cover - no glibc/musl
+    except (OSError, AttributeError, TypeError):  # pragma: no cover - no glibc/musl (TypeError: Windows)
         return None
 
 
@@ -205,7 +221,7 @@ def parallel_blocks(fn: Callable[[T], object], items: Iterable[T], *, workers: i
     a share of the busy one, and blocks go to whichever thread is free (measured 2026-12-22 on 2 cores, 10,000
     rollouts: 168-180 ms apart against 211-225 ms left to the scheduler, 114 ms quiet; with the spinner in the
     caller's own session 151-154 ms against 180-196 ms). On a quiet machine the threads run on different cores
-    anyway (114 ms either way).
+    anyway (114 ms either way). ``AEROPRIM_PIN_THREADS=0`` (:func:`pin_threads`) leaves the masks alone.
 
     With ``workers <= 1`` (or one item) everything runs inline. The first exception is re-raised after the running
     blocks have finished.
@@ -234,7 +250,7 @@ def parallel_blocks(fn: Callable[[T], object], items: Iterable[T], *, workers: i
         mask = os.sched_getaffinity(0)
     except AttributeError:  # pragma: no cover - not Linux
         mask = set()
-    cpu = current_cpu()
+    cpu = current_cpu() if pin_threads() else None
     apart = cpu is not None and cpu in mask and len(mask) > 1
     pool = _get_pool()
     queue = iter(todo)
