@@ -38,17 +38,23 @@ __all__ = ["GridMotions", "grid_motions", "motion_validator", "node_radius"]
 _CACHE: weakref.WeakKeyDictionary[World, dict[float, GridMotions]] = weakref.WeakKeyDictionary()
 
 
-def _erode(cur: NDArray[np.bool_]) -> NDArray[np.bool_]:
-    """``cur`` eroded by the 3 x 3 square (separably), outside the array counting as False."""
-    e = cur.copy()
-    e[1:] &= cur[:-1]
-    e[:-1] &= cur[1:]
-    e[0] = e[-1] = False
-    f = e.copy()
-    f[:, 1:] &= e[:, :-1]
-    f[:, :-1] &= e[:, 1:]
-    f[:, 0] = f[:, -1] = False
-    return f
+def _levels(blocks: NDArray[np.bool_], levels: int) -> NDArray[np.uint8]:
+    """Per element of ``blocks``, the erosions by the 3 x 3 square it survives (outside the array counting as
+    False), at most ``levels - 1``: each erosion separably, on a copy padded with False (no edge to clear)."""
+    nx, ny = blocks.shape
+    pad = np.zeros((nx + 2, ny + 2), dtype=bool)
+    pad[1:-1, 1:-1] = blocks
+    level = np.zeros(blocks.shape, dtype=np.uint8)
+    for _ in range(levels - 1):
+        cols = pad[:, :-2] & pad[:, 1:-1]
+        cols &= pad[:, 2:]
+        core = cols[:-2] & cols[1:-1]
+        core &= cols[2:]
+        if not core.any():
+            break
+        pad[1:-1, 1:-1] = core
+        level += core.view(np.uint8)
+    return level
 
 
 def _block_radius(free: NDArray[np.bool_], size: int, levels: int) -> NDArray[np.uint8]:
@@ -57,25 +63,17 @@ def _block_radius(free: NDArray[np.bool_], size: int, levels: int) -> NDArray[np
     distance of any node of the block lies in an entirely free block."""
     nx, ny = free.shape
     if size == 1:
-        blocks = free
-    else:
-        bx, by = -(-nx // size), -(-ny // size)
-        pad = np.zeros((bx * size, by * size), dtype=bool)
-        pad[:nx, :ny] = free
-        rows = pad[0::size].copy()  # a block is entirely free: the AND of its nodes (strided, not a 4-D reduce)
-        for k in range(1, size):
-            rows &= pad[k::size]
-        blocks = rows[:, 0::size].copy()
-        for k in range(1, size):
-            blocks &= rows[:, k::size]
-    level = np.zeros(blocks.shape, dtype=np.uint8)
-    for _ in range(levels - 1):  # k - 1: the erosions a block survives (outside the grid is not free)
-        blocks = _erode(blocks)
-        if not blocks.any():
-            break
-        level += blocks.view(np.uint8)
-    if size == 1:
-        return level
+        return _levels(free, levels)  # k - 1: the erosions a block survives (outside the grid is not free)
+    bx, by = -(-nx // size), -(-ny // size)
+    pad = np.zeros((bx * size, by * size), dtype=bool)
+    pad[:nx, :ny] = free
+    rows = pad[0::size].copy()  # a block is entirely free: the AND of its nodes (strided, not a 4-D reduce)
+    for k in range(1, size):
+        rows &= pad[k::size]
+    blocks = rows[:, 0::size].copy()
+    for k in range(1, size):
+        blocks &= rows[:, k::size]
+    level = _levels(blocks, levels)
     level *= size
     return np.repeat(np.repeat(level, size, axis=0), size, axis=1)[:nx, :ny]
 
