@@ -31,6 +31,7 @@ is what the sampling refinement (:mod:`aeroprim.planning._refine`) perturbs.
 
 from __future__ import annotations
 
+import itertools
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass, field
@@ -362,13 +363,18 @@ _HEAD, _HEAD_PART = 12, 10
 
 def targets(waypoints: FloatArray, longest: float) -> FloatArray:
     """The route's vertices with every segment longer than ``longest`` cut into equal pieces, shape (M, 2)."""
-    a = waypoints[:-1]
-    d = waypoints[1:] - a
-    lengths = np.sqrt(np.sum(d * d, axis=1))
-    n = np.maximum(1, np.ceil(lengths / longest - 1e-9)).astype(np.intp)  # pieces per segment
-    seg = np.repeat(np.arange(n.size), n)
-    j = np.arange(seg.size) - np.repeat(np.cumsum(n) - n, n) + 1  # 1 .. n of each segment
-    return np.concatenate([waypoints[:1], a[seg] + d[seg] * (j / n[seg])[:, None]])
+    return np.array(_target_list(np.asarray(waypoints, dtype=np.float64).tolist(), longest))
+
+
+def _target_list(waypoints: list[list[float]], longest: float) -> list[list[float]]:
+    """:func:`targets` on lists: segment ``a -> a + d`` of length ``L`` in ``n = ceil(L / longest - 1e-9)`` (at
+    least 1) pieces, the points ``a + d (j / n)``, ``j = 1 .. n`` (a route's few dozen, cheaper as floats)."""
+    out = [list(waypoints[0])]
+    for (ax, ay), (bx, by) in itertools.pairwise(waypoints):
+        dx, dy = bx - ax, by - ay
+        n = max(1, math.ceil(math.sqrt(dx * dx + dy * dy) / longest - 1e-9))
+        out.extend([ax + dx * (j / n), ay + dy * (j / n)] for j in range(1, n + 1))
+    return out
 
 
 def build_maneuver(
@@ -411,14 +417,13 @@ def build_maneuver(
     _, longest = source.reach()
     # a piece of length L hands over at most handover * L from its target, so the next one is at most
     # handover * L + spacing long: with spacing = (1 - handover) * longest every length stays within the reach
-    pts = targets(np.asarray(waypoints, dtype=np.float64), longest * (1.0 - handover))
-    pl = pts.tolist()
+    pl = _target_list(np.asarray(waypoints, dtype=np.float64).tolist(), longest * (1.0 - handover))
     px, py = pl[0][0], pl[0][1]
     vx, vy = (float(v) for v in np.asarray(start_velocity, dtype=np.float64)[:2])
     locals_: list[FloatArray] = []  # per piece its flown samples' rows (y, yd, ydd of each sample in turn)
     frames: list[tuple[float, float, float, float]] = []  # (cos, sin, x, y) of each piece's frame
     t_now = 0.0
-    n_pieces = pts.shape[0] - 1
+    n_pieces = len(pl) - 1
     hand2 = handover * handover
     params: Any = None
     ops: OperatorCache | None = None
@@ -437,7 +442,7 @@ def build_maneuver(
         c, s_ = math.cos(angle), math.sin(angle)
         la, lb = c * dx + s_ * dy, -s_ * dx + c * dy  # the target in the piece's frame
         if la <= 0.0:
-            raise ValidationError(f"waypoints: the target {pts[k + 1].round(3).tolist()} lies behind the UAV's "
+            raise ValidationError(f"waypoints: the target {[round(tx, 3), round(ty, 3)]} lies behind the UAV's "
                                   f"direction of flight at {[round(px, 3), round(py, 3)]}")
         spec = source.spec(la, lb, dt=dt)
         off = None if offsets is None or k >= len(offsets) else offsets[k]
