@@ -346,10 +346,10 @@ def _first_duration(tau0: float, f0: float, dt: float) -> float | None:
     """``slower_duration(tau0 min(f0, 4) 1.02, dt)`` when it is the same over ``f0 (1 -+ 1e-9)`` (the grid's
     exponent ``k`` the same at both ends: it alone decides the duration), else None."""
     x = tau0 * min(f0, 4.0) * 1.02
-    if math.ceil(math.log(x * (1.0 - 1e-9)) / _LOG_STEP - 1e-9) != math.ceil(math.log(x * (1.0 + 1e-9)) / _LOG_STEP
-                                                                           - 1e-9):
+    k = math.ceil(math.log(x * (1.0 - 1e-9)) / _LOG_STEP - 1e-9)
+    if k != math.ceil(math.log(x * (1.0 + 1e-9)) / _LOG_STEP - 1e-9):
         return None
-    return slower_duration(x, dt)
+    return dt * math.ceil(_DURATION_STEP**k / dt - 1e-9)  # slower_duration(x, dt): its exponent is k too
 
 
 #: Decide a piece's first slowdown from its first samples where they decide it (:mod:`._first_slowdown`; False:
