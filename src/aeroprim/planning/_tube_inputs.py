@@ -37,6 +37,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 from functools import lru_cache
+from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
@@ -173,11 +174,14 @@ def _hulls(kp: float, kd: float, h: float) -> FloatArray:
 
 
 @lru_cache(maxsize=32)
-def _hull_columns(gains: UnicycleIOLGains, h: float) -> FloatArray:
-    """``(2, 4, 2, 1)``: :func:`_hulls` per axis, to broadcast over axis-first ``(2, M)`` rows (read-only)."""
-    out = np.stack([_hulls(kp, kd, h) for kp, kd in _pairs(gains)], axis=-1)[..., None]
-    out.setflags(write=False)
-    return out
+def _hull_terms(gains: UnicycleIOLGains, h: float) -> tuple[Any, ...]:
+    """:func:`_hulls`' eight entries (midpoints, then radii) to broadcast over axis-first ``(2, M)`` rows: floats
+    when the axes share their gains, else read-only columns (2, 1) per axis."""
+    if isotropic(gains):
+        return tuple(float(v) for v in _hulls(gains.kp1, gains.kd1, h).reshape(-1))
+    cols = np.stack([_hulls(kp, kd, h) for kp, kd in _pairs(gains)], axis=-1)[..., None]  # (2, 4, 2, 1)
+    cols.setflags(write=False)
+    return tuple(cols.reshape(8, 2, 1))
 
 
 @dataclass(frozen=True, eq=False)
@@ -326,9 +330,10 @@ def frame_bounds(terms: FloatArray, e: FloatArray, uncertainty: Uncertainty, spe
 
 
 def _box_bounds(u0: FloatArray, du: FloatArray, v0: FloatArray, vel_b: FloatArray, inp_b: FloatArray,
-                hull: FloatArray) -> InputBounds:
-    """:class:`InputBounds` over intervals from the nominal's ``u``, ``u'``, ``V`` at their starts and the
-    errors' bounds over them, all axis-first (2, M) along the intervals' frames; ``hull``: :func:`_hull_columns`.
+                hull: tuple[Any, ...]) -> FloatArray:
+    """Bounds over intervals, stacked ``(5, M)`` in :class:`InputBounds`' order (``accel``, ``turn_low``,
+    ``turn_high``, ``speed_low``, ``speed_high``), from the nominal's ``u``, ``u'``, ``V`` at their starts and the
+    errors' bounds over them, all axis-first (2, M) along the intervals' frames; ``hull``: :func:`_hull_terms`.
 
     Midpoint-radius arithmetic: the nominal's ``u = Phi_11 u_0 + Phi_12 u'_0``, ``V = V_0 + int Phi_11 u_0 +
     int Phi_12 u'_0`` with the hulls' enclosures (exact for a scalar times an interval), any flight's ``u`` and
@@ -337,46 +342,67 @@ def _box_bounds(u0: FloatArray, du: FloatArray, v0: FloatArray, vel_b: FloatArra
     ``w = (V_1 u_2 - V_2 u_1) / |V|^2 = u_2 k - V_2 u_1 / |V|^2`` (the frame is a rotation: the world's cross
     product): where ``V_1`` keeps its sign, ``k = V_1 / |V|^2`` lies in ``sign(V_1) [|V_1|_min / max|V|^2,
     1 / |V_1|_min]`` and ``|V_2 u_1| / |V|^2 <= max|V_2| max|u_1| / min|V|^2``; elsewhere
-    ``|w| <= max|V| max|u| / min|V|^2``.
+    ``|w| <= max|V| max|u| / min|V|^2``. (Few, whole-array numpy calls: their count, not the arrays' size, is
+    the cost at the planner's sizes.)
     """
-    (m0, m1, n0, n1), (r0, r1, s0, s1) = hull
+    m0, m1, n0, n1, r0, r1, s0, s1 = hull
     au, adu = np.abs(u0), np.abs(du)
-    um = m0 * u0 + m1 * du
-    ur = r0 * au + r1 * adu
+    um = m0 * u0
+    um += m1 * du
+    ur = r0 * au
+    ur += r1 * adu
     ur += inp_b
-    vm = v0 + n0 * u0 + n1 * du
-    vr = s0 * au + s1 * adu
+    vm = n0 * u0
+    vm += v0
+    vm += n1 * du
+    vr = s0 * au
+    vr += s1 * adu
     vr += vel_b
     avm = np.abs(vm)
     vmax = avm + vr
     umax = np.abs(um)
     umax += ur
-    vmin = avm - vr
+    vmin = np.subtract(avm, vr, out=avm)
     np.maximum(vmin, 0.0, out=vmin)
-    sq_lo = vmin[0] * vmin[0]
+    out = np.empty((5, u0.shape[1]))
+    sq_lo, sq_hi = out[3], out[4]
+    np.multiply(vmin[0], vmin[0], out=sq_lo)
     sq_lo += vmin[1] * vmin[1]
-    sq_hi = vmax[0] * vmax[0]
+    np.multiply(vmax[0], vmax[0], out=sq_hi)
     sq_hi += vmax[1] * vmax[1]
-    accel = np.hypot(umax[0], umax[1])
+    accel = np.hypot(umax[0], umax[1], out=out[0])
     # where V_1 keeps its sign: w = u_2 k - V_2 u_1 / |V|^2, k in sign(V_1) [k_a, k_b]; (sign(V_1) u_2) |k|
     one = vmin[0] > 0.0
-    k_b = np.divide(1.0, vmin[0], out=np.full(sq_lo.shape, np.inf), where=one)
+    every = bool(one.all())
+    if every:
+        k_b = 1.0 / vmin[0]
+        side = vmax[1] * umax[0]  # |V_2 u_1| / |V|^2
+        side /= sq_lo
+    else:  # finite stand-ins where V_1 may vanish (replaced below), the rest as above
+        k_b = 1.0 / (vmin[0] + ~one)
+        side = vmax[1] * umax[0]
+        side /= sq_lo + ~one
     k_a = vmin[0] / sq_hi
-    side = np.divide(vmax[1] * umax[0], sq_lo, out=np.full(sq_lo.shape, np.inf), where=one)  # |V_2 u_1| / |V|^2
-    u2m = np.where(vm[0] < 0.0, -um[1], um[1])
+    u2m = np.where(vm[0] < 0.0, -um[1], um[1]) if bool((vm[0] < 0.0).any()) else um[1]
     hi = u2m + ur[1]
     lo = u2m - ur[1]
-    w_hi = np.maximum(hi * k_a, hi * k_b)
-    w_lo = np.minimum(lo * k_a, lo * k_b)
+    w_hi = np.maximum(hi * k_a, hi * k_b, out=out[2])
+    w_lo = np.minimum(lo * k_a, lo * k_b, out=out[1])
     w_hi += side
     w_lo -= side
-    if not np.all(one):  # V_1 may vanish: |w| <= |V| |u| / |V|^2
+    if not every:  # V_1 may vanish: |w| <= |V| |u| / |V|^2
         rest = ~one
         wide = np.divide(np.sqrt(sq_hi[rest]) * accel[rest], sq_lo[rest],
                          out=np.full(int(np.count_nonzero(rest)), np.inf), where=sq_lo[rest] > 0.0)
         w_hi[rest], w_lo[rest] = wide, -wide
-    return InputBounds(accel=accel, turn_low=w_lo, turn_high=w_hi, speed_low=np.sqrt(sq_lo),
-                       speed_high=np.sqrt(sq_hi))
+    np.sqrt(sq_lo, out=sq_lo)
+    np.sqrt(sq_hi, out=sq_hi)
+    return out
+
+
+def _as_bounds(stack: FloatArray) -> InputBounds:
+    return InputBounds(accel=stack[0], turn_low=stack[1], turn_high=stack[2], speed_low=stack[3],
+                       speed_high=stack[4])
 
 
 def input_bounds(t: FloatArray, nominal: NominalFlight, e: FloatArray, vel_between: FloatArray,
@@ -400,9 +426,9 @@ def input_bounds(t: FloatArray, nominal: NominalFlight, e: FloatArray, vel_betwe
     InputBounds
     """
     fr = e[:-1].T
-    return _box_bounds(_to_frame(fr, nominal.control[:-1].T), _to_frame(fr, nominal.slope.T),
-                       _to_frame(fr, nominal.velocity[:-1].T), vel_between.T, inp_between.T,
-                       _hull_columns(gains, float(t[1] - t[0])))
+    return _as_bounds(_box_bounds(_to_frame(fr, nominal.control[:-1].T), _to_frame(fr, nominal.slope.T),
+                                  _to_frame(fr, nominal.velocity[:-1].T), vel_between.T, inp_between.T,
+                                  _hull_terms(gains, float(t[1] - t[0]))))
 
 
 @lru_cache(maxsize=32)
@@ -462,19 +488,21 @@ def refine(bounds: InputBounds, ks: NDArray[np.intp], t: FloatArray, nominal: No
     # |g_1| r_p (|m_1| + |m_2|) + |g_2| max|m.q_0| + int|g_1| W (|m_1| + |m_2|), per frame component m
     err = (terms[:, 0] * pe[:, None] + terms[:, 2] * pw[:, None]) + terms[:, 1] * pq[:, :, None]  # (2, 2, K, S)
     u_s, du_s, v_s = (np.empty((2, k_n, parts)) for _ in range(3))
-    for ax in ([0, 1],) if isotropic(gains) else ([0], [1]):  # the axes that share their gains
-        kp, kd = _pairs(gains)[ax[0]]
+    for ax in (slice(0, 2),) if isotropic(gains) else (slice(0, 1), slice(1, 2)):  # the axes sharing gains
+        kp, kd = _pairs(gains)[ax.start]
         p11, p12, p21, p22, i11, i12 = _sub_starts(kp, kd, h, parts)
         uk, dk = u_k[ax, :, None], du_k[ax, :, None]  # (axes, K, 1)
-        u_s[ax] = p11 * uk + p12 * dk
-        du_s[ax] = p21 * uk + p22 * dk
-        v_s[ax] = v_k[ax, :, None] + i11 * uk + i12 * dk
+        np.multiply(p11, uk, out=u_s[ax])
+        u_s[ax] += p12 * dk
+        np.multiply(p21, uk, out=du_s[ax])
+        du_s[ax] += p22 * dk
+        np.add(v_k[ax, :, None], i11 * uk, out=v_s[ax])
+        v_s[ax] += i12 * dk
     flat = _box_bounds(u_s.reshape(2, -1), du_s.reshape(2, -1), v_s.reshape(2, -1), err[0].reshape(2, -1),
-                       err[1].reshape(2, -1), _hull_columns(gains, h / parts))
-    out = {name: getattr(bounds, name).copy() for name in ("accel", "turn_low", "turn_high", "speed_low",
-                                                            "speed_high")}
-    for name, red, tighter in (("accel", np.max, np.minimum), ("turn_high", np.max, np.minimum),
-                               ("speed_high", np.max, np.minimum), ("turn_low", np.min, np.maximum),
-                               ("speed_low", np.min, np.maximum)):
-        out[name][ks] = tighter(out[name][ks], red(getattr(flat, name).reshape(k_n, parts), axis=1))
-    return InputBounds(**out)
+                       err[1].reshape(2, -1), _hull_terms(gains, h / parts)).reshape(5, k_n, parts)
+    stack = np.stack([bounds.accel, bounds.turn_low, bounds.turn_high, bounds.speed_low, bounds.speed_high])
+    cur = stack[:, ks]  # (5, K); upper bounds in rows 0, 2, 4, lower bounds in rows 1, 3
+    np.minimum(cur[0::2], flat[0::2].max(axis=2), out=cur[0::2])
+    np.maximum(cur[1::2], flat[1::2].min(axis=2), out=cur[1::2])
+    stack[:, ks] = cur
+    return _as_bounds(stack)
