@@ -66,12 +66,20 @@ def test_exact_nominal_is_the_continuous_closed_loop() -> None:
     np.testing.assert_allclose(nom2.position, fl2.x[0, :, :2], atol=1e-9)
 
 
-@settings(max_examples=10, deadline=None, phases=(Phase.explicit, Phase.reuse, Phase.generate))
-@given(speed=st.floats(0.15, 0.45), amp=st.floats(0.0, 1.0), omega=st.floats(0.2, 0.7), seed=st.integers(0, 2**16))
-def test_every_flight_in_the_tube_keeps_inside_the_bounds(speed: float, amp: float, omega: float,
-                                                          seed: int) -> None:
-    s = PlanSettings(uncertainty=Uncertainty(wind=0.02), dt=DT)
-    m = _wave(speed, amp, omega)
+def _slowing(v0: float, v1: float, amp: float, duration: float = 6.0) -> Maneuver:
+    """Along x from ``v0`` to ``v1`` at a constant deceleration (the README's first piece slows 0.15 -> 0.06 m/s),
+    swaying ``amp sin(t)`` sideways; sampled every 0.1 s with its exact derivatives."""
+    t = DT * np.arange(round(duration / DT) + 1)
+    acc = (v1 - v0) / duration
+    y = np.stack([v0 * t + acc * t**2 / 2, amp * np.sin(t)], axis=1)
+    yd = np.stack([v0 + acc * t, amp * np.cos(t)], axis=1)
+    ydd = np.stack([np.full_like(t, acc), -amp * np.sin(t)], axis=1)
+    return Maneuver(t=t, y=y, yd=yd, ydd=ydd, parts=())
+
+
+def _check_flights_inside(m: Maneuver, s: PlanSettings, seed: int) -> None:
+    """Flights from the box's 64 corners and 16 random starts (winds at the bound's corners or inside) keep their
+    inputs and speed inside the bounds, their limits and the tube's radius on the proven horizon."""
     x0 = _start(m)
     got = assess(WORLD, m, x0, m.y[-1], s)
     b = got.input_bounds
@@ -93,6 +101,33 @@ def test_every_flight_in_the_tube_keeps_inside_the_bounds(speed: float, amp: flo
     assert not fl.saturated(Unicycle2D(), s.gains)[:, :n].any()
     pos = fl.x[:, : n : per, :2]
     assert np.all(np.abs(pos - got.tube.center[: k_p + 1]) <= got.tube.radius[: k_p + 1])
+
+
+@settings(max_examples=10, deadline=None, phases=(Phase.explicit, Phase.reuse, Phase.generate))
+@given(speed=st.floats(0.15, 0.45), amp=st.floats(0.0, 1.0), omega=st.floats(0.2, 0.7), seed=st.integers(0, 2**16))
+def test_every_flight_in_the_tube_keeps_inside_the_bounds(speed: float, amp: float, omega: float,
+                                                          seed: int) -> None:
+    _check_flights_inside(_wave(speed, amp, omega), PlanSettings(uncertainty=Uncertainty(wind=0.02), dt=DT), seed)
+
+
+@settings(max_examples=10, deadline=None, phases=(Phase.explicit, Phase.reuse, Phase.generate))
+@given(v0=st.floats(0.1, 0.3), slow=st.floats(0.2, 1.0), amp=st.floats(0.0, 0.1), seed=st.integers(0, 2**16))
+def test_slowing_flights_keep_inside_the_bounds(v0: float, slow: float, amp: float, seed: int) -> None:
+    """Slow and slowing (to 0.02-0.3 m/s), where the turn rate's ``|V_2 u_1| / |V|^2`` term is the largest part of
+    its bound (the box's least ``V_1`` and largest ``|V_2|`` taken together)."""
+    _check_flights_inside(_slowing(v0, slow * v0, amp), PlanSettings(uncertainty=Uncertainty(wind=0.02), dt=DT),
+                          seed)
+
+
+def test_the_side_term_is_the_box_maximum() -> None:
+    """Slowing from 0.15 to 0.06 m/s in 3 s (as the README's first piece does; the default box, wind 0.02 m/s): with
+    ``|V_2 u_1| / |V|^2`` bounded by its maximum over the box of ``V_1``, ``V_2`` the turn rate is proven to
+    t = 2.7 s, against 2.4 s with ``max|V_2| max|u_1| / min|V|^2``; the flights from the box's corners stay inside."""
+    s = PlanSettings(uncertainty=Uncertainty(wind=0.02), dt=DT)
+    m = _slowing(0.15, 0.06, 0.0, duration=3.0)
+    got = assess(WORLD, m, _start(m), m.y[-1], s)
+    assert got.proven_horizon >= 2.6
+    _check_flights_inside(m, s, 0)
 
 
 def test_the_bounds_are_close_to_the_worst_flight() -> None:

@@ -341,7 +341,9 @@ def _box_bounds(u0: FloatArray, du: FloatArray, v0: FloatArray, vel_b: FloatArra
     from the components' least and largest magnitudes, ``|a| = |V.u| / |V| <= |u|``, and
     ``w = (V_1 u_2 - V_2 u_1) / |V|^2 = u_2 k - V_2 u_1 / |V|^2`` (the frame is a rotation: the world's cross
     product): where ``V_1`` keeps its sign, ``k = V_1 / |V|^2`` lies in ``sign(V_1) [|V_1|_min / max|V|^2,
-    1 / |V_1|_min]`` and ``|V_2 u_1| / |V|^2 <= max|V_2| max|u_1| / min|V|^2``; elsewhere
+    1 / |V_1|_min]`` and ``|V_2 u_1| / |V|^2 <= max|u_1| max |V_2| / (V_1^2 + V_2^2)`` over the box of
+    ``|V_1|``, ``|V_2|`` (at ``|V_1|_min`` and ``|V_2|`` nearest to it: not ``max|V_2| / min|V|^2``, which
+    pairs the largest ``|V_2|`` with the least ``|V|``); elsewhere
     ``|w| <= max|V| max|u| / min|V|^2``. (Few, whole-array numpy calls: their count, not the arrays' size, is
     the cost at the planner's sizes.)
     """
@@ -366,22 +368,28 @@ def _box_bounds(u0: FloatArray, du: FloatArray, v0: FloatArray, vel_b: FloatArra
     np.maximum(vmin, 0.0, out=vmin)
     out = np.empty((5, u0.shape[1]))
     sq_lo, sq_hi = out[3], out[4]
-    np.multiply(vmin[0], vmin[0], out=sq_lo)
-    sq_lo += vmin[1] * vmin[1]
+    sq_1 = vmin[0] * vmin[0]
+    np.multiply(vmin[1], vmin[1], out=sq_lo)
+    sq_lo += sq_1
     np.multiply(vmax[0], vmax[0], out=sq_hi)
     sq_hi += vmax[1] * vmax[1]
     accel = np.hypot(umax[0], umax[1], out=out[0])
     # where V_1 keeps its sign: w = u_2 k - V_2 u_1 / |V|^2, k in sign(V_1) [k_a, k_b]; (sign(V_1) u_2) |k|
     one = vmin[0] > 0.0
     every = bool(one.all())
+    # |V_2 u_1| / |V|^2 <= max|u_1| c / (|V_1|_min^2 + c^2), c = clip(|V_1|_min, |V_2|_min, |V_2|_max): the
+    # largest |V_2| / (V_1^2 + V_2^2) on the box (it falls with |V_1|; in |V_2| it rises up to |V_1|, then falls)
+    c = np.maximum(vmin[0], vmin[1])
+    np.minimum(c, vmax[1], out=c)
+    side = umax[0] * c
+    c *= c
+    c += sq_1
     if every:
         k_b = 1.0 / vmin[0]
-        side = vmax[1] * umax[0]  # |V_2 u_1| / |V|^2
-        side /= sq_lo
+        side /= c
     else:  # finite stand-ins where V_1 may vanish (replaced below), the rest as above
         k_b = 1.0 / (vmin[0] + ~one)
-        side = vmax[1] * umax[0]
-        side /= sq_lo + ~one
+        side /= c + ~one
     k_a = vmin[0] / sq_hi
     u2m = np.where(vm[0] < 0.0, -um[1], um[1]) if bool((vm[0] < 0.0).any()) else um[1]
     hi = u2m + ur[1]
