@@ -10,7 +10,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from aeroprim.planning import Box, Cylinder, World, rotorpy_forest
-from aeroprim.planning._grid3d import mark_boxes_3d
+from aeroprim.planning._grid3d import _thresholds, mark_boxes_3d
 from aeroprim.planning._route import _at_least, _clear, grid_axes
 
 
@@ -85,3 +85,23 @@ def test_overlapping_boxes_of_a_few_heights_are_marked_as_box_by_box(seed: int, 
     got, rest = _slabs(world, r)
     assert rest == ()
     np.testing.assert_array_equal(got, _loop(world, r))
+
+
+@settings(max_examples=200, deadline=None)
+@given(st.lists(st.floats(0.0, 1.0), min_size=1, max_size=12, unique=True), st.floats(1e-6, 1.0),
+       st.integers(0, 2**31))
+def test_each_levels_threshold_counts_the_blocked_levels_exactly(levels: list, r2: float, seed: int) -> None:
+    """``L - searchsorted(t, m)`` is the number of levels ``v`` with ``~(m + v >= r2)`` in rounded arithmetic, for
+    values ``m >= 0``: random values, each threshold and its neighbouring doubles (where rounding decides), levels
+    at, just below and above ``r2``."""
+    near_r2 = [r2, float(np.nextafter(r2, 0.0)), r2 * (1.0 - 1e-12), r2 * (1.0 - 1e-6), 2.0 * r2]
+    lv = np.unique(np.array([*levels, *near_r2]))  # levels just below r2: the threshold far below one step
+    t = _thresholds(lv, r2)
+    assert np.all(np.diff(t) >= 0)
+    near = np.concatenate([t, np.nextafter(t, -np.inf), np.nextafter(t, np.inf)])
+    m = np.concatenate([np.random.default_rng(seed).uniform(0.0, 2.0 * r2, 200), near[near >= 0.0]])
+    count = lv.size - np.searchsorted(t, m, side="right")
+    loop = np.zeros(m.size, dtype=np.intp)
+    for v in lv.tolist():
+        loop += ~(m + v >= r2)
+    np.testing.assert_array_equal(count, loop)

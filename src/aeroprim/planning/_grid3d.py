@@ -11,7 +11,8 @@ on every slab. Rounded addition is monotone, so a node of column ``(i, j)`` at s
 of the group (``~(xy_b + sq_z[k] >= r2)`` for a box ``b`` whose ``x``-``y`` window holds the column) exactly when
 it is blocked for ``m``, the least ``xy_b`` over those boxes; and for one ``m`` the blocked slabs are those whose
 ``sq_z`` is among the first ``c`` of the group's distinct ``sq_z`` values (ascending), ``c`` the number of values
-``v`` with ``~(m + v >= r2)``. A column is then one of a few profiles (a forest: 9, ``c = 0`` all free), and
+``v`` with ``~(m + v >= r2)``, found by one search among each level's least ``m`` that is not blocked
+(:func:`_thresholds`). A column is then one of a few profiles (a forest: 9, ``c = 0`` all free), and
 :func:`mark_boxes_3d` finds each column's ``c`` from the boxes' ``x``-``y`` windows (padded to one size, a
 padded node never used) and writes the grid's columns from the profiles in one ``take``; further groups are
 and-ed into the columns they hold. The same floating-point operations on the same nodes as the box-by-box loop,
@@ -19,6 +20,9 @@ so the same grid (tested node for node).
 """
 
 from __future__ import annotations
+
+import math
+import struct
 
 import numpy as np
 from numpy.typing import NDArray
@@ -34,12 +38,45 @@ _SMALL = 48
 _MAX_GROUPS = 64
 
 
-def _window(lo: FloatArray, hi: FloatArray, ax: FloatArray, r: float, h: float) -> tuple[NDArray[np.intp],
-                                                                                           NDArray[np.intp]]:
-    """First and one-past-last node of each box's window along one axis, as free_bits computes them."""
-    a = np.maximum(np.floor((lo - r - ax[0]) / h).astype(np.intp), 0)
-    b = np.minimum(np.ceil((hi + r - ax[0]) / h).astype(np.intp) + 1, ax.size)
+def _windows(lo: FloatArray, hi: FloatArray, axes: list[FloatArray], r: float,
+             h: float) -> tuple[NDArray[np.intp], NDArray[np.intp]]:
+    """First and one-past-last node (K, 3) of each box's window (corners ``lo``, ``hi`` (K, 3)) along each
+    axis, as free_bits computes them (the same operations, all axes at once)."""
+    first = np.array([ax[0] for ax in axes])
+    size = np.array([ax.size for ax in axes])
+    a = np.maximum(np.floor((lo - r - first) / h).astype(np.intp), 0)
+    b = np.minimum(np.ceil((hi + r - first) / h).astype(np.intp) + 1, size)
     return a, b
+
+
+def _thresholds(levels: FloatArray, r2: float) -> FloatArray:
+    """``t`` (L,), ascending: for each level ``v`` (``levels`` ascending, non-negative, (L,)), the least
+    non-negative double with ``t_v + v >= r2`` in rounded addition. Rounded addition is monotone, so for ``m >= 0``
+    ``~(m + v >= r2)`` exactly when ``m < t_v``, and the number of such levels is ``L - searchsorted(t, m,
+    "right")``."""
+    out = [_least_addend(v, r2) for v in levels.tolist()]
+    return np.array(out[::-1])
+
+
+def _least_addend(v: float, r2: float) -> float:
+    """The least double ``t >= 0`` with ``t + v >= r2`` (``v >= 0``): near ``r2 - v`` by a few steps, else by
+    bisection over the doubles' bit patterns (ordered as the values, for non-negative doubles)."""
+    if 0.0 + v >= r2:
+        return 0.0
+    t = r2 - v  # > 0
+    for _ in range(4):  # usually within a step or two
+        below = math.nextafter(t, -math.inf)
+        if t + v >= r2 and not (below >= 0.0 and below + v >= r2):
+            return t
+        t = below if t + v >= r2 else math.nextafter(t, math.inf)
+    lo, hi = 0, struct.unpack("<q", struct.pack("<d", r2))[0]  # t = 0 fails, t = r2 holds (v >= 0)
+    while hi - lo > 1:
+        mid = (lo + hi) // 2
+        if struct.unpack("<d", struct.pack("<q", mid))[0] + v >= r2:
+            hi = mid
+        else:
+            lo = mid
+    return float(struct.unpack("<d", struct.pack("<q", hi))[0])
 
 
 def mark_boxes_3d(free: NDArray[np.bool_], axes: list[FloatArray], world: World, r: float, r2: float,
@@ -71,8 +108,9 @@ def mark_boxes_3d(free: NDArray[np.bool_], axes: list[FloatArray], world: World,
         return (*world.boxes, *world.cylinders)
     low = np.array([b.low for b in world.boxes], dtype=np.float64)  # (K, 3)
     high = np.array([b.high for b in world.boxes], dtype=np.float64)
-    c, hw = 0.5 * (low + high), 0.5 * (high - low)  # as _clear computes them, box by box
-    win = [_window(low[:, i], high[:, i], axes[i], r, h) for i in range(3)]
+    c, hw = world._box_c, world._box_h  # 0.5 (low + high), 0.5 (high - low): as _clear computes them
+    wa, wb = _windows(low, high, axes, r, h)
+    win = [(wa[:, i], wb[:, i]) for i in range(3)]
     span = [b - a for a, b in win]
     small = (span[0] <= _SMALL) & (span[1] <= _SMALL) & (span[0] > 0) & (span[1] > 0) & (span[2] > 0)
     empty = (span[0] <= 0) | (span[1] <= 0) | (span[2] <= 0)  # the loop skips these too
@@ -113,11 +151,8 @@ def mark_boxes_3d(free: NDArray[np.bool_], axes: list[FloatArray], world: World,
         sqz = np.square(np.maximum(np.abs(axes[2][za:zb] - cz) - hz, 0.0))  # (Z,): each box's own sq_z
         levels = np.unique(sqz)  # ascending
         m = least[at]  # the columns the windows hold (a column held twice: the same value twice)
-        count = np.zeros(m.size, dtype=np.intp)
-        total = np.empty_like(m)
-        for v in levels.tolist():  # ~(m + v >= r2) holds for a prefix of the levels: count it
-            np.add(m, v, out=total)
-            count += ~(total >= r2)
+        # ~(m + v >= r2) holds for a prefix of the levels, for the levels v whose threshold exceeds m: one search
+        count = levels.size - np.searchsorted(_thresholds(levels, r2), m, side="right")
         profile = np.ones((levels.size + 1, columns.shape[1]), dtype=bool)  # by count: the column's free slabs
         profile[1:, za:zb] = ~(sqz[None, :] <= levels[:, None])
         if first:  # the grid is all True: each column written whole, from its profile (count 0: all True)
