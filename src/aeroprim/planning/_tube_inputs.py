@@ -120,8 +120,8 @@ def exact_nominal(t: FloatArray, y: FloatArray, yd: FloatArray, ydd: FloatArray,
     state[:, 1, 0] = float(x0[3]) * np.cos(x0[2]), float(x0[3]) * np.sin(x0[2])
     if n > 1:
         drive = ydd_ + kp * y_ + kd * yd_  # (2, N): V' = drive - k_p xi - k_d V
-        for ax in ([0, 1],) if iso else ([0], [1]):
-            phi, g0, g1 = _foh(*_pairs(gains)[ax[0]], h)
+        for ax in (slice(0, 2),) if iso else (slice(0, 1), slice(1, 2)):  # views, not fancy-index copies
+            phi, g0, g1 = _foh(*_pairs(gains)[ax.start], h)
             # s_{k+1} = Phi s_k + forcing_k: (axes, 2, N - 1)
             forcing = drive[ax, None, :-1] * g0[:, None] + drive[ax, None, 1:] * g1[:, None]
             s0 = state[ax, :, 0]
@@ -134,11 +134,12 @@ def exact_nominal(t: FloatArray, y: FloatArray, yd: FloatArray, ydd: FloatArray,
                 rhs = forcing[:, :, 1:].copy()
                 rhs[:, 0] += c[0, 0] * forcing[:, 0, :-1] + c[0, 1] * forcing[:, 1, :-1]
                 rhs[:, 1] += c[1, 0] * forcing[:, 0, :-1] + c[1, 1] * forcing[:, 1, :-1]
-                m = 2 * len(ax)
+                axes = ax.stop - ax.start
+                m = 2 * axes
                 # direct form II transposed with y[-1] = s1, y[-2] = s0
                 zi = np.stack([(tr * s1 - det * s0).reshape(m), (-det * s1).reshape(m)], axis=1)
                 out, _ = lfilter([1.0], [1.0, -tr, det], rhs.reshape(m, n - 2), axis=1, zi=zi)
-                state[ax, :, 2:] = out.reshape(len(ax), 2, n - 2)
+                state[ax, :, 2:] = out.reshape(axes, 2, n - 2)
     pos, vel = state[:, 0], state[:, 1]
     u = ydd_ + kp * (y_ - pos) + kd * (yd_ - vel)
     if n > 1:
