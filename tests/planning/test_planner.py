@@ -147,3 +147,15 @@ def test_nominal_flight_read_from_the_maneuver_matches_the_integrated_one(librar
     gap = float(np.max(np.abs(integrated.x[0, on, :2] - exact.x[0, on, :2])))
     assert gap < NOMINAL_ALLOWANCE, gap
     np.testing.assert_allclose(plan.tube.center[on], exact.x[0, on, :2])
+
+
+def test_a_slow_start_is_refused_with_a_hint_and_a_faster_one_certified(library: Library) -> None:
+    """The tube's sound turn-rate bound grows like 1 / speed: from 0.05 m/s it passes the limit at once (the
+    refusal says so and suggests a faster start), from 0.15 m/s the same wall's plan is certified."""
+    planner = Planner(library, SETTINGS)
+    with pytest.raises(NoPlanError) as info:
+        planner.plan(_wall(1.2), [1.0, 3.0, 0.0, 0.05], [6.5, 3.0], rng=0)
+    msg = str(info.value)
+    assert "horizon ends at t = 0.0 s" in msg and "turn rate" in msg and "faster start speed" in msg, msg
+    plan = planner.plan(_wall(1.2), [1.0, 3.0, 0.0, 0.15], [6.5, 3.0], rng=0)
+    assert plan.clearance >= SETTINGS.margin

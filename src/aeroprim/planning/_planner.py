@@ -280,6 +280,9 @@ class Planner:
                        f"{maneuver.duration:.1f} s maneuver ({best.horizon_reason}); after it the tube is a ball "
                        f"of radius {best.terminal_radius:.2f} m around the goal, whose clearance from {where} is "
                        f"{best.clearance:.2f} m, less than the margin {s.margin:.2f} m; {tail}")
+                if "turn rate" in best.horizon_reason:  # its bound grows like 1 / speed: slow flights end it early
+                    msg += ("; the tube's turn-rate bound grows like 1 / speed, so a faster start speed (on the "
+                            "command line the 4th field of --start x,y,heading,speed) may certify the plan")
             else:
                 msg = (f"no certified plan: the tube's clearance is {best.clearance:.2f} m from {where} at "
                        f"({best.where[0]:.1f}, {best.where[1]:.1f}) (t = {best.when:.1f} s), less than the margin "
