@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from pathlib import Path
 
 import numpy as np
@@ -28,3 +29,14 @@ def grid_library(path: Path) -> Library:
     for i, g in enumerate(GOALS):
         library.add(f"p{i}", grid_dmp(g, i), system="uav2d")
     return library
+
+
+def random_route(rng: np.random.Generator, n: int) -> np.ndarray:
+    """A polyline of ``n`` segments turning by less than 17 degrees at each vertex."""
+    heading, p = 0.0, np.zeros(2)
+    pts = [p.copy()]
+    for _ in range(n):
+        p = p + rng.uniform(0.3, 3.0) * np.array([math.cos(heading), math.sin(heading)])
+        pts.append(p.copy())
+        heading += rng.uniform(-0.3, 0.3)
+    return np.array(pts)

@@ -9,7 +9,7 @@ from collections.abc import Iterator
 
 import numpy as np
 import pytest
-from _synthlib import grid_library
+from _synthlib import grid_library, random_route
 from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 
@@ -78,24 +78,13 @@ def _whole_pieces(src: PieceSource, waypoints: np.ndarray, v_start: np.ndarray, 
     return np.concatenate(ys), np.concatenate(yds), np.concatenate(ydds), taus, kept
 
 
-def _route(rng: np.random.Generator, n: int) -> np.ndarray:
-    """A polyline of ``n`` segments turning by less than 17 degrees at each vertex."""
-    heading, p = 0.0, np.zeros(2)
-    pts = [p.copy()]
-    for _ in range(n):
-        p = p + rng.uniform(0.3, 3.0) * np.array([math.cos(heading), math.sin(heading)])
-        pts.append(p.copy())
-        heading += rng.uniform(-0.3, 0.3)
-    return np.array(pts)
-
-
 @settings(max_examples=30, deadline=None)
 @given(seed=st.integers(0, 10_000), n=st.integers(1, 5), speed=st.floats(0.05, 1.0),
        handover=st.sampled_from([0.3, 0.5, 0.8]), slower=st.sampled_from([1.0, 0.6, 0.35]))
 def test_the_maneuver_is_its_pieces_rolled_out_whole(held: _Held, seed: int, n: int, speed: float,
                                                      handover: float, slower: float) -> None:
     source = held.source
-    wp = _route(np.random.default_rng(seed), n)
+    wp = random_route(np.random.default_rng(seed), n)
     sl, al = 0.45 * slower, 0.3 * slower**2
     v0 = np.array([speed * sl, 0.0])  # a start within the speed limit
     try:
