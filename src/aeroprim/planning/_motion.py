@@ -33,7 +33,7 @@ from numpy.typing import NDArray
 
 from aeroprim.planning._world import World
 
-__all__ = ["GridMotions", "grid_motions", "motion_validator", "node_radius"]
+__all__ = ["GridMotions", "grid_motions", "motion_validator", "node_radius", "own_space_information"]
 
 _CACHE: weakref.WeakKeyDictionary[World, dict[float, GridMotions]] = weakref.WeakKeyDictionary()
 
@@ -144,6 +144,20 @@ def grid_motions(world: World, inflate: float) -> GridMotions:
 _CLASS: list[Any] = []
 
 
+def own_space_information(dims: int) -> tuple[Any, Any]:
+    """``(space information, space)``: a unit-box ``RealVectorStateSpace(dims)`` and its own
+    ``ompl.base.SpaceInformation``, for a motion validator to be made over (so that it does not keep the route's
+    space information alive, nor the route's it); keep both alive as long as the validator's class."""
+    from ompl import base as ob
+
+    space = ob.RealVectorStateSpace(dims)
+    bounds = ob.RealVectorBounds(dims)
+    bounds.setLow(0.0)
+    bounds.setHigh(1.0)
+    space.setBounds(bounds)
+    return ob.SpaceInformation(space), space
+
+
 def motion_validator(grid: GridMotions, resolution: float) -> Any:
     """An ``ompl.base.MotionValidator`` checking 2-D motions on ``grid`` (see the module docstring).
 
@@ -153,12 +167,7 @@ def motion_validator(grid: GridMotions, resolution: float) -> Any:
     if not _CLASS:
         from ompl import base as ob
 
-        space = ob.RealVectorStateSpace(2)
-        bounds = ob.RealVectorBounds(2)
-        bounds.setLow(0.0)
-        bounds.setHigh(1.0)
-        space.setBounds(bounds)
-        owner = ob.SpaceInformation(space)
+        owner, space = own_space_information(2)
 
         class _GridMotionValidator(ob.MotionValidator):
             def __init__(self, grid: GridMotions, resolution: float) -> None:

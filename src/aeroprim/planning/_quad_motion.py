@@ -113,12 +113,9 @@ def quad_motion_validator(grid: FreeBits, low: Any, segment: float) -> Any:
     if not _CLASS:
         from ompl import base as ob
 
-        space = ob.RealVectorStateSpace(3)
-        bounds = ob.RealVectorBounds(3)
-        bounds.setLow(0.0)
-        bounds.setHigh(1.0)
-        space.setBounds(bounds)
-        owner = ob.SpaceInformation(space)
+        from aeroprim.planning._motion import own_space_information
+
+        owner, space = own_space_information(3)
 
         class _QuadMotionValidator(ob.MotionValidator):
             def __init__(self, check: Any) -> None:
