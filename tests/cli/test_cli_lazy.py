@@ -56,3 +56,13 @@ def test_an_unknown_command_suggests_the_nearest() -> None:
 
 def test_formulation_names_in_help_are_the_library_s() -> None:
     assert FORMULATION_NAMES == FORMULATIONS
+
+
+def test_planning_and_analysis_import_no_sdp_solver() -> None:
+    """``aeroprim plan`` (and any command that flies or rolls out without a metric search) never waits for cvxpy:
+    it is imported by the search that solves the SDP, not by the packages."""
+    probe = ("import sys\nimport aeroprim.analysis, aeroprim.planning, aeroprim.library\n"
+             "print(sorted(m for m in sys.modules if m.split('.')[0] in ('cvxpy', 'clarabel')), file=sys.stderr)")
+    out = subprocess.run([sys.executable, "-c", probe], capture_output=True, text=True, check=False,
+                         env={"PYTHONPATH": _SRC, "PATH": ""}, timeout=120)
+    assert out.stderr.strip().splitlines()[-1] == "[]", out.stderr

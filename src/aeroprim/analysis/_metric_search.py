@@ -19,7 +19,6 @@ from __future__ import annotations
 import logging
 from dataclasses import dataclass
 
-import cvxpy as cp
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
@@ -133,6 +132,8 @@ def _bisect(
     upper : float
         Final upper end of the bracket: an upper bound of the optimum on ``active`` and on any superset.
     """
+    import cvxpy as cp  # here, not at module level: importing it costs ~0.3 s, and most commands never solve an SDP
+
     n = active.shape[-1]
     eye = np.eye(n)
     scale = max(1.0, float(np.max(np.abs(active))))  # lambda of order one for the solver
