@@ -12,7 +12,8 @@ of the group (``~(xy_b + sq_z[k] >= r2)`` for a box ``b`` whose ``x``-``y`` wind
 it is blocked for ``m``, the least ``xy_b`` over those boxes; and for one ``m`` the blocked slabs are those whose
 ``sq_z`` is among the first ``c`` of the group's distinct ``sq_z`` values (ascending), ``c`` the number of values
 ``v`` with ``~(m + v >= r2)``, found by one search among each level's least ``m`` that is not blocked
-(:func:`_thresholds`). A column is then one of a few profiles (a forest: 9, ``c = 0`` all free), and
+(:func:`_thresholds`; a group's thresholds and profiles depend on its z extent, the z axis and ``r`` only, and are
+kept: :func:`_group_profiles`). A column is then one of a few profiles (a forest: 9, ``c = 0`` all free), and
 :func:`mark_boxes_3d` finds each column's ``c`` from the boxes' ``x``-``y`` windows (padded to one size, a
 padded node never used) and writes the grid's columns from the profiles in one ``take``; further groups are
 and-ed into the columns they hold. The same floating-point operations on the same nodes as the box-by-box loop,
@@ -36,6 +37,9 @@ FloatArray = NDArray[np.float64]
 _SMALL = 48
 #: Most groups of boxes (one z window and one ``sq_z`` each) marked here; beyond, every box is left to the loop.
 _MAX_GROUPS = 64
+#: Groups' profiles kept (:func:`_group_profiles`), by z window, extent, z axis and ``r2``; cleared when full.
+_PROFILES: dict[tuple[object, ...], tuple[FloatArray, NDArray[np.bool_]]] = {}
+_MAX_PROFILES = 256
 
 
 def _windows(lo: FloatArray, hi: FloatArray, axes: list[FloatArray], r: float,
@@ -77,6 +81,27 @@ def _least_addend(v: float, r2: float) -> float:
         else:
             lo = mid
     return float(struct.unpack("<d", struct.pack("<q", hi))[0])
+
+
+def _group_profiles(z: FloatArray, za: int, zb: int, cz: float, hz: float,
+                    r2: float) -> tuple[FloatArray, NDArray[np.bool_]]:
+    """``(thresholds, profile)`` of a group of boxes (z window ``za:zb`` of the axis ``z``, centre ``cz`` and
+    half-height ``hz`` along it): the levels' :func:`_thresholds` (L,) and, by blocked-level count ``c``, the free
+    slabs of a column (L + 1, nz). They depend on the group's z extent, the z axis and ``r2`` only (every RotorPy
+    forest has the same: its trees share one height), so they are kept (:data:`_PROFILES`, read only)."""
+    key = (za, zb, cz, hz, r2, z.size, z[za:zb].tobytes())
+    hit = _PROFILES.get(key)
+    if hit is None:
+        sqz = np.square(np.maximum(np.abs(z[za:zb] - cz) - hz, 0.0))  # (Z,): each box's own sq_z
+        levels = np.unique(sqz)  # ascending
+        profile = np.ones((levels.size + 1, z.size), dtype=bool)  # by count: the column's free slabs
+        profile[1:, za:zb] = ~(sqz[None, :] <= levels[:, None])
+        thresholds = _thresholds(levels, r2)
+        thresholds.flags.writeable = profile.flags.writeable = False
+        if len(_PROFILES) >= _MAX_PROFILES:
+            _PROFILES.clear()
+        hit = _PROFILES[key] = (thresholds, profile)
+    return hit
 
 
 def mark_boxes_3d(free: NDArray[np.bool_], axes: list[FloatArray], world: World, r: float, r2: float,
@@ -148,13 +173,10 @@ def mark_boxes_3d(free: NDArray[np.bool_], axes: list[FloatArray], world: World,
             at, val = nodes[sel][ins], xy[sel][ins]
         least.fill(np.inf)
         np.minimum.at(least, at, val)  # per column, the least xy of the group's boxes whose window holds it
-        sqz = np.square(np.maximum(np.abs(axes[2][za:zb] - cz) - hz, 0.0))  # (Z,): each box's own sq_z
-        levels = np.unique(sqz)  # ascending
         m = least[at]  # the columns the windows hold (a column held twice: the same value twice)
+        thresholds, profile = _group_profiles(axes[2], za, zb, cz, hz, r2)
         # ~(m + v >= r2) holds for a prefix of the levels, for the levels v whose threshold exceeds m: one search
-        count = levels.size - np.searchsorted(_thresholds(levels, r2), m, side="right")
-        profile = np.ones((levels.size + 1, columns.shape[1]), dtype=bool)  # by count: the column's free slabs
-        profile[1:, za:zb] = ~(sqz[None, :] <= levels[:, None])
+        count = thresholds.size - np.searchsorted(thresholds, m, side="right")
         if first:  # the grid is all True: each column written whole, from its profile (count 0: all True)
             code = np.zeros(columns.shape[0], dtype=np.intp)
             code[at] = count
