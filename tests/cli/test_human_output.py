@@ -200,6 +200,28 @@ def test_names_and_labels_print_as_given_not_as_rich_markup(tmp_path: Path) -> N
     assert "time per stage [s]" in cap.get()
 
 
+def test_a_long_value_wraps_at_80_columns_and_is_never_cut() -> None:
+    """A path or name longer than the value column is folded onto the next lines, whole (it was cut with "..." at 80
+    columns: ``aeroprim plan --system quadrotor`` showed "~/.cache/aeroprim/quad-tube/8643f5dbc922dbf9.n...")."""
+    from rich.console import Console
+
+    import aeroprim.cli._output as output
+
+    path = "~/.cache/aeroprim/quad-tube/" + "0123456789abcdef" * 5 + ".npz"
+    small = Console(width=80, markup=False, force_terminal=False)
+    saved, output.console._console = output.console._console, small
+    try:
+        with small.capture() as cap:
+            output.print_mapping("t", {"tube cache file": path, "tube method": "a b " * 40})
+    finally:
+        output.console._console = saved
+    text = cap.get()
+    assert max(len(line) for line in text.splitlines()) <= 80
+    assert "\u2026" not in text and "..." not in text
+    cells = [line.split("\u2502")[2].strip() for line in text.splitlines() if line.count("\u2502") == 3]
+    assert path in "".join(cells)
+
+
 def test_times_a_stage_took_are_said_in_us_ms_or_s() -> None:
     """Stage times (keys ending _seconds) read as a person says them: 3 significant digits in us, ms or s, at the
     unit where the number lies in [1, 1000) (``aeroprim plan`` printed "1.093e-05 s")."""

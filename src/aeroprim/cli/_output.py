@@ -77,7 +77,7 @@ def print_mapping(title: str, obj: Mapping[str, Any], *, state_units: Sequence[s
 
     table = Table(title=title, show_header=False)
     table.add_column("quantity", style="bold", no_wrap=True)
-    table.add_column("value")
+    table.add_column("value", overflow="fold")  # a long path or name wraps at 80 columns, never cut with "…"
     for label, text in render_rows(obj, state_units, units):
         table.add_row(label, text)
     console.print(table)
