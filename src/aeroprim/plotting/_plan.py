@@ -60,7 +60,8 @@ def plan_figure(world: Any, plan: Any, flights: Any | None = None, *, title: str
     handles, labels = ax.get_legend_handles_labels()
     handles.append(Patch(color=PALETTE["combined"], alpha=0.3, lw=0))
     labels.append("tube (error bound, not rigorous)")
-    ax.legend(handles, labels, loc="upper left", fontsize=7)
+    # below the map, not on it: an opaque legend in a corner hid the obstacles under it
+    ax.legend(handles, labels, loc="upper center", bbox_to_anchor=(0.5, -0.11), ncol=2, fontsize=7, frameon=False)
     return fig
 
 
@@ -129,7 +130,8 @@ def quadrotor_plan_figure(world: Any, plan: Any, flights: Any | None = None, *, 
     handles, labels = ax.get_legend_handles_labels()
     handles.append(Patch(color=PALETTE["combined"], alpha=0.3, lw=0))
     labels.append("tube (RotorPy Monte-Carlo, not rigorous)")
-    ax.legend(handles, labels, loc="upper left", fontsize=7)
+    # below the map, not on it: an opaque legend in a corner hid the obstacles under it
+    ax.legend(handles, labels, loc="upper center", bbox_to_anchor=(0.5, -0.11), ncol=2, fontsize=7, frameon=False)
     tops = sorted({round(float(b.high[2]), 2) for b in world.boxes})
     for z in tops[:3]:
         az.axhline(z, color="0.35", lw=0.8, ls=":")
