@@ -7,7 +7,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from aeroprim.planning import Box, Cylinder, World
-from aeroprim.planning._route import distance_grid, free_grid
+from aeroprim.planning._route import distance_grid, free_bits_and_grid, free_grid
 
 
 @st.composite
@@ -33,6 +33,18 @@ def test_free_grid_is_the_distance_grid_thresholded(world: World, inflate: float
     h2, sd = distance_grid(world)
     assert h == h2
     np.testing.assert_array_equal(free, sd >= inflate)
+
+
+@settings(max_examples=15, deadline=None)
+@given(world=worlds(), inflate=st.floats(0.0, 0.8))
+def test_free_bits_and_grid_marked_or_kept_are_the_thresholded_grid(world: World, inflate: float) -> None:
+    _, sd = distance_grid(world)
+    first_bits, first = free_bits_and_grid(world, inflate)  # marked now: the scratch buffer
+    np.testing.assert_array_equal(first, sd >= inflate)
+    np.testing.assert_array_equal(first_bits.unpack(), sd >= inflate)
+    kept_bits, kept = free_bits_and_grid(world, inflate)  # kept: unpacked
+    assert kept_bits is first_bits
+    np.testing.assert_array_equal(kept, sd >= inflate)
 
 
 

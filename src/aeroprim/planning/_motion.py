@@ -121,10 +121,10 @@ class GridMotions:
     @classmethod
     def build(cls, world: World, inflate: float) -> GridMotions:
         """For ``world``'s free grid at ``inflate`` (2-D)."""
-        from aeroprim.planning._route import free_bits
+        from aeroprim.planning._route import free_bits_and_grid
 
-        grid = free_bits(world, inflate)
-        codes = node_radius(grid.unpack())
+        grid, free = free_bits_and_grid(world, inflate)
+        codes = node_radius(free)
         top = max(size * (levels - 1) for size, levels in _SCALES)
         strides = (0.0, 0.0, *(((d - 1e-6) * grid.h) for d in range(1, top + 1)))
         return cls(h=grid.h, low=(float(world.low[0]), float(world.low[1])), ny=grid.shape[1],
@@ -197,32 +197,33 @@ def _checker(grid: GridMotions, resolution: float) -> Any:
     steps = tuple(st * inv if st * inv > res else res for st in grid.strides)  # nodes: the stride, at least res
     ny = grid.ny
 
-    def walk(x0: float, y0: float, x1: float, y1: float) -> bool:
-        gx1, gy1 = (x1 - lx) * inv, (y1 - ly) * inv
-        if not codes[int(gx1 + 0.5) * ny + int(gy1 + 0.5)]:
-            return False
-        gx, gy = (x0 - lx) * inv + 0.5, (y0 - ly) * inv + 0.5
-        dx, dy = gx1 + 0.5 - gx, gy1 + 0.5 - gy
-        length = math.sqrt(dx * dx + dy * dy)
-        if length <= 0.0:
-            return True
-        ux, uy = dx / length, dy / length
-        t = 0.0
-        while True:
-            c = codes[int(gx + ux * t) * ny + int(gy + uy * t)]
-            if not c:
-                return False
-            t += steps[c]
-            if t >= length:
-                return True
-
     seen: dict[tuple[float, float, float, float], bool] = {}
 
     def check(x0: float, y0: float, x1: float, y1: float) -> bool:
         key = (x0, y0, x1, y1)
         hit = seen.get(key)
-        if hit is None:
-            hit = seen[key] = walk(x0, y0, x1, y1)
-        return hit
+        if hit is not None:
+            return hit
+        ok = True
+        gx1, gy1 = (x1 - lx) * inv, (y1 - ly) * inv
+        if not codes[int(gx1 + 0.5) * ny + int(gy1 + 0.5)]:
+            ok = False
+        else:
+            gx, gy = (x0 - lx) * inv + 0.5, (y0 - ly) * inv + 0.5
+            dx, dy = gx1 + 0.5 - gx, gy1 + 0.5 - gy
+            length = math.sqrt(dx * dx + dy * dy)
+            if length > 0.0:
+                ux, uy = dx / length, dy / length
+                t = 0.0
+                while True:
+                    c = codes[int(gx + ux * t) * ny + int(gy + uy * t)]
+                    if not c:
+                        ok = False
+                        break
+                    t += steps[c]
+                    if t >= length:
+                        break
+        seen[key] = ok
+        return ok
 
     return check

@@ -234,11 +234,18 @@ def free_bits(world: World, inflate: float) -> FreeBits:
     there computed from per-axis arrays (:func:`_clear`), so the cost goes with the obstacles' volume, not the
     world's (the full distance grid, :func:`distance_grid`, is only needed to explain a refusal).
     """
+    return free_bits_and_grid(world, inflate)[0]
+
+
+def free_bits_and_grid(world: World, inflate: float) -> tuple[FreeBits, NDArray[np.bool_]]:
+    """``(bits, free)``: :func:`free_bits` and the same grid as booleans (shape ``bits.shape``). When the bits are
+    marked by this call, ``free`` is this thread's scratch buffer they were packed from (read it before the next
+    grid is marked in this thread; no unpacking), else :meth:`FreeBits.unpack`."""
     per_world = _BITS.setdefault(world, {})
     key = round(float(inflate), 9)
     hit = per_world.get(key)
     if hit is not None:
-        return hit
+        return hit, hit.unpack()
     h, axes = grid_axes(world)
     shape = tuple(a.size for a in axes)
     free = _buffer(shape)
@@ -266,7 +273,7 @@ def free_bits(world: World, inflate: float) -> FreeBits:
         free[tuple(idx)] &= _clear(ob, [ax[sl] for ax, sl in zip(axes, idx, strict=True)], r, r2)
     out = FreeBits(h=h, shape=shape, bits=np.packbits(free.reshape(-1)).tobytes())
     per_world[key] = out
-    return out
+    return out, free
 
 
 def free_grid(world: World, inflate: float) -> tuple[float, NDArray[np.bool_]]:
@@ -434,9 +441,10 @@ def global_route(
     low, high = world.low + r, world.high - r
     if np.any(high <= low):
         raise NotCertifiedError(f"inflate: {r:.3g} m leaves no free space in the world's envelope")
-    for name, p in (("start", p0), ("goal", p1)):
-        d = float(world.signed_distance(p))
-        if d < r or np.any(p < low) or np.any(p > high):
+    ends = np.stack([p0, p1])
+    lows, highs = low.tolist(), high.tolist()
+    for name, p, d in zip(("start", "goal"), ends, world.signed_distance(ends).tolist(), strict=True):
+        if d < r or any(v < lo or v > hi for v, lo, hi in zip(p.tolist(), lows, highs, strict=True)):
             raise NotCertifiedError(f"{name}: {p.round(3).tolist()} is {d:.3g} m from the nearest obstacle and "
                                     f"{float(world.bounds_distance(p)):.3g} m from the envelope, less than the "
                                     f"{r:.3g} m the route must keep")
@@ -450,6 +458,7 @@ def global_route(
     space.setBounds(bounds)
     ss = og.SimpleSetup(space)
     dims = world.dims
+    motions = grid_motions(world, r) if dims == 2 and _GRID_MOTIONS[0] else None  # marks the free grid too
     grid = free_bits(world, r)
     h, shape, free = grid.h, grid.shape, grid.bits
     x0, inv = world.low.tolist(), 1.0 / h
@@ -474,8 +483,8 @@ def global_route(
     si = ss.getSpaceInformation()
     fraction = min(1.0, res / space.getMaximumExtent())
     si.setStateValidityCheckingResolution(fraction)
-    if dims == 2 and _GRID_MOTIONS[0]:  # motions checked in strides the free grid certifies (_motion.py)
-        si.setMotionValidator(motion_validator(grid_motions(world, r), res))
+    if motions is not None:  # 2-D: motions checked in strides the free grid certifies (_motion.py)
+        si.setMotionValidator(motion_validator(motions, res))
     elif dims == 3 and _GRID_MOTIONS[0]:  # OMPL's own states, one Python call a motion (_quad_motion.py)
         si.setMotionValidator(quad_motion_validator(grid, world.low, space.getMaximumExtent() * fraction))
     s0, s1 = si.allocState(), si.allocState()
