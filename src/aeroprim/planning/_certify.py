@@ -27,7 +27,9 @@ on the samples where the least can be (:func:`aeroprim.planning._clearance.least
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
+from functools import lru_cache
 
 import numpy as np
 from numpy.typing import NDArray
@@ -36,11 +38,14 @@ from aeroprim._errors import ValidationError
 from aeroprim.analysis import ReachableTube
 from aeroprim.control import UnicycleIOLGains
 from aeroprim.planning._clearance import least_clearance
-from aeroprim.planning._flights import Flights
+from aeroprim.planning._flights import Flights, beyond_limits
 from aeroprim.planning._iol_tube import (
+    FINE,
+    Uncertainty,
     error_terms,
     grid_error_radius,
     grid_error_terms,
+    grid_size,
     grid_sub_interval_terms,
     interval_error_terms,
     position_bound,
@@ -52,10 +57,8 @@ from aeroprim.planning._tube_inputs import (
     InputBounds,
     NominalFlight,
     exact_nominal,
-    frame_bounds,
-    input_bounds,
     nominal_frames,
-    refine,
+    tube_input_bounds,
 )
 from aeroprim.planning._world import World
 from aeroprim.systems import Unicycle2D
@@ -178,19 +181,52 @@ def nominal_flights(maneuver: Maneuver, x0: FloatArray, gains: UnicycleIOLGains 
     """
     g = gains if gains is not None else UnicycleIOLGains()
     nom = exact_nominal(maneuver.t, maneuver.y, maneuver.yd, maneuver.ydd, x0, g)
-    return _as_flights(maneuver.t, nom, float(x0[2]))
+    return _as_flights(maneuver.t, nom, float(x0[2]))[0]
 
 
-def _as_flights(t: FloatArray, nom: NominalFlight, heading: float) -> Flights:
+def _as_flights(t: FloatArray, nom: NominalFlight, heading: float,
+                speed: FloatArray | None = None) -> tuple[Flights, FloatArray, FloatArray, FloatArray]:
+    """The nominal as :class:`Flights`, and its ``a``, ``w`` and speed (N,) (``speed``: its ``np.hypot``, when at
+    hand)."""
     vel, u = nom.velocity, nom.control
-    v = np.hypot(vel[:, 0], vel[:, 1])
-    beta = np.unwrap(np.arctan2(vel[:, 1], vel[:, 0]))
+    v_1, v_2, u_1, u_2 = vel[:, 0], vel[:, 1], u[:, 0], u[:, 1]  # rows of axis-first arrays: contiguous
+    v = np.hypot(v_1, v_2) if speed is None else speed
+    beta = _unwrapped(np.arctan2(v_2, v_1))
     beta += heading - beta[0]
     with np.errstate(divide="ignore", invalid="ignore"):
-        a = (vel[:, 0] * u[:, 0] + vel[:, 1] * u[:, 1]) / v
-        w = (vel[:, 0] * u[:, 1] - vel[:, 1] * u[:, 0]) / (v * v)
-    x = np.stack([nom.position[:, 0], nom.position[:, 1], beta, v], axis=1)[None]
-    return Flights(t=t, x=x, u=np.stack([a, w], axis=1)[None], wind=np.zeros((1, 2)))
+        a = (v_1 * u_1 + v_2 * u_2) / v
+        w = (v_1 * u_2 - v_2 * u_1) / (v * v)
+    n = t.size
+    x = np.empty((1, n, 4))
+    x[0, :, 0], x[0, :, 1], x[0, :, 2], x[0, :, 3] = nom.position[:, 0], nom.position[:, 1], beta, v
+    inputs = np.empty((1, n, 2))
+    inputs[0, :, 0], inputs[0, :, 1] = a, w
+    return Flights(t=t, x=x, u=inputs, wind=np.zeros((1, 2))), a, w, v
+
+
+def _unwrapped(p: FloatArray) -> FloatArray:
+    """``np.unwrap(p)`` (N,), the same numbers: ``p`` itself (``+ 0.0`` after the first, as unwrap adds its zero
+    corrections) when no step reaches pi, which unwrap leaves alone. Modifies ``p``."""
+    if p.size < 2 or not float(np.max(np.abs(p[1:] - p[:-1]))) < math.pi:  # (a NaN: unwrap's own answer)
+        return np.unwrap(p)
+    p[1:] += 0.0
+    return p
+
+
+@lru_cache(maxsize=64)
+def _on_grid(dt: float, n: int, gains: UnicycleIOLGains, uncertainty: Uncertainty,
+             speed: float) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray, FloatArray]:
+    """On the grid of ``n`` samples (:func:`aeroprim.planning._iol_tube.grid_size`): its times, the error terms
+    over intervals (axis-first, (3, 3, 2, n - 1)), over sub-intervals, the radius per axis with
+    :data:`NOMINAL_ALLOWANCE` (n, 2) and its norm (n,); read-only, to slice."""
+    times = dt * np.arange(n, dtype=np.float64)
+    between = grid_error_terms(dt, n, gains)[1].swapaxes(-1, -2)
+    sub = grid_sub_interval_terms(dt, n, gains)
+    pos_r = grid_error_radius(dt, n, gains, uncertainty, speed)[0] + NOMINAL_ALLOWANCE
+    radius = np.hypot(pos_r[:, 0], pos_r[:, 1])
+    for arr in (times, pos_r, radius):
+        arr.setflags(write=False)
+    return times, between, sub, pos_r, radius
 
 
 def assess(world: World, maneuver: Maneuver, x0: FloatArray, goal: FloatArray, settings: PlanSettings) -> Assessment:
@@ -220,30 +256,25 @@ def assess(world: World, maneuver: Maneuver, x0: FloatArray, goal: FloatArray, s
                               f"with steps in [{float(steps.min()) if steps.size else 0.0:g}, "
                               f"{float(steps.max()) if steps.size else 0.0:g}] s")
     nom = exact_nominal(t, maneuver.y, maneuver.yd, maneuver.ydd, x0, gains)
-    nominal = _as_flights(t, nom, float(x0[2]))
+    nominal, a_n, w_n, v_n = _as_flights(t, nom, float(x0[2]))
     speed0, heading0 = float(abs(x0[3])), float(x0[2])
-    if float(np.max(np.abs(t - settings.dt * np.arange(t.size)))) <= 1e-9:  # on the grid
-        between = grid_error_terms(settings.dt, t.size, gains)[1]
-        sub = grid_sub_interval_terms(settings.dt, t.size, gains)
-        pos_e = grid_error_radius(settings.dt, t.size, gains, unc, speed0)[0]
+    n = t.size
+    grid = _on_grid(float(settings.dt), grid_size(n), gains, unc, speed0)
+    if float(np.max(np.abs(t - grid[0][:n]))) <= 1e-9:  # on the grid
+        between, sub = grid[1][..., : n - 1].swapaxes(-1, -2), grid[2][..., : FINE * (n - 1)]
+        pos_r, radius = grid[3][:n], grid[4][:n]
     else:
         terms, between, sub = error_terms(t, gains), interval_error_terms(t, gains), sub_interval_terms(t, gains)
-        pos_e = position_bound(terms, unc, speed0)
-    frames = nominal_frames(nom, gains)
-    vel_b, inp_b = frame_bounds(between[1:], frames[:-1], unc, speed0, heading0)
-    bounds = input_bounds(t, nom, frames, vel_b, inp_b, gains)
-    off = bounds.failing(system, gains)  # (N - 1,): an interval where a flight may saturate
-    ks = np.flatnonzero(off)[:_REFINED]  # the first failing intervals again on 8 sub-intervals each
-    if ks.size:
-        bounds = refine(bounds, ks, t, nom, frames, sub, unc, speed0, heading0, gains)
-        off = bounds.failing(system, gains)
+        pos_r = position_bound(terms, unc, speed0) + NOMINAL_ALLOWANCE
+        radius = np.hypot(pos_r[:, 0], pos_r[:, 1])
+    frames = nominal_frames(nom, gains, speed=v_n)
+    # (N - 1,): an interval where a flight may saturate, after the first failing ones again on 8 sub-intervals
+    bounds, off = tube_input_bounds(t, nom, frames, between, sub, unc, speed0, heading0, gains, system, _REFINED)
     k_tube = int(np.argmax(off)) + 1 if np.any(off) else t.size  # samples [:k_tube] proven
-    bad = nominal.saturated(system, gains, settings.input_fraction)[0]  # the nominal's own margin
+    bad = beyond_limits(a_n, w_n, v_n, system, gains, settings.input_fraction)  # the nominal's own margin
     k_nom = int(np.argmax(bad)) if np.any(bad) else t.size
     k_h = max(min(k_tube, k_nom), 1)  # first sample off the horizon
-    pos_r = pos_e + NOMINAL_ALLOWANCE
     center = nom.position
-    radius = np.hypot(pos_r[:, 0], pos_r[:, 1])
     n_int = max(k_h - 1, 1)
     speed = float(np.max(bounds.speed_high[:n_int])) + np.sqrt(2.0) * unc.wind  # any flight's, on the horizon
     # the obstacles' distances only where the tube can come closest (exact: planning._clearance)

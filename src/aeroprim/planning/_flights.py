@@ -18,7 +18,7 @@ from aeroprim.control import UnicycleIOLGains, UnicycleIOLinearization
 from aeroprim.planning._iol_tube import Uncertainty
 from aeroprim.systems import Unicycle2D
 
-__all__ = ["Flights", "fly", "sample_conditions"]
+__all__ = ["Flights", "beyond_limits", "fly", "sample_conditions"]
 
 FloatArray = NDArray[np.float64]
 
@@ -44,10 +44,20 @@ class Flights:
 
     def saturated(self, system: Unicycle2D, gains: UnicycleIOLGains, fraction: float = 1.0) -> NDArray[np.bool_]:
         """(B, N): an input beyond ``fraction`` of its limit, or the speed outside ``[zeta_min, v_max)``."""
-        p = system.params
-        a, w, v = self.u[..., 0], self.u[..., 1], self.x[..., 3]
-        return ((np.abs(a) > fraction * gains.a_max) | (w > fraction * p.w_max) | (w < fraction * p.w_min)
-                | (v < gains.zeta_min) | (v >= p.v_max))
+        return beyond_limits(self.u[..., 0], self.u[..., 1], self.x[..., 3], system, gains, fraction)
+
+
+def beyond_limits(a: FloatArray, w: FloatArray, v: FloatArray, system: Unicycle2D, gains: UnicycleIOLGains,
+                  fraction: float = 1.0) -> NDArray[np.bool_]:
+    """Where ``|a|`` (m/s^2) or ``w`` (rad/s) is beyond ``fraction`` of its limit or the speed ``v`` (m/s) outside
+    ``[zeta_min, v_max)``: :meth:`Flights.saturated` on the inputs' and speed's arrays (any shape, the same)."""
+    p = system.params
+    out = np.abs(a) > fraction * gains.a_max
+    out |= w > fraction * p.w_max
+    out |= w < fraction * p.w_min
+    out |= v < gains.zeta_min
+    out |= v >= p.v_max
+    return out
 
 
 def fly(reference: Any, x0: FloatArray, wind: FloatArray, *, gains: UnicycleIOLGains | None = None,

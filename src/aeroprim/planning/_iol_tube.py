@@ -44,6 +44,7 @@ __all__ = [
     "grid_error_bounds",
     "grid_error_radius",
     "grid_error_terms",
+    "grid_size",
     "grid_sub_interval_terms",
     "interval_error_terms",
     "position_bound",
@@ -247,6 +248,14 @@ def error_bounds(t: FloatArray, gains: UnicycleIOLGains, uncertainty: Uncertaint
 
 #: Samples of the shortest grid :func:`grid_error_radius` computes on; longer grids double it.
 _GRID = 600
+
+
+def grid_size(n_steps: int) -> int:
+    """The samples ``600 * 2^k >= n_steps`` of the grid the ``grid_*`` functions compute on (then slice)."""
+    n = _GRID
+    while n < n_steps:
+        n *= 2
+    return n
 
 
 @lru_cache(maxsize=16)

@@ -47,7 +47,7 @@ from aeroprim.planning._iol_tube import FINE, Uncertainty, transition
 from aeroprim.systems import Unicycle2D
 
 __all__ = ["InputBounds", "NominalFlight", "exact_nominal", "frame_bounds", "input_bounds", "isotropic",
-           "nominal_frames", "refine"]
+           "nominal_frames", "refine", "tube_input_bounds"]
 
 FloatArray = NDArray[np.float64]
 
@@ -254,16 +254,17 @@ def _pairs(gains: UnicycleIOLGains) -> tuple[tuple[float, float], tuple[float, f
     return (gains.kp1, gains.kd1), (gains.kp2, gains.kd2)
 
 
-def nominal_frames(nominal: NominalFlight, gains: UnicycleIOLGains) -> FloatArray:
+def nominal_frames(nominal: NominalFlight, gains: UnicycleIOLGains, speed: FloatArray | None = None) -> FloatArray:
     """(N, 2): the unit ``e`` along the nominal's velocity at each sample (its frame is ``e`` and ``n``, ``e``
     turned left by 90 deg); ``(1, 0)`` (the world's axes) where the nominal is at rest or the gains differ
-    between the axes. A view of an axis-first (2, N) array."""
+    between the axes. A view of an axis-first (2, N) array. ``speed`` (N,): the velocity's ``np.hypot``, when
+    already at hand."""
     vel = nominal.velocity.T
     out = np.zeros(vel.shape)
     if not isotropic(gains):
         out[0] = 1.0
         return out.T
-    s = np.hypot(vel[0], vel[1])
+    s = np.hypot(vel[0], vel[1]) if speed is None else speed
     np.divide(vel, s, out=out, where=s > 0)
     out[0] += s <= 0
     return out.T
@@ -325,9 +326,13 @@ def frame_bounds(terms: FloatArray, e: FloatArray, uncertainty: Uncertainty, spe
     ndarray, shape (R, M, 2)
         Along ``e`` and ``n``, per row.
     """
-    pe, pq, pw = _weights(e.T, uncertainty, speed, heading)
-    tt = terms.swapaxes(-1, -2)  # (R, 3, 2, M)
-    return (tt[:, 0] * pe + tt[:, 1] * pq + tt[:, 2] * pw).swapaxes(-1, -2)
+    return _weighted(terms.swapaxes(-1, -2), _weights(e.T, uncertainty, speed, heading)).swapaxes(-1, -2)
+
+
+def _weighted(tt: FloatArray, weights: tuple[FloatArray, FloatArray, FloatArray]) -> FloatArray:
+    """:func:`frame_bounds` axis-first: ``tt`` (R, 3, 2, M), ``weights`` :func:`_weights`' -> (R, 2, M)."""
+    pe, pq, pw = weights
+    return tt[:, 0] * pe + tt[:, 1] * pq + tt[:, 2] * pw
 
 
 def _box_bounds(u0: FloatArray, du: FloatArray, v0: FloatArray, vel_b: FloatArray, inp_b: FloatArray,
@@ -484,13 +489,23 @@ def refine(bounds: InputBounds, ks: NDArray[np.intp], t: FloatArray, nominal: No
     """
     if ks.size == 0:
         return bounds
+    fr = e[:-1].T
+    proj = (_to_frame(fr, nominal.control[:-1].T), _to_frame(fr, nominal.slope.T),
+            _to_frame(fr, nominal.velocity[:-1].T))
+    stack = np.stack([bounds.accel, bounds.turn_low, bounds.turn_high, bounds.speed_low, bounds.speed_high])
+    return _as_bounds(_refined(stack, ks, proj, _weights(fr, uncertainty, speed, heading), sub,
+                               float(t[1] - t[0]), gains))
+
+
+def _refined(stack: FloatArray, ks: NDArray[np.intp], proj: tuple[FloatArray, FloatArray, FloatArray],
+             weights: tuple[FloatArray, FloatArray, FloatArray], sub: FloatArray, h: float,
+             gains: UnicycleIOLGains) -> FloatArray:
+    """:func:`refine` on :func:`_box_bounds`' ``stack`` (5, M), in place (returned): ``proj`` the nominal's ``u``,
+    ``u'``, ``V`` at the intervals' starts in their frames and ``weights`` :func:`_weights`' there, all intervals'
+    (axis-first)."""
     parts = FINE
-    h = float(t[1] - t[0])
-    fr = e[ks].T  # (2, K)
-    u_k = _to_frame(fr, nominal.control[ks].T)
-    du_k = _to_frame(fr, nominal.slope[ks].T)
-    v_k = _to_frame(fr, nominal.velocity[ks].T)
-    pe, pq, pw = _weights(fr, uncertainty, speed, heading)  # (K,), (2, K), (K,)
+    u_k, du_k, v_k = (arr[:, ks] for arr in proj)  # (2, K)
+    pe, pq, pw = weights[0][ks], weights[1][:, ks], weights[2][ks]  # (K,), (2, K), (K,)
     k_n = ks.size
     js = (ks[:, None] * parts + np.arange(parts)).reshape(-1)  # the sub-intervals, (K S,)
     terms = sub[1:, :, :, js].reshape(2, 3, 2, k_n, parts)  # velocity and input rows
@@ -509,9 +524,55 @@ def refine(bounds: InputBounds, ks: NDArray[np.intp], t: FloatArray, nominal: No
         v_s[ax] += i12 * dk
     flat = _box_bounds(u_s.reshape(2, -1), du_s.reshape(2, -1), v_s.reshape(2, -1), err[0].reshape(2, -1),
                        err[1].reshape(2, -1), _hull_terms(gains, h / parts)).reshape(5, k_n, parts)
-    stack = np.stack([bounds.accel, bounds.turn_low, bounds.turn_high, bounds.speed_low, bounds.speed_high])
     cur = stack[:, ks]  # (5, K); upper bounds in rows 0, 2, 4, lower bounds in rows 1, 3
     np.minimum(cur[0::2], flat[0::2].max(axis=2), out=cur[0::2])
     np.maximum(cur[1::2], flat[1::2].min(axis=2), out=cur[1::2])
     stack[:, ks] = cur
-    return _as_bounds(stack)
+    return stack
+
+
+def tube_input_bounds(t: FloatArray, nominal: NominalFlight, e: FloatArray, between: FloatArray, sub: FloatArray,
+                      uncertainty: Uncertainty, speed: float, heading: float, gains: UnicycleIOLGains,
+                      system: Unicycle2D, refined: int) -> tuple[InputBounds, NDArray[np.bool_]]:
+    """:func:`input_bounds` on every interval, then the first ``refined`` failing ones again (:func:`refine`), and
+    where a bound may then reach a limit (:meth:`InputBounds.failing`, (N - 1,)): the same numbers as those
+    calls in turn, with the nominal's projections on the frames and the weights computed once.
+
+    Parameters
+    ----------
+    t : ndarray, shape (N,)
+        Uniform sample times (s).
+    nominal : NominalFlight
+    e : ndarray, shape (N, 2)
+        :func:`nominal_frames`.
+    between : ndarray, shape (3, 3, N - 1, 2)
+        :func:`aeroprim.planning._iol_tube.interval_error_terms`.
+    sub : ndarray, shape (3, 3, 2, 8 (N - 1))
+        :func:`aeroprim.planning._iol_tube.sub_interval_terms`.
+    uncertainty : Uncertainty
+    speed, heading : float
+        The nominal start's speed (m/s) and heading (rad).
+    gains : UnicycleIOLGains
+    system : Unicycle2D
+    refined : int
+        How many of the first failing intervals are bounded again on 8 sub-intervals.
+
+    Returns
+    -------
+    bounds : InputBounds
+    failing : ndarray of bool, shape (N - 1,)
+    """
+    h = float(t[1] - t[0])
+    fr = e[:-1].T  # interval k in sample k's frame, (2, M)
+    proj = (_to_frame(fr, nominal.control[:-1].T), _to_frame(fr, nominal.slope.T),
+            _to_frame(fr, nominal.velocity[:-1].T))
+    weights = _weights(fr, uncertainty, speed, heading)
+    vel_b, inp_b = _weighted(between[1:].swapaxes(-1, -2), weights)  # (2, M) each
+    stack = _box_bounds(*proj, vel_b, inp_b, _hull_terms(gains, h))
+    bounds = _as_bounds(stack)
+    off = bounds.failing(system, gains)
+    ks = np.flatnonzero(off)[:refined]
+    if ks.size:
+        bounds = _as_bounds(_refined(stack, ks, proj, weights, sub, h, gains))
+        off = bounds.failing(system, gains)
+    return bounds, off
