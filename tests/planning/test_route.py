@@ -2,8 +2,12 @@
 
 from __future__ import annotations
 
+import itertools
+
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from aeroprim._errors import NotCertifiedError
 from aeroprim.planning import Box, World, global_route, random_forest
@@ -63,3 +67,18 @@ def test_round_corners_splits_sharp_turns_and_keeps_the_inflation() -> None:
     blocked = World([0, 0], [10, 10], (Box([6.5, 1.5], [7.9, 2.9]),))  # fills the corner at (8, 1)
     kept = round_corners(blocked, wp[:3], 0.3, max_turn=math.radians(30))
     np.testing.assert_array_equal(kept, wp[:3])
+
+
+@settings(max_examples=60, deadline=None)
+@given(points=st.lists(st.tuples(st.floats(-5, 15), st.floats(-5, 15), st.floats(0, 4)), min_size=1, max_size=7),
+       spacing=st.floats(0.001, 2.0), dims=st.sampled_from([2, 3]))
+def test_densify_is_each_segment_split_evenly(points: list[tuple[float, float, float]], spacing: float,
+                                               dims: int) -> None:
+    w = np.array(points)[:, :dims]
+    dense = densify(w, spacing)
+    want = [w[:1]]
+    for a, b in itertools.pairwise(w):  # the definition, segment by segment
+        m = max(1, int(np.ceil(np.linalg.norm(b - a) / spacing)))
+        want.append(a + (b - a) * (np.arange(1, m + 1) / m)[:, None])
+    np.testing.assert_array_equal(dense, np.concatenate(want))
+    assert np.all(np.linalg.norm(np.diff(dense, axis=0), axis=1) <= spacing * (1 + 1e-12))

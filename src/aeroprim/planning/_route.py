@@ -16,7 +16,6 @@ shortened by OMPL's ``PathSimplifier``.
 
 from __future__ import annotations
 
-import itertools
 import logging
 import threading
 import time
@@ -325,13 +324,29 @@ class Route:
     seconds: float
 
 
+def segment_counts(d: FloatArray, spacing: float) -> NDArray[np.intp]:
+    """``max(1, ceil(|d_k| / spacing))`` for the segment vectors ``d`` (S, dims): the points :func:`densify`
+    puts on each segment."""
+    return np.maximum(1, np.ceil(np.sqrt(np.einsum("ij,ij->i", d, d)) / spacing).astype(np.intp))
+
+
 def densify(waypoints: FloatArray, spacing: float) -> FloatArray:
-    """Points (M, dims) along the polyline ``waypoints`` (K, dims) at most ``spacing`` apart, vertices kept."""
-    out = [waypoints[:1]]
-    for a, b in itertools.pairwise(waypoints):
-        m = max(1, int(np.ceil(np.linalg.norm(b - a) / spacing)))
-        out.append(a + (b - a) * (np.arange(1, m + 1) / m)[:, None])
-    return np.concatenate(out)
+    """Points (M, dims) along the polyline ``waypoints`` (K, dims) at most ``spacing`` apart, vertices kept.
+
+    Segment ``a -> b`` gets ``m = max(1, ceil(|b - a| / spacing))`` points ``a + (b - a) (j / m)``, ``j = 1..m``
+    (the last one is ``b`` up to rounding), all segments in one pass."""
+    w = np.asarray(waypoints, dtype=np.float64)
+    d = w[1:] - w[:-1]  # (K - 1, dims)
+    if not d.shape[0]:
+        return w[:1].copy()
+    m = segment_counts(d, spacing)
+    seg = np.repeat(np.arange(m.size), m)
+    first = np.cumsum(m) - m  # each segment's first output row
+    j = np.arange(1, seg.size + 1) - first[seg]  # 1..m within each segment
+    out = np.empty((seg.size + 1, w.shape[1]))
+    out[0] = w[0]
+    out[1:] = w[:-1][seg] + d[seg] * (j / m[seg])[:, None]
+    return out
 
 
 def shortcut(points: FloatArray, free: NDArray[np.bool_] | FreeBits, low: FloatArray, h: float,

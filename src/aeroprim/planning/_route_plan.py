@@ -23,7 +23,7 @@ from aeroprim.planning._bottleneck import tightest_passage
 from aeroprim.planning._clearance import least_clearance, segment_clearance, segment_keeps
 from aeroprim.planning._no_plan import NoPlanError
 from aeroprim.planning._quad_passage import bounded_tightest_passage
-from aeroprim.planning._route import Route, densify, global_route
+from aeroprim.planning._route import Route, densify, global_route, segment_counts
 from aeroprim.planning._world import World
 
 __all__ = ["plan_route", "straight_route"]
@@ -47,10 +47,14 @@ def straight_route(world: World, a: FloatArray, b: FloatArray, inflate: float,
         c = segment_clearance(world, a[None], b[None])
         return Route(waypoints=np.stack([a, b]), length=float(np.linalg.norm(b - a)), inflate=inflate, clearance=c,
                      planner="straight", iterations=0, seconds=0.0)
-    pts = densify(np.stack([a, b]), resolution)
-    few = pts[::8]
+    d = b - a
+    m = int(segment_counts(d[None], resolution)[0])
+    few = np.empty((m // 8 + 1, a.size))  # densify's samples 0, 8, 16, ... (the same operations), not all m + 1
+    few[0] = a
+    few[1:] = a + d * (np.arange(8, m + 1, 8) / m)[:, None]
     if float(np.min(np.minimum(world.signed_distance(few), world.bounds_distance(few)))) < inflate:
         return None
+    pts = densify(np.stack([a, b]), resolution)
     clear, k, _ = least_clearance(world, pts, stride=8)
     c = float(clear[k])
     if c < inflate:
