@@ -10,7 +10,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from aeroprim.planning import Box, Cylinder, World
-from aeroprim.planning._clearance import least_clearance, segment_clearance
+from aeroprim.planning._clearance import least_clearance, point_keeps, segment_clearance
 from aeroprim.planning._route import densify
 from aeroprim.planning._smooth import _clear as cut_keeps
 
@@ -61,3 +61,24 @@ def test_a_corner_cut_is_kept_as_the_exact_least_decides(seed: int, a: tuple[flo
     pts3 = densify(np.stack([pa3, pb3]), 0.02)
     every3 = bool(np.min(np.minimum(world3.signed_distance(pts3), world3.bounds_distance(pts3))) >= inflate)
     assert cut_keeps(world3, pa3, pb3, inflate, 0.02) == every3
+
+
+@settings(max_examples=80, deadline=None)
+@given(seed=st.integers(0, 10_000), dims=st.sampled_from([2, 3]), cylinders=st.booleans(),
+       inflate=st.sampled_from([0.0, 0.05, 0.3, 0.7]), near=st.booleans())
+def test_point_keeps_decides_as_the_signed_distance(seed: int, dims: int, cylinders: bool, inflate: float,
+                                                     near: bool) -> None:
+    rng = np.random.default_rng(seed)
+    boxes = tuple(Box(lo, lo + rng.uniform(0.2, 1.0, dims)) for lo in rng.uniform(0, 5, (6, dims)))
+    z = {} if dims == 2 else {"z_low": 0.5, "z_high": 2.0}
+    cyls = tuple(Cylinder(c, float(rng.uniform(0.1, 0.5)), **z) for c in rng.uniform(0, 6, (3, 2))) if cylinders \
+        else ()
+    world = World(np.zeros(dims), np.full(dims, 6.0), boxes, cyls)
+    pts = rng.uniform(0, 6, (200, dims))
+    if near and boxes:  # on and just off a box's faces and corners, where the distance is exactly inflate
+        b = boxes[0]
+        pts[:50] = b.high + inflate * rng.choice([0.0, 1.0], (50, dims))
+        pts[50:60, 0] = b.high[0] + inflate
+    sd = world.signed_distance(pts)
+    for p, d in zip(pts, sd.tolist(), strict=True):
+        assert point_keeps(world, p, inflate) == (d >= inflate)

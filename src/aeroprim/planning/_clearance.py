@@ -25,7 +25,7 @@ from numpy.typing import NDArray
 from aeroprim._errors import ShapeError
 from aeroprim.planning._world import World
 
-__all__ = ["least_clearance", "segment_clearance", "segment_keeps"]
+__all__ = ["least_clearance", "point_keeps", "segment_clearance", "segment_keeps"]
 
 FloatArray = NDArray[np.float64]
 
@@ -168,6 +168,45 @@ def _boxes(world: World) -> tuple[FloatArray, FloatArray, list[list[float]], lis
         c, h = world._box_c, world._box_h
         hit = _BOXES[world] = (np.ascontiguousarray((c - h).T), np.ascontiguousarray((c + h).T), c.tolist(), h.tolist())
     return hit
+
+
+def point_keeps(world: World, p: FloatArray, inflate: float) -> bool:
+    """Whether the point ``p`` (dims,) is at least ``inflate`` from every obstacle: ``World.signed_distance(p) >=
+    inflate``, decided on Python floats with the same operations for the boxes (those whose largest per-axis gap
+    ``|p_i - c_i| - h_i`` is already at least ``inflate`` skipped: their distance is at least that gap), the
+    cylinders by :meth:`World.signed_distance`. The envelope is not looked at."""
+    if world.cylinders and float(np.min(world._per_obstacle(np.asarray(p, dtype=np.float64).reshape(1, -1))
+                                         [:, len(world.boxes):])) < inflate:
+        return False
+    if not world.boxes:
+        return True
+    _, _, cl, hl = _boxes(world)
+    q = [float(v) for v in p]
+    if len(q) == 2:  # the same, unrolled
+        x, y = q
+        for (cx, cy), (hx, hy) in zip(cl, hl, strict=True):
+            gx = abs(x - cx) - hx
+            if gx >= inflate:
+                continue
+            gy = abs(y - cy) - hy
+            if gy >= inflate:
+                continue
+            ox, oy = max(gx, 0.0), max(gy, 0.0)
+            if math.sqrt(0.0 + ox * ox + oy * oy) + min(max(gx, gy), 0.0) < inflate:
+                return False
+        return True
+    for c, h in zip(cl, hl, strict=True):
+        gaps = [abs(v - cv) - hv for v, cv, hv in zip(q, c, h, strict=True)]
+        deepest = max(gaps)
+        if deepest >= inflate:
+            continue
+        outside = 0.0
+        for g in gaps:  # World._per_obstacle's sum, axis by axis
+            o = max(g, 0.0)
+            outside += o * o
+        if math.sqrt(outside) + min(deepest, 0.0) < inflate:
+            return False
+    return True
 
 
 def segment_clearance(world: World, a: FloatArray, b: FloatArray, *, envelope: bool = True) -> float:

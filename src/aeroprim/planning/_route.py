@@ -27,7 +27,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from aeroprim._checks import check_array, check_choice, check_int, check_positive, check_rng
 from aeroprim._errors import NotCertifiedError
-from aeroprim.planning._clearance import least_clearance, segment_clearance
+from aeroprim.planning._clearance import least_clearance, point_keeps, segment_clearance
 from aeroprim.planning._grid3d import mark_boxes_3d
 from aeroprim.planning._motion import grid_motions, motion_validator
 from aeroprim.planning._quad_motion import quad_motion_validator, shortcut_3d
@@ -456,10 +456,11 @@ def global_route(
     low, high = world.low + r, world.high - r
     if np.any(high <= low):
         raise NotCertifiedError(f"inflate: {r:.3g} m leaves no free space in the world's envelope")
-    ends = np.stack([p0, p1])
     lows, highs = low.tolist(), high.tolist()
-    for name, p, d in zip(("start", "goal"), ends, world.signed_distance(ends).tolist(), strict=True):
-        if d < r or any(v < lo or v > hi for v, lo, hi in zip(p.tolist(), lows, highs, strict=True)):
+    for name, p in (("start", p0), ("goal", p1)):
+        if not point_keeps(world, p, r) or any(v < lo or v > hi for v, lo, hi in zip(p.tolist(), lows, highs,
+                                                                                    strict=True)):
+            d = float(world.signed_distance(p))
             raise NotCertifiedError(f"{name}: {p.round(3).tolist()} is {d:.3g} m from the nearest obstacle and "
                                     f"{float(world.bounds_distance(p)):.3g} m from the envelope, less than the "
                                     f"{r:.3g} m the route must keep")
