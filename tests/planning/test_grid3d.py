@@ -1,6 +1,6 @@
 """The 3-D free grid's boxes marked slab by slab (planning/_grid3d.py) give the grid the box-by-box loop gives,
 node for node: RotorPy forests, random boxes of every size (small and large, inside and across the envelope),
-cylinders, several inflations."""
+cylinders, several inflations; and a forest's grid by column (ColumnGrid) has free_bits' nodes."""
 
 from __future__ import annotations
 
@@ -10,8 +10,8 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from aeroprim.planning import Box, Cylinder, World, rotorpy_forest
-from aeroprim.planning._grid3d import _thresholds, mark_boxes_3d
-from aeroprim.planning._route import _at_least, _clear, grid_axes
+from aeroprim.planning._grid3d import ColumnGrid, _thresholds, free_cells_3d, mark_boxes_3d
+from aeroprim.planning._route import _at_least, _clear, free_bits, grid_axes
 
 
 def _loop(world: World, r: float, obstacles: tuple | None = None, free: np.ndarray | None = None) -> np.ndarray:
@@ -105,3 +105,41 @@ def test_each_levels_threshold_counts_the_blocked_levels_exactly(levels: list, r
     for v in lv.tolist():
         loop += ~(m + v >= r2)
     np.testing.assert_array_equal(count, loop)
+
+
+@pytest.mark.parametrize("seed,trees", [(3000, 10), (3042, 40)])
+@pytest.mark.parametrize("r", [0.05, 0.376])
+def test_a_forests_grid_by_column_has_free_bits_nodes(seed: int, trees: int, r: float) -> None:
+    world = rotorpy_forest(seed, trees, keep_clear=[[1.0, 1.0, 1.0], [9.0, 9.0, 1.0]], clear_radius=1.0)
+    cells = free_cells_3d(world, r)
+    assert isinstance(cells, ColumnGrid)
+    bits = free_bits(world, r)
+    assert (cells.h, cells.shape) == (bits.h, bits.shape)
+    np.testing.assert_array_equal(cells.unpack(), bits.unpack())
+    flat = np.random.default_rng(seed).integers(0, int(np.prod(cells.shape)), 20_000)
+    np.testing.assert_array_equal(cells.free_at(flat), bits.free_at(flat))
+    assert free_cells_3d(world, r) is cells  # cached
+
+
+@settings(max_examples=30, deadline=None)
+@given(seed=st.integers(0, 10_000), n=st.integers(1, 20), groups=st.integers(1, 2), big=st.booleans(),
+       cyl=st.booleans(), r=st.sampled_from([0.0, 0.03, 0.2, 0.376]))
+def test_any_worlds_grid_by_column_or_packed_has_free_bits_nodes(seed: int, n: int, groups: int, big: bool,
+                                                                 cyl: bool, r: float) -> None:
+    """By column only for small boxes of one z extent (one group, nothing left to the loop); any other world
+    (two heights, a large box, a cylinder, no inflation) gets free_bits' own grid."""
+    rng = np.random.default_rng(seed)
+    z = [(0.0, 3.0), (0.4, 1.7)][:groups]
+    boxes = []
+    for _ in range(n):
+        z0, z1 = z[int(rng.integers(len(z)))]
+        a = np.append(rng.uniform(0.0, 3.0, 2), z0)
+        boxes.append(Box(a, np.append(a[:2] + rng.uniform(0.2, 0.9, 2), z1)))
+    if big:
+        boxes.append(Box([0.5, 0.5, 0.0], [9.0, 1.5, 3.0]))
+    cyls = (Cylinder(rng.uniform(0, 4, 2), 0.3, z_low=0.0, z_high=2.0),) if cyl else ()
+    world = World([0, 0, 0], [10, 4, 3.5], tuple(boxes), cyls)
+    cells = free_cells_3d(world, r)
+    heights = {(b.low[2], b.high[2]) for b in world.boxes if not (big and b is boxes[-1])}
+    assert isinstance(cells, ColumnGrid) == (r > 0 and len(heights) == 1 and not big and not cyl)
+    np.testing.assert_array_equal(cells.unpack(), free_bits(world, r).unpack())

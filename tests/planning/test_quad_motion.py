@@ -12,7 +12,8 @@ from hypothesis import strategies as st
 
 from aeroprim.planning import Box, World, global_route, rotorpy_forest
 from aeroprim.planning import _route as route_module
-from aeroprim.planning._quad_motion import _checker, shortcut_3d
+from aeroprim.planning._grid3d import ColumnGrid, free_cells_3d
+from aeroprim.planning._quad_motion import _checker, shortcut_3d, state_validity
 from aeroprim.planning._route import FreeBits, free_bits, shortcut
 
 pytestmark = pytest.mark.filterwarnings("ignore::DeprecationWarning")
@@ -125,3 +126,48 @@ def test_every_state_of_a_long_motion_is_looked_up(vector: bool, monkeypatch: py
         blocked[tuple(int(v * (1.0 / h) + 0.5) for v in s)] = False
         grid = FreeBits(h=h, shape=shape, bits=np.packbits(blocked.reshape(-1)).tobytes())
         assert not _checker(grid, low, segment)(*s1, *s2)
+
+
+@pytest.mark.parametrize("vector", [True, False])
+def test_every_state_of_a_long_motion_is_looked_up_by_column(vector: bool, monkeypatch: pytest.MonkeyPatch) -> None:
+    """The same on a grid by column (ColumnGrid: the blocked node's column given a profile of its own)."""
+    from aeroprim.planning import _quad_motion
+
+    monkeypatch.setattr(_quad_motion, "_VECTOR", 32 if vector else 10**9)
+    h, shape, segment = 0.05, (40, 41, 42), 0.05
+    s1, s2 = np.array([0.11, 0.13, 0.17]), np.array([1.83, 1.91, 1.77])
+    nd = int(np.ceil(np.sqrt(np.sum((s1 - s2) ** 2)) / segment))
+    states = [s2] + [s1 + (s2 - s1) * (j / nd) for j in range(1, nd)]
+    low = (0.0, 0.0, 0.0)
+    profiles = np.ones((2, shape[2]), dtype=np.uint8)
+    codes = np.zeros(shape[0] * shape[1], dtype=np.uint8)
+    empty = ColumnGrid(h=h, shape=shape, codes=codes.tobytes(), profiles=profiles.tobytes())
+    assert _checker(empty, low, segment)(*s1, *s2)
+    assert state_validity(empty, low)(tuple(s1))
+    for s in states:
+        i, j, k = (int(v * (1.0 / h) + 0.5) for v in s)
+        blocked_codes, blocked_profiles = codes.copy(), profiles.copy()
+        blocked_codes[i * shape[1] + j] = 1
+        blocked_profiles[1, k] = 0
+        grid = ColumnGrid(h=h, shape=shape, codes=blocked_codes.tobytes(), profiles=blocked_profiles.tobytes())
+        assert not _checker(grid, low, segment)(*s1, *s2)
+        assert not state_validity(grid, low)(tuple(s))
+        assert not grid.unpack()[i, j, k] and grid.unpack().sum() == grid.unpack().size - 1
+
+
+@settings(max_examples=40, deadline=None)
+@given(seed=st.sampled_from([3000, 3011, 3040]), u=st.lists(st.floats(0.0, 1.0), min_size=6, max_size=6),
+       res=st.sampled_from([0.05, 0.3]))
+def test_a_forests_grid_by_column_checks_motions_and_states_as_the_packed_grid(seed: int, u: list[float],
+                                                                               res: float) -> None:
+    world = rotorpy_forest(seed, 35, keep_clear=[[1.0, 1.2, 1.5], [9.0, 8.8, 1.2]], clear_radius=1.0)
+    cells, bits = free_cells_3d(world, 0.376), free_bits(world, 0.376)
+    assert isinstance(cells, ColumnGrid)
+    low, high = world.low + 0.376, world.high - 0.376
+    p = low + np.array(u[:3]) * (high - low)
+    q = low + np.array(u[3:]) * (high - low)
+    lo = (float(world.low[0]), float(world.low[1]), float(world.low[2]))
+    assert _checker(cells, lo, res)(*p, *q) == _checker(bits, lo, res)(*p, *q)
+    for s in (p, q, 0.5 * (p + q)):
+        assert state_validity(cells, world.low)(tuple(s)) == state_validity(bits, world.low)(tuple(s))
+        assert state_validity(bits, world.low)(tuple(s)) == _callback_free(bits, world.low, tuple(s))

@@ -18,19 +18,30 @@ kept: :func:`_group_profiles`). A column is then one of a few profiles (a forest
 padded node never used) and writes the grid's columns from the profiles in one ``take``; further groups are
 and-ed into the columns they hold. The same floating-point operations on the same nodes as the box-by-box loop,
 so the same grid (tested node for node).
+
+With one group and nothing left to the loop (a RotorPy forest), every column is one of the group's profiles, so
+the grid is kept as that: a :class:`ColumnGrid`, a code per column and the profiles (:func:`free_cells_3d`, what
+OMPL's 3-D route looks up, :func:`aeroprim.planning._route.global_route`). A new forest then costs the codes
+(0.9 ms CPU on the 2-core machine), not also the 1.7 MB grid's fill, profile copy and packing (1.5-1.7 ms in all).
 """
 
 from __future__ import annotations
 
 import math
 import struct
+import weakref
+from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 from numpy.typing import NDArray
 
 from aeroprim.planning._world import Box, Cylinder, World
 
-__all__ = ["mark_boxes_3d"]
+if TYPE_CHECKING:
+    from aeroprim.planning._route import FreeBits
+
+__all__ = ["ColumnGrid", "free_cells_3d", "mark_boxes_3d"]
 
 FloatArray = NDArray[np.float64]
 #: Largest ``x`` or ``y`` window (nodes) of a box marked here; larger ones are left to the loop.
@@ -104,6 +115,63 @@ def _group_profiles(z: FloatArray, za: int, zb: int, cz: float, hz: float,
     return hit
 
 
+def _group_counts(world: World, axes: list[FloatArray], r: float, r2: float, h: float,
+                  ) -> tuple[list[tuple[NDArray[np.intp], NDArray[np.intp], NDArray[np.bool_]]] | None,
+                             tuple[Box | Cylinder, ...]]:
+    """``(groups, rest)``: per group of the world's small boxes (the largest first), the columns ``at`` (flat
+    ``i * ny + j``) its windows hold, each one's blocked-level count (a column held twice: the same count twice)
+    and the group's profiles (by count, the column's free slabs); ``rest`` the obstacles left to the box-by-box
+    loop. ``groups`` is None when every obstacle is left to it (see :func:`mark_boxes_3d`)."""
+    rest: list[Box | Cylinder] = list(world.cylinders)
+    if world.dims != 3 or r <= 0.0 or not world.boxes:
+        return None, (*world.boxes, *world.cylinders)
+    low = np.array([b.low for b in world.boxes], dtype=np.float64)  # (K, 3)
+    high = np.array([b.high for b in world.boxes], dtype=np.float64)
+    c, hw = world._box_c, world._box_h  # 0.5 (low + high), 0.5 (high - low): as _clear computes them
+    wa, wb = _windows(low, high, axes, r, h)
+    win = [(wa[:, i], wb[:, i]) for i in range(3)]
+    span = [b - a for a, b in win]
+    small = (span[0] <= _SMALL) & (span[1] <= _SMALL) & (span[0] > 0) & (span[1] > 0) & (span[2] > 0)
+    empty = (span[0] <= 0) | (span[1] <= 0) | (span[2] <= 0)  # the loop skips these too
+    big = ~small & ~empty
+    keep = np.flatnonzero(small)
+    left = (*(world.boxes[k] for k in np.flatnonzero(big)), *rest)
+    if keep.size == 0:
+        return [], left
+    (a0, _), (a1, _), (a2, b2) = ((a[keep], b[keep]) for a, b in win)
+    ck, hk = c[keep], hw[keep]
+    groups: dict[tuple[int, int, float, float], list[int]] = {}  # boxes of one z window and one sq_z there
+    for n, key in enumerate(zip(a2.tolist(), b2.tolist(), ck[:, 2].tolist(), hk[:, 2].tolist(), strict=True)):
+        groups.setdefault(key, []).append(n)
+    if len(groups) > _MAX_GROUPS:
+        return None, (*world.boxes, *world.cylinders)
+    n0, n1 = span[0][keep], span[1][keep]
+    w0, w1 = int(n0.max()), int(n1.max())
+    i0 = np.minimum(a0[:, None] + np.arange(w0), axes[0].size - 1)  # (K, W0), padded past each box's window
+    i1 = np.minimum(a1[:, None] + np.arange(w1), axes[1].size - 1)
+    sq0 = np.square(np.maximum(np.abs(axes[0][i0] - ck[:, 0:1]) - hk[:, 0:1], 0.0))  # (K, W0)
+    sq1 = np.square(np.maximum(np.abs(axes[1][i1] - ck[:, 1:2]) - hk[:, 1:2], 0.0))
+    xy = sq0[:, :, None] + sq1[:, None, :]  # (K, W0, W1): the first two axes summed, as _clear sums them
+    inside = (np.arange(w0) < n0[:, None])[:, :, None] & (np.arange(w1) < n1[:, None])[:, None, :]
+    nodes = i0[:, :, None] * axes[1].size + i1[:, None, :]
+    least = np.empty(axes[0].size * axes[1].size, dtype=np.float64)
+    out = []
+    for (za, zb, cz, hz), members in sorted(groups.items(), key=lambda g: -len(g[1])):  # the largest first
+        if len(members) == keep.size:  # a forest's trees: one group, no copies
+            at, val = nodes[inside], xy[inside]
+        else:
+            sel = np.array(members)
+            ins = inside[sel]
+            at, val = nodes[sel][ins], xy[sel][ins]
+        least.fill(np.inf)
+        np.minimum.at(least, at, val)  # per column, the least xy of the group's boxes whose window holds it
+        m = least[at]  # the columns the windows hold (a column held twice: the same value twice)
+        thresholds, profile = _group_profiles(axes[2], za, zb, cz, hz, r2)
+        # ~(m + v >= r2) holds for a prefix of the levels, for the levels v whose threshold exceeds m: one search
+        out.append((at, thresholds.size - np.searchsorted(thresholds, m, side="right"), profile))
+    return out, left
+
+
 def mark_boxes_3d(free: NDArray[np.bool_], axes: list[FloatArray], world: World, r: float, r2: float,
                   h: float) -> tuple[Box | Cylinder, ...]:
     """Clear in the 3-D grid ``free`` (nx, ny, nz) the nodes closer than ``r`` to the world's small boxes;
@@ -128,61 +196,86 @@ def mark_boxes_3d(free: NDArray[np.bool_], axes: list[FloatArray], world: World,
     -------
     tuple of Box or Cylinder
     """
-    rest: list[Box | Cylinder] = list(world.cylinders)
-    if world.dims != 3 or r <= 0.0 or not world.boxes:
-        return (*world.boxes, *world.cylinders)
-    low = np.array([b.low for b in world.boxes], dtype=np.float64)  # (K, 3)
-    high = np.array([b.high for b in world.boxes], dtype=np.float64)
-    c, hw = world._box_c, world._box_h  # 0.5 (low + high), 0.5 (high - low): as _clear computes them
-    wa, wb = _windows(low, high, axes, r, h)
-    win = [(wa[:, i], wb[:, i]) for i in range(3)]
-    span = [b - a for a, b in win]
-    small = (span[0] <= _SMALL) & (span[1] <= _SMALL) & (span[0] > 0) & (span[1] > 0) & (span[2] > 0)
-    empty = (span[0] <= 0) | (span[1] <= 0) | (span[2] <= 0)  # the loop skips these too
-    big = ~small & ~empty
-    keep = np.flatnonzero(small)
-    if keep.size == 0:
-        return (*(world.boxes[k] for k in np.flatnonzero(big)), *rest)
-    (a0, _), (a1, _), (a2, b2) = ((a[keep], b[keep]) for a, b in win)
-    ck, hk = c[keep], hw[keep]
-    groups: dict[tuple[int, int, float, float], list[int]] = {}  # boxes of one z window and one sq_z there
-    for n, key in enumerate(zip(a2.tolist(), b2.tolist(), ck[:, 2].tolist(), hk[:, 2].tolist(), strict=True)):
-        groups.setdefault(key, []).append(n)
-    if len(groups) > _MAX_GROUPS:
-        return (*world.boxes, *world.cylinders)
+    groups, rest = _group_counts(world, axes, r, r2, h)
+    if not groups:
+        return rest
     if not free.flags.c_contiguous:
         raise ValueError("free: expected a C-contiguous grid (it is marked through a reshaped view)")
-    n0, n1 = span[0][keep], span[1][keep]
-    w0, w1 = int(n0.max()), int(n1.max())
-    i0 = np.minimum(a0[:, None] + np.arange(w0), axes[0].size - 1)  # (K, W0), padded past each box's window
-    i1 = np.minimum(a1[:, None] + np.arange(w1), axes[1].size - 1)
-    sq0 = np.square(np.maximum(np.abs(axes[0][i0] - ck[:, 0:1]) - hk[:, 0:1], 0.0))  # (K, W0)
-    sq1 = np.square(np.maximum(np.abs(axes[1][i1] - ck[:, 1:2]) - hk[:, 1:2], 0.0))
-    xy = sq0[:, :, None] + sq1[:, None, :]  # (K, W0, W1): the first two axes summed, as _clear sums them
-    inside = (np.arange(w0) < n0[:, None])[:, :, None] & (np.arange(w1) < n1[:, None])[:, None, :]
-    nodes = i0[:, :, None] * axes[1].size + i1[:, None, :]
     columns = free.reshape(-1, axes[2].size)  # a view: node (i, j, k) is columns[i * ny + j, k]
-    least = np.empty(columns.shape[0], dtype=np.float64)
-    first = True
-    for (za, zb, cz, hz), members in sorted(groups.items(), key=lambda g: -len(g[1])):  # the largest first
-        if len(members) == keep.size:  # a forest's trees: one group, no copies
-            at, val = nodes[inside], xy[inside]
-        else:
-            sel = np.array(members)
-            ins = inside[sel]
-            at, val = nodes[sel][ins], xy[sel][ins]
-        least.fill(np.inf)
-        np.minimum.at(least, at, val)  # per column, the least xy of the group's boxes whose window holds it
-        m = least[at]  # the columns the windows hold (a column held twice: the same value twice)
-        thresholds, profile = _group_profiles(axes[2], za, zb, cz, hz, r2)
-        # ~(m + v >= r2) holds for a prefix of the levels, for the levels v whose threshold exceeds m: one search
-        count = thresholds.size - np.searchsorted(thresholds, m, side="right")
-        if first:  # the grid is all True: each column written whole, from its profile (count 0: all True)
+    for g, (at, count, profile) in enumerate(groups):
+        if g == 0:  # the grid is all True: each column written whole, from its profile (count 0: all True)
             code = np.zeros(columns.shape[0], dtype=np.intp)
             code[at] = count
             np.take(profile, code, axis=0, out=columns, mode="clip")
-            first = False
         else:
             hit = count > 0
             columns[at[hit]] &= profile[count[hit]]
-    return (*(world.boxes[k] for k in np.flatnonzero(big)), *rest)
+    return rest
+
+
+@dataclass(frozen=True, eq=False)
+class ColumnGrid:
+    """The inflated free grid of a world whose obstacles are small boxes of one height (a RotorPy forest), by
+    column: node ``(i, j, k)`` is free when ``profiles[codes[i * ny + j] * nz + k]`` is 1.
+
+    The same nodes as :func:`aeroprim.planning._route.free_bits` (every column of such a grid is one of its
+    group's profiles, :func:`mark_boxes_3d`), without writing, packing and keeping the whole grid (a RotorPy
+    forest: 161 x 161 x 65 nodes, 1.7 MB as bools) for each new world: 26,000 codes and a few profiles.
+
+    Attributes
+    ----------
+    h : float
+        Spacing (m).
+    shape : tuple of int
+        ``(nx, ny, nz)``.
+    codes : bytes
+        ``nx * ny``: each column's profile.
+    profiles : bytes
+        ``n_profiles * nz``: 1 free, 0 blocked.
+    """
+
+    h: float
+    shape: tuple[int, int, int]
+    codes: bytes
+    profiles: bytes
+
+    def free_at(self, flat: NDArray[np.intp]) -> NDArray[np.bool_]:
+        """Whether the nodes of flat (C-order) indices ``flat`` are free, vectorized."""
+        nz = self.shape[2]
+        codes = np.frombuffer(self.codes, dtype=np.uint8)
+        prof = np.frombuffer(self.profiles, dtype=np.uint8)
+        return np.asarray(prof[codes[flat // nz].astype(np.intp) * nz + flat % nz] == 1)
+
+    def unpack(self) -> NDArray[np.bool_]:
+        """The grid as booleans, shape :attr:`shape`."""
+        prof = np.frombuffer(self.profiles, dtype=np.uint8).reshape(-1, self.shape[2]).astype(bool)
+        return np.asarray(prof[np.frombuffer(self.codes, dtype=np.uint8)].reshape(self.shape))
+
+
+_CELLS: weakref.WeakKeyDictionary[World, dict[float, FreeBits | ColumnGrid]] = weakref.WeakKeyDictionary()
+
+
+def free_cells_3d(world: World, inflate: float) -> FreeBits | ColumnGrid:
+    """The 3-D world's free grid inflated by ``inflate`` (the nodes of
+    :func:`aeroprim.planning._route.free_bits`): a :class:`ColumnGrid` when the world's obstacles are small boxes
+    of one z extent (:func:`mark_boxes_3d`'s one group, nothing left to the loop), else ``free_bits``'
+    :class:`~aeroprim.planning._route.FreeBits`; cached per world and inflation."""
+    from aeroprim.planning._route import _at_least, free_bits, grid_axes
+
+    per_world = _CELLS.setdefault(world, {})
+    key = round(float(inflate), 9)
+    hit = per_world.get(key)
+    if hit is None:
+        r = float(inflate)
+        h, axes = grid_axes(world)
+        groups, rest = (None, ()) if r <= 0.0 else _group_counts(world, axes, r, _at_least(r), h)
+        if groups is not None and len(groups) == 1 and not rest and groups[0][2].shape[0] <= 256:
+            at, count, profile = groups[0]
+            codes = np.zeros(axes[0].size * axes[1].size, dtype=np.uint8)
+            codes[at] = count
+            hit = ColumnGrid(h=h, shape=(axes[0].size, axes[1].size, axes[2].size), codes=codes.tobytes(),
+                             profiles=profile.astype(np.uint8).tobytes())
+        else:
+            hit = free_bits(world, r)
+        per_world[key] = hit
+    return hit

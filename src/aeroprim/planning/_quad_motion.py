@@ -22,10 +22,12 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from aeroprim.planning._grid3d import ColumnGrid
+
 if TYPE_CHECKING:
     from aeroprim.planning._route import FreeBits
 
-__all__ = ["quad_motion_validator"]
+__all__ = ["quad_motion_validator", "shortcut_3d", "state_validity"]
 
 _CLASS: list[Any] = []
 _PAIRS: dict[int, Any] = {}  # np.triu_indices(k, 2) by k
@@ -48,8 +50,10 @@ def _rest(nd: int) -> Any:
     return hit
 
 
-def _checker(grid: FreeBits, low: tuple[float, float, float], segment: float) -> Any:
+def _checker(grid: FreeBits | ColumnGrid, low: tuple[float, float, float], segment: float) -> Any:
     """``check(x0, y0, z0, x1, y1, z1) -> bool``: whether the motion's states all have a free nearest node."""
+    if isinstance(grid, ColumnGrid):
+        return _column_checker(grid, low, segment)
     free = grid.bits
     packed = np.frombuffer(free, dtype=np.uint8)
     lx, ly, lz = low
@@ -94,12 +98,82 @@ def _checker(grid: FreeBits, low: tuple[float, float, float], segment: float) ->
     return check
 
 
-def quad_motion_validator(grid: FreeBits, low: Any, segment: float) -> Any:
+def _column_checker(grid: ColumnGrid, low: tuple[float, float, float], segment: float) -> Any:
+    """:func:`_checker` on a :class:`ColumnGrid`: the same states and nodes, node ``(i, j, k)`` looked up as
+    ``profiles[codes[i * ny + j] * nz + k]``."""
+    codes, prof = grid.codes, grid.profiles
+    code_a = np.frombuffer(codes, dtype=np.uint8)
+    prof_a = np.frombuffer(prof, dtype=np.uint8).reshape(-1, grid.shape[2])
+    lx, ly, lz = low
+    low3 = np.array(low)
+    inv = 1.0 / grid.h
+    _, ny, nz = grid.shape
+    col = np.array([ny, 1, 0], dtype=np.intp)
+
+    def check(x0: float, y0: float, z0: float, x1: float, y1: float, z1: float) -> bool:
+        if not prof[codes[int((x1 - lx) * inv + 0.5) * ny + int((y1 - ly) * inv + 0.5)] * nz
+                    + int((z1 - lz) * inv + 0.5)]:
+            return False
+        ex, ey, ez = x0 - x1, y0 - y1, z0 - z1  # OMPL's distance: s1 - s2, squares summed in order
+        nd = math.ceil(math.sqrt(ex * ex + ey * ey + ez * ez) / segment)
+        if nd < 2:
+            return True
+        dx, dy, dz = x1 - x0, y1 - y0, z1 - z0  # OMPL's interpolate: from + (to - from) * t
+        for j in range(4, nd, 8):
+            t = j / nd
+            if not prof[codes[int((x0 + dx * t - lx) * inv + 0.5) * ny + int((y0 + dy * t - ly) * inv + 0.5)] * nz
+                        + int((z0 + dz * t - lz) * inv + 0.5)]:
+                return False
+        if nd >= _VECTOR:  # the rest at once: the same products, sums and truncations, elementwise
+            p = _rest(nd) * (dx, dy, dz)  # (M, 3)
+            p += (x0, y0, z0)
+            p -= low3
+            p *= inv
+            p += 0.5
+            ijk = p.astype(np.intp)
+            return bool(prof_a[code_a[ijk @ col], ijk[:, 2]].all())
+        for j in range(1, nd):
+            if j & 7 == 4:
+                continue
+            t = j / nd
+            if not prof[codes[int((x0 + dx * t - lx) * inv + 0.5) * ny + int((y0 + dy * t - ly) * inv + 0.5)] * nz
+                        + int((z0 + dz * t - lz) * inv + 0.5)]:
+                return False
+        return True
+
+    return check
+
+
+def state_validity(grid: FreeBits | ColumnGrid, low: Any) -> Any:
+    """OMPL's 3-D state validity callback on ``grid`` (first node ``low``): ``valid(state) -> bool``, whether the
+    state's nearest node (``(x - low) * (1 / h) + 0.5``, truncated) is free."""
+    x0, y0, z0 = (float(v) for v in low)
+    inv = 1.0 / grid.h
+    _, ny, nz = grid.shape
+    if isinstance(grid, ColumnGrid):
+        codes, prof = grid.codes, grid.profiles
+
+        def valid_column(state: Any) -> bool:
+            c = codes[int((state[0] - x0) * inv + 0.5) * ny + int((state[1] - y0) * inv + 0.5)]
+            return prof[c * nz + int((state[2] - z0) * inv + 0.5)] == 1
+
+        return valid_column
+    free = grid.bits
+
+    def valid(state: Any) -> bool:
+        n = ((int((state[0] - x0) * inv + 0.5) * ny + int((state[1] - y0) * inv + 0.5)) * nz
+             + int((state[2] - z0) * inv + 0.5))
+        return free[n >> 3] >> (~n & 7) & 1 == 1  # node n: bit 7 - n % 8 of byte n >> 3 (FreeBits)
+
+    return valid
+
+
+def quad_motion_validator(grid: FreeBits | ColumnGrid, low: Any, segment: float) -> Any:
     """An ``ompl.base.MotionValidator`` checking 3-D motions on ``grid`` (see the module docstring).
 
     Parameters
     ----------
-    grid : FreeBits
+    grid : FreeBits or ColumnGrid
         The inflated free grid (3-D) whose first node is ``low``.
     low : array_like, shape (3,)
         The world's lower corner (m).
@@ -132,7 +206,7 @@ def quad_motion_validator(grid: FreeBits, low: Any, segment: float) -> Any:
     return _CLASS[0][0](_checker(grid, lo, float(segment)))
 
 
-def shortcut_3d(points: Any, grid: FreeBits, low: Any, h: float, resolution: float) -> Any:
+def shortcut_3d(points: Any, grid: FreeBits | ColumnGrid, low: Any, h: float, resolution: float) -> Any:
     """:func:`aeroprim.planning._route.shortcut` with every pair of vertices checked in one pass: the same vertices.
 
     The vectorized shortcut checks, from each kept vertex, all later ones (a few numpy calls per kept vertex);
@@ -145,7 +219,7 @@ def shortcut_3d(points: Any, grid: FreeBits, low: Any, h: float, resolution: flo
     Parameters
     ----------
     points : ndarray, shape (K, dims)
-    grid : FreeBits
+    grid : FreeBits or ColumnGrid
     low : ndarray, shape (dims,)
     h, resolution : float
 

@@ -28,9 +28,9 @@ from numpy.typing import ArrayLike, NDArray
 from aeroprim._checks import check_array, check_choice, check_int, check_positive, check_rng
 from aeroprim._errors import NotCertifiedError
 from aeroprim.planning._clearance import least_clearance, point_keeps, segment_clearance
-from aeroprim.planning._grid3d import mark_boxes_3d
+from aeroprim.planning._grid3d import ColumnGrid, free_cells_3d, mark_boxes_3d
 from aeroprim.planning._motion import grid_motions, motion_validator
-from aeroprim.planning._quad_motion import quad_motion_validator, shortcut_3d
+from aeroprim.planning._quad_motion import quad_motion_validator, shortcut_3d, state_validity
 from aeroprim.planning._world import Box, Cylinder, World
 
 __all__ = ["ROUTE_PLANNERS", "Route", "global_route"]
@@ -475,25 +475,20 @@ def global_route(
     ss = og.SimpleSetup(space)
     dims = world.dims
     motions = grid_motions(world, r) if dims == 2 and _GRID_MOTIONS[0] else None  # marks the free grid too
-    grid = free_bits(world, r)
-    h, shape, free = grid.h, grid.shape, grid.bits
+    # 3-D: a forest's grid by column, else free_bits' (planning/_grid3d.py)
+    grid: FreeBits | ColumnGrid = free_bits(world, r) if dims == 2 else free_cells_3d(world, r)
+    h, shape = grid.h, grid.shape
     x0, inv = world.low.tolist(), 1.0 / h
-    # node n is free when bit 7 - n % 8 (= ~n & 7) of byte n >> 3 is set (FreeBits)
-    if dims == 2:
-        ny = shape[1]
+    if dims == 2 and isinstance(grid, FreeBits):
+        # node n is free when bit 7 - n % 8 (= ~n & 7) of byte n >> 3 is set (FreeBits)
+        ny, free = shape[1], grid.bits
         lx, ly = x0[0], x0[1]
 
         def valid(state: object) -> bool:
             n = int((state[0] - lx) * inv + 0.5) * ny + int((state[1] - ly) * inv + 0.5)  # type: ignore[index]
             return free[n >> 3] >> (~n & 7) & 1 == 1
-    else:
-        ny, nz = shape[1], shape[2]
-
-        def valid(state: object) -> bool:
-            i = int((state[0] - x0[0]) * inv + 0.5)  # type: ignore[index]
-            j = int((state[1] - x0[1]) * inv + 0.5)  # type: ignore[index]
-            n = (i * ny + j) * nz + int((state[2] - x0[2]) * inv + 0.5)  # type: ignore[index]
-            return free[n >> 3] >> (~n & 7) & 1 == 1
+    else:  # 3-D: the state's nearest node, on either grid (planning/_quad_motion.py)
+        valid = state_validity(grid, world.low)
 
     ss.setStateValidityChecker(valid)
     si = ss.getSpaceInformation()
@@ -526,7 +521,10 @@ def global_route(
     path = ss.getSolutionPath()
     pts = np.array([[s[i] for i in range(dims)] for s in path.getStates()], dtype=np.float64)
     if simplify != "ompl":  # 3-D: the same vertices, looked up in Python (_quad_motion.py)
-        pts = (shortcut_3d if dims == 3 and _GRID_MOTIONS[0] else shortcut)(pts, grid, world.low, h, res)
+        if dims == 3 or isinstance(grid, ColumnGrid):
+            pts = shortcut_3d(pts, grid, world.low, h, res)
+        else:
+            pts = shortcut(pts, grid, world.low, h, res)
     seconds = time.perf_counter() - t0
     if dims == 2:  # exact along the segments (not sampled)
         clearance = segment_clearance(world, pts[:-1], pts[1:], envelope=False)
