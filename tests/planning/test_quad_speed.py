@@ -249,3 +249,18 @@ def test_warm_runs_on_one_blas_thread_and_restores_the_callers(library: Library,
         planner.plan(world, start, goal, rng=3)
     assert len(in_warm) >= len(STRETCHES) and all(set(c.values()) == {1} for c in in_warm)
     assert in_plan and all(c == before for c in in_plan)  # plan() leaves the caller's setting alone
+
+
+@pytest.mark.parametrize("stretch,shift", [(1.0, 180), (1.25, 225), (1.0, 300), (2.0, 7)])
+def test_banded_blocks_are_the_rollouts_blocks_stacked(library: Library, stretch: float, shift: int) -> None:
+    src = QuadPieceSource(library)
+    tab = src.by_order(stretch)  # (5, n, N * 3)
+    band = src.banded(stretch, shift)
+    n, w = tab.shape[1], 3 * shift
+    q = band.shape[1] // n
+    assert band.shape == (5, q * n, w) and (q - 1) * w < tab.shape[2] <= q * w
+    for j in range(q):
+        block = tab[:, :, j * w : (j + 1) * w]
+        np.testing.assert_array_equal(band[:, j * n : (j + 1) * n, : block.shape[2]], block)
+        assert not band[:, j * n : (j + 1) * n, block.shape[2] :].any()  # zeros past the rollouts' end
+    assert src.banded(stretch, shift) is band and not band.flags.writeable

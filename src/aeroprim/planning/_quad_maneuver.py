@@ -238,17 +238,17 @@ def build_quad_maneuver(
         tab = source.by_order(stretch)[orders]  # (orders, n_prim, M * 3)
         m = tab.shape[2] // 3
         shift = piece_shift(source, overlap, stretch)
-        w = 3 * shift
         n_total = shift * (n_pieces - 1) + m
         # overlap-add in blocks of ``shift`` samples: piece k's block j lands on block k + j of the sum, so block
-        # j of every piece at once is one product of the weights with block j of the rollouts (q products; no
-        # table of whole pieces, no padded copy)
-        q = -(-m // shift)
-        blocks = np.zeros((tab.shape[0], n_pieces + q - 1, w))
+        # b of the sum is sum_j alpha_{b - j} block_j: one product of the banded weights (P + q - 1, q n_prim)
+        # with the rollouts' blocks stacked (source.banded: q n_prim, 3 shift), the sum laid out block by block
+        band = source.banded(stretch, shift)[orders]  # (orders, q * n_prim, 3 * shift)
+        n_prim = alpha.shape[1]
+        q = band.shape[1] // n_prim
+        weights = np.zeros((n_pieces + q - 1, q * n_prim))
         for j in range(q):
-            part = tab[:, :, j * w : (j + 1) * w]  # the last block may be shorter
-            blocks[:, j : j + n_pieces, : part.shape[2]] += np.matmul(alpha, part)
-        out = blocks.reshape(tab.shape[0], -1, 3)[:, :n_total]
+            weights[j : j + n_pieces, j * n_prim : (j + 1) * n_prim] = alpha
+        out = np.matmul(weights, band).reshape(band.shape[0], -1, 3)[:, :n_total]
         if orders.start == 0:  # settled: a piece's displacement stays after it ends
             steps = np.zeros((n_total + 1, 3))
             np.add.at(steps, np.arange(n_pieces) * shift + m, np.matmul(alpha, tab[0, :, -3:]))  # pieces' ends

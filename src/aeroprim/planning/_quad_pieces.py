@@ -94,6 +94,7 @@ class QuadPieceSource:
     _signs: FloatArray | None = field(default=None, repr=False)
     _tables: dict[float, FloatArray] = field(default_factory=dict, repr=False)
     _by_order: dict[float, FloatArray] = field(default_factory=dict, repr=False)
+    _banded: dict[tuple[float, int], FloatArray] = field(default_factory=dict, repr=False)
     syntheses: int = 0
 
     def frame(self) -> tuple[FloatArray, FloatArray, FloatArray]:
@@ -197,4 +198,29 @@ class QuadPieceSource:
             tab = self.tables(stretch)
             hit = np.ascontiguousarray(tab.transpose(1, 0, 2, 3)).reshape(5, tab.shape[0], -1)
             self._by_order[key] = hit
+        return hit
+
+    def banded(self, stretch: float, shift: int) -> FloatArray:
+        """:meth:`by_order` cut into blocks of ``shift`` samples stacked along the primitives' axis, for the
+        overlap-add of pieces ``shift`` samples apart as one matrix product (:func:`build_quad_maneuver`), cached.
+
+        Returns
+        -------
+        ndarray, shape (5, q * n_primitives, 3 * shift)
+            ``q = ceil(N / shift)``; row ``j * n_primitives + i`` is block ``j`` of primitive ``i`` (zeros past
+            its end): ``banded(s, shift)[o, j * n + i, c] = by_order(s)[o, i, 3 * shift * j + c]``.
+        """
+        key = (round(float(stretch), 6), int(shift))
+        hit = self._banded.get(key)
+        if hit is None:
+            tab = self.by_order(stretch)
+            n_ord, n_prim, width = tab.shape
+            w = 3 * key[1]
+            q = -(-width // w)
+            padded = np.zeros((n_ord, n_prim, q * w))
+            padded[:, :, :width] = tab
+            hit = np.ascontiguousarray(padded.reshape(n_ord, n_prim, q, w).transpose(0, 2, 1, 3)).reshape(
+                n_ord, q * n_prim, w)
+            hit.flags.writeable = False
+            self._banded[key] = hit
         return hit

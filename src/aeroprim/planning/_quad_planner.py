@@ -31,7 +31,7 @@ from aeroprim._threads import single_threaded_blas
 from aeroprim.planning._clearance import least_clearance
 from aeroprim.planning._no_plan import NoPlanError
 from aeroprim.planning._quad_cache import cached_calibration
-from aeroprim.planning._quad_maneuver import STRETCHES, QuadManeuver, build_quad_maneuver, max_norm
+from aeroprim.planning._quad_maneuver import STRETCHES, QuadManeuver, build_quad_maneuver, max_norm, piece_shift
 from aeroprim.planning._quad_pieces import QuadPieceSource
 from aeroprim.planning._quad_tube import QuadUncertainty, TubeCalibration, calibrate_tube
 from aeroprim.planning._route import ROUTE_PLANNERS, Route
@@ -243,7 +243,9 @@ class QuadrotorPlanner:
 
     def warm(self) -> QuadrotorPlanner:
         """Make every later plan pay for planning only: OMPL imported, the tube's calibration and the pieces'
-        rollouts at every temporal scaling of the ladder (:data:`STRETCHES`). Returns ``self``.
+        rollouts at every temporal scaling of the ladder (:data:`STRETCHES`), cut into blocks for the overlap-add
+        at the first two (:meth:`QuadPieceSource.banded`; 99 of 100 benchmark plans fly one of them). Returns
+        ``self``.
 
         Runs on one BLAS thread (:func:`aeroprim._threads.single_threaded_blas`; the caller's setting comes
         back): the longest rollouts' products (stretch 10) ran on OpenBLAS's two threads, and its idle thread
@@ -256,6 +258,10 @@ class QuadrotorPlanner:
             self.calibration()
             for stretch in STRETCHES:
                 self.source.by_order(stretch)
+            s = self.settings
+            for stretch in STRETCHES[:2]:  # the blocks of the stretches most plans fly (others when first used)
+                for ov in {s.overlap, 1.0}:
+                    self.source.banded(stretch, piece_shift(self.source, ov, stretch))
         return self
 
     def calibration(self, settings: QuadPlanSettings | None = None) -> TubeCalibration:
