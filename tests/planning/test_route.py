@@ -82,3 +82,27 @@ def test_densify_is_each_segment_split_evenly(points: list[tuple[float, float, f
         want.append(a + (b - a) * (np.arange(1, m + 1) / m)[:, None])
     np.testing.assert_array_equal(dense, np.concatenate(want))
     assert np.all(np.linalg.norm(np.diff(dense, axis=0), axis=1) <= spacing * (1 + 1e-12))
+
+
+@settings(max_examples=40, deadline=None)
+@given(seed=st.integers(0, 10_000), n=st.integers(3, 8), turn=st.floats(0.1, 1.2))
+def test_round_corners_cuts_keep_the_inflation_and_the_ends(seed: int, n: int, turn: float) -> None:
+    from aeroprim.planning._clearance import segment_clearance
+    from aeroprim.planning._smooth import round_corners, turn_angles
+
+    rng = np.random.default_rng(seed)
+    world = random_forest([0, 0], [12, 12], 12, rng=rng)
+    wp = rng.uniform(1, 11, (n, 2))
+    out = round_corners(world, wp, 0.2, max_turn=turn)
+    np.testing.assert_array_equal(out[[0, -1]], wp[[0, -1]])
+
+    def on_route(p: np.ndarray) -> np.ndarray:  # which input segments p lies on
+        d = wp[1:] - wp[:-1]
+        t = np.clip(np.sum((p - wp[:-1]) * d, axis=1) / np.sum(d * d, axis=1), 0, 1)
+        return np.linalg.norm(wp[:-1] + t[:, None] * d - p, axis=1) <= 1e-9
+
+    for a, b in itertools.pairwise(out):  # along an input segment, or a cut: every point of it keeps 0.2 m
+        if not np.any(on_route(a) & on_route(b)):
+            assert segment_clearance(world, a[None], b[None]) >= 0.2
+    if not np.any(turn_angles(wp) > turn):
+        np.testing.assert_array_equal(out, wp)

@@ -11,6 +11,7 @@ distance and the envelope). Passes repeat until no corner is sharper or none can
 
 from __future__ import annotations
 
+import itertools
 import math
 
 import numpy as np
@@ -83,6 +84,8 @@ def round_corners(world: World, waypoints: FloatArray, inflate: float, *, max_tu
     if not 0.0 < fraction <= 0.5:
         raise ValueError(f"fraction: expected a value in (0, 0.5], got {fraction}")
     pts = np.asarray(waypoints, dtype=np.float64)
+    if pts.ndim == 2 and pts.shape[1] == 2:
+        return _round_2d(world, pts, r, max_turn, fraction, passes)
     for _ in range(passes):
         if pts.shape[0] < 3:
             break
@@ -111,3 +114,54 @@ def round_corners(world: World, waypoints: FloatArray, inflate: float, *, max_tu
         if not changed:
             break
     return pts
+
+
+def _turns_2d(pts: list[list[float]]) -> list[float]:
+    """:func:`turn_angles` of a 2-D polyline given as ``[x, y]`` lists, on Python floats (the same operations)."""
+    units = []
+    for (x0, y0), (x1, y1) in itertools.pairwise(pts):
+        dx, dy = x1 - x0, y1 - y0
+        n = max(math.sqrt(dx * dx + dy * dy), 1e-12)
+        units.append((dx / n, dy / n))
+    return [math.acos(min(max(ux * vx + uy * vy, -1.0), 1.0))
+            for (ux, uy), (vx, vy) in itertools.pairwise(units)]
+
+
+def _round_2d(world: World, pts: FloatArray, r: float, max_turn: float, fraction: float,
+              passes: int) -> FloatArray:
+    """:func:`round_corners` of a 2-D polyline on Python floats (the same operations as the N-D loop; a cut is
+    decided exactly, :func:`aeroprim.planning._clearance.segment_keeps`); ``pts`` itself when nothing is cut."""
+    cur = pts.tolist()
+    changed_any = False
+    for _ in range(passes):
+        if len(cur) < 3:
+            break
+        turns = _turns_2d(cur)
+        if not any(t > max_turn for t in turns):
+            break
+        out = [cur[0]]
+        changed = False
+        for k in range(1, len(cur) - 1):
+            v = cur[k]
+            if turns[k - 1] <= max_turn:
+                out.append(v)
+                continue
+            (ax, ay), (bx, by), (vx, vy) = out[-1], cur[k + 1], v
+            la = math.sqrt((vx - ax) * (vx - ax) + (vy - ay) * (vy - ay))
+            lb = math.sqrt((bx - vx) * (bx - vx) + (by - vy) * (by - vy))
+            d = fraction * min(la, lb)
+            if d > 1e-3:
+                fa, fb = d / la, d / lb
+                p1 = [vx + (ax - vx) * fa, vy + (ay - vy) * fa]
+                p2 = [vx + (bx - vx) * fb, vy + (by - vy) * fb]
+                if segment_keeps(world, p1, p2, r):  # type: ignore[arg-type]
+                    out.extend([p1, p2])
+                    changed = True
+                    continue
+            out.append(v)
+        out.append(cur[-1])
+        cur = out
+        changed_any = changed_any or changed
+        if not changed:
+            break
+    return np.array(cur, dtype=np.float64) if changed_any else pts
