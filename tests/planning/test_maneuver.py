@@ -31,12 +31,13 @@ def held(tmp_path_factory: pytest.TempPathFactory) -> Iterator[_Held]:
 
 
 def _whole_pieces(src: PieceSource, waypoints: np.ndarray, v_start: np.ndarray, dt: float, handover: float,
-                  speed_limit: float, accel_limit: float
+                  speed_limit: float, accel_limit: float, lead: bool = False
                   ) -> tuple[np.ndarray, np.ndarray, np.ndarray, list[float], bool]:
     """The maneuver by the plain rule: every piece rolled out whole (OperatorCache.rollout) from the handed-over
-    velocity, slowed until its samples up to its hand-over keep the limits, in the plane."""
+    velocity, slowed until its samples up to its hand-over keep the limits, in the plane (``lead``: the first
+    target the farthest cut of the first segment within the library's reach)."""
     _, longest = src.reach()
-    pts = targets(waypoints, longest * (1.0 - handover))
+    pts = targets(waypoints, longest * (1.0 - handover), longest if lead else 0.0)
     p, v = pts[0].copy(), v_start.astype(float).copy()
     ys: list[np.ndarray] = []
     yds: list[np.ndarray] = []
@@ -80,18 +81,19 @@ def _whole_pieces(src: PieceSource, waypoints: np.ndarray, v_start: np.ndarray, 
 
 @settings(max_examples=30, deadline=None)
 @given(seed=st.integers(0, 10_000), n=st.integers(1, 5), speed=st.floats(0.05, 1.0),
-       handover=st.sampled_from([0.3, 0.5, 0.8]), slower=st.sampled_from([1.0, 0.6, 0.35]))
+       handover=st.sampled_from([0.3, 0.5, 0.8]), slower=st.sampled_from([1.0, 0.6, 0.35]), lead=st.booleans())
 def test_the_maneuver_is_its_pieces_rolled_out_whole(held: _Held, seed: int, n: int, speed: float,
-                                                     handover: float, slower: float) -> None:
+                                                     handover: float, slower: float, lead: bool) -> None:
     source = held.source
     wp = random_route(np.random.default_rng(seed), n)
     sl, al = 0.45 * slower, 0.3 * slower**2
     v0 = np.array([speed * sl, 0.0])  # a start within the speed limit
     try:
-        m = build_maneuver(source, wp, v0, dt=0.1, handover=handover, speed_limit=sl, accel_limit=al)
+        m = build_maneuver(source, wp, v0, dt=0.1, handover=handover, speed_limit=sl, accel_limit=al, lead=lead)
     except ValidationError:  # a target behind the direction of flight (a turn the pieces cannot make)
         assume(False)
-    y, yd, ydd, taus, kept = _whole_pieces(source, wp, v0, 0.1, handover, sl, al)
+    assert m.lead is lead
+    y, yd, ydd, taus, kept = _whole_pieces(source, wp, v0, 0.1, handover, sl, al, lead)
     assert [p.duration for p in m.parts] == taus
     np.testing.assert_allclose(m.y, y, rtol=0, atol=1e-9)
     np.testing.assert_allclose(m.yd, yd, rtol=0, atol=1e-9)
@@ -105,3 +107,39 @@ def test_the_maneuver_is_its_pieces_rolled_out_whole(held: _Held, seed: int, n: 
     np.testing.assert_allclose(m.y[0], wp[0], atol=1e-12)
     np.testing.assert_allclose(m.yd[0], v0, atol=1e-12)
     assert float(np.hypot(*(m.y[-1] - wp[-1]))) < 0.05
+
+
+@settings(max_examples=60, deadline=None)
+@given(seed=st.integers(0, 10_000), n=st.integers(1, 4), spacing=st.floats(0.1, 1.0), first=st.floats(0.0, 4.0))
+def test_a_lead_drops_the_cuts_before_the_farthest_one_within_reach(seed: int, n: int, spacing: float,
+                                                                    first: float) -> None:
+    """``targets(..., first)``: the plain cut list less the cuts before the last one of those, from the start on,
+    within ``first`` of the start (the first cut itself when none is)."""
+    wp = random_route(np.random.default_rng(seed), n)
+    plain, led = targets(wp, spacing), targets(wp, spacing, first)
+    dist = np.hypot(*(plain[1:] - wp[0]).T)
+    beyond = np.flatnonzero(dist > first * (1 + 1e-9))
+    j = max(1, int(beyond[0]) if beyond.size else dist.size)  # the first target's index in the plain list
+    np.testing.assert_array_equal(led, np.concatenate([plain[:1], plain[j:]]))
+    assert float(np.hypot(*(led[1] - wp[0]))) <= max(first, float(dist[0])) * (1 + 1e-9)
+    if led.shape[0] > 2:  # the next cut is beyond it (else it would have been the target)
+        assert float(np.hypot(*(led[2] - wp[0]))) > first * (1 - 1e-9) or first == 0.0
+
+
+def test_a_lead_keeps_the_start_and_its_reach(held: _Held) -> None:
+    """From a slow start along a straight route, the led first piece aims at the library's reach (not extrapolated)
+    and the maneuver flies fewer pieces to the same goal; both start on the route, continuous."""
+    source = held.source
+    _, longest = source.reach()
+    wp = np.array([[0.0, 0.0], [6.0, 0.0]])
+    v0 = np.array([0.15, 0.0])
+    plain = build_maneuver(source, wp, v0, dt=0.1, handover=0.8)
+    led = build_maneuver(source, wp, v0, dt=0.1, handover=0.8, lead=True)
+    assert plain.parts[0].length == pytest.approx(6.0 / math.ceil(6.0 / (0.2 * longest) - 1e-9))
+    assert led.parts[0].length <= longest + 1e-9 and led.parts[0].length > longest - 0.2 * longest
+    assert not led.parts[0].extrapolated
+    assert len(led.parts) < len(plain.parts)
+    for m in (plain, led):
+        np.testing.assert_allclose(m.y[0], wp[0], atol=1e-12)
+        np.testing.assert_allclose(m.yd[0], v0, atol=1e-12)
+        assert float(np.hypot(*(m.y[-1] - wp[-1]))) < 0.05

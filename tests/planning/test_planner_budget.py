@@ -133,9 +133,12 @@ def test_a_tube_short_on_the_first_route_is_certified_on_a_further_one(lib: Libr
 
 def test_a_horizon_ended_by_a_saturated_input_is_refused_saying_which_and_when(lib: Library) -> None:
     world = World([0, 0], [8, 6], (Box([3.5, 0], [4.0, 1.0]), Box([3.5, 5.0], [4.0, 6])), name="wall")
-    s = replace(SETTINGS, input_fraction=0.05)  # the turn rate leaves 5 % of its limit within the first second
+    # every maneuver tried (the pieces from the first cut and from the library's reach, each at three speed
+    # limits) leaves 2 % of its turn-rate or acceleration limit within the first second (at 5 % the slowest
+    # led one is certified)
+    s = replace(SETTINGS, input_fraction=0.02)
     with pytest.raises(NoPlanError, match=r"horizon ends at t = [\d.]+ s of the [\d.]+ s maneuver \(the nominal "
-                       r"flight's (turn rate|acceleration) reaches .* at t = [\d.]+ s, beyond 5% of its limit") as info:
+                       r"flight's (turn rate|acceleration) reaches .* at t = [\d.]+ s, beyond 2% of its limit") as info:
         Planner(lib, s).plan(world, [1.0, 3.0], [6.5, 3.0], rng=0)
     assert "ball of radius" in str(info.value) and info.value.stage == "tube"
 

@@ -112,6 +112,8 @@ class Maneuver:
     parts : tuple of ManeuverPart
     limits : tuple of float
         The speed and acceleration limits (m/s, m/s^2) its pieces were built to keep.
+    lead : bool
+        Its first piece aims at the library's reach (:func:`build_maneuver`'s ``lead``).
     """
 
     t: FloatArray
@@ -120,6 +122,7 @@ class Maneuver:
     ydd: FloatArray
     parts: tuple[ManeuverPart, ...]
     limits: tuple[float, float] = (0.45, 0.3)
+    lead: bool = False
 
     @property
     def duration(self) -> float:
@@ -361,12 +364,14 @@ _FIRST_FROM_START = [True]
 _HEAD, _HEAD_PART = 12, 10
 
 
-def targets(waypoints: FloatArray, longest: float) -> FloatArray:
-    """The route's vertices with every segment longer than ``longest`` cut into equal pieces, shape (M, 2)."""
-    return np.array(_target_list(np.asarray(waypoints, dtype=np.float64).tolist(), longest))
+def targets(waypoints: FloatArray, longest: float, first: float = 0.0) -> FloatArray:
+    """The route's vertices with every segment longer than ``longest`` cut into equal pieces, shape (M, 2); with
+    ``first`` (m), the cuts before the last of the leading ones within ``first`` of the start left out (the first
+    target is the farthest cut along the route that is within ``first``)."""
+    return np.array(_target_list(np.asarray(waypoints, dtype=np.float64).tolist(), longest, first))
 
 
-def _target_list(waypoints: list[list[float]], longest: float) -> list[list[float]]:
+def _target_list(waypoints: list[list[float]], longest: float, first: float = 0.0) -> list[list[float]]:
     """:func:`targets` on lists: segment ``a -> a + d`` of length ``L`` in ``n = ceil(L / longest - 1e-9)`` (at
     least 1) pieces, the points ``a + d (j / n)``, ``j = 1 .. n`` (a route's few dozen, cheaper as floats)."""
     out = [list(waypoints[0])]
@@ -374,6 +379,11 @@ def _target_list(waypoints: list[list[float]], longest: float) -> list[list[floa
         dx, dy = bx - ax, by - ay
         n = max(1, math.ceil(math.sqrt(dx * dx + dy * dy) / longest - 1e-9))
         out.extend([ax + dx * (j / n), ay + dy * (j / n)] for j in range(1, n + 1))
+    if first > 0.0:
+        (sx, sy), reach2, j = out[0], first * first * (1.0 + 1e-12), 1
+        while j + 1 < len(out) and (out[j + 1][0] - sx) ** 2 + (out[j + 1][1] - sy) ** 2 <= reach2:
+            j += 1
+        del out[1:j]
     return out
 
 
@@ -387,6 +397,7 @@ def build_maneuver(
     offsets: Sequence[FloatArray | None] | None = None,
     speed_limit: float = 0.45,
     accel_limit: float = 0.3,
+    lead: bool = False,
 ) -> Maneuver:
     """Stitch library pieces along ``waypoints`` (K, 2) from ``start_velocity`` (2,); see the module docstring.
 
@@ -407,6 +418,13 @@ def build_maneuver(
         Each piece is slowed down by the DMP's exact temporal scaling (a longer duration) until its reference
         keeps below these (m/s, m/s^2) on the samples the maneuver flies of it (its start to its hand-over);
         never sped up.
+    lead : bool
+        Aim the first piece at the farthest cut along the route (of those before the first beyond the library's
+        reach from the start) (as a piece does in mid-route, where its target is about the reach ahead), not at
+        the first cut (default):
+        a target that near lies short of the library's goals, and its extrapolated, scaled-down primitive may
+        brake the UAV (the README's library: from 0.15 to 0.05 m/s in 0.6 s), or, from a library whose
+        primitives start harder, the far target may accelerate it more (the benchmark's).
 
     Returns
     -------
@@ -417,7 +435,9 @@ def build_maneuver(
     _, longest = source.reach()
     # a piece of length L hands over at most handover * L from its target, so the next one is at most
     # handover * L + spacing long: with spacing = (1 - handover) * longest every length stays within the reach
-    pl = _target_list(np.asarray(waypoints, dtype=np.float64).tolist(), longest * (1.0 - handover))
+    # the first piece aims as far along the route as the library reaches (``lead``)
+    pl = _target_list(np.asarray(waypoints, dtype=np.float64).tolist(), longest * (1.0 - handover),
+                      longest if lead else 0.0)
     px, py = pl[0][0], pl[0][1]
     vx, vy = (float(v) for v in np.asarray(start_velocity, dtype=np.float64)[:2])
     locals_: list[FloatArray] = []  # per piece its flown samples' rows (y, yd, ydd of each sample in turn)
@@ -521,4 +541,5 @@ def build_maneuver(
     yd = np.stack([wx[:, 1], wy[:, 1]], axis=1)
     ydd = np.stack([wx[:, 2], wy[:, 2]], axis=1)
     t = dt * np.arange(y.shape[0], dtype=np.float64)
-    return Maneuver(t=t, y=y, yd=yd, ydd=ydd, parts=tuple(parts), limits=(float(speed_limit), float(accel_limit)))
+    return Maneuver(t=t, y=y, yd=yd, ydd=ydd, parts=tuple(parts), limits=(float(speed_limit), float(accel_limit)),
+                    lead=bool(lead))

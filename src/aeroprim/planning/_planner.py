@@ -9,7 +9,11 @@
    no MPC: the library's primitives are combined).
 3. The nominal closed loop is flown and its tube's clearance measured (:func:`assess`). When the nominal flight
    saturates an input before the end (the tube's horizon ends there), the same pieces are slowed (exact temporal
-   scaling, to 0.6 and 0.35 of the speed limit) and assessed again.
+   scaling, to 0.6 and 0.35 of the speed limit) and assessed again. When none is certified and the horizon
+   ended near the start (in the first quarter of the maneuver: from a slow start, a first piece that brakes the
+   UAV makes the turn-rate bound, ~ 1 / speed, reach its limit), the pieces are built again with the first one
+   aimed as far along the route's first segment as the library reaches (:func:`build_maneuver`'s ``lead``),
+   at the speed limit and slower, and the best tube is kept.
 4. Below ``margin``: further OMPL routes asked to keep more clearance (``retry_slacks``, 0.2 m then 0.3 m), each
    through steps 2-3, until a tube keeps the margin; the best tube is kept. Optionally (``refine_updates``,
    default 0, within ``refine_time_limit``) a few sampling updates of the pieces' weights on a cost with a
@@ -60,6 +64,11 @@ FloatArray = NDArray[np.float64]
 #: saturates an input before the maneuver's end (the tube ends there).
 _SPEED, _ACCEL = 0.45, 0.3
 _SLOWER = (0.6, 0.35)
+
+#: When no maneuver of a route is certified and the best one's horizon ends in the first ``_EARLY`` of its
+#: duration (the start's transient, not the final approach), the pieces are built again with the first one aimed
+#: at the library's reach (:func:`build_maneuver`'s ``lead``), at the speed limit and slower.
+_EARLY = 0.25
 
 
 @dataclass(frozen=True, eq=False)
@@ -318,22 +327,39 @@ class Planner:
             raise NoPlanError(f"no certified plan: {exc} (tube radius {r:.2f} m)", clearance=math.nan,
                               where=route.waypoints[0], tube_radius=r, margin=s.margin, stage="maneuver") from None
         t1 = time.perf_counter()
+        best, maneuver = self._slowed(world, route.waypoints, v_start, x0, g, s, maneuver)
+        if best.clearance < s.margin and best.horizon < _EARLY * maneuver.duration:  # ended near the start
+            try:
+                led = build_maneuver(self.source, route.waypoints, v_start, dt=s.dt, handover=s.handover, lead=True)
+            except ValidationError:
+                led = None
+            if led is not None:
+                second, led = self._slowed(world, route.waypoints, v_start, x0, g, s, led)
+                if second.clearance > best.clearance:
+                    best, maneuver = second, led
+        if seconds is not None:
+            seconds["maneuver"] = t1 - t0
+            seconds["tube"] = time.perf_counter() - t1
+        return best, maneuver, route, x0
+
+    def _slowed(self, world: World, waypoints: FloatArray, v_start: FloatArray, x0: FloatArray, g: FloatArray,
+                s: PlanSettings, maneuver: Maneuver) -> tuple[Assessment, Maneuver]:
+        """``maneuver``'s tube, and while the best one's is short of the margin and its horizon ends before its
+        maneuver does (an input may saturate), the same pieces slower (:data:`_SLOWER`; first piece aimed as
+        ``maneuver``'s): ``(assessment, maneuver)`` of the best clearance."""
         best: Assessment = assess(world, maneuver, x0, g, s)
-        for slower in _SLOWER:  # the nominal flight saturates before the end: the same pieces, slower
+        for slower in _SLOWER:
             if best.clearance >= s.margin or best.horizon >= maneuver.duration - 1e-9:
                 break
             try:
-                m2 = build_maneuver(self.source, route.waypoints, v_start, dt=s.dt, handover=s.handover,
-                                    speed_limit=slower * _SPEED, accel_limit=slower**2 * _ACCEL)
+                m2 = build_maneuver(self.source, waypoints, v_start, dt=s.dt, handover=s.handover,
+                                    speed_limit=slower * _SPEED, accel_limit=slower**2 * _ACCEL, lead=maneuver.lead)
             except ValidationError:
                 break
             second = assess(world, m2, x0, g, s)
             if second.clearance > best.clearance:
                 best, maneuver = second, m2
-        if seconds is not None:
-            seconds["maneuver"] = t1 - t0
-            seconds["tube"] = time.perf_counter() - t1
-        return best, maneuver, route, x0
+        return best, maneuver
 
 
 def plan(world: World, start: ArrayLike, goal: ArrayLike, *, library: Any, settings: PlanSettings | None = None,

@@ -82,7 +82,8 @@ def refine_offsets(
         depends on the machine's speed only when the budget ends the search first.
     speed_limit, accel_limit : float, optional
         The candidates' limits (:func:`build_maneuver`); default those ``first`` was built with
-        (:attr:`Maneuver.limits`), so that the candidates of a slowed maneuver are slowed as it was.
+        (:attr:`Maneuver.limits`), so that the candidates of a slowed maneuver are slowed as it was (and their
+        first piece aims as ``first``'s did, :attr:`Maneuver.lead`).
     """
     limits = {"speed_limit": first.limits[0] if speed_limit is None else speed_limit,
               "accel_limit": first.limits[1] if accel_limit is None else accel_limit}
@@ -108,7 +109,8 @@ def refine_offsets(
                 eps[j][i][:2] = rng.normal(0.0, sigma * scales[i], size=(2, s[1]))
             try:
                 cand = build_maneuver(source, waypoints, start_velocity, dt=dt, handover=handover,
-                                      offsets=[o + e for o, e in zip(offsets, eps[j], strict=True)], **limits)
+                                      offsets=[o + e for o, e in zip(offsets, eps[j], strict=True)], lead=first.lead,
+                                      **limits)
             except ValidationError:  # a perturbed piece the next cannot follow (a target behind): the worst
                 scores[j] = _FAILED
                 continue
@@ -122,7 +124,7 @@ def refine_offsets(
         offsets = [o + sum(p[j] * eps[j][i] for j in range(rollouts)) for i, o in enumerate(offsets)]
         try:
             mean = build_maneuver(source, waypoints, start_velocity, dt=dt, handover=handover, offsets=offsets,
-                                  **limits)
+                                  lead=first.lead, **limits)
         except ValidationError:
             continue
         score = _score(world, mean, need, a_lim)
