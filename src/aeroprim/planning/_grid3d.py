@@ -51,6 +51,8 @@ _MAX_GROUPS = 64
 #: Groups' profiles kept (:func:`_group_profiles`), by z window, extent, z axis and ``r2``; cleared when full.
 _PROFILES: dict[tuple[object, ...], tuple[FloatArray, NDArray[np.bool_]]] = {}
 _MAX_PROFILES = 256
+#: :func:`aeroprim.planning._route._at_least` of each inflation seen (:func:`free_cells_3d`).
+_R2: dict[float, float] = {}
 
 
 def _windows(lo: FloatArray, hi: FloatArray, axes: list[FloatArray], r: float,
@@ -268,7 +270,11 @@ def free_cells_3d(world: World, inflate: float) -> FreeBits | ColumnGrid:
     if hit is None:
         r = float(inflate)
         h, axes = grid_axes(world)
-        groups, rest = (None, ()) if r <= 0.0 else _group_counts(world, axes, r, _at_least(r), h)
+        if r > 0.0 and r not in _R2:
+            if len(_R2) >= _MAX_PROFILES:
+                _R2.clear()
+            _R2[r] = _at_least(r)  # (0.1 ms of NumPy scalar steps: kept, a planner routes at one or two r)
+        groups, rest = (None, ()) if r <= 0.0 else _group_counts(world, axes, r, _R2[r], h)
         if groups is not None and len(groups) == 1 and not rest and groups[0][2].shape[0] <= 256:
             at, count, profile = groups[0]
             codes = np.zeros(axes[0].size * axes[1].size, dtype=np.uint8)
