@@ -7,6 +7,14 @@ memory) is built from these numbers, not from a datasheet:
 - rewrite bandwidth: filling memory already touched, what a reused ``out=`` buffer costs;
 - DGEMM/SGEMM rate on square matrices, and the rate of the skinny K = 53 product itself,
   each at 1 thread and at every core, in float64 and float32.
+
+The limit is a roofline: ``1 / max(flops / peak flop rate, bytes written / write bandwidth)`` per rollout, the
+peak being the best the machine was measured to do: the square product's rate (more flops per byte moved than
+any other product) on every core, or every core at the one-thread rate, whichever is larger (the skinny
+product's figures are printed beside, never larger in practice). Until 2026-12-22 the limit used the skinny
+product's best rate alone: when the two-thread figure was measured while something else held a core (OpenBLAS
+split over a core it did not get), it came out at the one-thread rate and the batch ran at 1.5-1.6 of its
+"limit"; a batch on ``n`` cores cannot beat ``n`` cores at the best one-thread rate, measured on a core of its own.
 """
 
 from __future__ import annotations
@@ -41,12 +49,20 @@ class Machine:
         """The skinny product's best rate over thread counts, flop/s."""
         return max(v for (d, _), v in self.skinny.items() if d == dtype)
 
+    def peak_flops(self, dtype: str) -> float:
+        """The machine's peak product rate, flop/s: the best of the square and the skinny product, each on every
+        core at once or on one core times the number of cores."""
+        rates = [v * (self.cores if t == 1 else 1) for table in (self.gemm, self.skinny)
+                 for (d, t), v in table.items() if d == dtype]
+        return max(rates)
+
     def rollouts_limit(self, n_steps: int, n_dims: int, n_basis: int, dtype: str, *, reused: bool) -> float:
-        """Upper bound on positions-only rollouts per second: the product's flops or the output's bytes."""
+        """Upper bound on positions-only rollouts per second: the product's flops at :meth:`peak_flops` or the
+        output's bytes at the write bandwidth (rewrite for a reused buffer, first touch for new memory)."""
         item = 8 if dtype == "float64" else 4
         flops = 2.0 * n_steps * (n_basis + 3) * n_dims
         bw = self.rewrite if reused else self.first_touch
-        return 1.0 / max(flops / self.best_skinny(dtype), n_steps * n_dims * item / bw)
+        return 1.0 / max(flops / self.peak_flops(dtype), n_steps * n_dims * item / bw)
 
 
 def _best(fn: object, repeat: int) -> float:
