@@ -115,24 +115,25 @@ def test_parallel_map_runs_blocks_on_the_calling_thread_too() -> None:
 def test_aeroprim_threads_caps_the_block_split_and_the_result_is_the_same(monkeypatch: pytest.MonkeyPatch) -> None:
     w = np.random.default_rng(3).normal(size=(3000, 2, 10))
     calls: list[int] = []
-    real = threads.parallel_blocks
+    real = threads.parallel_ranges
 
-    def spy(fn, items, *, workers):  # type: ignore[no-untyped-def]
+    def spy(fn, n, *, workers, min_size, grain):  # type: ignore[no-untyped-def]
         calls.append(workers)
-        return real(fn, items, workers=workers)
+        return real(fn, n, workers=workers, min_size=min_size, grain=grain)
 
-    monkeypatch.setattr("aeroprim.primitives._rollout.parallel_blocks", spy)
+    monkeypatch.setattr("aeroprim.primitives._rollout.parallel_ranges", spy)
     monkeypatch.setattr("aeroprim._threads.n_cores", lambda: 2)  # as on a 2-core machine, whatever this one is
     monkeypatch.setattr("aeroprim.primitives._rollout.n_cores", threads.n_cores)
     split = rollout_batch(_dmp(), weights=w, dt=0.001, derivatives=False).y  # large enough for the block split
     assert calls == [2]
     monkeypatch.undo()
-    monkeypatch.setattr("aeroprim.primitives._rollout.parallel_blocks", spy)
+    monkeypatch.setattr("aeroprim.primitives._rollout.parallel_ranges", spy)
     monkeypatch.setenv(threads.THREADS_ENV_VAR, "1")
     assert threads.n_cores() == 1
     one = rollout_batch(_dmp(), weights=w, dt=0.001, derivatives=False).y
-    assert calls == [2]  # capped at one thread: the product runs on the caller alone, no block split
-    np.testing.assert_allclose(one, split, rtol=1e-12, atol=1e-12)
+    assert calls == [2, 1]  # capped at one thread: the product runs on the caller alone, no pool
+    assert threads.last_block_stats.by_pool == 0
+    np.testing.assert_array_equal(one, split)
     monkeypatch.setenv(threads.THREADS_ENV_VAR, "64")  # a cap above the cores leaves the cores
     assert threads.n_cores() == len(os.sched_getaffinity(0))
 
@@ -209,28 +210,13 @@ def test_parallel_blocks_reraises_a_blocks_error_and_restores_the_mask() -> None
     assert threads._get_pool().submit(os.sched_getaffinity, 0).result() == mask
 
 
-@settings(max_examples=200)
-@given(n_rows=st.integers(1, 20_000), workers=st.integers(2, 8))
-def test_row_blocks_cover_the_rows_in_order_large_first(n_rows: int, workers: int) -> None:
-    from aeroprim.primitives._rollout import _MIN_ROWS, _row_blocks
-
-    blocks = _row_blocks(n_rows, workers)
-    assert blocks[0][0] == 0 and blocks[-1][1] == n_rows
-    assert all(a[1] == b[0] for a, b in itertools.pairwise(blocks))
-    sizes = [b - a for a, b in blocks]
-    assert all(s >= _MIN_ROWS for s in sizes[:-1])
-    assert sizes[-1] >= min(n_rows, _MIN_ROWS // 2)
-    assert sizes[:-1] == sorted(sizes[:-1], reverse=True)  # guided: never a larger block after a smaller one
-
-
 @pytest.mark.parametrize("dtype", [np.float64, np.float32])
 @pytest.mark.parametrize(("n_roll", "derivatives", "dt"), [(1501, False, 0.001), (499, True, 0.001),
                                                             (20000, False, 0.02)])
 def test_a_rollout_is_the_same_on_one_thread_and_split_over_two(monkeypatch: pytest.MonkeyPatch, dtype: type,
                                                                 n_roll: int, derivatives: bool, dt: float) -> None:
     """Split by rows (many time steps) or by columns (few), over two threads on disjoint CPUs, the rollouts are
-    those of one product on the caller (float32: within its stated rounding), and the caller's BLAS setting and
-    CPU mask are unchanged."""
+    those of one thread bit for bit, and the caller's BLAS setting and CPU mask are unchanged."""
     w = np.random.default_rng(4).normal(size=(n_roll, 2, 10))
     monkeypatch.setattr(threads, "n_cores", lambda: 1)
     monkeypatch.setattr("aeroprim.primitives._rollout.n_cores", lambda: 1)
@@ -240,17 +226,71 @@ def test_a_rollout_is_the_same_on_one_thread_and_split_over_two(monkeypatch: pyt
     mask = os.sched_getaffinity(0)
     with threadpool_limits(limits=2, user_api="blas"):
         before = blas_thread_counts()
-        threads.last_block_stats = threads.BlockStats()
-        split = rollout_batch(_dmp(), weights=w, dt=dt, derivatives=derivatives, dtype=dtype)
-        assert blas_thread_counts() == before
+        for _ in range(3):  # the split follows the threads' speeds: it may differ from call to call
+            threads.last_block_stats = threads.BlockStats()
+            split = rollout_batch(_dmp(), weights=w, dt=dt, derivatives=derivatives, dtype=dtype)
+            assert blas_thread_counts() == before
+            assert os.sched_getaffinity(0) == mask
+            assert threads.last_block_stats.by_caller + threads.last_block_stats.by_pool >= 2  # it was split
+            for a, b in ((split.y, one.y), (split.yd, one.yd), (split.ydd, one.ydd)):
+                assert (a is None) == (b is None)
+                if a is not None:
+                    assert a.dtype == dtype
+                    np.testing.assert_array_equal(a, b)
+
+
+@settings(max_examples=25, deadline=None)
+@given(cuts=st.lists(st.integers(1, 200), min_size=1, max_size=8), dtype=st.sampled_from([np.float64, np.float32]),
+       derivatives=st.booleans())
+def test_any_row_split_the_threads_may_make_gives_the_same_bits(cuts: list[int], dtype: type,
+                                                                derivatives: bool) -> None:
+    """However the row ranges fall (any ranges on the grain the scheduler keeps to, as threads of any speed
+    would take them), a large rollout is bit for bit the one-thread product (sgemm's rows differ between any
+    two splits, so float32 runs in fixed tiles; dgemm's do not on even boundaries)."""
+    from aeroprim.primitives import _rollout
+
+    w = np.random.default_rng(5).normal(size=(1200, 2, 10))
+    with pytest.MonkeyPatch.context() as mp:
+        mp.setattr(threads, "n_cores", lambda: 1)
+        mp.setattr(_rollout, "n_cores", lambda: 1)
+        one = rollout_batch(_dmp(), weights=w, dt=0.001, derivatives=derivatives, dtype=dtype)
+
+        def ranges(fn, n, *, workers, min_size, grain):  # type: ignore[no-untyped-def]
+            bounds = sorted({min(n, c * grain) for c in itertools.accumulate(cuts)} | {0, n})
+            for r0, r1 in itertools.pairwise(bounds):
+                fn((r0, r1))
+            return threads.BlockStats(by_caller=len(bounds) - 1)
+
+        mp.setattr(_rollout, "n_cores", lambda: 2)
+        mp.setattr(_rollout, "parallel_ranges", ranges)
+        split = rollout_batch(_dmp(), weights=w, dt=0.001, derivatives=derivatives, dtype=dtype)
+    np.testing.assert_array_equal(split.y, one.y)
+    if derivatives:
+        np.testing.assert_array_equal(split.ydd, one.ydd)
+
+
+def test_parallel_ranges_covers_the_rows_once_on_both_threads_and_restores_the_masks() -> None:
+    mask = _two_cpus()
+    seen: list[tuple[int, int, int]] = []
+    lock = threading.Lock()
+    both = threading.Barrier(2, timeout=30)
+
+    def block(rr: tuple[int, int]) -> None:
+        with lock:
+            seen.append((threading.get_ident(), *rr))
+            first = len(seen) <= 2
+        if first:  # the first two ranges wait for each other: each thread holds one
+            both.wait()
+
+    stats = threads.parallel_ranges(block, 5000, workers=2, min_size=64, grain=16)
+    bounds = sorted((a, b) for _, a, b in seen)
+    assert bounds[0][0] == 0 and bounds[-1][1] == 5000
+    assert all(x[1] == y[0] for x, y in itertools.pairwise(bounds))
+    assert all(b % 16 == 0 for _, b in bounds[:-1])
+    assert len({t for t, _, _ in seen}) == 2 and stats.apart
+    assert len(stats.trace) == len(seen) and {who for who, _, _ in stats.trace} == {0, 1}
     assert os.sched_getaffinity(0) == mask
-    assert threads.last_block_stats.by_caller + threads.last_block_stats.by_pool >= 2  # it was split
-    tol = 1e-12 if dtype == np.float64 else 15 * 2.0**-24  # (n_basis + 5) 2**-24, relative to the trajectory scale
-    for a, b in ((split.y, one.y), (split.yd, one.yd), (split.ydd, one.ydd)):
-        assert (a is None) == (b is None)
-        if a is not None:
-            assert a.dtype == dtype
-            np.testing.assert_allclose(a, b, rtol=tol, atol=tol * np.abs(b).max())
+    assert threads._get_pool().submit(os.sched_getaffinity, 0).result() == mask
 
 
 def test_aeroprim_pin_threads_0_leaves_every_mask_alone(monkeypatch: pytest.MonkeyPatch) -> None:
@@ -264,3 +304,4 @@ def test_aeroprim_pin_threads_0_leaves_every_mask_alone(monkeypatch: pytest.Monk
 
     with pytest.raises(ValidationError, match=r"\$AEROPRIM_PIN_THREADS: expected 0"):
         threads.parallel_blocks(seen.append, range(30), workers=2)
+

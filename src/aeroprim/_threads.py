@@ -5,7 +5,8 @@ whose core another process holds stalls the whole product: small and skinny prod
 trajectories, a PI^2 update) then take milliseconds instead of microseconds. Inside aeroprim's numerical calls
 the BLAS libraries therefore run single-threaded (:func:`single_threaded_blas`, through threadpoolctl); large
 batches are split by aeroprim itself into blocks that a small thread pool takes one at a time
-(:func:`parallel_blocks`), so a busy core only slows the block it happens to hold.
+(:func:`parallel_blocks`; row ranges sized by each thread's measured speed, :func:`parallel_ranges`), so a busy
+core only slows the block it happens to hold.
 
 When another process keeps one core busy, Linux's autogroup scheduler (which shares the CPU between sessions
 first) tends to place both of aeroprim's threads on the other core, where they are time-sliced and do less than
@@ -27,6 +28,7 @@ import functools
 import os
 import sys
 import threading
+import time
 from collections.abc import Callable, Iterable, Iterator
 from concurrent.futures import ThreadPoolExecutor
 from contextlib import contextmanager
@@ -35,7 +37,7 @@ from typing import Any, ParamSpec, TypeVar
 
 __all__ = [
     "PIN_ENV_VAR", "THREADS_ENV_VAR", "BlockStats", "blas_thread_counts", "current_cpu", "n_cores",
-    "parallel_blocks", "parallel_map", "pin_threads", "single_threaded", "single_threaded_blas",
+    "parallel_blocks", "parallel_map", "parallel_ranges", "pin_threads", "single_threaded", "single_threaded_blas",
 ]
 
 P = ParamSpec("P")
@@ -152,11 +154,14 @@ class BlockStats:
         Items done by the calling thread and by pool threads.
     apart : bool
         Whether the calling thread and the pool threads ran on disjoint CPUs (:func:`parallel_blocks`).
+    trace : tuple of (int, float, float)
+        Every item as ``(thread, start, end)``: thread 0 is the caller; seconds from the call's start.
     """
 
     by_caller: int = 0
     by_pool: int = 0
     apart: bool = False
+    trace: tuple[tuple[int, float, float], ...] = ()
 
 
 last_block_stats = BlockStats()
@@ -186,21 +191,21 @@ def current_cpu() -> int | None:
 
 
 @contextmanager
-def _pinned(cpus: set[int] | None) -> Iterator[bool]:
+def _pinned(cpus: set[int] | None) -> Iterator[set[int] | None]:
     """The calling thread restricted to ``cpus`` while the block runs, its own CPU mask restored afterwards.
 
-    Yields whether it is pinned (False for ``None``, or where the mask cannot be set)."""
+    Yields the mask it had before (None when it is not pinned: for ``None``, or where the mask cannot be set)."""
     if cpus is None:
-        yield False
+        yield None
         return
     try:
         before = os.sched_getaffinity(0)
         os.sched_setaffinity(0, cpus)
     except (AttributeError, OSError, ValueError):  # pragma: no cover - not Linux, or CPUs gone
-        yield False
+        yield None
         return
     try:
-        yield True
+        yield before
     finally:
         os.sched_setaffinity(0, before)
 
@@ -238,13 +243,62 @@ def parallel_blocks(fn: Callable[[T], object], items: Iterable[T], *, workers: i
     -------
     BlockStats
     """
-    global last_block_stats
     todo = list(items)
-    workers = min(workers, n_cores(), len(todo))
+    queue = iter(todo)
+
+    def take(who: int, now: float) -> object:
+        return next(queue, _END)
+
+    return _run(fn, take, None, len(todo), todo, workers)
+
+
+def parallel_ranges(fn: Callable[[tuple[int, int]], object], n: int, *, workers: int, min_size: int,
+                    grain: int = 1) -> BlockStats:
+    """Call ``fn((r0, r1))`` on contiguous ranges covering ``[0, n)`` once, sized by each thread's measured speed
+    (:class:`aeroprim._ranges.RateGuided`), with threads as in :func:`parallel_blocks`.
+
+    A thread on a core that another process holds takes smaller ranges and leaves the last ones to a faster
+    thread, so the call does not wait at its end for a range held by a thread that gets a third of its core.
+
+    Parameters
+    ----------
+    fn : callable
+        ``fn((r0, r1))`` computes rows ``r0`` to ``r1 - 1``.
+    n : int
+        Rows.
+    workers : int
+        Threads at most, the calling thread included (also at most :func:`n_cores`).
+    min_size : int
+        Rows per range at least (the last one may be smaller).
+    grain : int
+        Every range but the last starts and ends at a multiple of ``grain`` rows.
+
+    Returns
+    -------
+    BlockStats
+    """
+    from aeroprim._ranges import RateGuided
+
+    workers = max(1, min(workers, n_cores(), -(-n // max(1, min_size))))
+    plan = RateGuided(n, workers, min_size=min_size, grain=grain)
+
+    def take(who: int, now: float) -> object:
+        got = plan.take(who, now)
+        return _END if got is None else got
+
+    return _run(fn, take, plan.finish, n, [(0, n)], workers)
+
+
+def _run(fn: Callable[[T], object], take: Callable[[int, float], object],
+         finish: Callable[[int, float], None] | None, size: int, inline: list[T], workers: int) -> BlockStats:
+    """Threads ``0 .. workers - 1`` (0 is the caller) each call ``fn(take(who, now))`` until it returns ``_END``,
+    ``finish(who, now)`` after each item; with one worker, ``fn`` on each of ``inline`` on the caller."""
+    global last_block_stats
+    workers = min(workers, n_cores(), size)
     if workers <= 1:
-        for item in todo:
+        for item in inline:
             fn(item)
-        last_block_stats = BlockStats(by_caller=len(todo))
+        last_block_stats = BlockStats(by_caller=len(inline))
         return last_block_stats
     try:
         mask = os.sched_getaffinity(0)
@@ -253,19 +307,21 @@ def parallel_blocks(fn: Callable[[T], object], items: Iterable[T], *, workers: i
     cpu = current_cpu() if pin_threads() else None
     apart = cpu is not None and cpu in mask and len(mask) > 1
     pool = _get_pool()
-    queue = iter(todo)
     lock = threading.Lock()
     failed = threading.Event()
     counts = [0, 0]  # items done by the calling thread, by pool threads
     pinned = [0]  # threads that are pinned
+    trace: list[tuple[int, float, float]] = []
+    t0 = time.perf_counter()
 
     def work(who: int, cpus: set[int] | None) -> None:
-        with _pinned(cpus if apart else None) as ok:
+        with _pinned(cpus if apart else None) as before:
             with lock:
-                pinned[0] += ok
+                pinned[0] += before is not None
             while not failed.is_set():
                 with lock:
-                    item = next(queue, _END)
+                    start = time.perf_counter()
+                    item = take(who, start - t0)
                 if item is _END:
                     return
                 try:
@@ -274,10 +330,14 @@ def parallel_blocks(fn: Callable[[T], object], items: Iterable[T], *, workers: i
                     failed.set()
                     raise
                 with lock:
-                    counts[who] += 1
+                    end = time.perf_counter() - t0
+                    if finish is not None:
+                        finish(who, end)
+                    counts[min(who, 1)] += 1
+                    trace.append((who, start - t0, end))
 
     others = mask - {cpu} if apart else None
-    futures = [pool.submit(work, 1, others) for _ in range(workers - 1)]
+    futures = [pool.submit(work, who, others) for who in range(1, workers)]
     mine: BaseException | None = None
     try:
         work(0, {cpu} if apart and cpu is not None else None)
@@ -287,7 +347,8 @@ def parallel_blocks(fn: Callable[[T], object], items: Iterable[T], *, workers: i
     for err in errors:
         if err is not None:
             raise err
-    last_block_stats = BlockStats(by_caller=counts[0], by_pool=counts[1], apart=pinned[0] == workers)
+    last_block_stats = BlockStats(by_caller=counts[0], by_pool=counts[1], apart=pinned[0] == workers,
+                                  trace=tuple(trace))
     return last_block_stats
 
 

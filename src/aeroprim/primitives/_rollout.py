@@ -11,7 +11,7 @@ from numpy.typing import ArrayLike, DTypeLike, NDArray
 
 from aeroprim._checks import check_array, check_increasing, check_int, check_positive
 from aeroprim._errors import ShapeError, ValidationError
-from aeroprim._threads import n_cores, parallel_blocks, single_threaded_blas
+from aeroprim._threads import n_cores, parallel_blocks, parallel_ranges, single_threaded_blas
 from aeroprim.primitives._dmp import DMP
 from aeroprim.primitives._operator import operator_nbytes, rollout_operator
 from aeroprim.systems import Trajectories
@@ -24,10 +24,14 @@ _MAX_BYTES = 1_600_000_000  # per call: the output it allocates, and the operato
 _BLAS_ONE_THREAD_MNK = 65536 * 4  # OpenBLAS multiplies m n k <= this on one thread (interface/gemm.c)
 _PARALLEL_FLOPS = 5e7  # products smaller than this run on the calling thread alone
 _BLOCK_BYTES = 16 * 2**20  # output bytes per column block at most (outputs of few time steps only)
-_BLOCKS_PER_WORKER = 4  # column blocks per thread at least
-_MIN_ROWS = 128  # output rows (time steps x outputs) per block at least: a block of rows reads every parameter
-# column, which BLAS packs again for each block
-_GUIDED = 2  # a row block takes 1 / (_GUIDED * threads) of the rows still to do: large first, small last
+_COL_BLOCKS = 16  # column blocks at least (as many whatever the threads: float32 results differ between splits)
+_MIN_ROWS = 64  # output rows (time steps x outputs) per block at least: a block of rows reads every parameter
+# column, which BLAS packs again for each block (0.18 ms for 1,000 rollouts, 0.8 % of their product)
+_F64_GRAIN = 16  # float64 row blocks start at multiples of this: OpenBLAS's dgemm then computes every row as one
+# product does, bit for bit (any even boundary did, 2026-12-22), so the result does not depend on the split
+_F32_TILE = 128  # float32 large products run as fixed tiles of this many rows, one BLAS call each: sgemm's rows
+# differ in the last bit between any two splits, so the tiles are the same whatever the threads (1,000 rollouts
+# on one thread: +1.8 % CPU against one product; 10,000: -2 %)
 
 
 @dataclass(frozen=True, eq=False, kw_only=True)
@@ -198,53 +202,47 @@ class _Rows:
         return cols
 
 
-def _row_blocks(n_rows: int, workers: int) -> list[tuple[int, int]]:
-    """Guided blocks of output rows ``[r0, r1)``, covering ``[0, n_rows)`` in order: each takes
-    ``1 / (_GUIDED * workers)`` of the rows still to do, at least :data:`_MIN_ROWS` (the last one may be
-    smaller, down to half that), so blocks are large first and small last and threads end together even when
-    one of them runs on a shared core."""
-    blocks, r = [], 0
-    while r < n_rows:
-        size = max(_MIN_ROWS, -(-(n_rows - r) // (_GUIDED * workers)))
-        if n_rows - r - size < _MIN_ROWS // 2:  # no sliver at the end
-            size = n_rows - r
-        blocks.append((r, r + size))
-        r += size
-    return blocks
-
-
 def _product(stacked: NDArray[Any], rows: _Rows, flat: NDArray[Any]) -> None:
     """``flat = stacked @ rows``, in blocks over the cores when the product is large.
 
     A large product fills every parameter column first, then splits the output by rows (time steps): each block
-    writes whole rows of the output, contiguous memory. On one thread the six guided row blocks of 1,000 steps
-    cost 0-4 % more CPU than one product, where the column blocks that main used until 2026-12-22 cost 3-9 % at
-    1,000 rollouts and in float32 (10,000 rollouts in float64: -1 % and -2 %; measured 2026-12-22, 2-core EPYC,
-    load 1.2). Blocks are taken one at a time by threads on disjoint CPUs
-    (:func:`aeroprim._threads.parallel_blocks`), so a core that another process holds slows the blocks it happens
-    to run, not the whole product. An output of few rows (time steps) is split by columns (rollouts) instead, each
-    block filling its own parameter columns.
+    writes whole rows of the output, contiguous memory. Threads on disjoint CPUs take row ranges sized by their
+    measured speed (:func:`aeroprim._threads.parallel_ranges`, about five ranges on a quiet machine), so a core
+    that another process holds slows the ranges it happens to run, not the whole product. An output of few rows
+    (time steps) is split by columns (rollouts) instead, in as many blocks whatever the threads, each block
+    filling its own parameter columns.
+
+    The result does not depend on the threads, bit for bit: float64 ranges start at multiples of
+    :data:`_F64_GRAIN` rows, where OpenBLAS's dgemm gives every row the bits of one product, and float32 runs in
+    fixed tiles of :data:`_F32_TILE` rows (one BLAS call each, on any number of threads), as sgemm's rows differ
+    in the last bit between any two splits.
     """
     n_roll, d = rows.n_roll, rows.n_dims
     flops = 2.0 * stacked.shape[0] * stacked.shape[1] * n_roll * d
-    workers = n_cores() if flops >= _PARALLEL_FLOPS else 1
-    if workers == 1:
+    large = flops >= _PARALLEL_FLOPS
+    workers = n_cores() if large else 1
+    if large and flat.shape[0] >= 2 * _MIN_ROWS:
+        cols = rows.columns(0, n_roll)
+        f32 = flat.dtype == np.float32
+        tile = _F32_TILE if f32 else flat.shape[0]
+
+        def row_block(rr: tuple[int, int]) -> None:
+            for r in range(rr[0], rr[1], tile):
+                e = min(r + tile, rr[1])
+                np.matmul(stacked[r:e], cols, out=flat[r:e])
+
+        grain = tile if f32 else _F64_GRAIN
+        with single_threaded_blas():
+            parallel_ranges(row_block, flat.shape[0], workers=workers, min_size=max(_MIN_ROWS, grain), grain=grain)
+        return
+    if not large:
         if stacked.shape[0] * stacked.shape[1] * n_roll * d <= _BLAS_ONE_THREAD_MNK:
             np.matmul(stacked, rows.columns(0, n_roll), out=flat)  # BLAS runs this on one thread anyway
         else:
             with single_threaded_blas():
                 np.matmul(stacked, rows.columns(0, n_roll), out=flat)
         return
-    if flat.shape[0] >= 2 * _MIN_ROWS:
-        cols = rows.columns(0, n_roll)
-
-        def row_block(rr: tuple[int, int]) -> None:
-            np.matmul(stacked[rr[0]:rr[1]], cols, out=flat[rr[0]:rr[1]])
-
-        with single_threaded_blas():
-            parallel_blocks(row_block, _row_blocks(flat.shape[0], workers), workers=workers)
-        return
-    n_blocks = max(_BLOCKS_PER_WORKER * workers, -(-flat.nbytes // _BLOCK_BYTES))
+    n_blocks = max(_COL_BLOCKS, -(-flat.nbytes // _BLOCK_BYTES))  # not the threads': the same blocks on any number
     step = max(-(-64 // d), -(-n_roll // n_blocks))
 
     def col_block(i: int) -> None:
