@@ -277,8 +277,15 @@ def assess(world: World, maneuver: Maneuver, x0: FloatArray, goal: FloatArray, s
     center = nom.position
     n_int = max(k_h - 1, 1)
     speed = float(np.max(bounds.speed_high[:n_int])) + np.sqrt(2.0) * unc.wind  # any flight's, on the horizon
-    # the obstacles' distances only where the tube can come closest (exact: planning._clearance)
-    clear, k_least, nearest = least_clearance(world, center[:k_h], offset=radius[:k_h])
+    # the obstacles' distances only where the tube can come closest (exact: planning._clearance), and the goal's
+    # when the horizon ends early (its offset -inf: evaluated, never the least)
+    if k_h < t.size:
+        clear, k_least, nearest = least_clearance(world, np.concatenate([center[:k_h], goal[None]]),
+                                                  offset=np.append(radius[:k_h], -np.inf))
+        clear, g_clear = clear[:k_h], float(clear[k_h])
+    else:
+        clear, k_least, nearest = least_clearance(world, center[:k_h], offset=radius[:k_h])
+        g_clear = math.nan
     tube_clear = clear - radius[:k_h] - speed * settings.dt / 2
     k = int(np.argmin(tube_clear))
     best, where, when = float(tube_clear[k]), center[k], float(t[k])
@@ -291,18 +298,22 @@ def assess(world: World, maneuver: Maneuver, x0: FloatArray, goal: FloatArray, s
     if k_h < t.size:
         reason = proven_reason if k_tube <= k_nom else horizon_reason(nominal, k_h, 0.0, system, settings)
         r_term = float(np.max(np.linalg.norm(center[k_h - 1 :] - goal, axis=1)) + 2.0 * radius[k_h - 1])
-        g_clear, g_idx = _clear(world, goal[None])
-        term = float(g_clear[0]) - r_term
+        term = g_clear - r_term
         if term < best:
-            best, where, when, obstacle = term, goal.copy(), float(t[k_h]), int(g_idx[0])
+            best, where, when, obstacle = term, goal.copy(), float(t[k_h]), int(_clear(world, goal[None])[1][0])
             terminal = True
     radius_full = pos_r.copy()
     radius_full[k_h:] = r_term
     center_full = center.copy()
     center_full[k_h:] = goal
-    reach = speed * steps[:, None] / 2  # a flight between samples is within this of one of them
-    enc_lo = np.minimum(center_full[:-1], center_full[1:]) - np.maximum(radius_full[:-1], radius_full[1:]) - reach
-    enc_hi = np.maximum(center_full[:-1], center_full[1:]) + np.maximum(radius_full[:-1], radius_full[1:]) + reach
+    reach = (speed * steps / 2)[:, None]  # a flight between samples is within this of one of them
+    wide = np.maximum(radius_full[:-1], radius_full[1:])
+    enc_lo = np.minimum(center_full[:-1], center_full[1:])
+    enc_lo -= wide
+    enc_lo -= reach
+    enc_hi = np.maximum(center_full[:-1], center_full[1:])
+    enc_hi += wide
+    enc_hi += reach
     tube = ReachableTube(t=t, center=center_full, radius=radius_full, enclosure_low=enc_lo, enclosure_high=enc_hi,
                          growth=np.zeros(t.size - 1), method="iol-error-bound", rigorous=False,
                          x0_low=x0[:2] - unc.position, x0_high=x0[:2] + unc.position,

@@ -114,12 +114,15 @@ def exact_nominal(t: FloatArray, y: FloatArray, yd: FloatArray, ydd: FloatArray,
     # per-axis gains: scalars when the axes share them (cheaper broadcasts), else columns (2, 1)
     kp: float | FloatArray = gains.kp1 if iso else np.array([[gains.kp1], [gains.kp2]])
     kd: float | FloatArray = gains.kd1 if iso else np.array([[gains.kd1], [gains.kd2]])
-    y_, yd_, ydd_ = y.T, yd.T, ydd.T  # (2, N): the axis first, each axis's samples contiguous in the results
+    # (2, N) copies, the axis first: every operation below on C-contiguous operands (numpy's fast loops)
+    y_, yd_, ydd_ = (np.ascontiguousarray(arr.T) for arr in (y, yd, ydd))
     state = np.empty((2, 2, n))  # (axis, (xi, V), sample)
     state[:, 0, 0] = x0[:2]
     state[:, 1, 0] = float(x0[3]) * np.cos(x0[2]), float(x0[3]) * np.sin(x0[2])
     if n > 1:
-        drive = ydd_ + kp * y_ + kd * yd_  # (2, N): V' = drive - k_p xi - k_d V
+        drive = np.multiply(y_, kp)  # (2, N): V' = drive - k_p xi - k_d V, drive = ydd + k_p y + k_d yd
+        drive += ydd_
+        drive += np.multiply(yd_, kd)
         for ax in (slice(0, 2),) if iso else (slice(0, 1), slice(1, 2)):  # views, not fancy-index copies
             phi, g0, g1 = _foh(*_pairs(gains)[ax.start], h)
             # s_{k+1} = Phi s_k + forcing_k: (axes, 2, N - 1)
@@ -128,27 +131,67 @@ def exact_nominal(t: FloatArray, y: FloatArray, yd: FloatArray, ydd: FloatArray,
             s1 = s0 @ phi.T + forcing[:, :, 0]
             state[ax, :, 1] = s1
             if n > 2:
-                tr, det = float(phi[0, 0] + phi[1, 1]), float(phi[0, 0] * phi[1, 1] - phi[0, 1] * phi[1, 0])
                 # Cayley-Hamilton: s_{k+2} - tr s_{k+1} + det s_k = forcing_{k+1} + (Phi - tr I) forcing_k
-                c = phi - tr * np.eye(2)
+                tr, det, c00, c01, c10, c11 = _recurrence(*_pairs(gains)[ax.start], h)
                 rhs = forcing[:, :, 1:].copy()
-                rhs[:, 0] += c[0, 0] * forcing[:, 0, :-1] + c[0, 1] * forcing[:, 1, :-1]
-                rhs[:, 1] += c[1, 0] * forcing[:, 0, :-1] + c[1, 1] * forcing[:, 1, :-1]
+                rhs[:, 0] += c00 * forcing[:, 0, :-1] + c01 * forcing[:, 1, :-1]
+                rhs[:, 1] += c10 * forcing[:, 0, :-1] + c11 * forcing[:, 1, :-1]
                 axes = ax.stop - ax.start
                 m = 2 * axes
                 # direct form II transposed with y[-1] = s1, y[-2] = s0
-                zi = np.stack([(tr * s1 - det * s0).reshape(m), (-det * s1).reshape(m)], axis=1)
+                zi = np.array([[tr * p - det * q, -det * p]
+                               for p, q in zip(s1.reshape(m).tolist(), s0.reshape(m).tolist(), strict=True)])
                 out, _ = lfilter([1.0], [1.0, -tr, det], rhs.reshape(m, n - 2), axis=1, zi=zi)
                 state[ax, :, 2:] = out.reshape(axes, 2, n - 2)
-    pos, vel = state[:, 0], state[:, 1]
-    u = ydd_ + kp * (y_ - pos) + kd * (yd_ - vel)
-    if n > 1:
+    pos, vel = np.ascontiguousarray(state[:, 0]), np.ascontiguousarray(state[:, 1])
+    u = np.subtract(y_, pos)  # ydd + k_p (y - xi) + k_d (yd - V)
+    u *= kp
+    u += ydd_
+    tmp = np.subtract(yd_, vel)
+    tmp *= kd
+    u += tmp
+    if n > 1 and iso:
+        slope = _slopes(y_, yd_, ydd_, vel, u, gains.kp1, gains.kd1, h)
+    elif n > 1:
         slope = (np.diff(ydd_, axis=1) + kp * np.diff(y_, axis=1) + kd * np.diff(yd_, axis=1)) / h \
             - kp * vel[:, :-1] - kd * u[:, :-1]
     else:
         slope = np.zeros((2, 0))
     # (N, 2) views of the axis-first arrays
     return NominalFlight(position=pos.T, velocity=vel.T, control=u.T, slope=slope.T)
+
+
+def _slopes(y: FloatArray, yd: FloatArray, ydd: FloatArray, vel: FloatArray, u: FloatArray, kp: float, kd: float,
+            h: float) -> FloatArray:
+    """``u'`` at the intervals' starts, (2, N - 1) (a view): ``(diff(ydd) + k_p diff(y) + k_d diff(yd)) / h - k_p V
+    - k_d u`` from the axis-first (2, N) C-contiguous rows, computed on them flattened (one contiguous run each
+    operation; the entry between the two axes' rows is computed and dropped)."""
+    n = y.shape[1]
+    f_y, f_yd, f_ydd, f_v, f_u = (arr.reshape(-1) for arr in (y, yd, ydd, vel, u))
+    buf = np.empty(2 * n)
+    out = buf[:-1]
+    np.subtract(f_ydd[1:], f_ydd[:-1], out=out)
+    tmp = np.subtract(f_y[1:], f_y[:-1])
+    tmp *= kp
+    out += tmp
+    np.subtract(f_yd[1:], f_yd[:-1], out=tmp)
+    tmp *= kd
+    out += tmp
+    out /= h
+    np.multiply(f_v[:-1], kp, out=tmp)
+    out -= tmp
+    np.multiply(f_u[:-1], kd, out=tmp)
+    out -= tmp
+    return buf.reshape(2, n)[:, :-1]
+
+
+@lru_cache(maxsize=32)
+def _recurrence(kp: float, kd: float, h: float) -> tuple[float, float, float, float, float, float]:
+    """``tr Phi(h)``, ``det Phi(h)`` and the entries of ``Phi(h) - tr I`` (row by row)."""
+    phi = _foh(kp, kd, h)[0]
+    tr, det = float(phi[0, 0] + phi[1, 1]), float(phi[0, 0] * phi[1, 1] - phi[0, 1] * phi[1, 0])
+    c = phi - tr * np.eye(2)
+    return tr, det, float(c[0, 0]), float(c[0, 1]), float(c[1, 0]), float(c[1, 1])
 
 
 @lru_cache(maxsize=32)
