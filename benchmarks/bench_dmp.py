@@ -291,8 +291,10 @@ def main() -> None:
     m, k, n = _machine.SKINNY
     print(f"\nmachine now: write {mach.first_touch / 1e9:.2f} GB/s first touch, {mach.rewrite / 1e9:.2f} GB/s "
           f"rewrite;\nskinny {m}x{k}x{n} product {mach.best_skinny('float64') / 1e9:.1f} GFLOP/s float64, "
-          f"{mach.best_skinny('float32') / 1e9:.1f} float32 (best of 1 and {mach.cores} threads)")
-    print("limit = 1 / max(flops per rollout / product rate, bytes per rollout / write bandwidth)")
+          f"{mach.best_skinny('float32') / 1e9:.1f} float32 (best of 1 and {mach.cores} threads); peak "
+          f"{mach.peak_flops('float64') / 1e9:.1f} / {mach.peak_flops('float32') / 1e9:.1f} GFLOP/s (square or "
+          f"skinny product on {mach.cores} cores, or {mach.cores} x its one-thread rate)")
+    print("limit = 1 / max(flops per rollout / peak rate, bytes per rollout / write bandwidth)")
     print("batched positions, rollouts/s against that limit (first touch for new arrays, rewrite for out=):")
     for key, rate in rates.items():
         dtype = "float32" if "f32" in key else "float64"
