@@ -10,7 +10,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from aeroprim.planning import Box, Cylinder, World
-from aeroprim.planning._clearance import least_clearance, point_keeps, segment_clearance
+from aeroprim.planning._clearance import _nearest, least_clearance, point_keeps, segment_clearance
 from aeroprim.planning._route import densify
 from aeroprim.planning._smooth import _clear as cut_keeps
 
@@ -82,3 +82,23 @@ def test_point_keeps_decides_as_the_signed_distance(seed: int, dims: int, cylind
     sd = world.signed_distance(pts)
     for p, d in zip(pts, sd.tolist(), strict=True):
         assert point_keeps(world, p, inflate) == (d >= inflate)
+
+
+@settings(max_examples=60, deadline=None)
+@given(seed=st.integers(0, 10_000), dims=st.sampled_from([2, 3]), n_boxes=st.integers(0, 7),
+       n_cyls=st.integers(0, 3), n=st.integers(1, 300))
+def test_nearest_is_the_worlds_nearest_obstacle_bit_for_bit(seed: int, dims: int, n_boxes: int, n_cyls: int,
+                                                             n: int) -> None:
+    rng = np.random.default_rng(seed)
+    boxes = tuple(Box(lo, lo + rng.uniform(0.05, 2.0, dims)) for lo in rng.uniform(0, 5, (n_boxes, dims)))
+    z = {} if dims == 2 else {"z_low": float(rng.uniform(0, 1)), "z_high": float(rng.uniform(1.5, 3))}
+    cyls = tuple(Cylinder(c, float(rng.uniform(0.05, 1.0)), **z) for c in rng.uniform(0, 6, (n_cyls, 2)))
+    if not boxes and not cyls:
+        boxes = (Box(np.ones(dims), np.full(dims, 2.0)),)
+    world = World(np.zeros(dims), np.full(dims, 6.0), boxes, cyls)
+    pts = rng.uniform(-1, 7, (n, dims))
+    pts[: min(n, 5)] = boxes[0].high if boxes else pts[: min(n, 5)]  # on a corner: ties between terms
+    want, want_idx = world.nearest_obstacle(pts)
+    got, got_idx = _nearest(world, pts)
+    np.testing.assert_array_equal(got, want)
+    np.testing.assert_array_equal(got_idx, want_idx)

@@ -35,6 +35,47 @@ FloatArray = NDArray[np.float64]
 _SLACK = 1e-9
 
 
+def _nearest(world: World, p: FloatArray) -> tuple[FloatArray, NDArray[np.intp]]:
+    """:meth:`World.nearest_obstacle` of the points ``p`` (P, dims), with the same floating-point operations (so
+    the same distances and indices, ties to the first obstacle) in fewer numpy calls: the per-obstacle
+    distances written into one (P, n_obstacles) array, the per-axis terms updated in place."""
+    n_p, dims = p.shape
+    nb, nc = len(world.boxes), len(world.cylinders)
+    per = np.empty((n_p, nb + nc))
+    if nb:
+        c, h = world._box_c, world._box_h
+        outside = deepest = None
+        for i in range(dims):  # q = |p_i - c_i| - h_i; World sums max(q, 0)^2 from 0 and keeps the largest q
+            q = np.subtract(p[:, i, None], c[:, i])
+            np.abs(q, out=q)
+            q -= h[:, i]
+            if deepest is None:
+                deepest = q.copy()
+            else:
+                np.maximum(deepest, q, out=deepest)
+            np.maximum(q, 0.0, out=q)
+            np.square(q, out=q)
+            if outside is None:
+                outside = q
+            else:
+                outside += q
+        assert outside is not None and deepest is not None
+        box = per[:, :nb]
+        np.sqrt(outside, out=box)
+        np.minimum(deepest, 0.0, out=deepest)
+        box += deepest
+    if nc:
+        cyl = world._cyl
+        dr = np.hypot(p[:, None, 0] - cyl[:, 0], p[:, None, 1] - cyl[:, 1]) - cyl[:, 2]  # (P, C)
+        if dims == 2:
+            per[:, nb:] = dr
+        else:
+            dz = np.abs(p[:, None, 2] - cyl[:, 3]) - cyl[:, 4]
+            per[:, nb:] = np.hypot(np.maximum(dr, 0.0), np.maximum(dz, 0.0)) + np.minimum(np.maximum(dr, dz), 0.0)
+    k = per.argmin(axis=1)
+    return per[np.arange(n_p), k], k
+
+
 def least_clearance(world: World, points: FloatArray, stride: int = 16, *, offset: FloatArray | None = None,
                     envelope: bool = True) -> tuple[FloatArray, int, int]:
     """The least of ``min(signed distance, envelope distance) - offset`` over ``points`` (N, dims), exactly, with
@@ -67,34 +108,47 @@ def least_clearance(world: World, points: FloatArray, stride: int = 16, *, offse
     n = points.shape[0]
     coarse = np.arange(0, n, stride)
     if coarse[-1] != n - 1:
-        coarse = np.append(coarse, n - 1)
+        coarse = np.concatenate((coarse, (n - 1,)))
     sd = np.full(n, np.inf)
-    env = np.full(n, np.inf)
     idx = np.full(n, -1, dtype=np.intp)
+    env = np.full(n, np.inf) if envelope else None
     pc = points[coarse]
-    sd[coarse], idx[coarse] = world.nearest_obstacle(pc)
-    if envelope:
-        env[coarse] = world.bounds_distance(pc)
-    clear_c = np.minimum(sd[coarse], env[coarse])
-    nearest = np.clip(np.rint(np.arange(n) / stride).astype(np.intp), 0, coarse.size - 1)
+    obstacles = world.n_obstacles > 0
+    if obstacles:
+        sd_c, idx[coarse] = _nearest(world, pc)
+        sd[coarse] = sd_c
+    else:
+        sd_c = sd[coarse]
+    if env is not None:  # World.bounds_distance's operations
+        env_c = np.minimum(pc - world.low, world.high - pc).min(axis=1)
+        env[coarse] = env_c
+        clear_c = np.minimum(sd_c, env_c)
+    else:
+        clear_c = sd_c
+    nearest = np.rint(np.arange(n) / stride).astype(np.intp)
+    np.minimum(nearest, coarse.size - 1, out=nearest)
     d = points - points[coarse[nearest]]
     dist2 = d[:, 0] * d[:, 0]
     for i in range(1, d.shape[1]):  # by columns: no reduction over a 2- or 3-long axis
         dist2 = dist2 + d[:, i] * d[:, i]
-    bound = clear_c[nearest] - np.sqrt(dist2)
-    least = float(np.min(clear_c if offset is None else clear_c - offset[coarse]))
-    if offset is not None:
-        bound = bound - offset
+    bound = clear_c[nearest]
+    bound -= np.sqrt(dist2)
+    if offset is None:
+        least = float(clear_c.min())
+    else:
+        least = float((clear_c - offset[coarse]).min())
+        bound -= offset
     bound[coarse] = np.inf  # evaluated already
-    todo = np.flatnonzero(bound <= least + _SLACK)
+    todo = (bound <= least + _SLACK).nonzero()[0]
     if todo.size:
         pt = points[todo]
-        sd[todo], idx[todo] = world.nearest_obstacle(pt)
-        if envelope:
-            env[todo] = world.bounds_distance(pt)
-    clear = np.minimum(sd, env)  # +inf where not evaluated
-    k = int(np.argmin(clear if offset is None else clear - offset))
-    return clear, k, int(-1 if env[k] < sd[k] else idx[k])
+        if obstacles:
+            sd[todo], idx[todo] = _nearest(world, pt)
+        if env is not None:
+            env[todo] = np.minimum(pt - world.low, world.high - pt).min(axis=1)
+    clear = sd if env is None else np.minimum(sd, env)  # +inf where not evaluated
+    k = int((clear if offset is None else clear - offset).argmin())
+    return clear, k, int(-1 if env is not None and env[k] < sd[k] else idx[k])
 
 
 def _box_segment(ax: float, ay: float, dx: float, dy: float, cx: float, cy: float, hx: float, hy: float) -> float:
