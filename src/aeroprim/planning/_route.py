@@ -17,6 +17,7 @@ shortened by OMPL's ``PathSimplifier``.
 from __future__ import annotations
 
 import logging
+import math
 import threading
 import time
 import weakref
@@ -48,23 +49,37 @@ _scratch = threading.local()  # a thread's bool buffer the free grid is marked i
 _GRID_MOTIONS = [True]  # planning._motion's (2-D) and _quad_motion's (3-D) validators (False: OMPL's discrete one)
 
 
+_AXES: dict[tuple[bytes, bytes], tuple[float, list[FloatArray]]] = {}
+
+
 def grid_axes(world: World) -> tuple[float, list[FloatArray]]:
-    """``(h, axes)``: the spacing and the node coordinates along each axis of the world's grid."""
+    """``(h, axes)``: the spacing and the node coordinates along each axis of the world's grid (read-only arrays,
+    kept per envelope)."""
+    key = (world.low.tobytes(), world.high.tobytes())
+    hit = _AXES.get(key)
+    if hit is not None:
+        return hit
     ext = world.high - world.low
     h = float(np.max(ext)) / _GRID_CELLS
     while np.prod(np.floor(ext / h) + 1) > _MAX_NODES:
         h *= 1.25
-    return h, [world.low[i] + h * np.arange(int(np.floor(ext[i] / h)) + 1) for i in range(world.dims)]
+    axes = [world.low[i] + h * np.arange(int(np.floor(ext[i] / h)) + 1) for i in range(world.dims)]
+    for ax in axes:
+        ax.setflags(write=False)
+    if len(_AXES) > 64:  # (envelopes: a benchmark has one or two)
+        _AXES.clear()
+    hit = _AXES[key] = (h, axes)
+    return hit
 
 
 def _at_least(r: float) -> float:
     """The least double ``t`` with ``sqrt(t) >= r`` (``sqrt`` is correctly rounded and monotone, so
-    ``sqrt(x) >= r`` exactly when ``x >= t``)."""
+    ``sqrt(x) >= r`` exactly when ``x >= t``); on Python floats (``math.sqrt`` is correctly rounded too)."""
     t = r * r
-    while np.sqrt(t) < r:
-        t = float(np.nextafter(t, np.inf))
-    while t > 0 and np.sqrt(np.nextafter(t, -np.inf)) >= r:
-        t = float(np.nextafter(t, -np.inf))
+    while math.sqrt(t) < r:
+        t = math.nextafter(t, math.inf)
+    while t > 0 and math.sqrt(math.nextafter(t, -math.inf)) >= r:
+        t = math.nextafter(t, -math.inf)
     return t
 
 

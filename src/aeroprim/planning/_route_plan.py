@@ -20,7 +20,7 @@ from numpy.typing import NDArray
 
 from aeroprim._errors import NotCertifiedError
 from aeroprim.planning._bottleneck import tightest_passage
-from aeroprim.planning._clearance import least_clearance, segment_clearance, segment_keeps
+from aeroprim.planning._clearance import _nearest, least_clearance, segment_clearance, segment_keeps
 from aeroprim.planning._no_plan import NoPlanError
 from aeroprim.planning._quad_passage import bounded_tightest_passage
 from aeroprim.planning._route import Route, densify, global_route, segment_counts
@@ -52,7 +52,8 @@ def straight_route(world: World, a: FloatArray, b: FloatArray, inflate: float,
     few = np.empty((m // 8 + 1, a.size))  # densify's samples 0, 8, 16, ... (the same operations), not all m + 1
     few[0] = a
     few[1:] = a + d * (np.arange(8, m + 1, 8) / m)[:, None]
-    if float(np.min(np.minimum(world.signed_distance(few), world.bounds_distance(few)))) < inflate:
+    near = float(np.minimum(few - world.low, world.high - few).min())  # World.bounds_distance's operations
+    if near < inflate or (world.n_obstacles and float(_nearest(world, few)[0].min()) < inflate):
         return None
     pts = densify(np.stack([a, b]), resolution)
     clear, k, _ = least_clearance(world, pts, stride=8)
