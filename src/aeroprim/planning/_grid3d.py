@@ -118,12 +118,12 @@ def _group_profiles(z: FloatArray, za: int, zb: int, cz: float, hz: float,
 
 
 def _group_counts(world: World, axes: list[FloatArray], r: float, r2: float, h: float,
-                  ) -> tuple[list[tuple[NDArray[np.intp], NDArray[np.intp], NDArray[np.bool_]]] | None,
+                  ) -> tuple[list[tuple[NDArray[np.integer], NDArray[np.bool_]]] | None,
                              tuple[Box | Cylinder, ...]]:
-    """``(groups, rest)``: per group of the world's small boxes (the largest first), the columns ``at`` (flat
-    ``i * ny + j``) its windows hold, each one's blocked-level count (a column held twice: the same count twice)
-    and the group's profiles (by count, the column's free slabs); ``rest`` the obstacles left to the box-by-box
-    loop. ``groups`` is None when every obstacle is left to it (see :func:`mark_boxes_3d`)."""
+    """``(groups, rest)``: per group of the world's small boxes (the largest first), each column's (flat
+    ``i * ny + j``) blocked-level count (0 outside the group's windows) and the group's profiles (by count, the
+    column's free slabs); ``rest`` the obstacles left to the box-by-box loop. ``groups`` is None when every
+    obstacle is left to it (see :func:`mark_boxes_3d`)."""
     rest: list[Box | Cylinder] = list(world.cylinders)
     if world.dims != 3 or r <= 0.0 or not world.boxes:
         return None, (*world.boxes, *world.cylinders)
@@ -166,11 +166,14 @@ def _group_counts(world: World, axes: list[FloatArray], r: float, r2: float, h: 
             ins = inside[sel]
             at, val = nodes[sel][ins], xy[sel][ins]
         least.fill(np.inf)
-        np.minimum.at(least, at, val)  # per column, the least xy of the group's boxes whose window holds it
-        m = least[at]  # the columns the windows hold (a column held twice: the same value twice)
+        np.minimum.at(least, at, val)  # per column, the least xy of the group's boxes whose window holds it (inf: none)
         thresholds, profile = _group_profiles(axes[2], za, zb, cz, hz, r2)
-        # ~(m + v >= r2) holds for a prefix of the levels, for the levels v whose threshold exceeds m: one search
-        out.append((at, thresholds.size - np.searchsorted(thresholds, m, side="right"), profile))
+        # ~(m + v >= r2) holds for a prefix of the levels, for the levels v whose threshold exceeds m: counted by
+        # comparisons (a search over a few thresholds mispredicts its branches: 2-3 times as long)
+        count: NDArray[np.integer] = np.zeros(least.size, dtype=np.uint8 if thresholds.size < 255 else np.intp)
+        for t in thresholds.tolist():
+            np.add(count, least < t, out=count)
+        out.append((count, profile))
     return out, left
 
 
@@ -204,14 +207,12 @@ def mark_boxes_3d(free: NDArray[np.bool_], axes: list[FloatArray], world: World,
     if not free.flags.c_contiguous:
         raise ValueError("free: expected a C-contiguous grid (it is marked through a reshaped view)")
     columns = free.reshape(-1, axes[2].size)  # a view: node (i, j, k) is columns[i * ny + j, k]
-    for g, (at, count, profile) in enumerate(groups):
+    for g, (count, profile) in enumerate(groups):
         if g == 0:  # the grid is all True: each column written whole, from its profile (count 0: all True)
-            code = np.zeros(columns.shape[0], dtype=np.intp)
-            code[at] = count
-            np.take(profile, code, axis=0, out=columns, mode="clip")
+            np.take(profile, count, axis=0, out=columns, mode="clip")
         else:
-            hit = count > 0
-            columns[at[hit]] &= profile[count[hit]]
+            hit = np.flatnonzero(count)
+            columns[hit] &= profile[count[hit]]
     return rest
 
 
@@ -275,11 +276,9 @@ def free_cells_3d(world: World, inflate: float) -> FreeBits | ColumnGrid:
                 _R2.clear()
             _R2[r] = _at_least(r)  # (0.1 ms of NumPy scalar steps: kept, a planner routes at one or two r)
         groups, rest = (None, ()) if r <= 0.0 else _group_counts(world, axes, r, _R2[r], h)
-        if groups is not None and len(groups) == 1 and not rest and groups[0][2].shape[0] <= 256:
-            at, count, profile = groups[0]
-            codes = np.zeros(axes[0].size * axes[1].size, dtype=np.uint8)
-            codes[at] = count
-            hit = ColumnGrid(h=h, shape=(axes[0].size, axes[1].size, axes[2].size), codes=codes.tobytes(),
+        if groups is not None and len(groups) == 1 and not rest and groups[0][0].dtype == np.uint8:
+            count, profile = groups[0]
+            hit = ColumnGrid(h=h, shape=(axes[0].size, axes[1].size, axes[2].size), codes=count.tobytes(),
                              profiles=profile.astype(np.uint8).tobytes())
         else:
             hit = free_bits(world, r)
