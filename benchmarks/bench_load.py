@@ -6,6 +6,15 @@ time, in a session of its own as another program's process is) and once with the
 own session (the kernel's autogroup scheduler then takes its CPU from this process's share: on an otherwise idle
 machine 1.5x is the floor for a product that uses both cores, and on a busy one even single-threaded calls
 slow down by up to 2x). Target: no call more than 1.5x slower under the other session's load.
+
+Ratios are taken round by round (a round's loaded time over the same round's quiet time); a row's ratio is their
+median, printed with the rounds' quartiles. The verdict is "met" when the worst aeroprim row's third quartile is
+at most 1.5x, "MISSED" when its first quartile is above 1.5x, "not settled" otherwise. Right before every row, in
+every pass, a pure-Python loop is timed for :data:`PAIRED_CONTROL_SECONDS`: its ratio in the same rounds
+("ctrl") is what the machine did to any single-threaded code at that moment, and the row's ratio over it round by
+round ("/ctrl") is the part that is aeroprim's own. On this VM a spinner on the other vCPU slows a single
+thread by itself (the controls: 1.0-1.7x in one run or another), so "/ctrl" is the comparison that says whether
+aeroprim's threading holds; the raw ratio is the goal as the issue states it.
 For contrast, the same products as main did them before (NumPy's product with OpenBLAS at its default thread
 count) are timed alike.
 
@@ -39,6 +48,7 @@ from __future__ import annotations
 
 import contextlib
 import os
+import statistics
 import threading
 import time
 from collections.abc import Callable
@@ -52,9 +62,14 @@ from aeroprim.learning import Eq47Cost, PI2Settings, learn
 from aeroprim.primitives import DMP, DMPParams, rollout_batch, rollout_buffer, rollout_operator
 from benchmarks._load import background_load
 from benchmarks._record import record
-from benchmarks._timing import fmt_time, per_call, summary
+from benchmarks._timing import fmt_time, per_call
 
-ROUNDS = 5
+#: Rounds of (quiet, loaded, same-session) passes; ratios are taken round by round (the load of the machine
+#: drifts between rounds, not within one) and their median is the verdict (two runs of 5 rounds disagreed by
+#: up to 0.2x on the 1,000-rollout row on 2026-12-22).
+ROUNDS = 7
+#: Seconds of the pure-Python control timed right before every row in every pass.
+PAIRED_CONTROL_SECONDS = 0.02
 DT = 1.0 / 999
 CONTROL = "[control] "
 ONE_CORE = "on one core: "
@@ -183,12 +198,24 @@ def _cases() -> dict[str, Callable[[], object]]:
     return cases
 
 
+def _quartiles(values: list[float]) -> tuple[float, float, float]:
+    """First quartile, median and third quartile."""
+    q1, med, q3 = np.percentile(values, [25, 50, 75])
+    return float(q1), float(med), float(q3)
+
+
+def _paired(loaded: list[float], quiet: list[float]) -> list[float]:
+    """Per-round ratios: round i's loaded time over round i's quiet time."""
+    return [lo / q for lo, q in zip(loaded, quiet, strict=True)]
+
+
 def main() -> None:
     cases = _cases()
     for fn in cases.values():
         fn()
     passes = {"quiet": None, "one core busy": False, "one core busy, same session": True}
     times: dict[str, dict[str, list[float]]] = {p: {k: [] for k in cases} for p in passes}
+    control: dict[str, dict[str, list[float]]] = {p: {k: [] for k in cases} for p in passes}
     blocks: dict[str, dict[str, list[threads.BlockStats]]] = {p: {} for p in passes}
     places: dict[str, dict[str, list[tuple[bool, bool]]]] = {p: {} for p in passes}
     for _ in range(ROUNDS):
@@ -200,33 +227,63 @@ def main() -> None:
                     time.sleep(0.2)  # let the spinner take its core
                 _BLOCKS.clear()
                 for name, fn in cases.items():
+                    if not name.startswith(CONTROL):  # the machine's floor right before this very row
+                        control[label][name].append(per_call(_python_loop, PAIRED_CONTROL_SECONDS))
                     times[label][name].append(per_call(fn, 0.05))
                     if spinners and name in _BLOCKS:
                         places[label].setdefault(name, []).append(_placement(spinners[0]))
+                    if name.startswith("[main"):
+                        time.sleep(SETTLE)  # OpenBLAS's idle threads spin after a default-threads product
                 for name, seen in _BLOCKS.items():
                     blocks[label].setdefault(name, []).extend(seen)
                 time.sleep(SETTLE)
+    loaded_passes = [p for p in passes if passes[p] is not None]
     print(f"{ROUNDS} rounds; 'loaded' = one extra process spinning on one of the {n_cores()} cores, in a session\n"
-          "of its own (besides whatever else runs here); 'same sess.' = that spinner in this benchmark's session")
-    print(f"{'call':<46s}{'quiet':>10s}{'loaded':>10s}{'ratio':>7s}{'same sess.':>11s}")
-    worst, floor = ("", 0.0), 0.0
-    medians = {name: tuple(summary(times[p][name])[0] for p in passes) for name in cases}
+          "of its own (besides whatever else runs here); 'same sess.' = that spinner in this benchmark's session.\n"
+          "ratio = median over the rounds of (round's loaded time / round's quiet time), [quartiles]; ctrl = the\n"
+          "same for a pure-Python loop timed right before the row in every pass; /ctrl = the row's ratio over it")
+    print(f"{'call':<46s}{'quiet':>10s}{'loaded':>10s}{'ratio [quartiles]':>20s}{'ctrl':>6s}{'/ctrl':>6s}"
+          f"{'same sess.':>11s}{'ctrl':>6s}{'/ctrl':>6s}")
+    worst: tuple[str, tuple[float, float, float]] = ("", (0.0, 0.0, 0.0))
+    worst_rel = ("", 0.0)
+    floor = 0.0
+    medians = {name: tuple(statistics.median(times[p][name]) for p in passes) for name in cases}
     for name in cases:
-        q, lo, ss = medians[name]
-        ratio = lo / q
+        q = medians[name][0]
+        cells, notes = [], {}
+        for group in loaded_passes:
+            ratios = _paired(times[group][name], times["quiet"][name])
+            q1, med, q3 = _quartiles(ratios)
+            if name.startswith(CONTROL):
+                ctrl = rel = float("nan")
+            else:
+                ctrl = statistics.median(_paired(control[group][name], control["quiet"][name]))
+                rel = statistics.median([r / c for r, c in zip(ratios, _paired(control[group][name],
+                                                                               control["quiet"][name]),
+                                                               strict=True)])
+            cells.append((q1, med, q3, ctrl, rel))
+            notes[group] = (f"{med:.2f}x quiet (rounds' quartiles {q1:.2f}-{q3:.2f})"
+                            + ("" if ctrl != ctrl else f"; pure-Python control {ctrl:.2f}x, row/control {rel:.2f}"))
+        (q1, med, q3, ctrl, rel), (_, ss, _, sctrl, srel) = cells
         if name.startswith(CONTROL):
-            floor = max(floor, ratio)
+            floor = max(floor, med)
         elif not name.startswith("[main"):
-            worst = max(worst, (name, ratio), key=lambda x: x[1])
-        print(f"{name:<46s}{fmt_time(q):>10s}{fmt_time(lo):>10s}{ratio:>6.2f}x{ss / q:>10.2f}x")
+            worst = max(worst, (name, (q1, med, q3)), key=lambda x: x[1][1])
+            worst_rel = max(worst_rel, (name, rel), key=lambda x: x[1])
+        c1 = "" if ctrl != ctrl else f"{ctrl:>5.2f}x{rel:>6.2f}"
+        c2 = "" if sctrl != sctrl else f"{sctrl:>5.2f}x{srel:>6.2f}"
+        print(f"{name:<46s}{fmt_time(q):>10s}{fmt_time(medians[name][1]):>10s}"
+              f"{f'{med:.2f}x [{q1:.2f}-{q3:.2f}]':>20s}{c1:>12s}{f'{ss:.2f}x':>11s}{c2:>12s}")
         record("quiet", name, q)
         t1 = medians[f"{ONE_CORE}{name}"][0] if f"{ONE_CORE}{name}" in medians else None
-        for group, value in (("one core busy", lo), ("one core busy, same session", ss)):
+        for group, value in zip(loaded_passes, medians[name][1:], strict=True):
             bound = "" if t1 is None else (f"; bound {t1 / q / FAIR_SHARE[group]:.2f}x (one-core time "
                                            f"{t1 / q:.2f}x quiet, over {FAIR_SHARE[group]:.3g} cores)")
-            record(group, name, value, note=f"{value / q:.2f}x quiet{bound}")
-    print(f"worst aeroprim ratio loaded/quiet: {worst[1]:.2f}x, {worst[0]} (target <= 1.5x) -> "
-          f"{'met' if worst[1] <= 1.5 else 'MISSED'}")
+            record(group, name, value, note=notes[group] + bound)
+    name, (q1, med, q3) = worst
+    verdict = "met" if q3 <= 1.5 else ("MISSED" if q1 > 1.5 else "not settled (the rounds' quartiles straddle 1.5)")
+    print(f"worst aeroprim ratio loaded/quiet: {med:.2f}x [{q1:.2f}-{q3:.2f}], {name} (target <= 1.5x) -> {verdict}")
+    print(f"worst aeroprim ratio over the pure-Python control of the same rounds: {worst_rel[1]:.2f}, {worst_rel[0]}")
     print(f"this machine's floor: a single-threaded call that is not aeroprim's runs {floor:.2f}x slower")
     for name, (t1, _, _) in medians.items():
         if name.startswith(ONE_CORE):
@@ -241,9 +298,19 @@ def main() -> None:
             where = places[label].get(name, [])
             shared = (f"; right after the timing the spinner was on the caller's CPU in {sum(c for c, _ in where)} "
                       f"and on a pool thread's in {sum(p for _, p in where)} of {len(where)} rounds") if where else ""
+            tails = [_tail(b) for b in seen if b.trace]
+            tail = f"; threads' last ends apart by {statistics.median(tails) * 1e3:.2f} ms (median)" if tails else ""
             print(f"{label}: {name}: {len(seen)} calls, {sum(b.apart for b in seen)} with the threads on disjoint "
                   f"CPUs, pool blocks {sum(b.by_pool for b in seen)} of {sum(b.by_pool + b.by_caller for b in seen)}"
-                  f"{shared}")
+                  f"{shared}{tail}")
+
+
+def _tail(stats: threads.BlockStats) -> float:
+    """Seconds between the first and the last thread's last block end (0 with one thread)."""
+    ends: dict[int, float] = {}
+    for who, _, end in stats.trace:
+        ends[who] = max(ends.get(who, 0.0), end)
+    return max(ends.values()) - min(ends.values())
 
 
 if __name__ == "__main__":
