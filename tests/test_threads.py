@@ -5,6 +5,7 @@ from __future__ import annotations
 import itertools
 import os
 import threading
+import time
 
 import numpy as np
 import pytest
@@ -156,30 +157,31 @@ def _two_cpus() -> set[int]:
 
 
 def test_parallel_blocks_runs_the_caller_and_the_pool_on_disjoint_cpus_and_restores_their_masks() -> None:
-    """During the call the calling thread may run only on its CPU and the pool thread only on the others; every
-    item is done once, by one of them, and both threads' CPU masks are as before afterwards."""
+    """While both threads have blocks to take, the calling thread may run only on its CPU and the pool thread only
+    on the others; every item is done once, by one of them, and both threads' CPU masks are as before afterwards."""
     mask = _two_cpus()
     seen: dict[int, list[tuple[int, frozenset[int], int | None]]] = {}
     lock = threading.Lock()
     both = threading.Barrier(2, timeout=30)
 
     def block(i: int) -> None:
-        if i < 2:  # the first two items wait for each other: each thread holds one
-            both.wait()
         with lock:
             seen.setdefault(i, []).append((threading.get_ident(), frozenset(os.sched_getaffinity(0)), current_cpu()))
+        if i < 2:  # the first two items wait for each other: each thread holds one
+            both.wait()
 
     stats = threads.parallel_blocks(block, range(40), workers=2)
     assert sorted(seen) == list(range(40)) and all(len(v) == 1 for v in seen.values())
     assert stats.apart and stats.by_caller + stats.by_pool == 40 and stats.by_caller >= 1 and stats.by_pool >= 1
     me = threading.get_ident()
-    caller = {m for v in seen.values() for t, m, _ in v if t == me}
-    pool = {m for v in seen.values() for t, m, _ in v if t != me}
-    assert len(caller) == 1 and len(next(iter(caller))) == 1  # pinned to one CPU
-    (cpu,) = next(iter(caller))
-    assert pool == {frozenset(mask - {cpu})}
-    assert all(c == cpu for v in seen.values() for t, _, c in v if t == me)
-    assert all(c != cpu for v in seen.values() for t, _, c in v if t != me)
+    first = {t: (m, c) for i in (0, 1) for t, m, c in seen[i]}  # held at once: both threads still working
+    assert len(first) == 2 and me in first
+    (caller_mask, caller_cpu), (pool_mask, pool_cpu) = first[me], next(v for t, v in first.items() if t != me)
+    assert len(caller_mask) == 1 and caller_cpu in caller_mask
+    assert pool_mask == frozenset(mask) - caller_mask and pool_cpu in pool_mask
+    for v in seen.values():  # later blocks: pinned as the first two, or (once the other is done) the whole mask
+        for t, m, _ in v:
+            assert m in ((caller_mask if t == me else pool_mask), frozenset(mask))
     assert os.sched_getaffinity(0) == mask
     assert threads._get_pool().submit(os.sched_getaffinity, 0).result() == mask
 
@@ -305,3 +307,26 @@ def test_aeroprim_pin_threads_0_leaves_every_mask_alone(monkeypatch: pytest.Monk
     with pytest.raises(ValidationError, match=r"\$AEROPRIM_PIN_THREADS: expected 0"):
         threads.parallel_blocks(seen.append, range(30), workers=2)
 
+
+def test_a_thread_that_runs_out_of_blocks_gives_the_others_their_cpu_mask_back() -> None:
+    """Once one thread has nothing left to take, the ones still working may run on any CPU of their mask again
+    (so the kernel can move a thread stalled beside another process's spinner to the CPU that just went idle)."""
+    mask = _two_cpus()
+    both = threading.Barrier(2, timeout=30)
+    seen: dict[int, tuple[frozenset[int], frozenset[int]]] = {}
+
+    def block(i: int) -> None:
+        pinned = frozenset(os.sched_getaffinity(0))  # before the other thread can be done
+        both.wait()  # each thread holds one of the two blocks
+        if i == 0:
+            deadline = time.monotonic() + 10.0
+            while os.sched_getaffinity(0) != mask and time.monotonic() < deadline:
+                time.sleep(0.001)
+            seen[i] = (pinned, frozenset(os.sched_getaffinity(0)))
+
+    stats = threads.parallel_blocks(block, range(2), workers=2)
+    assert stats.apart
+    pinned, later = seen[0]
+    assert len(pinned) < len(mask) and later == frozenset(mask)
+    assert os.sched_getaffinity(0) == mask
+    assert threads._get_pool().submit(os.sched_getaffinity, 0).result() == mask
