@@ -102,7 +102,10 @@ def test_replanning_reuses_the_library_without_an_mpc_solve(library: Library,
     seen = world.with_obstacles(Box([5.0, 4.0], [5.4, 4.4]))  # a new obstacle near the new goal
     again = planner.plan(seen, current, [6.5, 3.4], rng=0)
     assert again.clearance >= SETTINGS.margin
-    assert planner.source.syntheses > 0
+    # its pieces are the library's primitives combined (read from the warm table of pieces, no new synthesis)
+    stored = {r.name for r in library.list()}
+    assert all(p.names and set(p.names) <= stored for p in again.maneuver.parts)
+    assert planner.source.table(SETTINGS.dt) is not None
 
 
 def test_same_seed_same_plan(library: Library) -> None:

@@ -23,7 +23,9 @@ after about 13), on all of them only when its hand-over is not among them.
 
 The pieces are synthesized from the library held as arrays (:mod:`aeroprim.planning._piece_kernel`: no
 library read and no DMP object per piece, the rollout operator of each duration kept), so a warm
-:class:`PieceSource` builds a piece in a few small array products.
+:class:`PieceSource` builds a piece in a few small array products; a target on its table of pieces is read from
+the table's arrays (its :class:`PieceSpec`, and the maneuver's :class:`ManeuverPart` objects, made only when the
+parts are read).
 
 Optional weight offsets (one ``(n_dims, n_basis)`` array per piece) are added to the synthesized weights: that
 is what the sampling refinement (:mod:`aeroprim.planning._refine`) perturbs.
@@ -33,10 +35,10 @@ from __future__ import annotations
 
 import itertools
 import math
-from collections.abc import Sequence
+from collections.abc import Iterator, Sequence
 from dataclasses import dataclass, field
 from functools import cached_property
-from typing import Any
+from typing import Any, overload
 
 import numpy as np
 from numpy.typing import NDArray
@@ -47,7 +49,7 @@ from aeroprim._lru import ByteLRU
 from aeroprim.library import OutsideHullError, synthesize
 from aeroprim.planning._first_slowdown import StartTerms, first_factor, start_terms
 from aeroprim.planning._piece_kernel import LibraryPieces, OperatorCache, PieceSpec
-from aeroprim.planning._piece_table import PieceTable
+from aeroprim.planning._piece_table import PieceTable, spec_from
 from aeroprim.primitives import DMP
 
 __all__ = ["Maneuver", "ManeuverPart", "PieceSource", "build_maneuver"]
@@ -99,6 +101,54 @@ class ManeuverPart:
         return self.spec.dmp(self.offset, self.duration)
 
 
+class _Parts(Sequence[ManeuverPart]):
+    """A maneuver's parts, made when first read (a plan seldom reads them; a frozen ManeuverPart costs about 8 us
+    to make on the benchmark's machine, 50 of them 0.4 ms of a 4 ms maneuver), from the build's records
+    ``(spec, offset, duration, angle, length, t_start, t_end)`` (``spec`` a row of ``table`` for a piece read
+    there) and the origins (pieces, 2)."""
+
+    __slots__ = ("_made", "_origins", "_records", "_table")
+
+    def __init__(self, records: list[tuple[Any, ...]], origins: FloatArray, table: PieceTable | None) -> None:
+        self._records: list[tuple[Any, ...]] | None = records
+        self._origins = origins
+        self._table = table
+        self._made: tuple[ManeuverPart, ...] | None = None
+
+    def _all(self) -> tuple[ManeuverPart, ...]:
+        made = self._made
+        if made is None:
+            assert self._records is not None
+            o, table, out = self._origins, self._table, []
+            for j, (sp, off, tau, angle, length, t0, t1) in enumerate(self._records):
+                if isinstance(sp, int):
+                    assert table is not None
+                    sp = spec_from(table.kernel, table.arrays, sp)
+                out.append(ManeuverPart(sp.names, sp.alpha, sp, off, tau, o[j], angle, length, sp.extrapolated, t0,
+                                        t1))
+            made = self._made = tuple(out)
+            self._records = None
+        return made
+
+    @overload
+    def __getitem__(self, i: int) -> ManeuverPart: ...
+
+    @overload
+    def __getitem__(self, i: slice) -> tuple[ManeuverPart, ...]: ...
+
+    def __getitem__(self, i: int | slice) -> ManeuverPart | tuple[ManeuverPart, ...]:
+        return self._all()[i]
+
+    def __len__(self) -> int:
+        return len(self._records) if self._made is None and self._records is not None else len(self._all())
+
+    def __iter__(self) -> Iterator[ManeuverPart]:
+        return iter(self._all())
+
+    def __repr__(self) -> str:
+        return f"<{len(self)} maneuver parts>"
+
+
 @dataclass(frozen=True, eq=False)
 class Maneuver:
     """A reference in the plane, stitched from pieces.
@@ -109,7 +159,8 @@ class Maneuver:
         Uniform times from 0 (s).
     y, yd, ydd : ndarray, shape (N, 2)
         Positions (m), velocities, accelerations of ``(x, y)``.
-    parts : tuple of ManeuverPart
+    parts : sequence of ManeuverPart
+        (made when first read, for a built maneuver.)
     limits : tuple of float
         The speed and acceleration limits (m/s, m/s^2) its pieces were built to keep.
     lead : bool
@@ -120,7 +171,7 @@ class Maneuver:
     y: FloatArray
     yd: FloatArray
     ydd: FloatArray
-    parts: tuple[ManeuverPart, ...]
+    parts: Sequence[ManeuverPart]
     limits: tuple[float, float] = (0.45, 0.3)
     lead: bool = False
 
@@ -447,10 +498,12 @@ def build_maneuver(
     hand2 = handover * handover
     params: Any = None
     ops: OperatorCache | None = None
-    pending: list[tuple[PieceSpec, FloatArray | None, float, float, float, float, float]] = []
+    pending: list[tuple[PieceSpec | int, FloatArray | None, float, float, float, float, float]] = []
     mix = np.array([[1.0, 0.0, 0.0], [0.0, 1.0, 0.0]])  # the columns' map, its last column set per piece
     starts = source.start_terms(dt) if _FIRST_FROM_START[0] else None  # the table and its first-slowdown terms
     res = source.resolution
+    if starts is not None:  # (the table's columns, durations and parameters, as its specs have them)
+        t_cols, t_terms, t_params = starts[0].arrays.cols, starts[1].rows, starts[0].kernel.params
     for k in range(n_pieces):
         tx, ty = pl[k + 1]
         dx, dy = tx - px, ty - py
@@ -464,25 +517,31 @@ def build_maneuver(
         if la <= 0.0:
             raise ValidationError(f"waypoints: the target {[round(tx, 3), round(ty, 3)]} lies behind the UAV's "
                                   f"direction of flight at {[round(px, 3), round(py, 3)]}")
-        spec = source.spec(la, lb, dt=dt)
         off = None if offsets is None or k >= len(offsets) else offsets[k]
-        if spec.params is not params:
-            params, ops = spec.params, source.operators(spec.params, dt)
+        # the piece's row in the table (the spec's key: PieceSource.spec), -1 off it
+        row = -1 if starts is None or off is not None else starts[0].row(round(la / res), round(lb / res))
+        spec: PieceSpec | int
+        if row >= 0:  # on the table: its columns and duration read there (its spec made when its part is read)
+            spec, base, tau, p_ = row, t_cols[row], t_terms[row][0], t_params  # (tau0 first: StartTerms.rows)
+        else:
+            spec = source.spec(la, lb, dt=dt)
+            base, tau, p_ = spec.cols, spec.duration, spec.params
+        if p_ is not params:
+            params, ops = p_, source.operators(p_, dt)
         assert ops is not None
         v0, v1 = c * vx + s_ * vy, -s_ * vx + c * vy
-        base = spec.cols
         nb = base.shape[0] - 3
         if off is not None:
+            assert not isinstance(spec, int)
             base = base.copy()
             base[:nb] += (off[:2] * spec.scale[:2, None]).T
         # [x, y, 2 (x la + y lb)]: the third column gives 2 y . target per sample
         mix[0, 2], mix[1, 2] = 2.0 * la, 2.0 * lb
         cols = base.dot(mix)
-        tau = spec.duration
         begin = 0
-        if off is None and starts is not None:  # the first slowdown from the first samples: no rollout at tau0
-            row = starts[0].row(round(la / res), round(lb / res))  # (the spec's key: PieceSource.spec)
-            f0 = first_factor(starts[1], row, v0, v1, speed_limit, accel_limit) if row >= 0 else None
+        if row >= 0:  # the first slowdown from the first samples: no rollout at tau0
+            assert starts is not None
+            f0 = first_factor(starts[1], row, v0, v1, speed_limit, accel_limit)
             tau1 = None if f0 is None else _first_duration(tau, f0, dt)
             if tau1 is not None:
                 tau, begin = tau1, 1
@@ -507,12 +566,14 @@ def build_maneuver(
                     break
                 hit = sq[0::3] - out[0::3, 2] <= near
                 i = int(hit.argmax())
-                if hit[i] or m == n:  # (not there: the samples after the first ones too)
-                    stop = max(i if hit[i] else n - 1, 1)
+                there = bool(hit[i])
+                if there or m == n:  # (not there: the samples after the first ones too)
+                    stop = max(i if there else n - 1, 1)
                     break
                 m = n
             end = 3 * stop + 3  # (a few dozen samples: Python's max over lists costs less than a reduction)
-            speed2, accel2 = max(sq[1:end:3].tolist()), max(sq[2:end:3].tolist())
+            flown = sq[1:end].tolist()  # |yd|^2, |ydd|^2, |y|^2 of sample 1, ... up to the hand-over's |ydd|^2
+            speed2, accel2 = max(flown[0::3]), max(flown[1::3])
             factor = max(math.sqrt(speed2) / speed_limit, math.sqrt(math.sqrt(accel2) / accel_limit))
             if factor <= 1.0 or attempt == 7:  # (the part's duration is the one rolled out)
                 break
@@ -528,9 +589,6 @@ def build_maneuver(
     if not locals_:
         raise ValidationError("waypoints: expected a route with a positive length")
     fa = np.array(frames)  # (pieces, 4)
-    origins = fa[:, 2:4]
-    parts = [ManeuverPart(sp.names, sp.alpha, sp, off, tau, origins[j], angle, length, sp.extrapolated, t0, t1)
-             for j, (sp, off, tau, angle, length, t0, t1) in enumerate(pending)]
     counts = np.array([a.shape[0] // 3 for a in locals_])
     fr = np.repeat(fa, counts, axis=0)  # (N, 4)
     cos, sin = fr[:, 0:1], fr[:, 1:2]
@@ -541,5 +599,5 @@ def build_maneuver(
     yd = np.stack([wx[:, 1], wy[:, 1]], axis=1)
     ydd = np.stack([wx[:, 2], wy[:, 2]], axis=1)
     t = dt * np.arange(y.shape[0], dtype=np.float64)
-    return Maneuver(t=t, y=y, yd=yd, ydd=ydd, parts=tuple(parts), limits=(float(speed_limit), float(accel_limit)),
-                    lead=bool(lead))
+    return Maneuver(t=t, y=y, yd=yd, ydd=ydd, parts=_Parts(pending, fa[:, 2:4], None if starts is None else starts[0]),
+                    limits=(float(speed_limit), float(accel_limit)), lead=bool(lead))
