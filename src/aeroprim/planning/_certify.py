@@ -73,6 +73,9 @@ NOMINAL_ALLOWANCE = 0.02
 
 FloatArray = NDArray[np.float64]
 
+#: The vehicle model of the limits (its parameters are read only).
+_SYSTEM = Unicycle2D()
+
 #: How many of the first intervals where a bound reaches a limit are bounded again on 8 sub-intervals
 #: (:func:`aeroprim.planning._tube_inputs.refine`; the first that still fails ends the horizon). On the
 #: benchmark's forests they are the start's (where the box's errors change fastest) and the hand-overs' (where
@@ -246,12 +249,12 @@ def assess(world: World, maneuver: Maneuver, x0: FloatArray, goal: FloatArray, s
     -------
     Assessment
     """
-    system = Unicycle2D()
+    system = _SYSTEM
     gains = settings.gains
     unc = settings.uncertainty
     t = maneuver.t
-    steps = np.diff(t)
-    if t.size < 2 or float(np.ptp(steps)) > 1e-9 * float(steps[0]):
+    steps = t[1:] - t[:-1]
+    if t.size < 2 or float(steps.max() - steps.min()) > 1e-9 * float(steps[0]):
         raise ValidationError(f"maneuver.t: expected at least 2 uniform samples, got {t.size} "
                               f"with steps in [{float(steps.min()) if steps.size else 0.0:g}, "
                               f"{float(steps.max()) if steps.size else 0.0:g}] s")
@@ -270,13 +273,15 @@ def assess(world: World, maneuver: Maneuver, x0: FloatArray, goal: FloatArray, s
     frames = nominal_frames(nom, gains, speed=v_n)
     # (N - 1,): an interval where a flight may saturate, after the first failing ones again on 8 sub-intervals
     bounds, off = tube_input_bounds(t, nom, frames, between, sub, unc, speed0, heading0, gains, system, _REFINED)
-    k_tube = int(np.argmax(off)) + 1 if np.any(off) else t.size  # samples [:k_tube] proven
+    j = int(off.argmax())  # the first failing interval, if any
+    k_tube = j + 1 if off[j] else t.size  # samples [:k_tube] proven
     bad = beyond_limits(a_n, w_n, v_n, system, gains, settings.input_fraction)  # the nominal's own margin
-    k_nom = int(np.argmax(bad)) if np.any(bad) else t.size
+    j = int(bad.argmax())
+    k_nom = j if bad[j] else t.size
     k_h = max(min(k_tube, k_nom), 1)  # first sample off the horizon
     center = nom.position
     n_int = max(k_h - 1, 1)
-    speed = float(np.max(bounds.speed_high[:n_int])) + np.sqrt(2.0) * unc.wind  # any flight's, on the horizon
+    speed = float(bounds.speed_high[:n_int].max()) + np.sqrt(2.0) * unc.wind  # any flight's, on the horizon
     # the obstacles' distances only where the tube can come closest (exact: planning._clearance), and the goal's
     # when the horizon ends early (its offset -inf: evaluated, never the least)
     if k_h < t.size:

@@ -257,13 +257,7 @@ class InputBounds:
 
     def failing(self, system: Unicycle2D, gains: UnicycleIOLGains) -> NDArray[np.bool_]:
         """(N - 1,): the intervals where any of :meth:`violations` holds."""
-        p = system.params
-        out = self.accel >= gains.a_max
-        out |= self.turn_high >= p.w_max
-        out |= self.turn_low <= p.w_min
-        out |= self.speed_low <= max(gains.zeta_min, p.v_min)
-        out |= self.speed_high >= p.v_max
-        return out
+        return _failing(self.accel, self.turn_low, self.turn_high, self.speed_low, self.speed_high, system, gains)
 
     def reason(self, k: int, t: float, system: Unicycle2D, gains: UnicycleIOLGains) -> str:
         """Why interval ``k`` (starting at ``t``) is off the horizon, in words (SI units): the sample, the input,
@@ -286,6 +280,18 @@ class InputBounds:
                     f"controller's least speed {max(gains.zeta_min, p.v_min):.3f} m/s")
         return (f"the speed of a flight in the tube may reach {self.speed_high[k]:.3f} m/s {when}, the vehicle's "
                 f"top speed {p.v_max:.3f} m/s")
+
+
+def _failing(accel: FloatArray, turn_low: FloatArray, turn_high: FloatArray, speed_low: FloatArray,
+             speed_high: FloatArray, system: Unicycle2D, gains: UnicycleIOLGains) -> NDArray[np.bool_]:
+    """:meth:`InputBounds.failing` on the bounds' rows (any shape, the same)."""
+    p = system.params
+    out = accel >= gains.a_max
+    out |= turn_high >= p.w_max
+    out |= turn_low <= p.w_min
+    out |= speed_low <= max(gains.zeta_min, p.v_min)
+    out |= speed_high >= p.v_max
+    return out
 
 
 def isotropic(gains: UnicycleIOLGains) -> bool:
@@ -612,10 +618,9 @@ def tube_input_bounds(t: FloatArray, nominal: NominalFlight, e: FloatArray, betw
     weights = _weights(fr, uncertainty, speed, heading)
     vel_b, inp_b = _weighted(between[1:].swapaxes(-1, -2), weights)  # (2, M) each
     stack = _box_bounds(*proj, vel_b, inp_b, _hull_terms(gains, h))
-    bounds = _as_bounds(stack)
-    off = bounds.failing(system, gains)
+    off = _failing(stack[0], stack[1], stack[2], stack[3], stack[4], system, gains)
     ks = np.flatnonzero(off)[:refined]
-    if ks.size:
-        bounds = _as_bounds(_refined(stack, ks, proj, weights, sub, h, gains))
-        off = bounds.failing(system, gains)
-    return bounds, off
+    if ks.size:  # only the columns ks change
+        cur = _refined(stack, ks, proj, weights, sub, h, gains)[:, ks]
+        off[ks] = _failing(cur[0], cur[1], cur[2], cur[3], cur[4], system, gains)
+    return _as_bounds(stack), off
