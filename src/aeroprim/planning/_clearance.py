@@ -210,17 +210,21 @@ def _to_discs(ax: Any, ay: Any, dx: Any, dy: Any, cx: FloatArray, cy: FloatArray
     return np.asarray(np.sqrt(ex * ex + ey * ey) - r)
 
 
-_BOXES: weakref.WeakKeyDictionary[World, tuple[FloatArray, FloatArray, list[list[float]], list[list[float]]]] = (
+_Rect = tuple[float, float, float, float]
+_BOXES: weakref.WeakKeyDictionary[World, tuple[list[_Rect], list[list[float]], list[list[float]]]] = (
     weakref.WeakKeyDictionary())
 
 
-def _boxes(world: World) -> tuple[FloatArray, FloatArray, list[list[float]], list[list[float]]]:
-    """``(low, high, centres, half_widths)`` of the world's boxes: the corners as (2, B) arrays (each axis
-    contiguous), the centres and half-widths (World's own) as lists of ``[x, y]``; cached per world."""
+def _boxes(world: World) -> tuple[list[_Rect], list[list[float]], list[list[float]]]:
+    """``(rects, centres, half_widths)`` of the world's boxes as Python floats: ``(x_low, x_high, y_low, y_high)``
+    from the centres -+ the half-widths, and the centres and half-widths (World's own) as lists; cached per
+    world."""
     hit = _BOXES.get(world)
     if hit is None:
         c, h = world._box_c, world._box_h
-        hit = _BOXES[world] = (np.ascontiguousarray((c - h).T), np.ascontiguousarray((c + h).T), c.tolist(), h.tolist())
+        lo, hi = (c - h).tolist(), (c + h).tolist()
+        rects = [(a[0], b[0], a[1], b[1]) for a, b in zip(lo, hi, strict=True)]
+        hit = _BOXES[world] = (rects, c.tolist(), h.tolist())
     return hit
 
 
@@ -234,7 +238,7 @@ def point_keeps(world: World, p: FloatArray, inflate: float) -> bool:
         return False
     if not world.boxes:
         return True
-    _, _, cl, hl = _boxes(world)
+    _, cl, hl = _boxes(world)
     q = [float(v) for v in p]
     if len(q) == 2:  # the same, unrolled
         x, y = q
@@ -335,11 +339,11 @@ def segment_keeps(world: World, a: FloatArray, b: FloatArray, inflate: float) ->
             return False
     if not world.boxes:
         return True
-    lo, hi, cl, hl = _boxes(world)
+    rects, cl, hl = _boxes(world)
     w = inflate + _SLACK  # (the corners are the centres -+ the half-widths: a rounding from World's)
     x0, x1 = min(ax, bx) - w, max(ax, bx) + w
     y0, y1 = min(ay, by) - w, max(ay, by) + w
-    near = np.flatnonzero((lo[0] <= x1) & (hi[0] >= x0) & (lo[1] <= y1) & (hi[1] >= y0)).tolist()
+    near = [k for k, (l0, h0, l1, h1) in enumerate(rects) if l0 <= x1 and h0 >= x0 and l1 <= y1 and h1 >= y0]
     if not near:
         return True
     dx, dy = bx - ax, by - ay
