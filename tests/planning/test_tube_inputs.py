@@ -14,9 +14,17 @@ from hypothesis import strategies as st
 
 from aeroprim.control import Reference, UnicycleIOLGains
 from aeroprim.planning import PlanSettings, Uncertainty, World, fly, sample_conditions
-from aeroprim.planning._certify import assess
+from aeroprim.planning._certify import _unwrapped, assess
+from aeroprim.planning._iol_tube import interval_error_terms, sub_interval_terms
 from aeroprim.planning._maneuver import Maneuver
-from aeroprim.planning._tube_inputs import exact_nominal
+from aeroprim.planning._tube_inputs import (
+    exact_nominal,
+    frame_bounds,
+    input_bounds,
+    nominal_frames,
+    refine,
+    tube_input_bounds,
+)
 from aeroprim.systems import Unicycle2D
 
 DT = 0.1
@@ -196,3 +204,41 @@ def test_a_tube_that_may_saturate_ends_its_horizon_there_naming_the_bound() -> N
     # and a corner flight does exceed the limit: the refusal is not the bound's looseness alone
     fl = fly(m.reference(), _start(m)[None] + np.array([[0.0, -0.1, 0.0, 0.0]]), np.zeros((1, 2)), gains=s.gains)
     assert abs(fl.u[0, 0, 1]) > limit
+
+
+@settings(max_examples=15, deadline=None, phases=(Phase.explicit, Phase.reuse, Phase.generate))
+@given(speed=st.floats(0.1, 0.45), amp=st.floats(0.0, 1.0), omega=st.floats(0.2, 0.9), box=st.floats(0.0, 0.12),
+       iso=st.booleans())
+def test_one_pass_is_the_steps_in_turn(speed: float, amp: float, omega: float, box: float, iso: bool) -> None:
+    """:func:`tube_input_bounds` (projections and weights once, the refined columns' flags only) gives the same
+    numbers, bit for bit, as :func:`frame_bounds`, :func:`input_bounds`, ``failing``, :func:`refine` and ``failing``
+    called in turn."""
+    m = _wave(speed, amp, omega)
+    gains = UnicycleIOLGains() if iso else UnicycleIOLGains(kp1=1.0, kd1=2.0, kp2=1.5, kd2=2.5)
+    unc = Uncertainty(position=box, wind=0.02)
+    x0 = _start(m)
+    system = Unicycle2D()
+    nom = exact_nominal(m.t, m.y, m.yd, m.ydd, x0, gains)
+    e = nominal_frames(nom, gains)
+    between, sub = interval_error_terms(m.t, gains), sub_interval_terms(m.t, gains)
+    vel_b, inp_b = frame_bounds(between[1:], e[:-1], unc, x0[3], x0[2])
+    steps = input_bounds(m.t, nom, e, vel_b, inp_b, gains)
+    ks = np.flatnonzero(steps.failing(system, gains))[:16]
+    steps = refine(steps, ks, m.t, nom, e, sub, unc, x0[3], x0[2], gains)
+    got, off = tube_input_bounds(m.t, nom, e, between, sub, unc, x0[3], x0[2], gains, system, 16)
+    for name in ("accel", "turn_low", "turn_high", "speed_low", "speed_high"):
+        assert np.array_equal(getattr(got, name), getattr(steps, name))
+    assert np.array_equal(off, steps.failing(system, gains))
+
+
+@settings(max_examples=50, deadline=None)
+@given(st.lists(st.floats(-7.0, 7.0), min_size=1, max_size=40), st.floats(-4.0, 4.0), st.booleans())
+def test_the_heading_is_unwrapped_as_numpy_does(steps: list[float], start: float, zero: bool) -> None:
+    """The nominal's heading skips :func:`numpy.unwrap` where no step reaches pi: the same numbers, signed zeros
+    included, with steps beyond pi (unwrap's own answer) or not."""
+    p = start + np.concatenate([[0.0], np.cumsum(steps)])
+    if zero:
+        p[::3] = -0.0
+    want = np.unwrap(p)
+    got = _unwrapped(p.copy())
+    assert np.array_equal(got, want) and np.array_equal(np.signbit(got), np.signbit(want))
