@@ -230,8 +230,8 @@ def _boxes(world: World) -> tuple[list[_Rect], list[list[float]], list[list[floa
 
 def point_keeps(world: World, p: FloatArray, inflate: float) -> bool:
     """Whether the point ``p`` (dims,) is at least ``inflate`` from every obstacle: ``World.signed_distance(p) >=
-    inflate``, decided on Python floats with the same operations for the boxes (those whose largest per-axis gap
-    ``|p_i - c_i| - h_i`` is already at least ``inflate`` skipped: their distance is at least that gap), the
+    inflate``, decided on Python floats with the same operations for the boxes (those with a per-axis gap
+    ``|p_i - c_i| - h_i`` already at least ``inflate`` skipped: their distance is at least that gap), the
     cylinders by :meth:`World.signed_distance`. The envelope is not looked at."""
     if world.cylinders and float(np.min(world._per_obstacle(np.asarray(p, dtype=np.float64).reshape(1, -1))
                                          [:, len(world.boxes):])) < inflate:
@@ -253,18 +253,23 @@ def point_keeps(world: World, p: FloatArray, inflate: float) -> bool:
             if math.sqrt(0.0 + ox * ox + oy * oy) + min(max(gx, gy), 0.0) < inflate:
                 return False
         return True
-    for c, h in zip(cl, hl, strict=True):
-        gaps = [abs(v - cv) - hv for v, cv, hv in zip(q, c, h, strict=True)]
-        deepest = max(gaps)
-        if deepest >= inflate:
-            continue
-        outside = 0.0
-        for g in gaps:  # World._per_obstacle's sum, axis by axis
-            o = max(g, 0.0)
-            outside += o * o
-        if math.sqrt(outside) + min(deepest, 0.0) < inflate:
-            return False
-    return True
+    if len(q) == 3:
+        x, y, z = q
+        for (cx, cy, cz), (hx, hy, hz) in zip(cl, hl, strict=True):
+            gx = abs(x - cx) - hx
+            if gx >= inflate:
+                continue
+            gy = abs(y - cy) - hy
+            if gy >= inflate:
+                continue
+            gz = abs(z - cz) - hz
+            if gz >= inflate:
+                continue
+            ox, oy, oz = max(gx, 0.0), max(gy, 0.0), max(gz, 0.0)
+            if math.sqrt(0.0 + ox * ox + oy * oy + oz * oz) + min(max(gx, gy, gz), 0.0) < inflate:
+                return False
+        return True
+    raise ShapeError(f"p: expected 2 or 3 coordinates, got {len(q)}")
 
 
 def segment_clearance(world: World, a: FloatArray, b: FloatArray, *, envelope: bool = True) -> float:
