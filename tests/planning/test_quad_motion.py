@@ -171,3 +171,17 @@ def test_a_forests_grid_by_column_checks_motions_and_states_as_the_packed_grid(s
     for s in (p, q, 0.5 * (p + q)):
         assert state_validity(cells, world.low)(tuple(s)) == state_validity(bits, world.low)(tuple(s))
         assert state_validity(bits, world.low)(tuple(s)) == _callback_free(bits, world.low, tuple(s))
+
+
+@settings(max_examples=30, deadline=None)
+@given(seed=st.sampled_from([3000, 3011, 3040]), k=st.integers(2, 14), walk=st.integers(0, 10_000))
+def test_shortcut_3d_on_a_forests_grid_by_column_keeps_the_vectorized_shortcuts_vertices(seed: int, k: int,
+                                                                                         walk: int) -> None:
+    world = rotorpy_forest(seed, 35, keep_clear=[[1.0, 1.2, 1.5], [9.0, 8.8, 1.2]], clear_radius=1.0)
+    cells, bits = free_cells_3d(world, 0.376), free_bits(world, 0.376)
+    assert isinstance(cells, ColumnGrid)
+    rng = np.random.default_rng(walk)
+    pts = np.clip(rng.uniform(1.0, 3.0, 3) + np.cumsum(rng.normal(0.0, 1.0, (k, 3)), axis=0), world.low + 0.4,
+                  world.high - 0.4)
+    expected = shortcut(pts, bits, world.low, bits.h, 0.05)
+    np.testing.assert_array_equal(shortcut_3d(pts, cells, world.low, cells.h, 0.05), expected)

@@ -240,18 +240,28 @@ def shortcut_3d(points: Any, grid: FreeBits | ColumnGrid, low: Any, h: float, re
         first = np.zeros(a.size, dtype=np.intp)
         np.cumsum(m[:-1], out=first[1:])
         frac = (np.arange(int(first[-1] + m[-1])) - np.repeat(first - 1, m)) / np.repeat(m, m)  # s / m
-        flat = None
+        nodes = []
         for axis, size in enumerate(grid.shape):  # axis by axis: the same products and sums, 1-D arrays
             x = np.repeat(pts[a, axis], m) + np.repeat(d[:, axis], m) * frac
             node = np.floor((x - low[axis]) / h + 0.5).astype(np.intp)
             np.clip(node, 0, size - 1, out=node)
-            flat = node if flat is None else flat * size + node
-        assert flat is not None
-        ok[a, b] = np.logical_and.reduceat(grid.free_at(flat), first)
+            nodes.append(node)
+        col = nodes[0] * grid.shape[1] + nodes[1]
+        if isinstance(grid, ColumnGrid):  # node (i, j, k): column i ny + j's profile at k
+            codes = np.frombuffer(grid.codes, dtype=np.uint8)
+            prof = np.frombuffer(grid.profiles, dtype=np.uint8).reshape(-1, grid.shape[2])
+            free = prof[codes[col], nodes[2]] != 0
+        else:
+            free = grid.free_at(col * grid.shape[2] + nodes[2])
+        ok[a, b] = np.logical_and.reduceat(free, first)
     keep = [0]
     i = 0
-    while i < k - 1:
-        later = np.flatnonzero(ok[i])
-        i = int(later[-1]) if later.size else i + 1
+    rows = ok.tolist()
+    while i < k - 1:  # to the farthest later vertex whose segment is free, else the next
+        row = rows[i]
+        j = k - 1
+        while j > i + 1 and not row[j]:
+            j -= 1
+        i = j
         keep.append(i)
     return pts[keep]
