@@ -33,7 +33,7 @@ from numpy.typing import NDArray
 
 from aeroprim.planning._world import World
 
-__all__ = ["GridMotions", "grid_motions", "motion_validator", "node_radius", "own_space_information"]
+__all__ = ["GridMotions", "grid_motions", "motion_check", "motion_validator", "node_radius", "own_space_information"]
 
 _CACHE: weakref.WeakKeyDictionary[World, dict[float, GridMotions]] = weakref.WeakKeyDictionary()
 
@@ -181,6 +181,12 @@ def motion_validator(grid: GridMotions, resolution: float) -> Any:
 
         _CLASS.append((_GridMotionValidator, owner, space))
     return _CLASS[0][0](grid, resolution)
+
+
+def motion_check(grid: GridMotions, resolution: float) -> Any:
+    """``check(x0, y0, x1, y1) -> bool``: the motion check :func:`motion_validator`'s validator makes, as a Python
+    function (for :func:`aeroprim.planning._taut.pull_taut`); its answers kept per motion."""
+    return _checker(grid, resolution)
 
 
 def _checker(grid: GridMotions, resolution: float) -> Any:

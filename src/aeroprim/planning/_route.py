@@ -11,7 +11,8 @@ polyline's segments, :func:`aeroprim.planning._clearance.segment_clearance`; in 
 guide: what a plan certifies is its tube's clearance, measured exactly. The planner stops
 after ``iterations`` of its loop (deterministic: OMPL's generator is seeded
 from ``rng``, OMPL's ``RNG.setSeed``) or after ``time_limit`` s, whichever comes first; the path is then
-shortened by OMPL's ``PathSimplifier``.
+shortened by OMPL's ``PathSimplifier`` or, with ``simplify="shortcut"``, on the grid (:func:`shortcut`; in 2-D pulled
+taut, :func:`aeroprim.planning._taut.pull_taut`).
 """
 
 from __future__ import annotations
@@ -30,8 +31,9 @@ from aeroprim._checks import check_array, check_choice, check_int, check_positiv
 from aeroprim._errors import NotCertifiedError
 from aeroprim.planning._clearance import least_clearance, point_keeps, segment_clearance
 from aeroprim.planning._grid3d import ColumnGrid, free_cells_3d, mark_boxes_3d
-from aeroprim.planning._motion import grid_motions, motion_validator
+from aeroprim.planning._motion import grid_motions, motion_check, motion_validator
 from aeroprim.planning._quad_motion import quad_motion_validator, shortcut_3d, state_validity
+from aeroprim.planning._taut import pull_taut
 from aeroprim.planning._world import Box, Cylinder, World
 
 __all__ = ["ROUTE_PLANNERS", "Route", "global_route"]
@@ -443,8 +445,10 @@ def global_route(
         Seeds OMPL's generator.
     simplify : {"ompl", "shortcut"}
         ``"ompl"``: OMPL's ``PathSimplifier`` (shortcuts, smoothing; tens of ms in 3-D, each state checked
-        through the Python callback); ``"shortcut"``: :func:`shortcut` on the grid (well under a millisecond;
-        the route keeps the path's vertices only).
+        through the Python callback); ``"shortcut"``: in 3-D :func:`shortcut` on the grid (well under a
+        millisecond; the route keeps the path's vertices only), in 2-D the path pulled taut with the grid's
+        motion check (:func:`aeroprim.planning._taut.pull_taut`: its vertices, then points along it, forward
+        and backward; about 50 checks a route against the simplifier's 200).
 
     Returns
     -------
@@ -538,6 +542,8 @@ def global_route(
     if simplify != "ompl":  # 3-D: the same vertices, looked up in Python (_quad_motion.py)
         if dims == 3 or isinstance(grid, ColumnGrid):
             pts = shortcut_3d(pts, grid, world.low, h, res)
+        elif motions is not None:  # 2-D: pulled taut with the motion check (_taut.py)
+            pts = pull_taut(pts, motion_check(motions, res))
         else:
             pts = shortcut(pts, grid, world.low, h, res)
     seconds = time.perf_counter() - t0
