@@ -1,20 +1,20 @@
 """A 2-D route pulled taut with the free grid's motion check, in place of OMPL's ``PathSimplifier``.
 
 OMPL's simplifier asks the Python motion check about 200 times a 2-D route (reducing vertices, shortcutting between
-points of segments, B-spline smoothing; about 1.5 ms of a route's 4 ms). :func:`pull_taut` asks it about 50 times
+points of segments, B-spline smoothing; about 1.5 ms of a route's 4 ms). :func:`pull_taut` asks it about 38 times
 (the same check, :func:`aeroprim.planning._motion.motion_check`), in three passes over RRT-Connect's path:
 
 1. vertices: from each kept vertex straight to the farthest later vertex the check accepts;
-2. forward, along that polyline sampled every ``spacing`` (its vertices kept exactly): from each kept point to a
-   far later point it sees, found by galloping (points 1, 2, 4, ... ahead until the check refuses one, then
-   bisection between the last accepted and the refused);
+2. forward, along that polyline sampled every ``spacing`` (its vertices kept exactly): from each kept point to the
+   last point if the check accepts it, else to a point found by bisection (one the check accepts, the one after it
+   refused);
 3. backward, the same from the goal along the result of 2 (the forward pass leaves its corners where the path
    first sees past an obstacle; the backward pass moves them to where the goal's side does too).
 
 Every segment of the result passed the check (or is a piece of one that did), so the route keeps the inflation
 up to the grid and motion resolution as OMPL's simplified one does; :func:`aeroprim.planning.global_route`
-re-checks it exactly along its segments. On the 90 OMPL routes of the 100 benchmark forests: 51 checks a route
-against OMPL's 215, routes 0.7 % shorter (14.60 m mean against 14.70 m), corners sharper (median turn 23 deg
+re-checks it exactly along its segments. On the 90 OMPL routes of the 100 benchmark forests: 38 checks a route
+against OMPL's 215, routes 0.8 % shorter (14.58 m mean against 14.70 m), corners sharper (median turn 23 deg
 against 18 deg: the pulled route has fewer, larger turns).
 """
 
@@ -50,20 +50,17 @@ def _farthest(pts: Points, check: Check) -> Points:
     return keep
 
 
-def _gallop(pts: Points, check: Check) -> Points:
-    """From each kept point, the later point found by galloping then bisection (see the module docstring); the
-    next point is taken as seen (the segment to it is part of one the check accepted)."""
+def _bisect(pts: Points, check: Check) -> Points:
+    """From each kept point, the last point when ``check`` accepts the motion to it, else a point found by
+    bisection between the next point (taken as seen: the segment to it is part of one the check accepted) and
+    the last: a point the check accepts with the one after it refused."""
     keep = [pts[0]]
     i, n = 0, len(pts)
     while i < n - 1:
         x0, y0 = pts[i]
-        ok, bad, step = i + 1, n, 1
-        while ok < n - 1:
-            c = min(ok + step, n - 1)
-            if not check(x0, y0, pts[c][0], pts[c][1]):
-                bad = c
-                break
-            ok, step = c, 2 * step
+        ok, bad = i + 1, n
+        if ok < n - 1 and check(x0, y0, pts[-1][0], pts[-1][1]):
+            ok = n - 1
         while bad - ok > 1:
             c = (ok + bad) // 2
             if check(x0, y0, pts[c][0], pts[c][1]):
@@ -108,6 +105,6 @@ def pull_taut(points: FloatArray, check: Check, spacing: float = 0.25) -> FloatA
     if len(pts) < 3:
         return np.array(pts, dtype=np.float64)
     pts = _farthest(pts, check)
-    pts = _gallop(_sampled(pts, spacing), check)
-    pts = _gallop(_sampled(pts, spacing)[::-1], check)[::-1]
+    pts = _bisect(_sampled(pts, spacing), check)
+    pts = _bisect(_sampled(pts, spacing)[::-1], check)[::-1]
     return np.array(pts, dtype=np.float64)
