@@ -9,7 +9,7 @@ from hypothesis import strategies as st
 from scipy import ndimage
 
 from aeroprim.planning import World, global_route, random_forest
-from aeroprim.planning._motion import GridMotions, _checker, node_radius
+from aeroprim.planning._motion import _SCALES, GridMotions, _block_radius, _checker, node_radius
 from aeroprim.planning._route import densify, free_bits
 
 
@@ -56,6 +56,16 @@ def test_a_nodes_radius_holds_only_free_nodes(seed: int, n: int, m: int, density
     d = codes.astype(int) - 1
     assert np.all(d[free] <= exact[free] - 1)  # within D: free (the exact distance is the nearest blocked node)
     assert np.all(d[free] >= np.minimum(exact[free], 3) - 1)  # the nodes' own distance up to the finest cap
+
+
+@settings(max_examples=40, deadline=None)
+@given(seed=st.integers(0, 30), n=st.integers(1, 70), m=st.integers(1, 70), density=st.floats(0.0, 0.5))
+def test_node_radius_is_the_largest_scale_radius(seed: int, n: int, m: int, density: float) -> None:
+    """The codes are 1 + the largest of the scales' per-node radii on free nodes, 0 on the others, exactly."""
+    free = np.random.default_rng(seed).random((n, m)) >= density
+    want = np.max([_block_radius(free, size, levels) for size, levels in _SCALES], axis=0) + free
+    want[~free] = 0
+    np.testing.assert_array_equal(node_radius(free), want)
 
 
 @settings(max_examples=60, deadline=None)

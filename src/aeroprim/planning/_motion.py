@@ -57,13 +57,12 @@ def _levels(blocks: NDArray[np.bool_], levels: int) -> NDArray[np.uint8]:
     return level
 
 
-def _block_radius(free: NDArray[np.bool_], size: int, levels: int) -> NDArray[np.uint8]:
-    """Per node, ``(k - 1) size`` for its ``size x size`` block's chessboard distance ``k`` (blocks, at most
-    ``levels``) to the nearest block not entirely free (0 for ``k <= 1``): every node within that chessboard
-    distance of any node of the block lies in an entirely free block."""
+def _block_levels(free: NDArray[np.bool_], size: int, levels: int) -> NDArray[np.uint8]:
+    """Per ``size x size`` block of ``free`` (the last ones padded with not-free nodes), ``(k - 1) size`` for its
+    chessboard distance ``k`` (blocks, at most ``levels``) to the nearest block not entirely free (0 for
+    ``k <= 1``): every node within that chessboard distance of any node of the block lies in an entirely free
+    block. Shape ``(ceil(nx / size), ceil(ny / size))``."""
     nx, ny = free.shape
-    if size == 1:
-        return _levels(free, levels)  # k - 1: the erosions a block survives (outside the grid is not free)
     bx, by = -(-nx // size), -(-ny // size)
     pad = np.zeros((bx * size, by * size), dtype=bool)
     pad[:nx, :ny] = free
@@ -75,7 +74,16 @@ def _block_radius(free: NDArray[np.bool_], size: int, levels: int) -> NDArray[np
         blocks &= rows[:, k::size]
     level = _levels(blocks, levels)
     level *= size
-    return np.repeat(np.repeat(level, size, axis=0), size, axis=1)[:nx, :ny]
+    return level
+
+
+def _block_radius(free: NDArray[np.bool_], size: int, levels: int) -> NDArray[np.uint8]:
+    """Per node, its block's :func:`_block_levels` (``size = 1``: the erosions the node survives, outside the grid
+    not free)."""
+    if size == 1:
+        return _levels(free, levels)
+    level = _block_levels(free, size, levels)
+    return np.repeat(np.repeat(level, size, axis=0), size, axis=1)[: free.shape[0], : free.shape[1]]
 
 
 #: ``(block size, levels)`` of the radii combined by :func:`node_radius` (the finest near obstacles).
@@ -84,12 +92,19 @@ _SCALES = ((1, 3), (4, 12))
 
 def node_radius(free: NDArray[np.bool_]) -> NDArray[np.uint8]:
     """Per node of the 2-D grid ``free`` (bool), ``1 + D`` with ``D`` a radius (nodes) such that every node within
-    chessboard distance ``D`` is free; 0 where the node itself is not free. See the module docstring."""
+    chessboard distance ``D`` is free; 0 where the node itself is not free. See the module docstring.
+
+    The largest of the scales' radii (:func:`_block_radius`), each coarser scale's blocks widened along y once and
+    maxed into every ``size``-th row (not repeated along x); 0 where the node is not free without a mask: a node
+    that is not free survives no erosion, and its blocks are not entirely free."""
     radius = _block_radius(free, *_SCALES[0])
+    ny = free.shape[1]
     for size, levels in _SCALES[1:]:
-        np.maximum(radius, _block_radius(free, size, levels), out=radius)
+        wide = np.repeat(_block_levels(free, size, levels), size, axis=1)[:, :ny]  # (blocks along x, ny)
+        for k in range(size):
+            part = radius[k::size]
+            np.maximum(part, wide[: part.shape[0]], out=part)
     radius += free.view(np.uint8)
-    radius[~free] = 0
     return radius
 
 
