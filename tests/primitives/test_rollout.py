@@ -175,3 +175,17 @@ def test_byte_lru_never_holds_more_than_its_bounds(sizes: list[int], max_bytes: 
         assert cache.get(i % 7, lambda size=size: size) >= 0
         assert cache.nbytes <= max_bytes and len(cache) <= max_items
         assert cache.nbytes == sum(v for v, _ in cache._data.values())
+
+
+@given(st.integers(min_value=4, max_value=40))
+def test_quadrature_nodes_kept_read_only_and_exact(n: int) -> None:
+    """The kept Gauss-Legendre rule on [0, 1] integrates polynomials of degree 2n - 1 exactly (here t^(2n-1),
+    whose integral is 1 / 2n), and a caller cannot change what the next operator build reads."""
+    from aeroprim.primitives._operator import _gauss_legendre
+
+    nodes, weights = _gauss_legendre(n)
+    assert nodes is _gauss_legendre(n)[0]
+    assert float(weights @ nodes ** (2 * n - 1)) == pytest.approx(1.0 / (2 * n), rel=1e-12)
+    assert float(weights.sum()) == pytest.approx(1.0, rel=1e-14)
+    with pytest.raises(ValueError):
+        nodes[0] = 0.5

@@ -15,7 +15,7 @@ weights, goal and start is then one matrix product: no loop per step, batched ov
 from __future__ import annotations
 
 from dataclasses import dataclass
-from functools import cached_property
+from functools import cached_property, lru_cache
 
 import numpy as np
 from numpy.typing import DTypeLike, NDArray
@@ -130,9 +130,15 @@ def operator_nbytes(n_steps: int, params: DMPParams) -> int:
     return int(8 * n_steps * (kept + build))
 
 
+@lru_cache(maxsize=64)
 def _gauss_legendre(n: int) -> tuple[FloatArray, FloatArray]:
+    """Gauss-Legendre nodes and weights on [0, 1] (read-only; kept: ``n`` is 4..40, and ``leggauss`` was a fifth
+    of an operator's build)."""
     x, w = np.polynomial.legendre.leggauss(n)
-    return 0.5 * (x + 1.0), 0.5 * w
+    nodes, weights = 0.5 * (x + 1.0), 0.5 * w
+    nodes.setflags(write=False)
+    weights.setflags(write=False)
+    return nodes, weights
 
 
 def _n_quad(h_max: float, tau: float, params: DMPParams) -> int:
