@@ -44,6 +44,30 @@ def test_alpha_reproduces_a_target_inside_the_hull(kernel: LibraryPieces, x: flo
     np.testing.assert_allclose(a @ kernel.goals[rows, :2], [x, y], atol=1e-9)
 
 
+@settings(max_examples=30, deadline=None)
+@given(x=st.floats(0.5, 1.5), y=st.floats(-0.5, 0.5), vx=st.floats(0.0, 0.5), slower=st.integers(0, 30),
+       fixed=st.integers(1, 20), part=st.integers(2, 20))
+def test_the_head_rolls_out_the_first_samples(lib: Library, kernel: LibraryPieces, x: float, y: float, vx: float,
+                                              slower: int, fixed: int, part: int) -> None:
+    dt = 0.1
+    spec = kernel.spec(x, y, dt)
+    ops = PieceSource(lib).operators(spec.params, dt)
+    tau = spec.duration + dt * slower
+    rows, head, n = ops.head(tau, fixed, part)
+    m = min(n, fixed + n // part)
+    assert n == round(tau / dt) + 1 and rows is ops.samples(tau)
+    assert head.shape == (spec.cols.shape[0], 3 * m) and head.flags.c_contiguous
+    cols = spec.cols.copy()
+    cols[cols.shape[0] - 2] = tau * vx, 0.0
+    xs, ys = cols.T.dot(head)  # x, y of y, yd, ydd of sample 0, of sample 1, ...
+    ro = spec.dmp(None, tau).rollout(dt, start=np.zeros(3), start_velocity=[vx, 0.0, 0.0], duration=tau)
+    assert ro.yd is not None and ro.ydd is not None
+    want = np.stack([ro.y[:m, :2], ro.yd[:m, :2], ro.ydd[:m, :2]], axis=1).reshape(3 * m, 2)
+    scale = max(1.0, float(np.max(np.abs(ro.ydd))))
+    np.testing.assert_allclose(np.stack([xs, ys], axis=1), want, rtol=0, atol=1e-10 * scale)
+    assert ops.head(tau, fixed, part)[1] is head  # kept
+
+
 @settings(max_examples=40, deadline=None)
 @given(x=st.floats(0.05, 3.0), y=st.floats(-2.0, 2.0))
 def test_outside_the_hull_alpha_is_its_nearest_point(lib: Library, kernel: LibraryPieces, x: float, y: float) -> None:

@@ -38,6 +38,7 @@ import math
 from collections.abc import Iterator, Sequence
 from dataclasses import dataclass, field
 from functools import cached_property
+from math import hypot
 from typing import Any, overload
 
 import numpy as np
@@ -412,7 +413,7 @@ _FIRST_FROM_START = [True]
 
 #: A piece that hands over is rolled out on its first ``_HEAD + n // _HEAD_PART`` samples of ``n`` first (on the
 #: benchmark forests it hands over after about 6 % of its samples); all of them only when the hand-over is not there.
-_HEAD, _HEAD_PART = 12, 10
+_HEAD, _HEAD_PART = 8, 12
 
 
 def targets(waypoints: FloatArray, longest: float, first: float = 0.0) -> FloatArray:
@@ -491,19 +492,23 @@ def build_maneuver(
                       longest if lead else 0.0)
     px, py = pl[0][0], pl[0][1]
     vx, vy = (float(v) for v in np.asarray(start_velocity, dtype=np.float64)[:2])
-    locals_: list[FloatArray] = []  # per piece its flown samples' rows (y, yd, ydd of each sample in turn)
+    # per piece its flown samples in its frame: (y, yd, ydd) of each sample in turn, shape (2 [x, y], 3 samples)
+    flown: list[FloatArray] = []
     frames: list[tuple[float, float, float, float]] = []  # (cos, sin, x, y) of each piece's frame
     t_now = 0.0
     n_pieces = len(pl) - 1
-    hand2 = handover * handover
     params: Any = None
     ops: OperatorCache | None = None
+    heads: dict[int, tuple[FloatArray, FloatArray, int]] = {}
     pending: list[tuple[PieceSpec | int, FloatArray | None, float, float, float, float, float]] = []
-    mix = np.array([[1.0, 0.0, 0.0], [0.0, 1.0, 0.0]])  # the columns' map, its last column set per piece
     starts = source.start_terms(dt) if _FIRST_FROM_START[0] else None  # the table and its first-slowdown terms
     res = source.resolution
+    n_ahead = n_side = width = 0
     if starts is not None:  # (the table's columns, durations and parameters, as its specs have them)
         t_cols, t_terms, t_params = starts[0].arrays.cols, starts[1].rows, starts[0].kernel.params
+        n_ahead, n_side = starts[0].n_ahead, starts[0].n_side
+        width = 2 * n_side + 1
+    cols = np.empty((2, 0))  # the rollout's columns [s w, -g, tau v0, g] of x and y, transposed
     for k in range(n_pieces):
         tx, ty = pl[k + 1]
         dx, dy = tx - px, ty - py
@@ -518,8 +523,11 @@ def build_maneuver(
             raise ValidationError(f"waypoints: the target {[round(tx, 3), round(ty, 3)]} lies behind the UAV's "
                                   f"direction of flight at {[round(px, 3), round(py, 3)]}")
         off = None if offsets is None or k >= len(offsets) else offsets[k]
-        # the piece's row in the table (the spec's key: PieceSource.spec), -1 off it
-        row = -1 if starts is None or off is not None else starts[0].row(round(la / res), round(lb / res))
+        # the piece's row in the table (the spec's key: PieceSource.spec, PieceTable.row), -1 off it
+        ia, jb = round(la / res), round(lb / res)
+        row = -1
+        if starts is not None and off is None and 1 <= ia <= n_ahead and -n_side <= jb <= n_side:
+            row = (ia - 1) * width + jb + n_side
         spec: PieceSpec | int
         if row >= 0:  # on the table: its columns and duration read there (its spec made when its part is read)
             spec, base, tau, p_ = row, t_cols[row], t_terms[row][0], t_params  # (tau0 first: StartTerms.rows)
@@ -527,17 +535,16 @@ def build_maneuver(
             spec = source.spec(la, lb, dt=dt)
             base, tau, p_ = spec.cols, spec.duration, spec.params
         if p_ is not params:
-            params, ops = p_, source.operators(p_, dt)
+            params, ops, heads = p_, source.operators(p_, dt), {}
         assert ops is not None
         v0, v1 = c * vx + s_ * vy, -s_ * vx + c * vy
         nb = base.shape[0] - 3
+        if cols.shape[1] != nb + 3:
+            cols = np.empty((2, nb + 3))
+        cols[:] = base.T
         if off is not None:
             assert not isinstance(spec, int)
-            base = base.copy()
-            base[:nb] += (off[:2] * spec.scale[:2, None]).T
-        # [x, y, 2 (x la + y lb)]: the third column gives 2 y . target per sample
-        mix[0, 2], mix[1, 2] = 2.0 * la, 2.0 * lb
-        cols = base.dot(mix)
+            cols[:, :nb] += off[:2] * spec.scale[:2, None]
         begin = 0
         if row >= 0:  # the first slowdown from the first samples: no rollout at tau0
             assert starts is not None
@@ -545,55 +552,51 @@ def build_maneuver(
             tau1 = None if f0 is None else _first_duration(tau, f0, dt)
             if tau1 is not None:
                 tau, begin = tau1, 1
-        rows_of = ops._rows
         last = k == n_pieces - 1
-        # hand-over where |y - target|^2 = |y|^2 - 2 y . target + |target|^2 <= (handover L)^2
-        near = hand2 * length * length - (la * la + lb * lb)
+        near = handover * length  # hand-over where |y - target| <= handover L
         for attempt in range(begin, 8):  # temporal scaling: speeds go like 1/tau, accelerations like 1/tau^2
-            tv0, tv1 = tau * v0, tau * v1
-            cols[nb + 1, 0], cols[nb + 1, 1], cols[nb + 1, 2] = tv0, tv1, tv0 * (2.0 * la) + tv1 * (2.0 * lb)
-            rows = rows_of.get(round(tau * 1e9))
-            if rows is None:
-                rows = ops.samples(tau)
-            n = rows.shape[0] // 3
-            m = n if last else min(n, _HEAD + n // _HEAD_PART)  # a piece that hands over: its first samples
-            while True:
-                out = rows[: 3 * m].dot(cols)  # y, yd, ydd of sample 0, of sample 1, ... (OperatorCache.samples)
-                sq = out * out
-                sq = sq[:, 0] + sq[:, 1]  # |y|^2, |yd|^2, |ydd|^2 of sample 0, of sample 1, ...
-                if last:  # flown to its end
-                    stop = n - 1
-                    break
-                hit = sq[0::3] - out[0::3, 2] <= near
-                i = int(hit.argmax())
-                there = bool(hit[i])
-                if there or m == n:  # (not there: the samples after the first ones too)
-                    stop = max(i if there else n - 1, 1)
-                    break
-                m = n
-            end = 3 * stop + 3  # (a few dozen samples: Python's max over lists costs less than a reduction)
-            flown = sq[1:end].tolist()  # |yd|^2, |ydd|^2, |y|^2 of sample 1, ... up to the hand-over's |ydd|^2
-            speed2, accel2 = max(flown[0::3]), max(flown[1::3])
-            factor = max(math.sqrt(speed2) / speed_limit, math.sqrt(math.sqrt(accel2) / accel_limit))
+            cols[0, nb + 1], cols[1, nb + 1] = tau * v0, tau * v1
+            key = round(tau * 1e9)
+            h = heads.get(key)
+            if h is None:
+                h = heads[key] = ops.head(tau, _HEAD, _HEAD_PART)
+            rows, head, n = h
+            # [x, y] of y, yd, ydd of sample 0, of sample 1, ... (OperatorCache.samples' rows), as lists
+            # (a few dozen samples are looked at: Python's loop over lists costs less than array operations)
+            r = rows.dot(cols.T).T if last else cols.dot(head)
+            xs, ys = r.tolist()
+            if last:  # flown to its end
+                stop = n - 1
+            else:
+                j, nz = 3, len(xs)
+                while j < nz and hypot(xs[j] - la, ys[j] - lb) > near:
+                    j += 3
+                if j >= nz and head.shape[1] < rows.shape[0]:  # not there: the samples after the first ones too
+                    r = rows.dot(cols.T).T
+                    xs, ys = r.tolist()
+                    j, nz = 3, len(xs)
+                    while j < nz and hypot(xs[j] - la, ys[j] - lb) > near:
+                        j += 3
+                stop = j // 3 if j < nz else n - 1
+            end = 3 * stop + 3  # |yd|, |ydd| of samples 0 ... stop (the hand-over's included)
+            factor = max(max(map(hypot, xs[1:end:3], ys[1:end:3])) / speed_limit,
+                         math.sqrt(max(map(hypot, xs[2:end:3], ys[2:end:3])) / accel_limit))
             if factor <= 1.0 or attempt == 7:  # (the part's duration is the one rolled out)
                 break
             tau = slower_duration(tau * min(factor, 4.0) * 1.02, dt)
-        first = 0 if not locals_ else 1  # the first piece brings its initial sample, the others continue
-        locals_.append(out[3 * first : end])
+        flown.append(r[:, 3 if flown else 0 : end])  # the first piece brings its initial sample, the others continue
         frames.append((c, s_, px, py))
         pending.append((spec, off, tau, angle, length, t_now, t_now + stop * dt))
         t_now += stop * dt
-        (ex, ey, _), (evx, evy, _) = out[3 * stop : 3 * stop + 2].tolist()
+        ex, ey, evx, evy = xs[3 * stop], ys[3 * stop], xs[3 * stop + 1], ys[3 * stop + 1]
         px, py = px + c * ex - s_ * ey, py + s_ * ex + c * ey
         vx, vy = c * evx - s_ * evy, s_ * evx + c * evy
-    if not locals_:
+    if not flown:
         raise ValidationError("waypoints: expected a route with a positive length")
     fa = np.array(frames)  # (pieces, 4)
-    counts = np.array([a.shape[0] // 3 for a in locals_])
-    fr = np.repeat(fa, counts, axis=0)  # (N, 4)
+    fr = np.repeat(fa, [a.shape[1] // 3 for a in flown], axis=0)  # (N, 4)
     cos, sin = fr[:, 0:1], fr[:, 1:2]
-    local = np.concatenate(locals_).reshape(-1, 3, 3)  # (N, [y, yd, ydd], [x, y, -])
-    lx, ly = local[:, :, 0], local[:, :, 1]
+    lx, ly = np.concatenate(flown, axis=1).reshape(2, -1, 3)  # (N, [y, yd, ydd]) of x, of y
     wx, wy = cos * lx - sin * ly, sin * lx + cos * ly  # (N, 3): rotated into the plane
     y = np.stack([wx[:, 0], wy[:, 0]], axis=1) + fr[:, 2:4]
     yd = np.stack([wx[:, 1], wy[:, 1]], axis=1)

@@ -132,6 +132,7 @@ class OperatorCache:
     params: DMPParams
     dt: float
     _rows: dict[int, FloatArray] = field(default_factory=dict, repr=False)
+    _heads: dict[tuple[int, int, int], tuple[FloatArray, FloatArray, int]] = field(default_factory=dict, repr=False)
 
     def samples(self, tau: float) -> FloatArray:
         """``(3 n, n_basis + 3)`` rows sample by sample for the grid ``dt * arange(n)``, ``n = round(tau / dt) + 1``:
@@ -145,6 +146,18 @@ class OperatorCache:
             stacked = op.stacked[: 3 * n]
             hit = np.ascontiguousarray(stacked.reshape(3, n, -1).transpose(1, 0, 2).reshape(3 * n, -1))
             self._rows[key] = hit
+        return hit
+
+    def head(self, tau: float, fixed: int, part: int) -> tuple[FloatArray, FloatArray, int]:
+        """``(samples, head, n)``: :meth:`samples`' rows, the first ``m = min(n, fixed + n // part)`` samples'
+        rows transposed, ``(n_basis + 3, 3 m)`` (contiguous: a product with them costs less than with the rows),
+        and ``n``. Kept per duration."""
+        key = (round(tau * 1e9), fixed, part)
+        hit = self._heads.get(key)
+        if hit is None:
+            rows = self.samples(tau)
+            n = rows.shape[0] // 3
+            hit = self._heads[key] = (rows, np.ascontiguousarray(rows[: 3 * min(n, fixed + n // part)].T), n)
         return hit
 
     def rows(self, tau: float) -> FloatArray:
