@@ -1,24 +1,26 @@
-"""3-D routes with at most two corners around a world's boxes, kept clear on every point: tried before OMPL.
+"""Routes with at most two corners around a world's boxes, kept clear on every point: tried before OMPL.
 
 In a forest (boxes standing on the ground, the route below their tops) the shortest route usually bends around one
 or two trees, and finding it takes well under a millisecond where OMPL's route takes a few (its free grid, its
 search, the shortcut and the dense re-check, :func:`aeroprim.planning._route.global_route`).
 
 * **Kept clear, exactly.** Each box's footprint ``[c - h, c + h]`` (x, y) widened by the inflation ``R`` on each
-  side (plus ``1e-9`` m against rounding) is a square the route's xy shadow must not meet. A point outside it is
+  side (plus ``1e-9`` m against rounding) is a rectangle the route's xy shadow must not meet. A point outside it is
   more than ``R`` from the footprint along x or along y, so more than ``R`` from the box in 3-D (the z gap only
   adds to the distance). A segment is tested on every point (the slab test, not samples). The route's corners
   lie inside the envelope shrunk by ``R`` (as its ends must), so all of it does (each coordinate is linear along
   a segment).
-* **Which route.** Candidate corners are the widened squares' corners moved out by :data:`_EPS` (inside the
-  envelope's xy box shrunk by ``R``, outside every widened square). The route is the shortest in xy of
-  ``start -> c -> goal`` and ``start -> a -> b -> goal`` whose segments meet no widened square (two-corner
+* **Which route.** Candidate corners are the widened rectangles' corners moved out by :data:`_EPS` (inside the
+  envelope's xy box shrunk by ``R``, outside every widened rectangle). The route is the shortest in xy of
+  ``start -> c -> goal`` and ``start -> a -> b -> goal`` whose segments meet no widened rectangle (two-corner
   routes tried in order of length, at most :data:`_MAX_PAIRS` of them); its heights go linearly with the xy
-  length from the start's to the goal's. None when there is none (or the world has cylinders, or is not 3-D):
+  length from the start's to the goal's. None when there is none (or the world has cylinders):
   the caller routes with OMPL.
 * **Clearance.** :attr:`Route.clearance` is the least distance of the route's xy shadow from the boxes'
   footprints, exactly (:func:`aeroprim.planning._clearance._box_segment`): a lower bound of the route's 3-D
   clearance, equal to it where the route is below the boxes' tops and above their bottoms (a forest's trees).
+
+A 2-D world is its own shadow: the same routes, the test and the clearance exact.
 """
 
 from __future__ import annotations
@@ -36,9 +38,9 @@ from aeroprim.planning._world import World
 __all__ = ["corner_route"]
 
 FloatArray = NDArray[np.float64]
-#: How far (m) a candidate corner lies outside its widened square, along x and along y.
+#: How far (m) a candidate corner lies outside its widened rectangle, along x and along y.
 _EPS = 1e-3
-#: Added to the widened squares' half-widths against rounding in the slab test (m).
+#: Added to the widened rectangles' half-widths against rounding in the slab test (m).
 _PAD = 1e-9
 #: Two-corner routes tested at most (the shortest first); beyond, OMPL routes.
 _MAX_PAIRS = 128
@@ -50,10 +52,11 @@ def meets(p: FloatArray, q: FloatArray, lo: FloatArray, hi: FloatArray) -> NDArr
     """Whether each segment ``p_s -> q_s`` (``p``, ``q``: (S, 2)) meets some closed rectangle ``[lo_k, hi_k]``
     (``lo``, ``hi``: (K, 2)), on every point of the segment (the slab test); (S,) bool.
 
-    A zero direction along an axis is taken as ``1e-300`` of the sign of ``+``: the slab's parameters are then
-    ``+-inf`` or 0, so a segment on a rectangle's side line counts as meeting it (never the other way)."""
+    A direction below ``1e-200`` along an axis (zero) is taken as ``1e-200``: the slab's parameters are then huge
+    or 0, so a segment along a rectangle's side line counts as meeting it (never the other way); the ends moved by
+    less than ``1e-200`` m."""
     d = q - p
-    d[d == 0.0] = 1e-300
+    d[np.abs(d) < 1e-200] = 1e-200
     inv = 1.0 / d  # (S, 2)
     t0 = np.zeros((p.shape[0], lo.shape[0]))
     t1 = np.ones((p.shape[0], lo.shape[0]))
@@ -86,24 +89,24 @@ def _shadow_clearance(world: World, pts: FloatArray) -> float:
 
 
 def corner_route(world: World, start: FloatArray, goal: FloatArray, inflate: float) -> Route | None:
-    """The shortest route from ``start`` to ``goal`` (3,) with one or two corners keeping ``inflate`` (m) from the
+    """The shortest route from ``start`` to ``goal`` (dims,) with one or two corners keeping ``inflate`` (m) from the
     world's boxes and the envelope's faces on every point, or None; see the module docstring.
 
     Parameters
     ----------
     world : World
-        3-D, boxes only (else None).
-    start, goal : ndarray, shape (3,)
+        Boxes only (else None); in 2-D the shadow is the world itself (the test and the clearance exact).
+    start, goal : ndarray, shape (dims,)
     inflate : float
         m.
 
     Returns
     -------
     Route or None
-        ``planner="corners"``, waypoints (3, 3) or (4, 3).
+        ``planner="corners"``, waypoints (3, dims) or (4, dims).
     """
     t_start = time.perf_counter()
-    if world.dims != 3 or world.cylinders or not world.boxes:
+    if world.dims not in (2, 3) or world.cylinders or not world.boxes:
         return None
     r = float(inflate)
     s, g = np.asarray(start, dtype=np.float64), np.asarray(goal, dtype=np.float64)
@@ -111,9 +114,9 @@ def corner_route(world: World, start: FloatArray, goal: FloatArray, inflate: flo
     if np.any(np.minimum(s, g) < lo_env) or np.any(np.maximum(s, g) > hi_env):
         return None
     c, h = world._box_c[:, :2], world._box_h[:, :2]
-    lo, hi = c - (h + (r + _PAD)), c + (h + (r + _PAD))  # (K, 2): the widened squares
+    lo, hi = c - (h + (r + _PAD)), c + (h + (r + _PAD))  # (K, 2): the widened rectangles
     cand = (c[None] + (h + (r + _EPS))[None] * _SIGNS[:, None, :]).reshape(-1, 2)  # (4K, 2)
-    inside = np.all((cand >= lo_env[:2]) & (cand <= hi_env[:2]), axis=1)  # (one in a widened square: never seen)
+    inside = np.all((cand >= lo_env[:2]) & (cand <= hi_env[:2]), axis=1)  # (one in a widened rectangle: never seen)
     cand = cand[inside]
     s2, g2 = s[:2], g[:2]
     n = cand.shape[0]
@@ -148,7 +151,7 @@ def corner_route(world: World, start: FloatArray, goal: FloatArray, inflate: flo
     run = np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(xy, axis=0).T))])
     if run[-1] <= 0.0:
         return None
-    pts = np.column_stack([xy, s[2] + (run / run[-1]) * (g[2] - s[2])])
+    pts = xy if world.dims == 2 else np.column_stack([xy, s[2] + (run / run[-1]) * (g[2] - s[2])])
     pts[-1] = g
     length = float(np.sum(np.linalg.norm(np.diff(pts, axis=0), axis=1)))
     return Route(

@@ -336,26 +336,40 @@ class QuadrotorPlanner:
         r = cal.radius
         clock.lap("calibration")
         slacks = (s.route_slack, _GRID_SLACK) if s.route_slack > _GRID_SLACK else (_GRID_SLACK,)
-        route = plan_route(world, p0, p1, radius=r, margin=s.margin, slacks=slacks, planner=s.planner,
-                           iterations=s.iterations, time_limit=s.time_limit, rng=gen, simplify=s.simplify,
-                           before_ompl=corner_route if s.corners else None)
-        clock.lap("route")
         overlaps = (s.overlap, 1.0) if s.overlap < 1.0 else (1.0,)
         best: tuple[float, int, int, QuadManeuver] | None = None
-        for ov in overlaps:
+        for before in (corner_route, None) if s.corners else (None,):  # a corner route not certified: OMPL's
             try:
-                m = build_quad_maneuver(self.source, route.waypoints, overlap=ov, speed_limit=s.speed_limit,
-                                        accel_limit=s.accel_limit)
-            except ValidationError as exc:
-                raise NoPlanError(f"no certified plan: {exc} (tube radius {r:.2f} m)", clearance=math.nan,
-                                  where=p0, tube_radius=r, margin=s.margin, stage="maneuver") from None
-            clock.lap("maneuver")
-            c, k, obstacle = tube_clearance(world, m, r)
-            clock.lap("tube")
-            if best is None or c > best[0]:
-                best = (c, k, obstacle, m)
-            if c >= s.margin:
+                route = plan_route(world, p0, p1, radius=r, margin=s.margin, slacks=slacks, planner=s.planner,
+                                   iterations=s.iterations, time_limit=s.time_limit, rng=gen, simplify=s.simplify,
+                                   before_ompl=before)
+            except NoPlanError:
+                if best is None:
+                    raise
+                break  # no OMPL route: the corner route's tube is refused
+            clock.lap("route")
+            retry = before is not None and route.planner == "corners"
+            best = None
+            for ov in overlaps:
+                try:
+                    m = build_quad_maneuver(self.source, route.waypoints, overlap=ov, speed_limit=s.speed_limit,
+                                            accel_limit=s.accel_limit)
+                except ValidationError as exc:
+                    if retry:
+                        break
+                    raise NoPlanError(f"no certified plan: {exc} (tube radius {r:.2f} m)", clearance=math.nan,
+                                      where=p0, tube_radius=r, margin=s.margin, stage="maneuver") from None
+                clock.lap("maneuver")
+                c, k, obstacle = tube_clearance(world, m, r)
+                clock.lap("tube")
+                if best is None or c > best[0]:
+                    best = (c, k, obstacle, m)
+                if c >= s.margin:
+                    break
+            if not retry or (best is not None and best[0] >= s.margin):
                 break
+            logger.info("quadrotor plan: the corner route's tube keeps %s m, less than the margin: OMPL's route",
+                        "no" if best is None else f"{best[0]:.3g}")
         assert best is not None
         seconds, cpu_seconds = clock.done()
         c, k, obstacle, m = best
