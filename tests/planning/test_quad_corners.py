@@ -61,6 +61,17 @@ def test_round_one_box_the_shortest_route_turns_at_the_widened_square() -> None:
     assert route.clearance == pytest.approx(r + _EPS, abs=1e-9)  # at the corners, along the square's sides
 
 
+def test_a_route_turning_more_than_max_turn_is_not_returned() -> None:
+    world = World([0, 0, 0], [10, 10, 4], (Box([4.75, 4.75, 0.0], [5.25, 5.25, 3.0]),))
+    s, g = np.array([1.0, 5.0, 1.0]), np.array([9.0, 5.0, 1.0])
+    route = corner_route(world, s, g, 0.4)
+    assert route is not None
+    e = 0.25 + 0.4 + _EPS
+    turn = math.atan2(e, 4.0 - e)  # at both corners: from the start's direction to the square's side
+    assert corner_route(world, s, g, 0.4, max_turn=turn + 1e-9) is not None
+    assert corner_route(world, s, g, 0.4, max_turn=turn - 1e-9) is None
+
+
 def test_heights_go_linearly_with_the_length_in_xy() -> None:
     world = World([0, 0, 0], [10, 10, 4], (Box([4.75, 4.0, 0.0], [5.25, 6.0, 3.0]),))
     s, g = np.array([1.0, 5.0, 0.8]), np.array([9.0, 5.5, 2.0])

@@ -88,7 +88,9 @@ def _shadow_clearance(world: World, pts: FloatArray) -> float:
     return least
 
 
-def corner_route(world: World, start: FloatArray, goal: FloatArray, inflate: float) -> Route | None:
+def corner_route(
+    world: World, start: FloatArray, goal: FloatArray, inflate: float, *, max_turn: float = math.pi
+) -> Route | None:
     """The shortest route from ``start`` to ``goal`` (dims,) with one or two corners keeping ``inflate`` (m) from the
     world's boxes and the envelope's faces on every point, or None; see the module docstring.
 
@@ -99,6 +101,9 @@ def corner_route(world: World, start: FloatArray, goal: FloatArray, inflate: flo
     start, goal : ndarray, shape (dims,)
     inflate : float
         m.
+    max_turn : float
+        The largest turn (rad, between a segment's direction and the next's) the route may make; a route turning
+        more is not returned (None: the caller routes with OMPL). Default: any.
 
     Returns
     -------
@@ -153,7 +158,13 @@ def corner_route(world: World, start: FloatArray, goal: FloatArray, inflate: flo
         return None
     pts = xy if world.dims == 2 else np.column_stack([xy, s[2] + (run / run[-1]) * (g[2] - s[2])])
     pts[-1] = g
-    length = float(np.sum(np.linalg.norm(np.diff(pts, axis=0), axis=1)))
+    seg = np.diff(pts, axis=0)
+    norms = np.linalg.norm(seg, axis=1)
+    if max_turn < math.pi:
+        cos = np.einsum("ij,ij->i", seg[:-1], seg[1:]) / (norms[:-1] * norms[1:])
+        if float(np.arccos(np.clip(cos, -1.0, 1.0)).max()) > max_turn:
+            return None
+    length = float(np.sum(norms))
     return Route(
         waypoints=pts,
         length=length,
