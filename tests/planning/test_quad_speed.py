@@ -8,7 +8,6 @@ from __future__ import annotations
 import itertools
 import math
 from collections.abc import Iterator
-from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -122,8 +121,7 @@ def test_planning_with_a_given_calibration_flies_nothing_and_repeats(library: Li
     a = planner.plan(world, start, goal, rng=3)
     b = planner.plan(world, start, goal, rng=3)
     np.testing.assert_array_equal(a.maneuver.y, b.maneuver.y)
-    assert a.clearance >= s.margin and a.tube_radius == 0.13
-    assert a.route.planner in ("rrtconnect", "straight", "corners")
+    assert a.clearance >= s.margin and a.tube_radius == 0.13 and a.route.planner in ("rrtconnect", "straight")
     sd = np.minimum(world.signed_distance(a.maneuver.y), world.bounds_distance(a.maneuver.y))
     assert float(np.min(sd)) - 0.13 >= a.clearance - 1e-12  # the certified clearance is what every sample keeps
     moved = planner.plan(world, start, goal + rng.uniform(-0.3, 0.3, 3), rng=3)  # replanning: same warm planner
@@ -163,48 +161,6 @@ def test_sampled_trajectory_table_is_update_at_every_time(seed: int, n: int, dt:
     for key in ("x", "x_dot", "x_ddot", "x_dddot", "x_ddddot", "yaw", "yaw_dot", "yaw_ddot"):
         want = np.array([traj.update(float(tk))[key] for tk in times], dtype=np.float64)
         np.testing.assert_array_equal(table[key], want, err_msg=key)
-
-
-def _given_planner(library: Library, s: QuadPlanSettings) -> QuadrotorPlanner:
-    planner = QuadrotorPlanner(library, s)
-    cal = TubeCalibration(radius=0.13, max_error=0.104, safety=1.25, flights=None, maneuver=None,
-                          uncertainty=s.uncertainty)
-    planner._calibrations[(s.uncertainty, s.params, s.overlap, s.speed_limit, s.accel_limit,
-                           s.calibration_flights, s.safety)] = cal
-    return planner.warm()
-
-
-def test_a_corner_route_whose_tube_comes_short_gives_way_to_ompls(library: Library,
-                                                                  monkeypatch: pytest.MonkeyPatch) -> None:
-    import aeroprim.planning._quad_planner as qp
-    from aeroprim.planning._quad_corners import corner_route
-    from aeroprim.planning._route import Route
-
-    s = QuadPlanSettings(uncertainty=QuadUncertainty(wind="none"))
-    start, goal = np.array([1.0, 1.0, 1.2]), np.array([9.0, 9.0, 1.5])
-    world = rotorpy_forest(3007, 30, keep_clear=[start, goal], clear_radius=1.0)
-    ompl = _given_planner(library, replace(s, corners=False)).plan(world, start, goal, rng=3)
-    assert ompl.route.planner == "rrtconnect"
-    own = _given_planner(library, s).plan(world, start, goal, rng=3)
-    assert own.route.planner == "corners" and own.clearance >= s.margin
-    assert own.route.length < ompl.route.length
-    tree = world.boxes[int(np.argmin(np.linalg.norm(world._box_c[:, :2] - own.route.waypoints[1, :2], axis=1)))]
-    calls = []
-
-    def through_a_tree(*args: object) -> Route | None:  # a corner route whose tube meets a tree
-        route = corner_route(*args)  # type: ignore[arg-type]
-        calls.append(route)
-        assert route is not None
-        wp = route.waypoints.copy()
-        wp[1, :2] = 0.5 * (tree.low[:2] + tree.high[:2])
-        return replace(route, waypoints=wp)
-
-    monkeypatch.setattr(qp, "corner_route", through_a_tree)
-    plan = _given_planner(library, s).plan(world, start, goal, rng=3)
-    assert len(calls) == 1 and plan.route.planner == "rrtconnect"
-    np.testing.assert_array_equal(plan.route.waypoints, ompl.route.waypoints)  # OMPL seeded as without corners
-    np.testing.assert_array_equal(plan.maneuver.y, ompl.maneuver.y)
-    assert plan.clearance == ompl.clearance >= s.margin
 
 
 @settings(max_examples=40, deadline=None)

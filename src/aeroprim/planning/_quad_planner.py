@@ -3,10 +3,8 @@
 1. The tube radius ``r`` does not depend on the maneuver (:func:`calibrate_tube`: RotorPy flights under the
    stated uncertainty, measured once per planner: the warm library), so OMPL routes through the free space
    inflated by ``r + margin (+ route_slack)`` (:func:`global_route`). When the straight segment from start to
-   goal keeps that inflation (densely checked), it is the route and OMPL is not called; else the shortest route
-   with one or two corners round the boxes that keeps it on every point (:func:`corner_route`, a forest's usual
-   route: 72 of the 95 benchmark forests without a straight one), else OMPL's. No route: refused, naming the
-   tightest passage (:func:`tightest_passage`).
+   goal keeps that inflation (densely checked), it is the route and OMPL is not called. No route: refused,
+   naming the tightest passage (:func:`tightest_passage`).
 2. The pieces are superposed along the route (:func:`build_quad_maneuver`, overlapping and rounding corners).
 3. The tube, the ball of radius ``r`` around the commanded position, is checked against the world: its
    clearance is the least over the samples of ``min(sd, d_envelope) - r - s dt / 2`` (``s`` twice the largest
@@ -33,7 +31,6 @@ from aeroprim._threads import single_threaded_blas
 from aeroprim.planning._clearance import least_clearance
 from aeroprim.planning._no_plan import NoPlanError
 from aeroprim.planning._quad_cache import cached_calibration
-from aeroprim.planning._quad_corners import corner_route
 from aeroprim.planning._quad_maneuver import STRETCHES, QuadManeuver, build_quad_maneuver, max_norm, piece_shift
 from aeroprim.planning._quad_pieces import QuadPieceSource
 from aeroprim.planning._quad_tube import QuadUncertainty, TubeCalibration, calibrate_tube
@@ -71,9 +68,6 @@ class QuadPlanSettings:
     route_slack : float
         Extra clearance (m) asked of the route first (room for rounded corners); dropped to 0.05 m (the
         distance grid's tolerance) when none keeps it.
-    corners : bool
-        Try the shortest route with one or two corners round the world's boxes (:func:`corner_route`) before
-        OMPL (default); ``False``: OMPL's route whenever the straight segment does not do.
     planner : {"rrtstar", "informed-rrtstar", "rrtconnect"}
     simplify : {"shortcut", "ompl"}
         How OMPL's path is shortened (:func:`aeroprim.planning.global_route`): ``"shortcut"`` (default) drops
@@ -97,7 +91,6 @@ class QuadPlanSettings:
     speed_limit: float = 1.0
     accel_limit: float = 1.5
     route_slack: float = 0.15
-    corners: bool = True
     planner: str = "rrtconnect"
     simplify: str = "shortcut"
     iterations: int = 1500
@@ -118,8 +111,6 @@ class QuadPlanSettings:
             raise ValidationError("overlap: expected a value in (0, 1]")
         check_choice(self.planner, "planner", ROUTE_PLANNERS)
         check_choice(self.simplify, "simplify", ("shortcut", "ompl"))
-        if not isinstance(self.corners, bool):
-            raise ValidationError(f"corners: expected a bool, got {type(self.corners).__name__}")
         check_int(self.iterations, "iterations", minimum=1)
         check_int(self.calibration_flights, "calibration_flights", minimum=1)
 
@@ -336,40 +327,25 @@ class QuadrotorPlanner:
         r = cal.radius
         clock.lap("calibration")
         slacks = (s.route_slack, _GRID_SLACK) if s.route_slack > _GRID_SLACK else (_GRID_SLACK,)
+        route = plan_route(world, p0, p1, radius=r, margin=s.margin, slacks=slacks, planner=s.planner,
+                           iterations=s.iterations, time_limit=s.time_limit, rng=gen, simplify=s.simplify)
+        clock.lap("route")
         overlaps = (s.overlap, 1.0) if s.overlap < 1.0 else (1.0,)
         best: tuple[float, int, int, QuadManeuver] | None = None
-        for before in (corner_route, None) if s.corners else (None,):  # a corner route not certified: OMPL's
+        for ov in overlaps:
             try:
-                route = plan_route(world, p0, p1, radius=r, margin=s.margin, slacks=slacks, planner=s.planner,
-                                   iterations=s.iterations, time_limit=s.time_limit, rng=gen, simplify=s.simplify,
-                                   before_ompl=before)
-            except NoPlanError:
-                if best is None:
-                    raise
-                break  # no OMPL route: the corner route's tube is refused
-            clock.lap("route")
-            retry = before is not None and route.planner == "corners"
-            best = None
-            for ov in overlaps:
-                try:
-                    m = build_quad_maneuver(self.source, route.waypoints, overlap=ov, speed_limit=s.speed_limit,
-                                            accel_limit=s.accel_limit)
-                except ValidationError as exc:
-                    if retry:
-                        break
-                    raise NoPlanError(f"no certified plan: {exc} (tube radius {r:.2f} m)", clearance=math.nan,
-                                      where=p0, tube_radius=r, margin=s.margin, stage="maneuver") from None
-                clock.lap("maneuver")
-                c, k, obstacle = tube_clearance(world, m, r)
-                clock.lap("tube")
-                if best is None or c > best[0]:
-                    best = (c, k, obstacle, m)
-                if c >= s.margin:
-                    break
-            if not retry or (best is not None and best[0] >= s.margin):
+                m = build_quad_maneuver(self.source, route.waypoints, overlap=ov, speed_limit=s.speed_limit,
+                                        accel_limit=s.accel_limit)
+            except ValidationError as exc:
+                raise NoPlanError(f"no certified plan: {exc} (tube radius {r:.2f} m)", clearance=math.nan,
+                                  where=p0, tube_radius=r, margin=s.margin, stage="maneuver") from None
+            clock.lap("maneuver")
+            c, k, obstacle = tube_clearance(world, m, r)
+            clock.lap("tube")
+            if best is None or c > best[0]:
+                best = (c, k, obstacle, m)
+            if c >= s.margin:
                 break
-            logger.info("quadrotor plan: the corner route's tube keeps %s m, less than the margin: OMPL's route",
-                        "no" if best is None else f"{best[0]:.3g}")
         assert best is not None
         seconds, cpu_seconds = clock.done()
         c, k, obstacle, m = best

@@ -13,7 +13,7 @@ most 200,000 grid nodes): ``no certified plan: tightest passage 0.31 m at (4.2, 
 from __future__ import annotations
 
 import logging
-from collections.abc import Callable, Sequence
+from collections.abc import Sequence
 
 import numpy as np
 from numpy.typing import NDArray
@@ -66,8 +66,7 @@ def straight_route(world: World, a: FloatArray, b: FloatArray, inflate: float,
 
 def plan_route(world: World, start: FloatArray, goal: FloatArray, *, radius: float, margin: float,
                slacks: Sequence[float], planner: str, iterations: int, time_limit: float,
-               rng: np.random.Generator, simplify: str = "ompl",
-               before_ompl: Callable[[World, FloatArray, FloatArray, float], Route | None] | None = None) -> Route:
+               rng: np.random.Generator, simplify: str = "ompl") -> Route:
     """The route keeping ``radius + margin + slack`` for the first of ``slacks`` that has one; see the module.
 
     Parameters
@@ -84,10 +83,6 @@ def plan_route(world: World, start: FloatArray, goal: FloatArray, *, radius: flo
         OMPL's (:func:`global_route`).
     rng : Generator
         Seeds OMPL.
-    before_ompl : callable, optional
-        ``(world, start, goal, inflate) -> Route or None``: tried when the straight segment does not keep the
-        inflation, before OMPL (the quadrotor planner's corner routes,
-        :func:`aeroprim.planning._quad_corners.corner_route`).
 
     Returns
     -------
@@ -101,8 +96,6 @@ def plan_route(world: World, start: FloatArray, goal: FloatArray, *, radius: flo
     for slack in slacks:
         inflate = radius + margin + slack
         route = straight_route(world, start, goal, inflate)
-        if route is None and before_ompl is not None:
-            route = before_ompl(world, start, goal, inflate)
         if route is not None:
             return route
         try:
