@@ -44,14 +44,15 @@ class PlanSettings:
         forests every refusal left with one route was a tube 0.00-0.01 m short, and a route with 0.2 m or 0.3 m
         of slack certified each of them.
     planner : {"rrtstar", "informed-rrtstar", "rrtconnect"}
-        Default RRT-Connect: a first route in tens of milliseconds, shortened by OMPL's simplifier (RRT*'s
-        1,500 iterations take about 0.7 s for routes about 5 % shorter).
-    simplify : {"ompl", "shortcut"}
-        How OMPL's route is shortened: ``"ompl"`` (default), OMPL's ``PathSimplifier`` (about 9 ms of a 2-D
-        route's 11 ms); ``"shortcut"`` drops vertices greedily on the world's free grid, vectorized
-        (:func:`aeroprim.planning.global_route`; under a millisecond). On 48 benchmark forests both certified
-        48 of 48, but the shortcut's sharper corners took more pieces (median 54 against 50) and the plans more
-        CPU time (median 40 ms against 30 ms).
+        Default RRT-Connect: a first route in tens of milliseconds, then shortened (``simplify``; RRT*'s 1,500
+        iterations take about 0.7 s for routes about 5 % shorter).
+    simplify : {"shortcut", "ompl"}
+        How OMPL's route is shortened: ``"shortcut"`` (default), pulled taut with the free grid's motion check
+        (:func:`aeroprim.planning._taut.pull_taut`: about 40 checks a route against the simplifier's 200, the
+        same inflation guarantee); ``"ompl"``, OMPL's ``PathSimplifier``. On the 100 benchmark forests (100
+        flights each) both certified 100 of 100 with no flight outside its tube; the taut routes needed no
+        retry route (the simplifier's 7), path time median 81.4 against 81.9 s, flown clearance minimum 0.146
+        against 0.143 m, plan CPU time p99 51 against 102 ms.
     max_turn : float
         Route corners turning by more than this (rad) are cut into two where the cut keeps the inflation.
     iterations : int
@@ -80,7 +81,7 @@ class PlanSettings:
     route_slack: float = 0.1
     retry_slacks: tuple[float, ...] = (0.2, 0.3)
     planner: str = "rrtconnect"
-    simplify: str = "ompl"
+    simplify: str = "shortcut"
     max_turn: float = math.radians(15.0)
     iterations: int = 1500
     time_limit: float = 5.0
