@@ -1,4 +1,6 @@
-"""Start-up time of the ``aeroprim`` command: ``--help``, ``COMMAND --help`` and an argument error.
+"""Start-up time of the ``aeroprim`` command: ``--help``, ``COMMAND --help``, an argument error, and two commands
+that do work: ``imitate`` a small CSV demonstration (401 samples, 2-D) into an ``.npz`` and ``rollout`` it to a
+new goal, whose time is mostly importing NumPy and SciPy (``scipy.signal`` for the rollouts).
 
 Each case runs the console script in a fresh interpreter (what a user waits for) and reports the median of
 7 runs, wall time and CPU time (user + system: what the wall time is on an idle machine; on a shared one the
@@ -14,6 +16,7 @@ import resource
 import statistics
 import subprocess
 import sys
+import tempfile
 import time
 from pathlib import Path
 
@@ -53,13 +56,29 @@ def _time(args: list[str], repeat: int = 7) -> tuple[float, float, str]:
     return statistics.median(samples), statistics.median(cpu), heavy
 
 
+def _write_demo(path: Path) -> None:
+    """A smooth 2-D demonstration (2 s, 401 samples) as CSV: a minimum-jerk ramp, one axis with a bump."""
+    import numpy as np
+
+    t = np.linspace(0.0, 2.0, 401)
+    s = t / 2.0
+    ramp = s**3 * (10 - 15 * s + 6 * s**2)
+    y = np.stack([1.5 * ramp, 1.5 * ramp + 0.3 * np.sin(np.pi * s)], axis=1)
+    np.savetxt(path, np.column_stack([t, y]), delimiter=",", header="t,x[m],y[m]", comments="")
+
+
 def main() -> None:
     print(f"{'command':<38} {'wall':>7} {'CPU':>7}  heavy modules imported")
-    for args in [["--version"], *_CASES]:
-        wall, cpu, heavy = _time(args)
-        print(f"{'aeroprim ' + ' '.join(args):<38} {wall:>6.3f}s {cpu:>6.3f}s  {heavy}")
-        record("wall", "aeroprim " + " ".join(args), wall)
-        record("CPU", "aeroprim " + " ".join(args), cpu)
+    with tempfile.TemporaryDirectory(prefix="bench-startup-") as tmp:
+        demo, prim = Path(tmp) / "demo.csv", Path(tmp) / "demo.npz"
+        _write_demo(demo)
+        work = [["imitate", str(demo), "--out", str(prim)], ["rollout", str(prim), "--goal", "2,2"]]
+        for args in [["--version"], *_CASES, *work]:
+            wall, cpu, heavy = _time(args)
+            label = "aeroprim " + " ".join(Path(a).name if a.startswith(tmp) else a for a in args)
+            print(f"{label:<38} {wall:>6.3f}s {cpu:>6.3f}s  {heavy}")
+            record("wall", label, wall)
+            record("CPU", label, cpu)
 
 
 if __name__ == "__main__":
