@@ -18,6 +18,8 @@ from aeroprim.planning._certify import _unwrapped, assess
 from aeroprim.planning._iol_tube import interval_error_terms, sub_interval_terms
 from aeroprim.planning._maneuver import Maneuver
 from aeroprim.planning._tube_inputs import (
+    _box_bounds,
+    _hull_terms,
     exact_nominal,
     frame_bounds,
     input_bounds,
@@ -242,3 +244,53 @@ def test_the_heading_is_unwrapped_as_numpy_does(steps: list[float], start: float
     want = np.unwrap(p)
     got = _unwrapped(p.copy())
     assert np.array_equal(got, want) and np.array_equal(np.signbit(got), np.signbit(want))
+
+
+def _box_bounds_by_rows(u0, du, v0, vel_b, inp_b, c0, c1, r0, r1):
+    """:func:`_box_bounds`' arithmetic written out on each (2, M) row in turn (the midpoint-radius formulas of its
+    docstring, one array per quantity): the reference the stacked, broadcast version must equal bit for bit."""
+    m0, n0 = c0[0], c0[1]
+    m1, n1 = c1[0], c1[1]
+    q0, s0 = r0[0], r0[1]
+    q1, s1 = r1[0], r1[1]
+    um = m0 * u0 + m1 * du
+    ur = (q0 * np.abs(u0) + q1 * np.abs(du)) + inp_b
+    vm = (n0 * u0 + v0) + n1 * du
+    vr = (s0 * np.abs(u0) + s1 * np.abs(du)) + vel_b
+    vmax = np.abs(vm) + vr
+    umax = np.abs(um) + ur
+    vmin = np.maximum(np.abs(vm) - vr, 0.0)
+    sq_lo = vmin[0] * vmin[0] + vmin[1] * vmin[1]
+    sq_hi = vmax[0] * vmax[0] + vmax[1] * vmax[1]
+    accel = np.hypot(umax[0], umax[1])
+    one = vmin[0] > 0.0
+    c = np.minimum(np.maximum(vmin[0], vmin[1]), vmax[1])
+    safe = np.where(one, vmin[0], 1.0)
+    side = umax[0] * c / (c * c + vmin[0] * vmin[0] + ~one)
+    k_a, k_b = vmin[0] / sq_hi, 1.0 / (safe if not one.all() else vmin[0])
+    u2m = np.where(vm[0] < 0.0, -um[1], um[1])
+    hi, lo = u2m + ur[1], u2m - ur[1]
+    w_hi = np.maximum(hi * k_a, hi * k_b) + side
+    w_lo = np.minimum(lo * k_a, lo * k_b) - side
+    with np.errstate(divide="ignore", invalid="ignore"):
+        wide = np.where(sq_lo > 0.0, np.sqrt(sq_hi) * accel / sq_lo, np.inf)
+    w_hi, w_lo = np.where(one, w_hi, wide), np.where(one, w_lo, -wide)
+    return np.stack([accel, w_lo, w_hi, np.sqrt(sq_lo), np.sqrt(sq_hi)])
+
+
+@settings(max_examples=60, deadline=None)
+@given(seed=st.integers(0, 2**32 - 1), m=st.integers(1, 40), iso=st.booleans(), spread=st.floats(0.0, 0.5))
+def test_the_stacked_box_bounds_are_the_row_by_row_formulas(seed: int, m: int, iso: bool, spread: float) -> None:
+    """:func:`_box_bounds` (u, u', V stacked, the hulls' coefficients broadcast) gives the numbers of the formulas
+    written out row by row, bit for bit: speeds of both signs, along-track components that may vanish (the wide
+    turn-rate bound), per-axis gains or not."""
+    rng = np.random.default_rng(seed)
+    gains = UnicycleIOLGains() if iso else UnicycleIOLGains(kp1=1.0, kd1=2.0, kp2=1.5, kd2=2.5)
+    u0, du = rng.normal(0.0, 0.3, (2, m)), rng.normal(0.0, 0.1, (2, m))
+    v0 = np.stack([rng.normal(0.2, spread, m), rng.normal(0.0, 0.05, m)])
+    err = rng.uniform(0.0, 0.05, (2, 2, m))
+    hull = _hull_terms(gains, DT)
+    got = _box_bounds(np.stack([u0, du, v0]), err, hull)
+    want = _box_bounds_by_rows(u0, du, v0, err[0], err[1], *hull)
+    assert np.array_equal(got, want) and np.array_equal(np.signbit(got), np.signbit(want))
+

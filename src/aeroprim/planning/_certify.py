@@ -37,7 +37,7 @@ from numpy.typing import NDArray
 from aeroprim._errors import ValidationError
 from aeroprim.analysis import ReachableTube
 from aeroprim.control import UnicycleIOLGains
-from aeroprim.planning._clearance import least_clearance
+from aeroprim.planning._clearance import _nearest, least_clearance
 from aeroprim.planning._flights import Flights, beyond_limits
 from aeroprim.planning._iol_tube import (
     FINE,
@@ -136,8 +136,14 @@ class Assessment:
 
 
 def _clear(world: World, p: FloatArray) -> tuple[FloatArray, NDArray[np.intp]]:
-    sd, idx = world.nearest_obstacle(p)
-    env = world.bounds_distance(p)
+    """The clearance of the points ``p`` (P, dims) and the index of what is nearest (-1: the envelope):
+    :meth:`World.nearest_obstacle` (by :func:`aeroprim.planning._clearance._nearest`, the same operations) and
+    :meth:`World.bounds_distance`'s operations."""
+    if world.n_obstacles:
+        sd, idx = _nearest(world, p)
+    else:
+        sd, idx = np.full(p.shape[0], np.inf), np.full(p.shape[0], -1, dtype=np.intp)
+    env = np.minimum(p - world.low, world.high - p).min(axis=1)
     return np.minimum(sd, env), np.where(env < sd, -1, idx)
 
 
@@ -263,7 +269,7 @@ def assess(world: World, maneuver: Maneuver, x0: FloatArray, goal: FloatArray, s
     speed0, heading0 = float(abs(x0[3])), float(x0[2])
     n = t.size
     grid = _on_grid(float(settings.dt), grid_size(n), gains, unc, speed0)
-    if float(np.max(np.abs(t - grid[0][:n]))) <= 1e-9:  # on the grid
+    if float(np.abs(t - grid[0][:n]).max()) <= 1e-9:  # on the grid
         between, sub = grid[1][..., : n - 1].swapaxes(-1, -2), grid[2][..., : FINE * (n - 1)]
         pos_r, radius = grid[3][:n], grid[4][:n]
     else:
@@ -281,7 +287,7 @@ def assess(world: World, maneuver: Maneuver, x0: FloatArray, goal: FloatArray, s
     k_h = max(min(k_tube, k_nom), 1)  # first sample off the horizon
     center = nom.position
     n_int = max(k_h - 1, 1)
-    speed = float(bounds.speed_high[:n_int].max()) + np.sqrt(2.0) * unc.wind  # any flight's, on the horizon
+    speed = float(bounds.speed_high[:n_int].max()) + math.sqrt(2.0) * unc.wind  # any flight's, on the horizon
     # the obstacles' distances only where the tube can come closest (exact: planning._clearance), and the goal's
     # when the horizon ends early (its offset -inf: evaluated, never the least)
     if k_h < t.size:
@@ -302,7 +308,9 @@ def assess(world: World, maneuver: Maneuver, x0: FloatArray, goal: FloatArray, s
     proven_reason = bounds.reason(k_tube - 1, float(t[k_tube - 1]), system, gains) if k_tube < t.size else ""
     if k_h < t.size:
         reason = proven_reason if k_tube <= k_nom else horizon_reason(nominal, k_h, 0.0, system, settings)
-        r_term = float(np.max(np.linalg.norm(center[k_h - 1 :] - goal, axis=1)) + 2.0 * radius[k_h - 1])
+        off_goal = center[k_h - 1 :] - goal  # the largest distance from the goal: sqrt is monotone
+        r_term = math.sqrt(float((off_goal[:, 0] * off_goal[:, 0] + off_goal[:, 1] * off_goal[:, 1]).max())) \
+            + 2.0 * float(radius[k_h - 1])
         term = g_clear - r_term
         if term < best:
             best, where, when, obstacle = term, goal.copy(), float(t[k_h]), int(_clear(world, goal[None])[1][0])

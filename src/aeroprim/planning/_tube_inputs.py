@@ -37,7 +37,6 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 from functools import lru_cache
-from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
@@ -62,12 +61,16 @@ class NominalFlight:
         ``xi``, the model velocity ``V = v (cos b, sin b)`` and the linearizing input ``u`` at the samples.
     slope : ndarray, shape (N - 1, 2)
         ``u'`` at the start of each interval.
+    rows : ndarray, shape (3, 2, N), optional
+        ``u``, ``u'`` (its last column 0: no interval starts there) and ``V`` axis-first, the arrays the fields
+        are views of (:func:`exact_nominal`'s; None: stacked from the fields when needed).
     """
 
     position: FloatArray
     velocity: FloatArray
     control: FloatArray
     slope: FloatArray
+    rows: FloatArray | None = None
 
 
 @lru_cache(maxsize=32)
@@ -116,7 +119,11 @@ def exact_nominal(t: FloatArray, y: FloatArray, yd: FloatArray, ydd: FloatArray,
     kd: float | FloatArray = gains.kd1 if iso else np.array([[gains.kd1], [gains.kd2]])
     # (2, N) copies, the axis first: every operation below on C-contiguous operands (numpy's fast loops)
     y_, yd_, ydd_ = (np.ascontiguousarray(arr.T) for arr in (y, yd, ydd))
-    state = np.empty((2, 2, n))  # (axis, (xi, V), sample)
+    # one buffer (xi, u, u', V) x axis x sample: NominalFlight's fields are views of it, and its rows u, u', V
+    # (3, 2, N) are what the bounds project (one call each operation for the three)
+    buf = np.empty((4, 2, n))
+    pos, vel = buf[0], buf[3]
+    state = buf[0::3].transpose(1, 0, 2)  # (axis, (xi, V), sample), a view: the recurrence writes into buf
     state[:, 0, 0] = x0[:2]
     state[:, 1, 0] = float(x0[3]) * np.cos(x0[2]), float(x0[3]) * np.sin(x0[2])
     if n > 1:
@@ -132,10 +139,10 @@ def exact_nominal(t: FloatArray, y: FloatArray, yd: FloatArray, ydd: FloatArray,
             state[ax, :, 1] = s1
             if n > 2:
                 # Cayley-Hamilton: s_{k+2} - tr s_{k+1} + det s_k = forcing_{k+1} + (Phi - tr I) forcing_k
-                tr, det, c00, c01, c10, c11 = _recurrence(*_pairs(gains)[ax.start], h)
-                rhs = forcing[:, :, 1:].copy()
-                rhs[:, 0] += c00 * forcing[:, 0, :-1] + c01 * forcing[:, 1, :-1]
-                rhs[:, 1] += c10 * forcing[:, 0, :-1] + c11 * forcing[:, 1, :-1]
+                tr, det, cols = _recurrence(*_pairs(gains)[ax.start], h)
+                rhs = np.multiply(cols[0], forcing[:, 0:1, :-1])  # (Phi - tr I) forcing_k by its columns
+                rhs += cols[1] * forcing[:, 1:2, :-1]
+                np.add(forcing[:, :, 1:], rhs, out=rhs)
                 axes = ax.stop - ax.start
                 m = 2 * axes
                 # direct form II transposed with y[-1] = s1, y[-2] = s0
@@ -143,33 +150,31 @@ def exact_nominal(t: FloatArray, y: FloatArray, yd: FloatArray, ydd: FloatArray,
                                for p, q in zip(s1.reshape(m).tolist(), s0.reshape(m).tolist(), strict=True)])
                 out, _ = lfilter([1.0], [1.0, -tr, det], rhs.reshape(m, n - 2), axis=1, zi=zi)
                 state[ax, :, 2:] = out.reshape(axes, 2, n - 2)
-    pos, vel = np.ascontiguousarray(state[:, 0]), np.ascontiguousarray(state[:, 1])
-    u = np.subtract(y_, pos)  # ydd + k_p (y - xi) + k_d (yd - V)
+    u = np.subtract(y_, pos, out=buf[1])  # ydd + k_p (y - xi) + k_d (yd - V)
     u *= kp
     u += ydd_
     tmp = np.subtract(yd_, vel)
     tmp *= kd
     u += tmp
+    slope = buf[2, :, :-1]
     if n > 1 and iso:
-        slope = _slopes(y_, yd_, ydd_, vel, u, gains.kp1, gains.kd1, h)
+        _slopes(y_, yd_, ydd_, vel, u, gains.kp1, gains.kd1, h, buf[2])
     elif n > 1:
-        slope = (np.diff(ydd_, axis=1) + kp * np.diff(y_, axis=1) + kd * np.diff(yd_, axis=1)) / h \
+        slope[...] = (np.diff(ydd_, axis=1) + kp * np.diff(y_, axis=1) + kd * np.diff(yd_, axis=1)) / h \
             - kp * vel[:, :-1] - kd * u[:, :-1]
-    else:
-        slope = np.zeros((2, 0))
-    # (N, 2) views of the axis-first arrays
-    return NominalFlight(position=pos.T, velocity=vel.T, control=u.T, slope=slope.T)
+    buf[2, :, -1] = 0.0  # no interval starts at the last sample
+    # (N, 2) views of the axis-first rows
+    return NominalFlight(position=pos.T, velocity=vel.T, control=u.T, slope=slope.T, rows=buf[1:])
 
 
 def _slopes(y: FloatArray, yd: FloatArray, ydd: FloatArray, vel: FloatArray, u: FloatArray, kp: float, kd: float,
-            h: float) -> FloatArray:
-    """``u'`` at the intervals' starts, (2, N - 1) (a view): ``(diff(ydd) + k_p diff(y) + k_d diff(yd)) / h - k_p V
-    - k_d u`` from the axis-first (2, N) C-contiguous rows, computed on them flattened (one contiguous run each
-    operation; the entry between the two axes' rows is computed and dropped)."""
-    n = y.shape[1]
+            h: float, into: FloatArray) -> None:
+    """``u'`` at the intervals' starts into ``into[:, :-1]`` (``into``: (2, N), C-contiguous; its last column is
+    overwritten too): ``(diff(ydd) + k_p diff(y) + k_d diff(yd)) / h - k_p V - k_d u`` from the axis-first (2, N)
+    C-contiguous rows, computed on them flattened (one contiguous run each operation; the entry between the two
+    axes' rows is computed and dropped)."""
     f_y, f_yd, f_ydd, f_v, f_u = (arr.reshape(-1) for arr in (y, yd, ydd, vel, u))
-    buf = np.empty(2 * n)
-    out = buf[:-1]
+    out = into.reshape(-1)[:-1]
     np.subtract(f_ydd[1:], f_ydd[:-1], out=out)
     tmp = np.subtract(f_y[1:], f_y[:-1])
     tmp *= kp
@@ -182,16 +187,17 @@ def _slopes(y: FloatArray, yd: FloatArray, ydd: FloatArray, vel: FloatArray, u: 
     out -= tmp
     np.multiply(f_u[:-1], kd, out=tmp)
     out -= tmp
-    return buf.reshape(2, n)[:, :-1]
 
 
 @lru_cache(maxsize=32)
-def _recurrence(kp: float, kd: float, h: float) -> tuple[float, float, float, float, float, float]:
-    """``tr Phi(h)``, ``det Phi(h)`` and the entries of ``Phi(h) - tr I`` (row by row)."""
+def _recurrence(kp: float, kd: float, h: float) -> tuple[float, float, FloatArray]:
+    """``tr Phi(h)``, ``det Phi(h)`` and the columns of ``Phi(h) - tr I``, (2, 2, 1) read-only (``[j]``: column
+    ``j`` as a (2, 1) column)."""
     phi = _foh(kp, kd, h)[0]
     tr, det = float(phi[0, 0] + phi[1, 1]), float(phi[0, 0] * phi[1, 1] - phi[0, 1] * phi[1, 0])
-    c = phi - tr * np.eye(2)
-    return tr, det, float(c[0, 0]), float(c[0, 1]), float(c[1, 0]), float(c[1, 1])
+    cols = np.ascontiguousarray((phi - tr * np.eye(2)).T[:, :, None])
+    cols.setflags(write=False)
+    return tr, det, cols
 
 
 @lru_cache(maxsize=32)
@@ -218,14 +224,18 @@ def _hulls(kp: float, kd: float, h: float) -> FloatArray:
 
 
 @lru_cache(maxsize=32)
-def _hull_terms(gains: UnicycleIOLGains, h: float) -> tuple[Any, ...]:
-    """:func:`_hulls`' eight entries (midpoints, then radii) to broadcast over axis-first ``(2, M)`` rows: floats
-    when the axes share their gains, else read-only columns (2, 1) per axis."""
+def _hull_terms(gains: UnicycleIOLGains, h: float) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
+    """:func:`_hulls`' entries stacked for :func:`_box_bounds`, read-only: the midpoints of ``(Phi_11, int Phi_11)``
+    and of ``(Phi_12, int Phi_12)``, then their radii, each (2, 1, 1) when the axes share their gains, else
+    (2, 2, 1) (a column per axis), to broadcast over axis-first ``(2, M)`` rows."""
     if isotropic(gains):
-        return tuple(float(v) for v in _hulls(gains.kp1, gains.kd1, h).reshape(-1))
-    cols = np.stack([_hulls(kp, kd, h) for kp, kd in _pairs(gains)], axis=-1)[..., None]  # (2, 4, 2, 1)
-    cols.setflags(write=False)
-    return tuple(cols.reshape(8, 2, 1))
+        hull = _hulls(gains.kp1, gains.kd1, h)[:, :, None, None]  # (2, 4, 1, 1)
+    else:
+        hull = np.stack([_hulls(kp, kd, h) for kp, kd in _pairs(gains)], axis=-1)[..., None]  # (2, 4, 2, 1)
+    out = (hull[0, [0, 2]], hull[0, [1, 3]], hull[1, [0, 2]], hull[1, [1, 3]])
+    for arr in out:
+        arr.setflags(write=False)
+    return out
 
 
 @dataclass(frozen=True, eq=False)
@@ -320,31 +330,34 @@ def nominal_frames(nominal: NominalFlight, gains: UnicycleIOLGains, speed: Float
 
 
 def _to_frame(e: FloatArray, vec: FloatArray) -> FloatArray:
-    """``(e.vec, n.vec)`` (2, M) for units ``e`` and vectors ``vec``, both axis-first (2, M), ``n = (-e_2, e_1)``."""
+    """``(e.vec, n.vec)`` (..., 2, M) for units ``e`` (2, M) and vectors ``vec`` (..., 2, M), both axis-first,
+    ``n = (-e_2, e_1)``."""
     out = np.empty(vec.shape)
-    np.multiply(e[0], vec[0], out=out[0])
-    out[0] += e[1] * vec[1]
-    np.multiply(e[0], vec[1], out=out[1])
-    out[1] -= e[1] * vec[0]
+    np.multiply(e[0], vec[..., 0, :], out=out[..., 0, :])
+    out[..., 0, :] += e[1] * vec[..., 1, :]
+    np.multiply(e[0], vec[..., 1, :], out=out[..., 1, :])
+    out[..., 1, :] -= e[1] * vec[..., 0, :]
     return out
 
 
-def _weights(e: FloatArray, uncertainty: Uncertainty, speed: float,
-             heading: float) -> tuple[FloatArray, FloatArray, FloatArray]:
-    """``max|m.eps_0|`` (M,), ``max|m.q_0|`` (2, M) and ``max|m.d|`` (M,) for ``m = e, n``, ``e`` axis-first
+def _weights(e: FloatArray, uncertainty: Uncertainty, speed: float, heading: float) -> FloatArray:
+    """(4, M): ``max|m.eps_0|``, ``max|m.q_0|`` (two rows, ``m = e, n``) and ``max|m.d|`` for ``e`` axis-first
     (2, M) (see :func:`frame_bounds`; ``|n_1| + |n_2| = |e_1| + |e_2|``)."""
     rp, rv, rb, w = uncertainty.position, uncertainty.speed, uncertainty.heading, uncertainty.wind
     v0 = abs(float(speed))
     along, across = rv + v0 * (1.0 - math.cos(rb)), (v0 + rv) * math.sin(rb)
-    l1 = np.abs(e[0]) + np.abs(e[1])
+    out = np.empty((4, e.shape[1]))
+    mag = np.abs(e)
+    l1 = np.add(mag[0], mag[1], out=out[0])
+    np.multiply(l1, w, out=out[3])
+    l1 *= rp
     c0, s0 = math.cos(heading), math.sin(heading)
-    cs = np.abs(e[0] * c0 + e[1] * s0), np.abs(e[0] * s0 - e[1] * c0)  # |e.e0| = |n.e0^perp|, |n.e0| = |e.e0^perp|
-    q0 = np.empty(e.shape)
-    np.multiply(cs[0], along, out=q0[0])
-    q0[0] += cs[1] * across
-    np.multiply(cs[1], along, out=q0[1])
-    q0[1] += cs[0] * across
-    return rp * l1, q0, w * l1
+    cs = e[0] * np.array([[c0], [s0]])
+    cs += e[1] * np.array([[s0], [-c0]])
+    np.abs(cs, out=cs)  # |e.e0| = |n.e0^perp|, |n.e0| = |e.e0^perp|
+    q0 = np.multiply(cs, along, out=out[1:3])
+    q0 += cs[::-1] * across
+    return out
 
 
 def frame_bounds(terms: FloatArray, e: FloatArray, uncertainty: Uncertainty, speed: float,
@@ -378,17 +391,17 @@ def frame_bounds(terms: FloatArray, e: FloatArray, uncertainty: Uncertainty, spe
     return _weighted(terms.swapaxes(-1, -2), _weights(e.T, uncertainty, speed, heading)).swapaxes(-1, -2)
 
 
-def _weighted(tt: FloatArray, weights: tuple[FloatArray, FloatArray, FloatArray]) -> FloatArray:
-    """:func:`frame_bounds` axis-first: ``tt`` (R, 3, 2, M), ``weights`` :func:`_weights`' -> (R, 2, M)."""
-    pe, pq, pw = weights
-    return tt[:, 0] * pe + tt[:, 1] * pq + tt[:, 2] * pw
+def _weighted(tt: FloatArray, weights: FloatArray) -> FloatArray:
+    """:func:`frame_bounds` axis-first: ``tt`` (R, 3, 2, M), ``weights`` :func:`_weights`' (4, M) -> (R, 2, M)."""
+    return tt[:, 0] * weights[0] + tt[:, 1] * weights[1:3] + tt[:, 2] * weights[3]
 
 
-def _box_bounds(u0: FloatArray, du: FloatArray, v0: FloatArray, vel_b: FloatArray, inp_b: FloatArray,
-                hull: tuple[Any, ...]) -> FloatArray:
+def _box_bounds(starts: FloatArray, err: FloatArray,
+                hull: tuple[FloatArray, FloatArray, FloatArray, FloatArray]) -> FloatArray:
     """Bounds over intervals, stacked ``(5, M)`` in :class:`InputBounds`' order (``accel``, ``turn_low``,
-    ``turn_high``, ``speed_low``, ``speed_high``), from the nominal's ``u``, ``u'``, ``V`` at their starts and the
-    errors' bounds over them, all axis-first (2, M) along the intervals' frames; ``hull``: :func:`_hull_terms`.
+    ``turn_high``, ``speed_low``, ``speed_high``), from the nominal's ``u``, ``u'``, ``V`` at their starts
+    (``starts``, (3, 2, M)) and the bounds of the errors ``q`` and ``u - u_n`` over them (``err``, (2, 2, M)), all
+    axis-first along the intervals' frames; ``hull``: :func:`_hull_terms`.
 
     Midpoint-radius arithmetic: the nominal's ``u = Phi_11 u_0 + Phi_12 u'_0``, ``V = V_0 + int Phi_11 u_0 +
     int Phi_12 u'_0`` with the hulls' enclosures (exact for a scalar times an interval), any flight's ``u`` and
@@ -402,36 +415,31 @@ def _box_bounds(u0: FloatArray, du: FloatArray, v0: FloatArray, vel_b: FloatArra
     ``|w| <= max|V| max|u| / min|V|^2``. (Few, whole-array numpy calls: their count, not the arrays' size, is
     the cost at the planner's sizes.)
     """
-    m0, m1, n0, n1, r0, r1, s0, s1 = hull
-    au, adu = np.abs(u0), np.abs(du)
-    um = m0 * u0
-    um += m1 * du
-    ur = r0 * au
-    ur += r1 * adu
-    ur += inp_b
-    vm = n0 * u0
-    vm += v0
-    vm += n1 * du
-    vr = s0 * au
-    vr += s1 * adu
-    vr += vel_b
-    avm = np.abs(vm)
-    vmax = avm + vr
-    umax = np.abs(um)
-    umax += ur
-    vmin = np.subtract(avm, vr, out=avm)
+    c0, c1, r0, r1 = hull
+    n = starts.shape[2]
+    mag = np.abs(starts[:2])  # |u_0|, |u'_0|
+    mid = np.multiply(c0, starts[0])  # rows u_m, V_m
+    mid[1] += starts[2]
+    mid += c1 * starts[1]
+    rad = np.multiply(r0, mag[0])  # rows u_r, V_r
+    rad += r1 * mag[1]
+    rad += err[::-1]
+    um, vm, ur, vr = mid[0], mid[1], rad[0], rad[1]
+    np.abs(mid, out=mag)
+    ext = np.empty((2, 2, n))  # the components' least and largest |V|
+    vmin, vmax = ext[0], ext[1]
+    np.subtract(mag[1], vr, out=vmin)
     np.maximum(vmin, 0.0, out=vmin)
-    out = np.empty((5, u0.shape[1]))
-    sq_lo, sq_hi = out[3], out[4]
-    sq_1 = vmin[0] * vmin[0]
-    np.multiply(vmin[1], vmin[1], out=sq_lo)
-    sq_lo += sq_1
-    np.multiply(vmax[0], vmax[0], out=sq_hi)
-    sq_hi += vmax[1] * vmax[1]
+    np.add(mag[1], vr, out=vmax)
+    umax = mag[0]
+    umax += ur
+    out = np.empty((5, n))
+    sq = np.multiply(ext, ext)
+    np.add(sq[:, 0], sq[:, 1], out=out[3:])  # |V|^2 least and largest
+    sq_1, sq_hi = sq[0, 0], out[4]
     accel = np.hypot(umax[0], umax[1], out=out[0])
     # where V_1 keeps its sign: w = u_2 k - V_2 u_1 / |V|^2, k in sign(V_1) [k_a, k_b]; (sign(V_1) u_2) |k|
-    one = vmin[0] > 0.0
-    every = bool(one.all())
+    every = n == 0 or bool(vmin[0].min() > 0.0)  # (a NaN: not every, as with all())
     # |V_2 u_1| / |V|^2 <= max|u_1| c / (|V_1|_min^2 + c^2), c = clip(|V_1|_min, |V_2|_min, |V_2|_max): the
     # largest |V_2| / (V_1^2 + V_2^2) on the box (it falls with |V_1|; in |V_2| it rises up to |V_1|, then falls)
     c = np.maximum(vmin[0], vmin[1])
@@ -439,27 +447,32 @@ def _box_bounds(u0: FloatArray, du: FloatArray, v0: FloatArray, vel_b: FloatArra
     side = umax[0] * c
     c *= c
     c += sq_1
+    k = np.empty((2, n))  # k_a, k_b
+    np.divide(vmin[0], sq_hi, out=k[0])
     if every:
-        k_b = 1.0 / vmin[0]
+        np.divide(1.0, vmin[0], out=k[1])
         side /= c
     else:  # finite stand-ins where V_1 may vanish (replaced below), the rest as above
-        k_b = 1.0 / (vmin[0] + ~one)
+        one = vmin[0] > 0.0
+        np.divide(1.0, vmin[0] + ~one, out=k[1])
         side /= c + ~one
-    k_a = vmin[0] / sq_hi
-    u2m = np.where(vm[0] < 0.0, -um[1], um[1]) if bool((vm[0] < 0.0).any()) else um[1]
-    hi = u2m + ur[1]
-    lo = u2m - ur[1]
-    w_hi = np.maximum(hi * k_a, hi * k_b, out=out[2])
-    w_lo = np.minimum(lo * k_a, lo * k_b, out=out[1])
+    neg = vm[0] < 0.0
+    u2m = np.where(neg, -um[1], um[1]) if bool(neg.any()) else um[1]
+    hl = np.empty((2, n))  # u_2's largest and least (sign(V_1) u_2)
+    np.add(u2m, ur[1], out=hl[0])
+    np.subtract(u2m, ur[1], out=hl[1])
+    w = hl[:, None] * k  # (2, 2, M): hi k_a, hi k_b; lo k_a, lo k_b
+    w_hi = np.maximum(w[0, 0], w[0, 1], out=out[2])
+    w_lo = np.minimum(w[1, 0], w[1, 1], out=out[1])
     w_hi += side
     w_lo -= side
     if not every:  # V_1 may vanish: |w| <= |V| |u| / |V|^2
         rest = ~one
+        sq_lo = out[3]
         wide = np.divide(np.sqrt(sq_hi[rest]) * accel[rest], sq_lo[rest],
                          out=np.full(int(np.count_nonzero(rest)), np.inf), where=sq_lo[rest] > 0.0)
         w_hi[rest], w_lo[rest] = wide, -wide
-    np.sqrt(sq_lo, out=sq_lo)
-    np.sqrt(sq_hi, out=sq_hi)
+    np.sqrt(out[3:], out=out[3:])
     return out
 
 
@@ -489,9 +502,16 @@ def input_bounds(t: FloatArray, nominal: NominalFlight, e: FloatArray, vel_betwe
     InputBounds
     """
     fr = e[:-1].T
-    return _as_bounds(_box_bounds(_to_frame(fr, nominal.control[:-1].T), _to_frame(fr, nominal.slope.T),
-                                  _to_frame(fr, nominal.velocity[:-1].T), vel_between.T, inp_between.T,
-                                  _hull_terms(gains, float(t[1] - t[0]))))
+    err = np.stack([vel_between.T, inp_between.T])
+    return _as_bounds(_box_bounds(_to_frame(fr, _starts(nominal)), err, _hull_terms(gains, float(t[1] - t[0]))))
+
+
+def _starts(nominal: NominalFlight) -> FloatArray:
+    """(3, 2, N - 1): the nominal's ``u``, ``u'``, ``V`` at the intervals' starts, axis-first (a view of
+    :attr:`NominalFlight.rows` when at hand)."""
+    if nominal.rows is not None:
+        return nominal.rows[:, :, :-1]
+    return np.stack([nominal.control[:-1].T, nominal.slope.T, nominal.velocity[:-1].T])
 
 
 @lru_cache(maxsize=32)
@@ -539,40 +559,36 @@ def refine(bounds: InputBounds, ks: NDArray[np.intp], t: FloatArray, nominal: No
     if ks.size == 0:
         return bounds
     fr = e[:-1].T
-    proj = (_to_frame(fr, nominal.control[:-1].T), _to_frame(fr, nominal.slope.T),
-            _to_frame(fr, nominal.velocity[:-1].T))
     stack = np.stack([bounds.accel, bounds.turn_low, bounds.turn_high, bounds.speed_low, bounds.speed_high])
-    return _as_bounds(_refined(stack, ks, proj, _weights(fr, uncertainty, speed, heading), sub,
-                               float(t[1] - t[0]), gains))
+    return _as_bounds(_refined(stack, ks, _to_frame(fr, _starts(nominal)), _weights(fr, uncertainty, speed, heading),
+                               sub, float(t[1] - t[0]), gains))
 
 
-def _refined(stack: FloatArray, ks: NDArray[np.intp], proj: tuple[FloatArray, FloatArray, FloatArray],
-             weights: tuple[FloatArray, FloatArray, FloatArray], sub: FloatArray, h: float,
-             gains: UnicycleIOLGains) -> FloatArray:
-    """:func:`refine` on :func:`_box_bounds`' ``stack`` (5, M), in place (returned): ``proj`` the nominal's ``u``,
-    ``u'``, ``V`` at the intervals' starts in their frames and ``weights`` :func:`_weights`' there, all intervals'
-    (axis-first)."""
+def _refined(stack: FloatArray, ks: NDArray[np.intp], proj: FloatArray, weights: FloatArray, sub: FloatArray,
+             h: float, gains: UnicycleIOLGains) -> FloatArray:
+    """:func:`refine` on :func:`_box_bounds`' ``stack`` (5, M), in place (returned): ``proj`` (3, 2, M) the
+    nominal's ``u``, ``u'``, ``V`` at the intervals' starts in their frames and ``weights`` :func:`_weights`' there
+    (4, M), all intervals' (axis-first)."""
     parts = FINE
-    u_k, du_k, v_k = (arr[:, ks] for arr in proj)  # (2, K)
-    pe, pq, pw = weights[0][ks], weights[1][:, ks], weights[2][ks]  # (K,), (2, K), (K,)
+    at = proj[:, :, ks]  # (3, 2, K)
+    wk = weights[:, ks]  # (4, K)
+    pe, pq, pw = wk[0], wk[1:3], wk[3]
     k_n = ks.size
-    js = (ks[:, None] * parts + np.arange(parts)).reshape(-1)  # the sub-intervals, (K S,)
-    terms = sub[1:, :, :, js].reshape(2, 3, 2, k_n, parts)  # velocity and input rows
+    terms = sub[1:].reshape(2, 3, 2, -1, parts)[:, :, :, ks]  # velocity and input rows, (2, 3, 2, K, S)
     # |g_1| r_p (|m_1| + |m_2|) + |g_2| max|m.q_0| + int|g_1| W (|m_1| + |m_2|), per frame component m
     err = (terms[:, 0] * pe[:, None] + terms[:, 2] * pw[:, None]) + terms[:, 1] * pq[:, :, None]  # (2, 2, K, S)
-    u_s, du_s, v_s = (np.empty((2, k_n, parts)) for _ in range(3))
+    starts = np.empty((3, 2, k_n, parts))  # u, u', V at the sub-intervals' starts
     for ax in (slice(0, 2),) if isotropic(gains) else (slice(0, 1), slice(1, 2)):  # the axes sharing gains
         kp, kd = _pairs(gains)[ax.start]
-        p11, p12, p21, p22, i11, i12 = _sub_starts(kp, kd, h, parts)
-        uk, dk = u_k[ax, :, None], du_k[ax, :, None]  # (axes, K, 1)
-        np.multiply(p11, uk, out=u_s[ax])
-        u_s[ax] += p12 * dk
-        np.multiply(p21, uk, out=du_s[ax])
-        du_s[ax] += p22 * dk
-        np.add(v_k[ax, :, None], i11 * uk, out=v_s[ax])
-        v_s[ax] += i12 * dk
-    flat = _box_bounds(u_s.reshape(2, -1), du_s.reshape(2, -1), v_s.reshape(2, -1), err[0].reshape(2, -1),
-                       err[1].reshape(2, -1), _hull_terms(gains, h / parts)).reshape(5, k_n, parts)
+        rows = _sub_starts(kp, kd, h, parts)  # Phi_11, Phi_12, Phi_21, Phi_22, int Phi_11, int Phi_12
+        uk, dk = at[0, ax, :, None], at[1, ax, :, None]  # (axes, K, 1)
+        us = starts[:2, ax]
+        np.multiply(rows[0:3:2, None, None], uk, out=us)  # (Phi_11, Phi_21) u_k + (Phi_12, Phi_22) u'_k
+        us += rows[1:4:2, None, None] * dk
+        np.add(at[2, ax, :, None], rows[4] * uk, out=starts[2, ax])
+        starts[2, ax] += rows[5] * dk
+    flat = _box_bounds(starts.reshape(3, 2, -1), err.reshape(2, 2, -1),
+                       _hull_terms(gains, h / parts)).reshape(5, k_n, parts)
     cur = stack[:, ks]  # (5, K); upper bounds in rows 0, 2, 4, lower bounds in rows 1, 3
     np.minimum(cur[0::2], flat[0::2].max(axis=2), out=cur[0::2])
     np.maximum(cur[1::2], flat[1::2].min(axis=2), out=cur[1::2])
@@ -613,11 +629,10 @@ def tube_input_bounds(t: FloatArray, nominal: NominalFlight, e: FloatArray, betw
     """
     h = float(t[1] - t[0])
     fr = e[:-1].T  # interval k in sample k's frame, (2, M)
-    proj = (_to_frame(fr, nominal.control[:-1].T), _to_frame(fr, nominal.slope.T),
-            _to_frame(fr, nominal.velocity[:-1].T))
+    proj = _to_frame(fr, _starts(nominal))  # (3, 2, M)
     weights = _weights(fr, uncertainty, speed, heading)
-    vel_b, inp_b = _weighted(between[1:].swapaxes(-1, -2), weights)  # (2, M) each
-    stack = _box_bounds(*proj, vel_b, inp_b, _hull_terms(gains, h))
+    err = _weighted(between[1:].swapaxes(-1, -2), weights)  # (2, 2, M): velocity, input
+    stack = _box_bounds(proj, err, _hull_terms(gains, h))
     off = _failing(stack[0], stack[1], stack[2], stack[3], stack[4], system, gains)
     ks = np.flatnonzero(off)[:refined]
     if ks.size:  # only the columns ks change
