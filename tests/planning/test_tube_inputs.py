@@ -294,3 +294,23 @@ def test_the_stacked_box_bounds_are_the_row_by_row_formulas(seed: int, m: int, i
     want = _box_bounds_by_rows(u0, du, v0, err[0], err[1], *hull)
     assert np.array_equal(got, want) and np.array_equal(np.signbit(got), np.signbit(want))
 
+
+def test_warm_tube_builds_the_grids_a_long_maneuver_is_sliced_from() -> None:
+    """:func:`warm_tube` for maneuvers up to 300 s builds the error bound's terms on the 600, 1200, 2400 and 4800
+    sample grids: a 250 s maneuver's assessment afterwards computes no grid (the cache misses do not grow), and it
+    is the same assessment as one computed cold."""
+    from aeroprim.planning._certify import _on_grid, warm_tube
+    from aeroprim.planning._iol_tube import _grid_terms
+
+    s = PlanSettings(uncertainty=Uncertainty(wind=0.02), dt=DT)
+    m = _wave(0.2, 0.3, 0.1, duration=250.0)
+    cold = assess(WORLD, m, _start(m), m.y[-1], s)
+    _on_grid.cache_clear()
+    _grid_terms.cache_clear()
+    assert warm_tube(s, 300.0, speed=float(_start(m)[3])) == (600, 1200, 2400, 4800)
+    misses = _grid_terms.cache_info().misses, _on_grid.cache_info().misses
+    assert misses[0] >= 4
+    warm = assess(WORLD, m, _start(m), m.y[-1], s)
+    assert (_grid_terms.cache_info().misses, _on_grid.cache_info().misses) == misses
+    assert warm.clearance == cold.clearance and warm.horizon == cold.horizon
+    assert np.array_equal(warm.tube.radius, cold.tube.radius)

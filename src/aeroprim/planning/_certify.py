@@ -40,6 +40,7 @@ from aeroprim.control import UnicycleIOLGains
 from aeroprim.planning._clearance import _nearest, least_clearance
 from aeroprim.planning._flights import Flights, beyond_limits
 from aeroprim.planning._iol_tube import (
+    _GRID,
     FINE,
     Uncertainty,
     error_terms,
@@ -56,6 +57,8 @@ from aeroprim.planning._settings import PlanSettings
 from aeroprim.planning._tube_inputs import (
     InputBounds,
     NominalFlight,
+    _hull_terms,
+    _sub_starts,
     exact_nominal,
     nominal_frames,
     tube_input_bounds,
@@ -63,7 +66,8 @@ from aeroprim.planning._tube_inputs import (
 from aeroprim.planning._world import World
 from aeroprim.systems import Unicycle2D
 
-__all__ = ["NOMINAL_ALLOWANCE", "Assessment", "assess", "horizon_reason", "nominal_flights", "nominal_on_reference"]
+__all__ = ["NOMINAL_ALLOWANCE", "WARM_MANEUVER", "Assessment", "assess", "horizon_reason", "nominal_flights",
+           "nominal_on_reference", "warm_tube"]
 
 #: Added to the tube's radius per axis (m): the integrated flights (RK4 at the maneuver's step on the sampled
 #: reference, whose acceleration jumps at every hand-over) depart from the exact nominal flight by millimetres
@@ -236,6 +240,40 @@ def _on_grid(dt: float, n: int, gains: UnicycleIOLGains, uncertainty: Uncertaint
     for arr in (times, pos_r, radius):
         arr.setflags(write=False)
     return times, between, sub, pos_r, radius
+
+
+#: The longest maneuver (s) whose tube terms :func:`warm_tube` builds by default. On the 100 benchmark forests the
+#: maneuvers took 76-94 s at the pieces' speed limit and up to 261 s slowed (the planner's slowest, 0.35 of it);
+#: the grids double (60, 120, 240, 480 s at ``dt = 0.1``): 300 s needs the 480 s one.
+WARM_MANEUVER = 300.0
+
+
+def warm_tube(settings: PlanSettings, longest: float = WARM_MANEUVER, speed: float | None = None) -> tuple[int, ...]:
+    """Build what :func:`assess` keeps between calls for maneuvers up to ``longest`` seconds from ``speed`` (m/s;
+    default the settings' start speed): the error bound's terms and radius on every grid such a maneuver is sliced
+    from (:func:`aeroprim.planning._iol_tube.grid_size`: 600, 1200, 2400, ... samples; on this machine 10, 17,
+    37 and 77 ms to build at ``dt = 0.1``, the first plan that needed one paid it in its tube stage) and, through
+    one assessment of a 1 s straight flight in an empty world, the imports and small per-settings caches of the
+    first call. Optional: :func:`assess` builds what it needs and keeps it. Returns the grids' sizes."""
+    dt = float(settings.dt)
+    v = float(settings.start_speed if speed is None else speed)
+    sizes = []
+    n, last = _GRID, grid_size(max(2, round(longest / dt) + 1))
+    while n <= last:
+        _on_grid(dt, n, settings.gains, settings.uncertainty, abs(v))
+        sizes.append(n)
+        n *= 2
+    for h in (dt, dt / FINE):  # the hulls of the main pass and of the refinement's sub-intervals
+        _hull_terms(settings.gains, h)
+    for kp, kd in {(settings.gains.kp1, settings.gains.kd1), (settings.gains.kp2, settings.gains.kd2)}:
+        _sub_starts(kp, kd, dt, FINE)
+    t = dt * np.arange(round(1.0 / dt) + 1, dtype=np.float64)
+    y = np.stack([v * t, np.zeros_like(t)], axis=1)
+    yd = np.stack([np.full_like(t, v), np.zeros_like(t)], axis=1)
+    world = World(np.array([-10.0, -10.0]), np.array([10.0 + v, 10.0]), (), name="warm")
+    assess(world, Maneuver(t=t, y=y, yd=yd, ydd=np.zeros_like(y), parts=()), np.array([0.0, 0.0, 0.0, v]),
+           y[-1].copy(), settings)
+    return tuple(sizes)
 
 
 def assess(world: World, maneuver: Maneuver, x0: FloatArray, goal: FloatArray, settings: PlanSettings) -> Assessment:
