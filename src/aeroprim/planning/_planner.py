@@ -40,7 +40,7 @@ from numpy.typing import ArrayLike, NDArray
 from aeroprim._checks import check_array, check_rng
 from aeroprim._errors import NotCertifiedError, ShapeError, ValidationError
 from aeroprim.analysis import ReachableTube
-from aeroprim.planning._certify import NOMINAL_ALLOWANCE, Assessment, assess
+from aeroprim.planning._certify import NOMINAL_ALLOWANCE, Assessment, assess, warm_tube
 from aeroprim.planning._flights import Flights
 from aeroprim.planning._iol_tube import grid_error_radius
 from aeroprim.planning._maneuver import Maneuver, PieceSource, build_maneuver
@@ -169,12 +169,15 @@ class Planner:
         """Build what no query changes before the first plan: the rollout operators of every piece duration up
         to ``longest`` (s; :meth:`PieceSource.warm`; on the benchmark forests slowed pieces took up to about
         60 s, and an operator built during a plan cost about 3.5 ms), the table of pieces of the settings' step
-        (:class:`aeroprim.planning._piece_table.PieceTable`), the tube's radius at the start speed, OMPL's import.
-        Optional: a plan builds what it needs and keeps it. Returns the operators built."""
+        (:class:`aeroprim.planning._piece_table.PieceTable`), the tube's radius at the start speed and its error
+        bound's grids for maneuvers up to 300 s (:func:`aeroprim.planning._certify.warm_tube`: else the first plan
+        that needs each grid builds it, 17-77 ms), OMPL's import. Optional: a plan builds what it needs and keeps
+        it. Returns the operators built."""
         import ompl.base
         import ompl.geometric  # noqa: F401  (imported once, not on the first route)
 
         self.tube_radius(self.settings.start_speed)
+        warm_tube(self.settings)  # the tube's grids up to 300 s (else the first plan needing each: +17-77 ms)
         return self.source.warm(self.settings.dt, longest)
 
     def tube_radius(self, speed: float) -> float:
