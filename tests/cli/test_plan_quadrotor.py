@@ -38,6 +38,7 @@ def test_quadrotor_plan_json_matches_its_schema_and_plots(tmp_path: Path, monkey
     assert data["tube_calibration"] == "measured"
     sec = data["planning_seconds"]  # the calibration flight is timed in the plan's calibration stage
     assert sec["calibration"] > 0.05 and sec["total"] >= sec["calibration"]
+    assert "not warmed" in data["planning_timing"]  # the times are a cold planner's, and say so
     assert Path(data["tube_cache_file"]).parent.parent == tmp_path / "cache"
     again = runner.invoke(app, [*argv, "--json"])  # no flight: the tube from the cache
     assert again.exit_code == 0, again.output

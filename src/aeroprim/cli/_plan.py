@@ -20,6 +20,22 @@ log = logging.getLogger(__name__)
 PLAN_SYSTEMS = ("uav2d", "quadrotor")
 
 
+#: What the command's planning times include: one plan by a planner made for it, not warmed
+#: (``Planner.warm``), so what this process has not built yet is built inside its stages.
+_COLD = ("a new planner, not warmed: includes building the pieces' rollout operators, the tube's grids and "
+         "imports, once per process")
+
+
+def _with_timing(summary: dict[str, Any]) -> dict[str, Any]:
+    """``summary`` with ``planning_timing`` (:data:`_COLD`) right after its ``planning_seconds``."""
+    out: dict[str, Any] = {}
+    for key, value in summary.items():
+        out[key] = value
+        if key == "planning_seconds":
+            out["planning_timing"] = _COLD
+    return out
+
+
 def _check_flights(flights: Any, plan: Any, world: Any) -> dict[str, Any]:
     import numpy as np
 
@@ -51,7 +67,7 @@ def _uav2d(world: Path, s: Any, g: Any, margin: float, wind: str | None, lib_fil
     settings = PlanSettings(margin=margin, uncertainty=Uncertainty(wind=w_bound))
     with open_library(lib_file, readonly=True) as lib:
         result = Planner(lib, settings).plan(w, s, g, rng=seed)
-    payload: dict[str, Any] = {"system": "uav2d", "world": str(world), **result.summary()}
+    payload: dict[str, Any] = {"system": "uav2d", "world": str(world), **_with_timing(result.summary())}
     flown = None
     if n_flights:
         x0, wd = sample_conditions(result.start, settings.uncertainty, n_flights, np.random.default_rng(seed))
@@ -97,7 +113,7 @@ def _quadrotor(world: Path, s: Any, g: Any, margin: float, wind: str | None, lib
         else:
             log.info("the quadrotor's tube measured in %d RotorPy flights (%.0f s), cached in %s", calibration,
                      cal.flights.seconds, cal.cache_file)
-    payload: dict[str, Any] = {"system": "quadrotor", "world": str(world), **result.summary()}
+    payload: dict[str, Any] = {"system": "quadrotor", "world": str(world), **_with_timing(result.summary())}
     flown = None
     if n_flights:
         flown = fly_plan(result.maneuver, settings.uncertainty, n_flights, params=params, rng=seed)

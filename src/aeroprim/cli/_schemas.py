@@ -155,7 +155,7 @@ SCHEMAS: dict[str, dict[str, str]] = {
         "wind?": "string", "tube_rigorous?": "boolean", "tube_method?": "string", "tube_calibration_error_m?": "number",
         "route_planner?": "string", "overlap?": "number", "stretch?": "number", "vehicle?": "string",
         "flights_failed?": "integer", "flights_reached_goal?": "integer",
-        "tube_calibration?": "string", "tube_cache_file?": "string|null",
+        "tube_calibration?": "string", "tube_cache_file?": "string|null", "planning_timing?": "string",
     },
     "reproduce": {
         "schema": "integer", "aeroprim_version": "string", "paper": "string", "seed": "integer", "reduced": "boolean",
